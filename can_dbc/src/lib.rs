@@ -1,0 +1,2 @@
+//! CAN database codec (under construction).
+#![cfg_attr(not(test), no_std)]

@@ -1,0 +1,345 @@
+//! What one step reads and what it writes.
+
+use crate::geometry::Vec2;
+use crate::time::Instant;
+use crate::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
+use heapless::Vec;
+use serde::{Deserialize, Serialize};
+
+/// Kind of road user, as the source classified it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
+pub enum ObjectClass {
+    /// Not classified.
+    #[default]
+    Unknown = 0,
+    /// Passenger car.
+    Car = 1,
+    /// Truck or bus.
+    Truck = 2,
+    /// Motorcycle.
+    Motorcycle = 3,
+    /// Bicycle (with rider).
+    Bicycle = 4,
+    /// Pedestrian.
+    Pedestrian = 5,
+}
+
+/// The ego vehicle's state, in the local frame that V2X objects use.
+///
+/// ```
+/// use controller::io::EgoState;
+/// use controller::geometry::Vec2;
+/// let ego = EgoState { speed: 10.0, heading: Vec2::new(0.0, 1.0), ..EgoState::default() };
+/// assert_eq!(ego.velocity(), Vec2::new(0.0, 10.0));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct EgoState<S = f32> {
+    /// Centre of the ego rectangle (m).
+    pub position: Vec2<S>,
+    /// Unit vector of the heading (carried as a vector: no trigonometry in the step).
+    pub heading: Vec2<S>,
+    /// Speed over ground (m/s, ≥ 0).
+    pub speed: S,
+    /// Longitudinal acceleration (m/s², negative when braking).
+    pub accel: S,
+    /// Yaw rate (rad/s).
+    pub yaw_rate: S,
+    /// Road-wheel steering angle (rad).
+    pub steering_angle: S,
+}
+
+impl Default for EgoState<f32> {
+    fn default() -> Self {
+        EgoState {
+            position: Vec2::new(0.0, 0.0),
+            heading: Vec2::new(1.0, 0.0),
+            speed: 0.0,
+            accel: 0.0,
+            yaw_rate: 0.0,
+            steering_angle: 0.0,
+        }
+    }
+}
+
+impl<S: crate::scalar::Real> EgoState<S> {
+    /// Velocity vector over ground.
+    pub fn velocity(&self) -> Vec2<S> {
+        self.heading * self.speed
+    }
+}
+
+/// What the driver does.
+///
+/// ```
+/// use controller::io::DriverInputs;
+/// let d = DriverInputs::<f32>::default();
+/// assert_eq!(d.accelerator, 0.0);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct DriverInputs<S = f32> {
+    /// Accelerator pedal position, 0 (released) … 1 (floored).
+    pub accelerator: S,
+    /// Brake pedal position, 0 … 1.
+    pub brake_pedal: S,
+    /// Steering wheel rate (rad/s).
+    pub steering_wheel_rate: S,
+}
+
+/// A road user reported over V2X (cooperative awareness or collective perception).
+///
+/// Position and velocity are in the local frame, so they do not depend on the ego's motion.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct V2xObject<S = f32> {
+    /// Station or object id; unique within the list.
+    pub id: u16,
+    /// When the state was measured.
+    pub timestamp: Instant,
+    /// Centre of the object (local frame, m).
+    pub position: Vec2<S>,
+    /// Velocity over ground (local frame, m/s).
+    pub velocity: Vec2<S>,
+    /// Length (m).
+    pub length: S,
+    /// Width (m).
+    pub width: S,
+    /// Class.
+    pub class: ObjectClass,
+}
+
+/// A road user reported by the onboard sensor fusion (camera/radar): the only source the AEB
+/// may use.
+///
+/// Position and velocity are relative to the ego, in its body frame (x forward, y left),
+/// referred to the ego's centre, as the sensors measured them at `timestamp`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct SensorObject<S = f32> {
+    /// Track id of the fusion unit; unique within the list.
+    pub id: u16,
+    /// When the state was measured.
+    pub timestamp: Instant,
+    /// Centre of the object relative to the ego's centre (ego frame, m).
+    pub position: Vec2<S>,
+    /// Velocity relative to the ego (ego frame, m/s).
+    pub velocity: Vec2<S>,
+    /// Length (m).
+    pub length: S,
+    /// Width (m).
+    pub width: S,
+    /// Class.
+    pub class: ObjectClass,
+}
+
+/// Everything one step reads.
+///
+/// The lists are bounded: a producer whose `push` fails has more objects than the controller
+/// can take and should keep the nearest ones.
+///
+/// ```
+/// use controller::io::Inputs;
+/// let mut inputs = Inputs::default();
+/// assert!(inputs.v2x.is_empty() && inputs.sensor.is_empty());
+/// inputs.ego.speed = 8.0;
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Inputs<S = f32> {
+    /// Ego state.
+    pub ego: EgoState<S>,
+    /// Driver inputs.
+    pub driver: DriverInputs<S>,
+    /// Objects received over V2X.
+    pub v2x: Vec<V2xObject<S>, MAX_V2X_OBJECTS>,
+    /// Objects from the onboard sensors.
+    pub sensor: Vec<SensorObject<S>, MAX_SENSOR_OBJECTS>,
+}
+
+impl Default for Inputs<f32> {
+    fn default() -> Self {
+        Inputs {
+            ego: EgoState::default(),
+            driver: DriverInputs::default(),
+            v2x: Vec::new(),
+            sensor: Vec::new(),
+        }
+    }
+}
+
+/// The brake request's level.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
+pub enum BrakeLevel {
+    /// No request.
+    #[default]
+    None = 0,
+    /// Stage 1, partial brake (QM).
+    Partial = 1,
+    /// Stage 2, AEB (ASIL B).
+    Emergency = 2,
+}
+
+/// The one brake request the intervention manager sends.
+///
+/// ```
+/// use controller::io::{BrakeLevel, BrakeRequest};
+/// assert_eq!(BrakeRequest::<f32>::none().level, BrakeLevel::None);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct BrakeRequest<S = f32> {
+    /// Level.
+    pub level: BrakeLevel,
+    /// Target deceleration (m/s², positive; 0 with no request).
+    pub target_decel: S,
+    /// Jerk to build it up with (m/s³; 0 with no request).
+    pub jerk: S,
+}
+
+impl<S: crate::scalar::Real> BrakeRequest<S> {
+    /// No request.
+    pub fn none() -> Self {
+        BrakeRequest {
+            level: BrakeLevel::None,
+            target_decel: S::zero(),
+            jerk: S::zero(),
+        }
+    }
+}
+
+/// Which sources reported an object.
+///
+/// ```
+/// use controller::io::Sources;
+/// let s = Sources { v2x: true, sensor: false };
+/// assert_eq!(s.bits(), 1);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Sources {
+    /// Seen over V2X.
+    pub v2x: bool,
+    /// Seen by the onboard sensors.
+    pub sensor: bool,
+}
+
+impl Sources {
+    /// Bit 0: V2X, bit 1: sensor.
+    pub const fn bits(self) -> u8 {
+        (self.v2x as u8) | ((self.sensor as u8) << 1)
+    }
+}
+
+/// What one stage decided in this cycle, for its most critical object.
+///
+/// ```
+/// use controller::io::StageDiagnostics;
+/// let d = StageDiagnostics::<f32>::default();
+/// assert!(!d.triggered && !d.distance_condition && !d.ttc_condition);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct StageDiagnostics<S = f32> {
+    /// Stopping distance at the current speed (m).
+    pub x_stop: S,
+    /// `x_crash − v·T_cycle ≤ x_stop` held for some object.
+    pub distance_condition: bool,
+    /// `TTC ≤ T̄` held for some object.
+    pub ttc_condition: bool,
+    /// Both held for one object: the stage's trigger condition fired this cycle.
+    pub triggered: bool,
+    /// The stage is requesting braking after this cycle (triggered now or holding).
+    pub active: bool,
+    /// The stage has a predicted crash within the horizon.
+    pub threat: bool,
+}
+
+/// The most critical object of the cycle: the earliest predicted crash.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct CriticalObject<S = f32> {
+    /// Id (the sensor id when the sensors saw it, else the V2X id).
+    pub id: u16,
+    /// Which sources saw it.
+    pub sources: Sources,
+    /// Class.
+    pub class: ObjectClass,
+    /// Predicted time to collision (s).
+    pub ttc: S,
+    /// Ego distance to the predicted crash position, `v · TTC` (m).
+    pub x_crash: S,
+}
+
+/// Counters of inputs the step did not use, since the controller was made (saturating).
+///
+/// ```
+/// use controller::io::Counters;
+/// let c = Counters::default();
+/// assert_eq!(c.total_rejected(), 0);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Counters {
+    /// Cycles whose ego state was unusable (no triggering in them).
+    pub ego_invalid: u32,
+    /// Cycles whose driver inputs were unusable (taken as no override).
+    pub driver_invalid: u32,
+    /// Objects with a NaN or infinite value.
+    pub non_finite: u32,
+    /// Objects with a value outside its physical range.
+    pub out_of_range: u32,
+    /// Objects older than the age limit.
+    pub stale: u32,
+    /// Objects stamped in the future.
+    pub future: u32,
+    /// Objects whose id was already in their list this cycle.
+    pub duplicate_id: u32,
+    /// Valid objects dropped because the track list was full (the least critical go).
+    pub dropped_at_capacity: u32,
+}
+
+impl Counters {
+    /// Objects rejected for any reason (not counting ego/driver cycles or capacity drops).
+    pub fn total_rejected(&self) -> u32 {
+        self.non_finite
+            .saturating_add(self.out_of_range)
+            .saturating_add(self.stale)
+            .saturating_add(self.future)
+            .saturating_add(self.duplicate_id)
+    }
+}
+
+/// What a calibration engineer needs to see of one cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Diagnostics<S = f32> {
+    /// The earliest predicted crash among all tracks, if any.
+    pub critical: Option<CriticalObject<S>>,
+    /// Stage 1 (partial brake).
+    pub partial: StageDiagnostics<S>,
+    /// Stage 2 (AEB).
+    pub emergency: StageDiagnostics<S>,
+    /// The driver is overriding stage 1 this cycle.
+    pub driver_override: bool,
+    /// Number of tracks stage 1 evaluated.
+    pub tracks: u8,
+    /// Number of sensor-confirmed objects stage 2 evaluated.
+    pub sensor_objects: u8,
+    /// Rejection counters.
+    pub counters: Counters,
+}
+
+/// Everything one step writes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Outputs<S = f32> {
+    /// The brake request.
+    pub request: BrakeRequest<S>,
+    /// Diagnostics.
+    pub diagnostics: Diagnostics<S>,
+}

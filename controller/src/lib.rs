@@ -1,0 +1,292 @@
+//! V2X-enhanced 2-stage brake controller.
+//!
+//! One [`Controller::step`] per 10 ms cycle runs the blocks of the paper's flow diagram, each
+//! a module: [`scene`] understanding, collision [`prediction`], braking [`decision`],
+//! [`driver_override`] and the intervention [`manager`]. Stage 1 (partial brake, 4 m/s²) may
+//! use V2X and onboard sensor objects; stage 2 (AEB, 9 m/s²) takes only
+//! [`scene::SensorConfirmed`] objects, which no V2X data can become.
+//!
+//! `no_std`, no heap, no `unsafe`, no panics; every list is bounded by a named capacity and the
+//! math is generic over [`scalar::Real`] (`f32`, or fixed point with the `fixed` feature).
+//!
+//! ```
+//! use controller::{Controller, geometry::Vec2, io::*, params::Params, time::Instant};
+//!
+//! let mut ctl = Controller::new(Params::default().validate().unwrap());
+//! let mut inputs = Inputs::default();
+//! inputs.ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
+//! // A car crossing 12 m ahead, known only over V2X.
+//! inputs.v2x.push(V2xObject {
+//!     id: 1, timestamp: Instant::from_millis(0),
+//!     position: Vec2::new(9.0, 12.0), velocity: Vec2::new(-8.0, 0.0),
+//!     length: 4.6, width: 1.8, class: ObjectClass::Car,
+//! }).unwrap();
+//! let out = ctl.step(Instant::from_millis(0), &inputs);
+//! assert_eq!(out.request.level, BrakeLevel::Partial);
+//! assert!(!out.diagnostics.emergency.threat, "the AEB never sees V2X objects");
+//! ```
+#![cfg_attr(not(test), no_std)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod decision;
+pub mod driver_override;
+pub mod geometry;
+pub mod io;
+pub mod manager;
+pub mod params;
+pub mod prediction;
+pub mod scalar;
+pub mod scene;
+pub mod time;
+
+use geometry::MovingRect;
+use io::{
+    Counters, CriticalObject, Diagnostics, EgoState, Inputs, Outputs, Sources, StageDiagnostics,
+};
+use manager::{HoldRules, Phase, StageInput};
+use params::ValidParams;
+use scalar::Real;
+use scene::Scene;
+use time::Instant;
+
+/// Capacity of the V2X object list of one cycle.
+pub const MAX_V2X_OBJECTS: usize = 8;
+/// Capacity of the onboard sensor object list of one cycle; the AEB sees all of them.
+pub const MAX_SENSOR_OBJECTS: usize = 8;
+/// Capacity of stage 1's fused track list; beyond it the farthest objects are dropped.
+pub const MAX_TRACKS: usize = 8;
+
+// Diagnostics report list lengths as u8, and capacity must not drop sensor objects on their own.
+const _: () = assert!(MAX_TRACKS <= u8::MAX as usize && MAX_SENSOR_OBJECTS <= u8::MAX as usize);
+const _: () = assert!(MAX_TRACKS >= MAX_SENSOR_OBJECTS);
+
+/// Largest plausible ego speed (m/s).
+const MAX_EGO_SPEED: f32 = 100.0;
+/// Largest plausible |longitudinal acceleration| (m/s²), |yaw rate| (rad/s), |steering| (rad).
+const MAX_EGO_ACCEL: f32 = 30.0;
+const MAX_YAW_RATE: f32 = 5.0;
+const MAX_STEERING: f32 = 1.5;
+/// Accepted band of the heading vector's length before normalisation.
+const HEADING_NORM_BAND: (f32, f32) = (0.9, 1.1);
+
+/// The 2-stage brake controller: its parameters and the state carried between cycles.
+///
+/// ```
+/// use controller::{Controller, io::{BrakeLevel, Inputs}, params::Params, time::Instant};
+/// let mut ctl = Controller::new(Params::default().validate().unwrap());
+/// let out = ctl.step(Instant::from_millis(10), &Inputs::default());
+/// assert_eq!(out.request.level, BrakeLevel::None);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Controller<S: Real = f32> {
+    params: ValidParams<S>,
+    rules: HoldRules,
+    partial: Phase,
+    emergency: Phase,
+    counters: Counters,
+}
+
+impl<S: Real> Controller<S> {
+    /// A controller in its initial state (no stage braking).
+    pub fn new(params: ValidParams<S>) -> Self {
+        let to_us = |s: f32| (s as f64 * 1.0e6) as i64;
+        let rules = HoldRules {
+            release_us: to_us(params.raw.release_after_threat_absent),
+            standstill_hold_us: to_us(params.raw.standstill_hold),
+        };
+        Controller {
+            params,
+            rules,
+            partial: Phase::Idle,
+            emergency: Phase::Idle,
+            counters: Counters::default(),
+        }
+    }
+
+    /// The parameters in force.
+    ///
+    /// ```
+    /// use controller::{Controller, params::Params};
+    /// let ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// assert_eq!(ctl.params().params().horizon, 5.0);
+    /// ```
+    pub fn params(&self) -> &ValidParams<S> {
+        &self.params
+    }
+
+    /// Back to the initial state, counters cleared.
+    ///
+    /// ```
+    /// use controller::{Controller, params::Params};
+    /// let mut ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// ctl.reset();
+    /// assert_eq!(ctl.phases().0, controller::manager::Phase::Idle);
+    /// ```
+    pub fn reset(&mut self) {
+        self.partial = Phase::Idle;
+        self.emergency = Phase::Idle;
+        self.counters = Counters::default();
+    }
+
+    /// The phases of stage 1 and stage 2.
+    ///
+    /// ```
+    /// use controller::{Controller, manager::Phase, params::Params};
+    /// let ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// assert_eq!(ctl.phases(), (Phase::Idle, Phase::Idle));
+    /// ```
+    pub fn phases(&self) -> (Phase, Phase) {
+        (self.partial, self.emergency)
+    }
+
+    /// One 10 ms cycle at time `now`.
+    pub fn step(&mut self, now: Instant, inputs: &Inputs<S>) -> Outputs<S> {
+        let p = self.params;
+        let ego = valid_ego(&inputs.ego);
+        if ego.is_none() {
+            self.counters.ego_invalid = self.counters.ego_invalid.saturating_add(1);
+        }
+        if !driver_override::is_plausible(&inputs.driver) {
+            self.counters.driver_invalid = self.counters.driver_invalid.saturating_add(1);
+        }
+        let overridden = driver_override::overrides(&inputs.driver, &p.raw);
+
+        let mut diagnostics = Diagnostics {
+            driver_override: overridden,
+            ..Diagnostics::default()
+        };
+        let mut partial = StageInput {
+            triggered: false,
+            threat: false,
+            overridden,
+        };
+        let mut emergency = StageInput {
+            triggered: false,
+            threat: false,
+            overridden: false,
+        };
+        let mut standstill = false;
+
+        if let Some(ego) = ego {
+            standstill = ego.speed <= S::from_f32(p.raw.standstill_speed);
+            let scene = scene::understand(
+                now,
+                &ego,
+                &inputs.v2x,
+                &inputs.sensor,
+                &p,
+                &mut self.counters,
+            );
+            let ego_rect = MovingRect {
+                center: ego.position,
+                heading: ego.heading,
+                half_length: p.ego_half_length,
+                half_width: p.ego_half_width,
+                velocity: ego.velocity(),
+            };
+            let e1 = decision::partial_brake(&ego_rect, ego.speed, &scene.tracks, &p);
+            let e2 = decision::emergency_brake(&ego_rect, ego.speed, &scene.confirmed, &p);
+            partial.triggered = e1.triggered;
+            partial.threat = e1.threat;
+            emergency.triggered = e2.triggered;
+            emergency.threat = e2.threat;
+            diagnostics.partial = stage_diagnostics(&e1);
+            diagnostics.emergency = stage_diagnostics(&e2);
+            diagnostics.critical = critical_object(&scene, &e1, &e2, ego.speed);
+            diagnostics.tracks = scene.tracks.len() as u8;
+            diagnostics.sensor_objects = scene.confirmed.len() as u8;
+        }
+
+        self.partial = manager::advance(self.partial, partial, standstill, now, &self.rules);
+        self.emergency = manager::advance(self.emergency, emergency, standstill, now, &self.rules);
+        diagnostics.partial.active = self.partial.is_braking();
+        diagnostics.emergency.active = self.emergency.is_braking();
+        diagnostics.counters = self.counters;
+        Outputs {
+            request: manager::arbitrate(self.partial, self.emergency, &p),
+            diagnostics,
+        }
+    }
+}
+
+/// The ego state with a unit heading, or `None` when it is unusable.
+fn valid_ego<S: Real>(ego: &EgoState<S>) -> Option<EgoState<S>> {
+    let finite = [
+        ego.position.x,
+        ego.position.y,
+        ego.heading.x,
+        ego.heading.y,
+        ego.speed,
+        ego.accel,
+    ]
+    .iter()
+    .chain([ego.yaw_rate, ego.steering_angle].iter())
+    .all(|v| v.is_finite());
+    if !finite {
+        return None;
+    }
+    let f = S::from_f32;
+    let (lo, hi) = HEADING_NORM_BAND;
+    let n2 = ego.heading.norm_sq();
+    let in_range = ego.speed >= S::zero()
+        && ego.speed <= f(MAX_EGO_SPEED)
+        && ego.accel.abs() <= f(MAX_EGO_ACCEL)
+        && ego.yaw_rate.abs() <= f(MAX_YAW_RATE)
+        && ego.steering_angle.abs() <= f(MAX_STEERING)
+        && ego.position.x.abs() <= f(10_000.0)
+        && ego.position.y.abs() <= f(10_000.0)
+        && n2 >= f(lo * lo)
+        && n2 <= f(hi * hi);
+    if !in_range {
+        return None;
+    }
+    let heading = geometry::unit_or_none(ego.heading, f(lo))?;
+    Some(EgoState { heading, ..*ego })
+}
+
+fn stage_diagnostics<S: Real>(e: &decision::StageEvaluation<S>) -> StageDiagnostics<S> {
+    StageDiagnostics {
+        x_stop: e.x_stop,
+        distance_condition: e.distance_condition,
+        ttc_condition: e.ttc_condition,
+        triggered: e.triggered,
+        active: false,
+        threat: e.threat,
+    }
+}
+
+/// The earliest predicted crash over both stages' objects.
+fn critical_object<S: Real>(
+    scene: &Scene<S>,
+    e1: &decision::StageEvaluation<S>,
+    e2: &decision::StageEvaluation<S>,
+    speed: S,
+) -> Option<CriticalObject<S>> {
+    let from_track = e1.earliest.and_then(|(i, ttc)| {
+        scene.tracks.get(i).map(|t| CriticalObject {
+            id: t.id,
+            sources: t.sources,
+            class: t.class,
+            ttc,
+            x_crash: speed * ttc,
+        })
+    });
+    let from_sensor = e2.earliest.and_then(|(i, ttc)| {
+        scene.confirmed.get(i).map(|c| CriticalObject {
+            id: c.id(),
+            sources: Sources {
+                v2x: false,
+                sensor: true,
+            },
+            class: c.class(),
+            ttc,
+            x_crash: speed * ttc,
+        })
+    });
+    match (from_track, from_sensor) {
+        (Some(t), Some(s)) if s.ttc < t.ttc => Some(s),
+        (Some(t), _) => Some(t),
+        (None, s) => s,
+    }
+}

@@ -1,0 +1,353 @@
+//! Calibration parameters, validated once at the boundary (paper Table IV, SPEC §1).
+
+use crate::scalar::Real;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of one braking stage.
+///
+/// ```
+/// use controller::params::StageParams;
+/// let p = StageParams::partial_brake(1.5);
+/// assert_eq!((p.decel, p.jerk, p.ttc_threshold), (4.0, 45.0, 1.5));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct StageParams {
+    /// Whether the stage may trigger at all.
+    pub enabled: bool,
+    /// TTC threshold T̄ (s): the stage triggers only when `TTC ≤ T̄`.
+    pub ttc_threshold: f32,
+    /// Requested deceleration a (m/s², positive).
+    pub decel: f32,
+    /// Requested jerk j (m/s³, positive).
+    pub jerk: f32,
+    /// Brake application delay δ (s).
+    pub application_delay: f32,
+}
+
+impl StageParams {
+    /// Stage 1, the partial brake: 4 m/s², 45 m/s³, 0.12 s, with the given TTC threshold.
+    pub const fn partial_brake(ttc_threshold: f32) -> Self {
+        StageParams {
+            enabled: true,
+            ttc_threshold,
+            decel: 4.0,
+            jerk: 45.0,
+            application_delay: 0.12,
+        }
+    }
+
+    /// Stage 2, the AEB: 9 m/s², 45 m/s³, 0.12 s, TTC threshold 1.25 s.
+    pub const fn emergency_brake() -> Self {
+        StageParams {
+            enabled: true,
+            ttc_threshold: 1.25,
+            decel: 9.0,
+            jerk: 45.0,
+            application_delay: 0.12,
+        }
+    }
+}
+
+/// Every calibration value of the controller.
+///
+/// ```
+/// use controller::params::Params;
+/// let p = Params::default();
+/// assert_eq!(p.horizon, 5.0);
+/// assert!(p.validate::<f32>().is_ok());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(default)]
+pub struct Params {
+    /// Stage 1: partial brake, fed by V2X and onboard sensors.
+    pub partial: StageParams,
+    /// Stage 2: AEB, fed by onboard sensors only.
+    pub emergency: StageParams,
+    /// Cycle time of the step (s); the decision anticipates one cycle of travel (SPEC §1).
+    pub cycle_time: f32,
+    /// Collision prediction horizon (s).
+    pub horizon: f32,
+    /// Tolerance of the inclusive `TTC ≤ T̄` comparison (s).
+    pub ttc_tolerance: f32,
+    /// Ego length (m), for its rectangle.
+    pub ego_length: f32,
+    /// Ego width (m).
+    pub ego_width: f32,
+    /// Objects older than this are stale and rejected (s).
+    pub max_object_age: f32,
+    /// Objects stamped later than `now` by more than this are rejected (s).
+    pub max_future_skew: f32,
+    /// V2X and sensor objects closer than this after age compensation may be one road user (m).
+    pub association_gate_position: f32,
+    /// … and only if their velocities differ by less than this (m/s).
+    pub association_gate_velocity: f32,
+    /// Accelerator pedal position (0…1) at or above which the driver overrides stage 1.
+    pub override_accelerator: f32,
+    /// Steering wheel rate magnitude (rad/s) at or above which the driver overrides stage 1.
+    pub override_steering_rate: f32,
+    /// A triggered stage releases after the threat has been absent this long (s).
+    pub release_after_threat_absent: f32,
+    /// Speed at or below which the ego is at standstill (m/s).
+    pub standstill_speed: f32,
+    /// A triggered stage holds this long after standstill, then releases (s).
+    pub standstill_hold: f32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            partial: StageParams::partial_brake(1.5),
+            emergency: StageParams::emergency_brake(),
+            cycle_time: 0.01,
+            horizon: 5.0,
+            ttc_tolerance: 1.0e-6,
+            ego_length: 4.6,
+            ego_width: 1.8,
+            max_object_age: 1.0,
+            max_future_skew: 0.001,
+            association_gate_position: 2.5,
+            association_gate_velocity: 3.0,
+            override_accelerator: 0.1,
+            override_steering_rate: 3.5,
+            release_after_threat_absent: 0.5,
+            standstill_speed: 0.05,
+            standstill_hold: 1.0,
+        }
+    }
+}
+
+/// Which parameter failed validation.
+///
+/// ```
+/// use controller::params::{ParamError, Params};
+/// let mut p = Params::default();
+/// p.horizon = -1.0;
+/// assert_eq!(p.validate::<f32>().err(), Some(ParamError::Horizon));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ParamError {
+    /// A stage's TTC threshold is outside (0, horizon].
+    TtcThreshold,
+    /// A deceleration is outside (0, 15] m/s².
+    Decel,
+    /// A jerk is outside (0, 500] m/s³.
+    Jerk,
+    /// An application delay is outside [0, 2] s.
+    ApplicationDelay,
+    /// The partial brake is not gentler than the AEB.
+    StageOrder,
+    /// Cycle time outside (0, 0.1] s.
+    CycleTime,
+    /// Horizon outside (0, 10] s.
+    Horizon,
+    /// TTC tolerance outside [0, 0.01] s.
+    TtcTolerance,
+    /// Ego dimensions outside (0, 20] m × (0, 5] m.
+    EgoSize,
+    /// Object age limits not positive and at most 5 s.
+    ObjectAge,
+    /// Association gates not positive and finite.
+    AssociationGate,
+    /// Override thresholds outside (0, 1] and (0, 50] rad/s.
+    Override,
+    /// Release and hold times outside [0, 10] s, standstill speed outside [0, 1] m/s.
+    Hold,
+}
+
+/// Parameters that passed [`Params::validate`], converted to the step's scalar.
+///
+/// Only [`Params::validate`] makes one, so a [`crate::Controller`] cannot hold unchecked values.
+#[derive(Clone, Copy, Debug)]
+pub struct ValidParams<S = f32> {
+    pub(crate) raw: Params,
+    pub(crate) partial: StageScalars<S>,
+    pub(crate) emergency: StageScalars<S>,
+    pub(crate) cycle_time: S,
+    pub(crate) horizon: S,
+    pub(crate) ttc_tolerance: S,
+    pub(crate) ego_half_length: S,
+    pub(crate) ego_half_width: S,
+    pub(crate) gate_position_sq: S,
+    pub(crate) gate_velocity_sq: S,
+}
+
+/// One stage's parameters in the step's scalar.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StageScalars<S> {
+    pub(crate) enabled: bool,
+    pub(crate) ttc_threshold: S,
+    pub(crate) decel: S,
+    pub(crate) jerk: S,
+    pub(crate) application_delay: S,
+}
+
+impl<S: Real> ValidParams<S> {
+    /// The parameters as given.
+    ///
+    /// ```
+    /// use controller::params::Params;
+    /// let v = Params::default().validate::<f32>().unwrap();
+    /// assert_eq!(v.params().cycle_time, 0.01);
+    /// ```
+    pub fn params(&self) -> &Params {
+        &self.raw
+    }
+}
+
+fn within(v: f32, lo_excl: f32, hi_incl: f32) -> bool {
+    v.is_finite() && v > lo_excl && v <= hi_incl
+}
+
+fn within_incl(v: f32, lo: f32, hi: f32) -> bool {
+    v.is_finite() && v >= lo && v <= hi
+}
+
+impl StageParams {
+    fn check(&self, horizon: f32) -> Result<(), ParamError> {
+        let checks = [
+            (
+                within(self.ttc_threshold, 0.0, horizon),
+                ParamError::TtcThreshold,
+            ),
+            (within(self.decel, 0.0, 15.0), ParamError::Decel),
+            (within(self.jerk, 0.0, 500.0), ParamError::Jerk),
+            (
+                within_incl(self.application_delay, 0.0, 2.0),
+                ParamError::ApplicationDelay,
+            ),
+        ];
+        first_failure(&checks)
+    }
+
+    fn scalars<S: Real>(&self) -> StageScalars<S> {
+        StageScalars {
+            enabled: self.enabled,
+            ttc_threshold: S::from_f32(self.ttc_threshold),
+            decel: S::from_f32(self.decel),
+            jerk: S::from_f32(self.jerk),
+            application_delay: S::from_f32(self.application_delay),
+        }
+    }
+}
+
+fn first_failure(checks: &[(bool, ParamError)]) -> Result<(), ParamError> {
+    match checks.iter().find(|(ok, _)| !ok) {
+        Some((_, e)) => Err(*e),
+        None => Ok(()),
+    }
+}
+
+impl Params {
+    /// Checks every value once, so nothing later has to.
+    pub fn validate<S: Real>(&self) -> Result<ValidParams<S>, ParamError> {
+        first_failure(&[
+            (within(self.horizon, 0.0, 10.0), ParamError::Horizon),
+            (within(self.cycle_time, 0.0, 0.1), ParamError::CycleTime),
+            (
+                within_incl(self.ttc_tolerance, 0.0, 0.01),
+                ParamError::TtcTolerance,
+            ),
+        ])?;
+        self.partial.check(self.horizon)?;
+        self.emergency.check(self.horizon)?;
+        first_failure(&[
+            (
+                self.partial.decel <= self.emergency.decel,
+                ParamError::StageOrder,
+            ),
+            (
+                within(self.ego_length, 0.0, 20.0) && within(self.ego_width, 0.0, 5.0),
+                ParamError::EgoSize,
+            ),
+            (
+                within(self.max_object_age, 0.0, 5.0) && within(self.max_future_skew, 0.0, 5.0),
+                ParamError::ObjectAge,
+            ),
+            (
+                within(self.association_gate_position, 0.0, 100.0)
+                    && within(self.association_gate_velocity, 0.0, 100.0),
+                ParamError::AssociationGate,
+            ),
+            (
+                within(self.override_accelerator, 0.0, 1.0)
+                    && within(self.override_steering_rate, 0.0, 50.0),
+                ParamError::Override,
+            ),
+            (
+                within_incl(self.release_after_threat_absent, 0.0, 10.0)
+                    && within_incl(self.standstill_hold, 0.0, 10.0)
+                    && within_incl(self.standstill_speed, 0.0, 1.0),
+                ParamError::Hold,
+            ),
+        ])?;
+        let gp = S::from_f32(self.association_gate_position);
+        let gv = S::from_f32(self.association_gate_velocity);
+        Ok(ValidParams {
+            raw: *self,
+            partial: self.partial.scalars(),
+            emergency: self.emergency.scalars(),
+            cycle_time: S::from_f32(self.cycle_time),
+            horizon: S::from_f32(self.horizon),
+            ttc_tolerance: S::from_f32(self.ttc_tolerance),
+            ego_half_length: S::from_f32(self.ego_length * 0.5),
+            ego_half_width: S::from_f32(self.ego_width * 0.5),
+            gate_position_sq: gp * gp,
+            gate_velocity_sq: gv * gv,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_table_iv() {
+        let p = Params::default();
+        assert_eq!(p.partial.decel, 4.0);
+        assert_eq!(p.emergency.decel, 9.0);
+        assert_eq!(p.partial.jerk, 45.0);
+        assert_eq!(p.emergency.ttc_threshold, 1.25);
+        assert_eq!(p.emergency.application_delay, 0.12);
+    }
+
+    #[test]
+    fn each_bad_value_names_its_parameter() {
+        let cases: [(fn(&mut Params), ParamError); 8] = [
+            (
+                |p| p.partial.ttc_threshold = f32::NAN,
+                ParamError::TtcThreshold,
+            ),
+            (
+                |p| p.emergency.ttc_threshold = 6.0,
+                ParamError::TtcThreshold,
+            ),
+            (|p| p.partial.decel = 0.0, ParamError::Decel),
+            (|p| p.emergency.jerk = f32::INFINITY, ParamError::Jerk),
+            (|p| p.partial.decel = 10.0, ParamError::StageOrder),
+            (|p| p.cycle_time = 0.0, ParamError::CycleTime),
+            (|p| p.ego_width = -1.0, ParamError::EgoSize),
+            (|p| p.standstill_hold = 11.0, ParamError::Hold),
+        ];
+        for (mutate, expected) in cases {
+            let mut p = Params::default();
+            mutate(&mut p);
+            assert_eq!(p.validate::<f32>().err(), Some(expected));
+        }
+    }
+
+    #[test]
+    fn params_round_trip_through_serde() {
+        let p = Params::default();
+        let json = serde_json::to_string(&p).unwrap();
+        let back: Params = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, p);
+        // Missing keys take their defaults.
+        let partial: Params = serde_json::from_str(r#"{"horizon": 4.0}"#).unwrap();
+        assert_eq!(partial.horizon, 4.0);
+        assert_eq!(partial.cycle_time, 0.01);
+    }
+}

@@ -1,0 +1,421 @@
+//! Scene understanding: validate every object, compensate its age, associate V2X and sensor
+//! objects that are the same road user, and keep the most critical ones at capacity.
+//!
+//! Two lists leave this block. [`Track`]s feed stage 1 and may come from V2X. The AEB gets
+//! [`SensorConfirmed`] objects, which can only be made from a [`SensorObject`]: no V2X data
+//! can reach stage 2, by construction.
+//!
+//! ```compile_fail
+//! // A V2X object cannot become a sensor-confirmed one.
+//! use controller::io::V2xObject;
+//! use controller::scene::SensorConfirmed;
+//! fn to_aeb(o: V2xObject) -> SensorConfirmed { SensorConfirmed::from(o) }
+//! ```
+
+use crate::geometry::{unit_or_none, MovingRect, Vec2};
+use crate::io::{Counters, EgoState, ObjectClass, SensorObject, Sources, V2xObject};
+use crate::params::ValidParams;
+use crate::scalar::Real;
+use crate::time::Instant;
+use crate::{MAX_SENSOR_OBJECTS, MAX_TRACKS, MAX_V2X_OBJECTS};
+use heapless::Vec;
+
+/// Why an input was not used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Rejection {
+    /// NaN or infinite value.
+    NonFinite,
+    /// A value outside its physical range.
+    OutOfRange,
+    /// Older than the age limit.
+    Stale,
+    /// Stamped in the future.
+    Future,
+    /// Its id appears more than once in its list.
+    DuplicateId,
+}
+
+impl Rejection {
+    fn count(self, c: &mut Counters) {
+        let slot = match self {
+            Rejection::NonFinite => &mut c.non_finite,
+            Rejection::OutOfRange => &mut c.out_of_range,
+            Rejection::Stale => &mut c.stale,
+            Rejection::Future => &mut c.future,
+            Rejection::DuplicateId => &mut c.duplicate_id,
+        };
+        *slot = slot.saturating_add(1);
+    }
+}
+
+/// Largest plausible local coordinate (m).
+const MAX_LOCAL_COORD: f32 = 10_000.0;
+/// Largest plausible sensor range (m).
+const MAX_SENSOR_RANGE: f32 = 300.0;
+/// Largest plausible speed over ground (m/s).
+const MAX_SPEED: f32 = 100.0;
+/// Largest plausible object length and width (m).
+const MAX_LENGTH: f32 = 30.0;
+const MAX_WIDTH: f32 = 5.0;
+/// Below this speed an object's velocity gives no heading (m/s).
+const MIN_HEADING_SPEED: f32 = 0.3;
+
+/// An object of stage 1: fused from V2X and/or onboard sensors, at the cycle time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Track<S = f32> {
+    /// The sensor id when the sensors saw it, else the V2X id.
+    pub id: u16,
+    /// Which sources saw it.
+    pub sources: Sources,
+    /// Class.
+    pub class: ObjectClass,
+    /// Shape and motion at the cycle time (local frame).
+    pub rect: MovingRect<S>,
+}
+
+/// An object the onboard sensors reported, at the cycle time: the only input of the AEB.
+///
+/// Its one constructor takes a [`SensorObject`]; no path leads from V2X data to this type.
+///
+/// ```
+/// use controller::io::{EgoState, ObjectClass, SensorObject};
+/// use controller::geometry::Vec2;
+/// use controller::params::Params;
+/// use controller::scene::SensorConfirmed;
+/// use controller::time::Instant;
+/// let p = Params::default().validate::<f32>().unwrap();
+/// let ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
+/// let obj = SensorObject {
+///     id: 7, timestamp: Instant::from_millis(0),
+///     position: Vec2::new(20.0, 0.0), velocity: Vec2::new(-10.0, 0.0),
+///     length: 4.6, width: 1.8, class: ObjectClass::Car,
+/// };
+/// let c = SensorConfirmed::from_sensor(&obj, &ego, Instant::from_millis(200), &p).unwrap();
+/// // 0.2 s old: moved 2 m closer along the ego's axis, which is north here.
+/// assert!((c.rect().center.y - 18.0).abs() < 1e-4);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct SensorConfirmed<S = f32> {
+    id: u16,
+    class: ObjectClass,
+    rect: MovingRect<S>,
+}
+
+impl<S: Real> SensorConfirmed<S> {
+    /// Validates a sensor object and brings it to time `now` in the local frame.
+    pub fn from_sensor(
+        obj: &SensorObject<S>,
+        ego: &EgoState<S>,
+        now: Instant,
+        params: &ValidParams<S>,
+    ) -> Result<Self, Rejection> {
+        let age = check_age(obj.timestamp, now, params)?;
+        check_finite(&[
+            obj.position.x,
+            obj.position.y,
+            obj.velocity.x,
+            obj.velocity.y,
+            obj.length,
+            obj.width,
+        ])?;
+        check_bound(obj.position, MAX_SENSOR_RANGE)?;
+        check_bound(obj.velocity, 2.0 * MAX_SPEED)?;
+        check_size(obj.length, obj.width)?;
+        // Relative motion over the age, with the ego's own acceleration taken as constant.
+        let ego_dv = S::from_f32(0.5) * ego.accel * age * age;
+        let rel_pos = obj.position + obj.velocity * age - Vec2::new(ego_dv, S::zero());
+        let rel_vel = obj.velocity - Vec2::new(ego.accel * age, S::zero());
+        let center = ego.position + rel_pos.rotate_by(ego.heading);
+        let velocity = rel_vel.rotate_by(ego.heading) + ego.velocity();
+        check_bound(velocity, MAX_SPEED)?;
+        let heading = unit_or_none(velocity, S::from_f32(MIN_HEADING_SPEED)).unwrap_or(ego.heading);
+        Ok(SensorConfirmed {
+            id: obj.id,
+            class: obj.class,
+            rect: rect(center, heading, obj.length, obj.width, velocity),
+        })
+    }
+
+    /// Id of the fusion unit.
+    pub fn id(&self) -> u16 {
+        self.id
+    }
+
+    /// Class.
+    pub fn class(&self) -> ObjectClass {
+        self.class
+    }
+
+    /// Shape and motion at the cycle time (local frame).
+    pub fn rect(&self) -> &MovingRect<S> {
+        &self.rect
+    }
+}
+
+/// Validates a V2X object and brings it to time `now` (constant velocity over its age).
+///
+/// ```
+/// use controller::io::{ObjectClass, V2xObject};
+/// use controller::geometry::Vec2;
+/// use controller::params::Params;
+/// use controller::scene::{v2x_rect, Rejection};
+/// use controller::time::Instant;
+/// let p = Params::default().validate::<f32>().unwrap();
+/// let mut obj = V2xObject {
+///     id: 1, timestamp: Instant::from_millis(0),
+///     position: Vec2::new(30.0, 0.0), velocity: Vec2::new(-10.0, 0.0),
+///     length: 4.6, width: 1.8, class: ObjectClass::Car,
+/// };
+/// let r = v2x_rect(&obj, Instant::from_millis(300), &p).unwrap();
+/// assert!((r.center.x - 27.0).abs() < 1e-4);
+/// obj.length = f32::NAN;
+/// assert_eq!(v2x_rect(&obj, Instant::from_millis(300), &p), Err(Rejection::NonFinite));
+/// ```
+pub fn v2x_rect<S: Real>(
+    obj: &V2xObject<S>,
+    now: Instant,
+    params: &ValidParams<S>,
+) -> Result<MovingRect<S>, Rejection> {
+    let age = check_age(obj.timestamp, now, params)?;
+    check_finite(&[
+        obj.position.x,
+        obj.position.y,
+        obj.velocity.x,
+        obj.velocity.y,
+        obj.length,
+        obj.width,
+    ])?;
+    check_bound(obj.position, MAX_LOCAL_COORD)?;
+    check_bound(obj.velocity, MAX_SPEED)?;
+    check_size(obj.length, obj.width)?;
+    let center = obj.position + obj.velocity * age;
+    let heading = unit_or_none(obj.velocity, S::from_f32(MIN_HEADING_SPEED))
+        .unwrap_or(Vec2::new(S::from_f32(1.0), S::zero()));
+    Ok(rect(center, heading, obj.length, obj.width, obj.velocity))
+}
+
+fn rect<S: Real>(
+    center: Vec2<S>,
+    heading: Vec2<S>,
+    length: S,
+    width: S,
+    velocity: Vec2<S>,
+) -> MovingRect<S> {
+    let half = S::from_f32(0.5);
+    MovingRect {
+        center,
+        heading,
+        half_length: length * half,
+        half_width: width * half,
+        velocity,
+    }
+}
+
+/// Age in seconds, or why the timestamp is unusable.
+fn check_age<S: Real>(
+    stamp: Instant,
+    now: Instant,
+    params: &ValidParams<S>,
+) -> Result<S, Rejection> {
+    let age = now.seconds_since(stamp);
+    if age < -params.raw.max_future_skew {
+        Err(Rejection::Future)
+    } else if age > params.raw.max_object_age {
+        Err(Rejection::Stale)
+    } else {
+        Ok(S::from_f32(age.max(0.0)))
+    }
+}
+
+fn check_finite<S: Real>(values: &[S]) -> Result<(), Rejection> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Rejection::NonFinite)
+    }
+}
+
+fn check_bound<S: Real>(v: Vec2<S>, limit: f32) -> Result<(), Rejection> {
+    let l = S::from_f32(limit);
+    if v.x.abs() <= l && v.y.abs() <= l && v.norm_sq() <= l * l {
+        Ok(())
+    } else {
+        Err(Rejection::OutOfRange)
+    }
+}
+
+fn check_size<S: Real>(length: S, width: S) -> Result<(), Rejection> {
+    let z = S::zero();
+    if length > z
+        && width > z
+        && length <= S::from_f32(MAX_LENGTH)
+        && width <= S::from_f32(MAX_WIDTH)
+    {
+        Ok(())
+    } else {
+        Err(Rejection::OutOfRange)
+    }
+}
+
+/// Whether `ids[i]` occurs anywhere else in `ids`.
+fn is_duplicate(ids: impl Iterator<Item = u16> + Clone, i: usize, id: u16) -> bool {
+    ids.enumerate().any(|(k, other)| k != i && other == id)
+}
+
+/// The outcome of scene understanding for one cycle.
+#[derive(Clone, Debug, Default)]
+pub struct Scene<S = f32> {
+    /// Stage 1's objects, at most [`MAX_TRACKS`], the nearest kept.
+    pub tracks: Vec<Track<S>, MAX_TRACKS>,
+    /// Stage 2's objects: every valid sensor object.
+    pub confirmed: Vec<SensorConfirmed<S>, MAX_SENSOR_OBJECTS>,
+}
+
+/// Builds the scene of one cycle, counting every rejected or dropped object in `counters`.
+///
+/// `ego` must already be valid.
+pub fn understand<S: Real>(
+    now: Instant,
+    ego: &EgoState<S>,
+    v2x: &[V2xObject<S>],
+    sensor: &[SensorObject<S>],
+    params: &ValidParams<S>,
+    counters: &mut Counters,
+) -> Scene<S> {
+    let mut scene = Scene {
+        tracks: Vec::new(),
+        confirmed: Vec::new(),
+    };
+    let v2x_states = validate_v2x(now, v2x, params, counters);
+    let sensor_ids = sensor.iter().map(|o| o.id);
+    for (i, obj) in sensor.iter().take(MAX_SENSOR_OBJECTS).enumerate() {
+        let confirmed = if is_duplicate(sensor_ids.clone(), i, obj.id) {
+            Err(Rejection::DuplicateId)
+        } else {
+            SensorConfirmed::from_sensor(obj, ego, now, params)
+        };
+        match confirmed {
+            Ok(c) => {
+                // Capacity equals the input list's, so this cannot fail; stay total anyway.
+                let _ = scene.confirmed.push(c);
+            }
+            Err(r) => r.count(counters),
+        }
+    }
+    let mut v2x_used: Vec<bool, MAX_V2X_OBJECTS> = Vec::new();
+    for _ in 0..v2x_states.len() {
+        let _ = v2x_used.push(false);
+    }
+    for c in scene.confirmed.iter() {
+        let partner = associate(&c.rect, &v2x_states, &v2x_used, params);
+        if let Some(k) = partner {
+            v2x_used[k] = true;
+        }
+        let sources = Sources {
+            v2x: partner.is_some(),
+            sensor: true,
+        };
+        insert_nearest(
+            &mut scene.tracks,
+            Track {
+                id: c.id,
+                sources,
+                class: c.class,
+                rect: c.rect,
+            },
+            ego,
+            counters,
+        );
+    }
+    for ((id, class, r), used) in v2x_states.iter().zip(v2x_used.iter()) {
+        if !used {
+            let sources = Sources {
+                v2x: true,
+                sensor: false,
+            };
+            insert_nearest(
+                &mut scene.tracks,
+                Track {
+                    id: *id,
+                    sources,
+                    class: *class,
+                    rect: *r,
+                },
+                ego,
+                counters,
+            );
+        }
+    }
+    scene
+}
+
+type V2xState<S> = (u16, ObjectClass, MovingRect<S>);
+
+fn validate_v2x<S: Real>(
+    now: Instant,
+    v2x: &[V2xObject<S>],
+    params: &ValidParams<S>,
+    counters: &mut Counters,
+) -> Vec<V2xState<S>, MAX_V2X_OBJECTS> {
+    let mut out = Vec::new();
+    let ids = v2x.iter().map(|o| o.id);
+    for (i, obj) in v2x.iter().take(MAX_V2X_OBJECTS).enumerate() {
+        let r = if is_duplicate(ids.clone(), i, obj.id) {
+            Err(Rejection::DuplicateId)
+        } else {
+            v2x_rect(obj, now, params)
+        };
+        match r {
+            Ok(rect) => {
+                let _ = out.push((obj.id, obj.class, rect));
+            }
+            Err(r) => r.count(counters),
+        }
+    }
+    out
+}
+
+/// The nearest unused V2X state within both gates of a sensor object.
+fn associate<S: Real>(
+    sensor: &MovingRect<S>,
+    v2x: &[V2xState<S>],
+    used: &[bool],
+    params: &ValidParams<S>,
+) -> Option<usize> {
+    let mut best: Option<(usize, S)> = None;
+    for (k, ((_, _, r), taken)) in v2x.iter().zip(used.iter()).enumerate() {
+        let d2 = (r.center - sensor.center).norm_sq();
+        let v2 = (r.velocity - sensor.velocity).norm_sq();
+        let closer = best.is_none_or(|(_, b)| d2 < b);
+        if !taken && d2 <= params.gate_position_sq && v2 <= params.gate_velocity_sq && closer {
+            best = Some((k, d2));
+        }
+    }
+    best.map(|(k, _)| k)
+}
+
+/// Inserts a track; when the list is full the farthest of the list and the new one is dropped.
+fn insert_nearest<S: Real>(
+    tracks: &mut Vec<Track<S>, MAX_TRACKS>,
+    track: Track<S>,
+    ego: &EgoState<S>,
+    counters: &mut Counters,
+) {
+    let Err(track) = tracks.push(track) else {
+        return;
+    };
+    counters.dropped_at_capacity = counters.dropped_at_capacity.saturating_add(1);
+    let dist = |t: &Track<S>| (t.rect.center - ego.position).norm_sq();
+    let mut far = 0;
+    for (k, t) in tracks.iter().enumerate() {
+        if dist(t) > dist(&tracks[far]) {
+            far = k;
+        }
+    }
+    if dist(&track) < dist(&tracks[far]) {
+        tracks[far] = track;
+    }
+}

@@ -40,6 +40,9 @@ pub mod scalar;
 pub mod scene;
 pub mod time;
 
+#[cfg(test)]
+mod step_tests;
+
 use geometry::MovingRect;
 use io::{
     Counters, CriticalObject, Diagnostics, EgoState, Inputs, Outputs, Sources, StageDiagnostics,

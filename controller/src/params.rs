@@ -316,7 +316,8 @@ mod tests {
 
     #[test]
     fn each_bad_value_names_its_parameter() {
-        let cases: [(fn(&mut Params), ParamError); 8] = [
+        type Mutation = fn(&mut Params);
+        let cases: [(Mutation, ParamError); 8] = [
             (
                 |p| p.partial.ttc_threshold = f32::NAN,
                 ParamError::TtcThreshold,

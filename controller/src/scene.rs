@@ -311,8 +311,8 @@ pub fn understand<S: Real>(
     }
     for c in scene.confirmed.iter() {
         let partner = associate(&c.rect, &v2x_states, &v2x_used, params);
-        if let Some(k) = partner {
-            v2x_used[k] = true;
+        if let Some(slot) = partner.and_then(|k| v2x_used.get_mut(k)) {
+            *slot = true;
         }
         let sources = Sources {
             v2x: partner.is_some(),
@@ -409,13 +409,13 @@ fn insert_nearest<S: Real>(
     };
     counters.dropped_at_capacity = counters.dropped_at_capacity.saturating_add(1);
     let dist = |t: &Track<S>| (t.rect.center - ego.position).norm_sq();
-    let mut far = 0;
-    for (k, t) in tracks.iter().enumerate() {
-        if dist(t) > dist(&tracks[far]) {
-            far = k;
+    let mut farthest: Option<&mut Track<S>> = None;
+    for t in tracks.iter_mut() {
+        if farthest.as_ref().is_none_or(|f| dist(t) > dist(f)) {
+            farthest = Some(t);
         }
     }
-    if dist(&track) < dist(&tracks[far]) {
-        tracks[far] = track;
+    if let Some(f) = farthest.filter(|f| dist(&track) < dist(f)) {
+        *f = track;
     }
 }

@@ -1,0 +1,582 @@
+//! Tests of the whole step: triggering, hold and release, override, bad input.
+
+use crate::geometry::Vec2;
+use crate::io::*;
+use crate::manager::Phase;
+use crate::params::Params;
+use crate::time::Instant;
+use crate::{Controller, MAX_SENSOR_OBJECTS, MAX_TRACKS, MAX_V2X_OBJECTS};
+use proptest::prelude::*;
+
+const CYCLE_MS: i64 = 10;
+
+fn controller_with(f: impl FnOnce(&mut Params)) -> Controller {
+    let mut p = Params::default();
+    f(&mut p);
+    Controller::new(p.validate().unwrap())
+}
+
+fn ms(v: i64) -> Instant {
+    Instant::from_millis(v)
+}
+
+/// Ego at `y` on the x = 0 line, driving north.
+fn ego_north(y: f32, speed: f32) -> EgoState {
+    EgoState {
+        position: Vec2::new(0.0, y),
+        heading: Vec2::new(0.0, 1.0),
+        speed,
+        ..EgoState::default()
+    }
+}
+
+/// A car standing across the ego's path with its near side `gap` metres ahead of the ego's front.
+fn standing_car_ahead(ego: &EgoState, gap: f32) -> Vec2<f32> {
+    Vec2::new(0.0, ego.position.y + 2.3 + gap + 0.9)
+}
+
+fn v2x_at(id: u16, stamp: Instant, position: Vec2<f32>, velocity: Vec2<f32>) -> V2xObject {
+    V2xObject {
+        id,
+        timestamp: stamp,
+        position,
+        velocity,
+        length: 4.6,
+        width: 1.8,
+        class: ObjectClass::Car,
+    }
+}
+
+/// A sensor object at a local position, converted to the ego frame of an ego heading north.
+fn sensor_at(
+    id: u16,
+    stamp: Instant,
+    ego: &EgoState,
+    position: Vec2<f32>,
+    velocity: Vec2<f32>,
+) -> SensorObject {
+    let rel = position - ego.position;
+    let rel_v = velocity - ego.velocity();
+    // Ego frame for heading north: x forward = north, y left = west.
+    SensorObject {
+        id,
+        timestamp: stamp,
+        position: Vec2::new(rel.y, -rel.x),
+        velocity: Vec2::new(rel_v.y, -rel_v.x),
+        length: 4.6,
+        width: 1.8,
+        class: ObjectClass::Car,
+    }
+}
+
+fn inputs(ego: EgoState, v2x: &[V2xObject], sensor: &[SensorObject]) -> Inputs {
+    let mut i = Inputs {
+        ego,
+        ..Inputs::default()
+    };
+    for o in v2x {
+        i.v2x.push(*o).unwrap();
+    }
+    for o in sensor {
+        i.sensor.push(*o).unwrap();
+    }
+    i
+}
+
+// --- triggering -------------------------------------------------------------------------------
+
+#[test]
+fn partial_brake_fires_from_a_v2x_only_object() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    let out = ctl.step(ms(0), &inputs(ego, &[car], &[]));
+    assert_eq!(
+        out.request,
+        BrakeRequest {
+            level: BrakeLevel::Partial,
+            target_decel: 4.0,
+            jerk: 45.0
+        }
+    );
+    let crit = out.diagnostics.critical.unwrap();
+    assert_eq!(
+        (crit.id, crit.sources),
+        (
+            1,
+            Sources {
+                v2x: true,
+                sensor: false
+            }
+        )
+    );
+    assert!((crit.ttc - 1.2).abs() < 1e-5);
+    assert!((crit.x_crash - 12.0).abs() < 1e-4);
+    assert!(out.diagnostics.partial.triggered);
+    assert!(!out.diagnostics.emergency.threat && !out.diagnostics.emergency.triggered);
+}
+
+#[test]
+fn aeb_fires_from_a_sensor_object_and_overrides_a_running_partial_brake() {
+    let mut ctl = controller_with(|p| p.partial.ttc_threshold = 2.0);
+    // 10 m/s, car 14 m ahead: stage 1 (x_stop 14.1 m, TTC 1.4 s) fires, stage 2 (x_stop 7.7 m) not.
+    let mut ego = ego_north(0.0, 10.0);
+    let pos = standing_car_ahead(&ego, 14.0);
+    let out = ctl.step(
+        ms(0),
+        &inputs(ego, &[v2x_at(1, ms(0), pos, Vec2::zero())], &[]),
+    );
+    assert_eq!(out.request.level, BrakeLevel::Partial);
+    // 0.7 s later the sensors see it 7 m ahead: the AEB takes over.
+    ego.position.y += 7.0;
+    let now = ms(700);
+    let sensor = sensor_at(5, now, &ego, pos, Vec2::zero());
+    let out = ctl.step(
+        now,
+        &inputs(ego, &[v2x_at(1, now, pos, Vec2::zero())], &[sensor]),
+    );
+    assert_eq!(
+        out.request,
+        BrakeRequest {
+            level: BrakeLevel::Emergency,
+            target_decel: 9.0,
+            jerk: 45.0
+        }
+    );
+    assert!(
+        out.diagnostics.partial.active,
+        "stage 1 keeps running underneath"
+    );
+    let crit = out.diagnostics.critical.unwrap();
+    assert_eq!(
+        (crit.id, crit.sources),
+        (
+            5,
+            Sources {
+                v2x: true,
+                sensor: true
+            }
+        ),
+        "fused track"
+    );
+}
+
+#[test]
+fn ttc_exactly_at_the_threshold_triggers() {
+    // Stage 1 with T̄ = 1.25 s at 10 m/s: gap 12.5 m gives TTC = 1.25 s; x_stop (14.1 m) allows.
+    let fires = |gap: f32| {
+        let mut ctl = controller_with(|p| p.partial.ttc_threshold = 1.25);
+        let ego = ego_north(0.0, 10.0);
+        let out = ctl.step(
+            ms(0),
+            &inputs(
+                ego,
+                &[v2x_at(
+                    1,
+                    ms(0),
+                    standing_car_ahead(&ego, gap),
+                    Vec2::zero(),
+                )],
+                &[],
+            ),
+        );
+        assert!(out.diagnostics.partial.distance_condition);
+        out.diagnostics.partial.triggered
+    };
+    assert!(fires(12.5), "TTC = T̄ is inclusive");
+    assert!(!fires(12.51), "TTC 1.251 s > T̄");
+}
+
+/// Drives the ego at constant speed towards a standing car seen by the sensors, and returns the
+/// time of the first AEB request.
+fn first_aeb_trigger_ms(gap0: f32, speed: f32) -> i64 {
+    let mut ctl = controller_with(|p| p.partial.enabled = false);
+    let ego0 = ego_north(0.0, speed);
+    // A standing sensor object has no heading of its own: it is taken as parallel to the ego.
+    let car = Vec2::new(0.0, 2.3 + gap0 + 2.3);
+    for k in 0..500 {
+        let now = ms(k * CYCLE_MS);
+        let mut ego = ego0;
+        ego.position.y += speed * (k * CYCLE_MS) as f32 / 1000.0;
+        let out = ctl.step(
+            now,
+            &inputs(ego, &[], &[sensor_at(1, now, &ego, car, Vec2::zero())]),
+        );
+        if out.request.level == BrakeLevel::Emergency {
+            return k * CYCLE_MS;
+        }
+    }
+    panic!("the AEB never fired");
+}
+
+#[test]
+fn sampled_decision_triggers_in_the_cycle_before_the_last_moment() {
+    // At 15 m/s the AEB needs x_stop = 15.785 m. The last moment to stop short is when the gap
+    // equals x_stop; put it 4 ms after a cycle boundary (t* = 0.104 s). Checked literally the
+    // condition would first hold at 0.11 s, too late; anticipating one cycle it holds at 0.10 s.
+    let speed = 15.0;
+    let x_stop = crate::decision::stopping_distance(speed, 9.0, 45.0, 0.12);
+    assert!((x_stop - 15.785).abs() < 1e-3);
+    let t_star = 0.104;
+    let gap0 = x_stop + speed * t_star;
+    assert_eq!(first_aeb_trigger_ms(gap0, speed), 100);
+    // Falling just before a boundary (t* = 0.099 s) it triggers at 0.09 s.
+    assert_eq!(first_aeb_trigger_ms(x_stop + speed * 0.099, speed), 90);
+}
+
+// --- hold, release, override ------------------------------------------------------------------
+
+#[test]
+fn brake_holds_while_the_threat_lasts_and_releases_half_a_second_after_it() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    assert_eq!(
+        ctl.step(ms(0), &inputs(ego, &[car], &[])).request.level,
+        BrakeLevel::Partial
+    );
+    // Threat gone (the object vanished): held for 0.5 s.
+    for k in 1..50 {
+        let out = ctl.step(ms(k * CYCLE_MS), &inputs(ego, &[], &[]));
+        assert_eq!(
+            out.request.level,
+            BrakeLevel::Partial,
+            "released early at {k}"
+        );
+    }
+    assert_eq!(
+        ctl.step(ms(500), &inputs(ego, &[], &[])).request.level,
+        BrakeLevel::None
+    );
+}
+
+#[test]
+fn standstill_holds_one_second_then_releases() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let pos = standing_car_ahead(&ego, 12.0);
+    assert_eq!(
+        ctl.step(
+            ms(0),
+            &inputs(ego, &[v2x_at(1, ms(0), pos, Vec2::zero())], &[])
+        )
+        .request
+        .level,
+        BrakeLevel::Partial
+    );
+    let stopped = ego_north(9.0, 0.0);
+    let at = |t: i64| inputs(stopped, &[v2x_at(1, ms(t), pos, Vec2::zero())], &[]);
+    assert_eq!(
+        ctl.step(ms(2000), &at(2000)).request.level,
+        BrakeLevel::Partial
+    );
+    assert_eq!(ctl.phases().0, Phase::StandstillHold { since: ms(2000) });
+    assert_eq!(
+        ctl.step(ms(2990), &at(2990)).request.level,
+        BrakeLevel::Partial
+    );
+    assert_eq!(
+        ctl.step(ms(3000), &at(3000)).request.level,
+        BrakeLevel::None
+    );
+    assert_eq!(
+        ctl.step(ms(3010), &at(3010)).request.level,
+        BrakeLevel::None,
+        "stays released at standstill"
+    );
+}
+
+#[test]
+fn accelerator_or_evasive_steering_cancels_stage_1_but_not_the_aeb() {
+    for driver in [
+        DriverInputs {
+            accelerator: 0.5,
+            ..DriverInputs::default()
+        },
+        DriverInputs {
+            steering_wheel_rate: 4.0,
+            ..DriverInputs::default()
+        },
+    ] {
+        let mut ctl = controller_with(|_| {});
+        let ego = ego_north(0.0, 10.0);
+        let pos = standing_car_ahead(&ego, 12.0);
+        let v2x = [v2x_at(1, ms(0), pos, Vec2::zero())];
+        assert_eq!(
+            ctl.step(ms(0), &inputs(ego, &v2x, &[])).request.level,
+            BrakeLevel::Partial
+        );
+        let mut i = inputs(ego, &v2x, &[]);
+        i.driver = driver;
+        let out = ctl.step(ms(10), &i);
+        assert!(out.diagnostics.driver_override);
+        assert_eq!(out.request.level, BrakeLevel::None);
+        // Pedal released, threat still there: stage 1 stays cancelled.
+        assert_eq!(
+            ctl.step(ms(20), &inputs(ego, &v2x, &[])).request.level,
+            BrakeLevel::None
+        );
+        // The AEB is not the driver's to cancel.
+        let near = ego_north(0.0, 10.0);
+        let pos = standing_car_ahead(&near, 5.0);
+        let mut i = inputs(near, &[], &[sensor_at(2, ms(30), &near, pos, Vec2::zero())]);
+        i.driver = driver;
+        assert_eq!(ctl.step(ms(30), &i).request.level, BrakeLevel::Emergency);
+    }
+}
+
+// --- bad input --------------------------------------------------------------------------------
+
+/// One step with a single threatening object altered by `bad`; returns the outputs.
+fn step_with_bad_v2x(bad: impl Fn(&mut V2xObject)) -> Outputs {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let mut car = v2x_at(1, ms(1000), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    bad(&mut car);
+    ctl.step(ms(1000), &inputs(ego, &[car], &[]))
+}
+
+fn step_with_bad_sensor(bad: impl Fn(&mut SensorObject)) -> Outputs {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let mut obj = sensor_at(
+        1,
+        ms(1000),
+        &ego,
+        standing_car_ahead(&ego, 5.0),
+        Vec2::zero(),
+    );
+    bad(&mut obj);
+    ctl.step(ms(1000), &inputs(ego, &[], &[obj]))
+}
+
+fn assert_rejected(out: &Outputs, counter: fn(&Counters) -> u32) {
+    assert_eq!(out.request.level, BrakeLevel::None);
+    assert_eq!(out.diagnostics.critical, None);
+    assert_eq!(counter(&out.diagnostics.counters), 1);
+    assert_eq!(out.diagnostics.counters.total_rejected(), 1);
+}
+
+#[test]
+fn the_unaltered_fixtures_do_brake() {
+    assert_eq!(step_with_bad_v2x(|_| {}).request.level, BrakeLevel::Partial);
+    assert_eq!(
+        step_with_bad_sensor(|_| {}).request.level,
+        BrakeLevel::Emergency
+    );
+}
+
+#[test]
+fn non_finite_objects_are_rejected_and_counted() {
+    assert_rejected(&step_with_bad_v2x(|o| o.position.x = f32::NAN), |c| {
+        c.non_finite
+    });
+    assert_rejected(&step_with_bad_v2x(|o| o.velocity.y = f32::INFINITY), |c| {
+        c.non_finite
+    });
+    assert_rejected(&step_with_bad_sensor(|o| o.width = f32::NAN), |c| {
+        c.non_finite
+    });
+    assert_rejected(
+        &step_with_bad_sensor(|o| o.position.y = f32::NEG_INFINITY),
+        |c| c.non_finite,
+    );
+}
+
+#[test]
+fn out_of_range_objects_are_rejected_and_counted() {
+    assert_rejected(&step_with_bad_v2x(|o| o.length = 0.0), |c| c.out_of_range);
+    assert_rejected(&step_with_bad_v2x(|o| o.width = 7.0), |c| c.out_of_range);
+    assert_rejected(&step_with_bad_v2x(|o| o.velocity.x = 150.0), |c| {
+        c.out_of_range
+    });
+    assert_rejected(&step_with_bad_v2x(|o| o.position.y = 2.0e4), |c| {
+        c.out_of_range
+    });
+    assert_rejected(&step_with_bad_sensor(|o| o.position.x = 400.0), |c| {
+        c.out_of_range
+    });
+    assert_rejected(&step_with_bad_sensor(|o| o.length = -4.6), |c| {
+        c.out_of_range
+    });
+}
+
+#[test]
+fn stale_and_future_objects_are_rejected_and_counted() {
+    assert_rejected(&step_with_bad_v2x(|o| o.timestamp = ms(-1)), |c| c.stale);
+    assert_rejected(&step_with_bad_sensor(|o| o.timestamp = ms(-1)), |c| c.stale);
+    assert_rejected(&step_with_bad_v2x(|o| o.timestamp = ms(1002)), |c| c.future);
+    // A timestamp within the skew tolerance is fine.
+    assert_eq!(
+        step_with_bad_v2x(|o| o.timestamp = Instant::from_micros(1_000_500))
+            .request
+            .level,
+        BrakeLevel::Partial
+    );
+}
+
+#[test]
+fn duplicate_ids_reject_every_object_sharing_the_id() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let a = v2x_at(3, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    let b = v2x_at(3, ms(0), Vec2::new(30.0, 30.0), Vec2::zero());
+    let out = ctl.step(ms(0), &inputs(ego, &[a, b], &[]));
+    assert_eq!(out.request.level, BrakeLevel::None);
+    assert_eq!(out.diagnostics.counters.duplicate_id, 2);
+    assert_eq!(out.diagnostics.tracks, 0);
+}
+
+#[test]
+fn invalid_ego_state_blocks_triggering_and_is_counted() {
+    for bad in [
+        |e: &mut EgoState| e.speed = f32::NAN,
+        |e: &mut EgoState| e.speed = -1.0,
+        |e: &mut EgoState| e.heading = Vec2::new(0.0, 0.5),
+        |e: &mut EgoState| e.accel = 100.0,
+    ] {
+        let mut ctl = controller_with(|_| {});
+        let mut ego = ego_north(0.0, 10.0);
+        let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+        bad(&mut ego);
+        let out = ctl.step(ms(0), &inputs(ego, &[car], &[]));
+        assert_eq!(out.request.level, BrakeLevel::None);
+        assert_eq!(out.diagnostics.counters.ego_invalid, 1);
+        assert_eq!(out.diagnostics.critical, None);
+    }
+}
+
+#[test]
+fn implausible_driver_input_is_counted_and_does_not_override() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let mut i = inputs(
+        ego,
+        &[v2x_at(
+            1,
+            ms(0),
+            standing_car_ahead(&ego, 12.0),
+            Vec2::zero(),
+        )],
+        &[],
+    );
+    i.driver.accelerator = 7.0;
+    let out = ctl.step(ms(0), &i);
+    assert_eq!(out.request.level, BrakeLevel::Partial);
+    assert_eq!(out.diagnostics.counters.driver_invalid, 1);
+    assert!(!out.diagnostics.driver_override);
+}
+
+#[test]
+fn full_lists_keep_the_nearest_objects_and_count_the_rest() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    // 8 far sensor objects and 8 V2X objects, one of them the near threat: 16 candidates for 8
+    // tracks. The far ones beyond it go, the threat stays.
+    let far: heapless::Vec<SensorObject, MAX_SENSOR_OBJECTS> = (0..MAX_SENSOR_OBJECTS as u16)
+        .map(|k| {
+            sensor_at(
+                k,
+                ms(0),
+                &ego,
+                Vec2::new(-40.0 - f32::from(k), 60.0),
+                Vec2::zero(),
+            )
+        })
+        .collect();
+    let mut v2x: heapless::Vec<V2xObject, MAX_V2X_OBJECTS> = (0..MAX_V2X_OBJECTS as u16 - 1)
+        .map(|k| {
+            v2x_at(
+                100 + k,
+                ms(0),
+                Vec2::new(50.0 + f32::from(k), 80.0),
+                Vec2::zero(),
+            )
+        })
+        .collect();
+    v2x.push(v2x_at(
+        200,
+        ms(0),
+        standing_car_ahead(&ego, 12.0),
+        Vec2::zero(),
+    ))
+    .unwrap();
+    let out = ctl.step(
+        ms(0),
+        &Inputs {
+            ego,
+            driver: DriverInputs::default(),
+            v2x,
+            sensor: far,
+        },
+    );
+    assert_eq!(out.diagnostics.tracks as usize, MAX_TRACKS);
+    assert_eq!(out.diagnostics.sensor_objects as usize, MAX_SENSOR_OBJECTS);
+    assert_eq!(out.diagnostics.counters.dropped_at_capacity, 8);
+    assert_eq!(out.diagnostics.critical.map(|c| c.id), Some(200));
+    assert_eq!(out.request.level, BrakeLevel::Partial);
+}
+
+// --- properties -------------------------------------------------------------------------------
+
+fn any_f32() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        8 => -60.0f32..60.0,
+        1 => Just(f32::NAN),
+        1 => Just(f32::INFINITY),
+        1 => any::<f32>(),
+    ]
+}
+
+prop_compose! {
+    fn any_v2x()(id in 0u16..6, age_ms in -5i64..400, px in any_f32(), py in any_f32(),
+                 vx in any_f32(), vy in any_f32(), l in 0.5f32..6.0, w in 0.5f32..2.5) -> (V2xObject, i64) {
+        (V2xObject { id, timestamp: ms(0), position: Vec2::new(px, py), velocity: Vec2::new(vx, vy),
+                     length: l, width: w, class: ObjectClass::Car }, age_ms)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// However V2X objects move, with no sensor object the AEB never threatens nor fires.
+    #[test]
+    fn aeb_never_fires_from_v2x_only_objects(
+        speed in 0.0f32..30.0,
+        objs in proptest::collection::vec(any_v2x(), 0..=MAX_V2X_OBJECTS),
+        cycles in 1usize..20,
+    ) {
+        let mut ctl = controller_with(|p| p.partial.ttc_threshold = 2.0);
+        for k in 0..cycles as i64 {
+            let now = ms(1000 + k * CYCLE_MS);
+            let ego = ego_north(speed * k as f32 * 0.01, speed);
+            let mut i = inputs(ego, &[], &[]);
+            for (o, age) in &objs {
+                let _ = i.v2x.push(V2xObject { timestamp: ms(1000 + k * CYCLE_MS - age), ..*o });
+            }
+            let out = ctl.step(now, &i);
+            prop_assert_ne!(out.request.level, BrakeLevel::Emergency);
+            prop_assert!(!out.diagnostics.emergency.threat && !out.diagnostics.emergency.triggered);
+        }
+    }
+
+    /// Arbitrary input never panics, and objects that are all invalid never cause a request.
+    #[test]
+    fn invalid_objects_alone_never_brake(
+        speed in any_f32(), hx in any_f32(), hy in any_f32(),
+        px in any_f32(), l in any_f32(),
+    ) {
+        let mut ctl = controller_with(|_| {});
+        let ego = EgoState { position: Vec2::zero(), heading: Vec2::new(hx, hy), speed, ..EgoState::default() };
+        // Every object is broken in a way the step must reject: NaN, non-positive length, or stale.
+        let length = if l > 0.0 && l <= 30.0 { -l } else { l };
+        let objs = [
+            v2x_at(1, ms(0), Vec2::new(px, f32::NAN), Vec2::zero()),
+            V2xObject { length, ..v2x_at(2, ms(0), Vec2::new(px, 5.0), Vec2::zero()) },
+            v2x_at(3, ms(-5000), Vec2::new(0.0, 10.0), Vec2::zero()),
+        ];
+        let out = ctl.step(ms(0), &inputs(ego, &objs, &[]));
+        prop_assert_eq!(out.request.level, BrakeLevel::None);
+        prop_assert_eq!(out.diagnostics.tracks, 0);
+    }
+}

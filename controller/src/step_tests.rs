@@ -580,3 +580,99 @@ proptest! {
         prop_assert_eq!(out.diagnostics.tracks, 0);
     }
 }
+
+// --- fixed point ------------------------------------------------------------------------------
+
+#[cfg(feature = "fixed")]
+mod fixed_point {
+    use super::*;
+    use crate::scalar::{Fixed, Real};
+
+    fn fx(v: Vec2<f32>) -> Vec2<Fixed> {
+        Vec2::from_f32(v)
+    }
+
+    fn to_fixed(i: &Inputs) -> Inputs<Fixed> {
+        let f = Fixed::from_f32;
+        let e = &i.ego;
+        let ego = EgoState {
+            position: fx(e.position),
+            heading: fx(e.heading),
+            speed: f(e.speed),
+            accel: f(e.accel),
+            yaw_rate: f(e.yaw_rate),
+            steering_angle: f(e.steering_angle),
+        };
+        let d = &i.driver;
+        let driver = DriverInputs {
+            accelerator: f(d.accelerator),
+            brake_pedal: f(d.brake_pedal),
+            steering_wheel_rate: f(d.steering_wheel_rate),
+        };
+        let v2x = i
+            .v2x
+            .iter()
+            .map(|o| V2xObject {
+                id: o.id,
+                timestamp: o.timestamp,
+                position: fx(o.position),
+                velocity: fx(o.velocity),
+                length: f(o.length),
+                width: f(o.width),
+                class: o.class,
+            })
+            .collect();
+        let sensor = i
+            .sensor
+            .iter()
+            .map(|o| SensorObject {
+                id: o.id,
+                timestamp: o.timestamp,
+                position: fx(o.position),
+                velocity: fx(o.velocity),
+                length: f(o.length),
+                width: f(o.width),
+                class: o.class,
+            })
+            .collect();
+        Inputs {
+            ego,
+            driver,
+            v2x,
+            sensor,
+        }
+    }
+
+    /// A crossing car seen over V2X from the start and by the sensors late: both scalars give
+    /// the same request in every cycle.
+    #[test]
+    fn fixed_point_controller_brakes_like_the_f32_one() {
+        let mut p = Params::default();
+        p.partial.ttc_threshold = 1.25;
+        let mut c32: Controller = Controller::new(p.validate().unwrap());
+        let mut cfx: Controller<Fixed> = Controller::new(p.validate().unwrap());
+        let (v_ego, v_opp) = (12.0_f32, 9.0_f32);
+        let mut levels = [0usize; 3];
+        for k in 0..300 {
+            let t = k as f32 * 0.01;
+            let now = ms(k * CYCLE_MS);
+            let ego = ego_north(-36.0 + v_ego * t, v_ego);
+            let opp = Vec2::new(27.0 - v_opp * t, 0.0);
+            let vel = Vec2::new(-v_opp, 0.0);
+            let sensor = if opp.x < 8.0 {
+                vec![sensor_at(4, now, &ego, opp, vel)]
+            } else {
+                vec![]
+            };
+            let i = inputs(ego, &[v2x_at(9, now, opp, vel)], &sensor);
+            let a = c32.step(now, &i);
+            let b = cfx.step(now, &to_fixed(&i));
+            assert_eq!(a.request.level, b.request.level, "cycle {k}");
+            levels[a.request.level as usize] += 1;
+        }
+        assert!(
+            levels[1] > 0 && levels[2] > 0,
+            "both stages exercised: {levels:?}"
+        );
+    }
+}

@@ -113,17 +113,8 @@ impl<S: Real> SensorConfirmed<S> {
         params: &ValidParams<S>,
     ) -> Result<Self, Rejection> {
         let age = check_age(obj.timestamp, now, params)?;
-        check_finite(&[
-            obj.position.x,
-            obj.position.y,
-            obj.velocity.x,
-            obj.velocity.y,
-            obj.length,
-            obj.width,
-        ])?;
-        check_bound(obj.position, MAX_SENSOR_RANGE)?;
-        check_bound(obj.velocity, 2.0 * MAX_SPEED)?;
-        check_size(obj.length, obj.width)?;
+        let reach = (MAX_SENSOR_RANGE, 2.0 * MAX_SPEED);
+        check_fields(obj.position, obj.velocity, obj.length, obj.width, reach)?;
         // Relative motion over the age, with the ego's own acceleration taken as constant.
         let ego_dv = S::from_f32(0.5) * ego.accel * age * age;
         let rel_pos = obj.position + obj.velocity * age - Vec2::new(ego_dv, S::zero());
@@ -180,17 +171,8 @@ pub fn v2x_rect<S: Real>(
     params: &ValidParams<S>,
 ) -> Result<MovingRect<S>, Rejection> {
     let age = check_age(obj.timestamp, now, params)?;
-    check_finite(&[
-        obj.position.x,
-        obj.position.y,
-        obj.velocity.x,
-        obj.velocity.y,
-        obj.length,
-        obj.width,
-    ])?;
-    check_bound(obj.position, MAX_LOCAL_COORD)?;
-    check_bound(obj.velocity, MAX_SPEED)?;
-    check_size(obj.length, obj.width)?;
+    let reach = (MAX_LOCAL_COORD, MAX_SPEED);
+    check_fields(obj.position, obj.velocity, obj.length, obj.width, reach)?;
     let center = obj.position + obj.velocity * age;
     let heading = unit_or_none(obj.velocity, S::from_f32(MIN_HEADING_SPEED))
         .unwrap_or(Vec2::new(S::from_f32(1.0), S::zero()));
@@ -228,6 +210,22 @@ fn check_age<S: Real>(
     } else {
         Ok(S::from_f32(age.max(0.0)))
     }
+}
+
+/// Every field finite, position and velocity within `(position, speed)` limits, size plausible.
+fn check_fields<S: Real>(
+    position: Vec2<S>,
+    velocity: Vec2<S>,
+    length: S,
+    width: S,
+    (max_position, max_speed): (f32, f32),
+) -> Result<(), Rejection> {
+    check_finite(&[
+        position.x, position.y, velocity.x, velocity.y, length, width,
+    ])?;
+    check_bound(position, max_position)?;
+    check_bound(velocity, max_speed)?;
+    check_size(length, width)
 }
 
 fn check_finite<S: Real>(values: &[S]) -> Result<(), Rejection> {

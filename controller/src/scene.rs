@@ -275,6 +275,29 @@ pub struct Scene<S = f32> {
 /// Builds the scene of one cycle, counting every rejected or dropped object in `counters`.
 ///
 /// `ego` must already be valid.
+///
+/// ```
+/// use controller::geometry::Vec2;
+/// use controller::io::{Counters, EgoState, ObjectClass, SensorObject, V2xObject};
+/// use controller::params::Params;
+/// use controller::scene::understand;
+/// use controller::time::Instant;
+/// let p = Params::default().validate::<f32>().unwrap();
+/// let now = Instant::from_millis(300);
+/// let ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
+/// // The same car over V2X (local frame, 0.3 s old) and from the sensors (ego frame, 0.2 s old).
+/// let v2x = V2xObject { id: 1, timestamp: Instant::from_millis(0), position: Vec2::new(8.0, 20.0),
+///     velocity: Vec2::new(-5.0, 0.0), length: 4.6, width: 1.8, class: ObjectClass::Car };
+/// let seen = SensorObject { id: 7, timestamp: Instant::from_millis(100),
+///     position: Vec2::new(22.0, -7.0), velocity: Vec2::new(-10.0, 5.0),
+///     length: 4.6, width: 1.8, class: ObjectClass::Car };
+/// let mut counters = Counters::default();
+/// let scene = understand(now, &ego, &[v2x], &[seen], &p, &mut counters);
+/// assert_eq!(scene.tracks.len(), 1, "associated into one track");
+/// assert!(scene.tracks[0].sources.v2x && scene.tracks[0].sources.sensor);
+/// assert_eq!(scene.confirmed.len(), 1);
+/// assert_eq!(counters.total_rejected(), 0);
+/// ```
 pub fn understand<S: Real>(
     now: Instant,
     ego: &EgoState<S>,

@@ -1,0 +1,152 @@
+//! The brake ECU's 10 ms task without the hardware: everything here builds and is tested on
+//! the host, and the board binary only wires it to real peripherals.
+//!
+//! - [`Task`] owns the [`Controller`] and the two output lines (embedded-hal `OutputPin`s):
+//!   the brake-request-active line and the warning lamp. One [`Task::cycle`] per 10 ms.
+//! - [`can_io`] is the frame boundary: receive the cycle's frames through an embedded-can
+//!   [`nb::Can`](embedded_can::nb::Can), decode them into `Inputs`, encode and transmit the
+//!   request. **The codec is the seam for `can_dbc`**: [`can_io::Codec`] has no
+//!   implementation in this crate on purpose; until `can_dbc` provides one, the PIL replays
+//!   `Inputs` directly and feeds them to [`Task::cycle`], the step behind the decode.
+//! - [`schedule`] counts missed absolute deadlines; [`load`] makes the full-capacity cycle
+//!   the cost budget is measured on; [`summary`] sums up a replay for the golden file.
+//!
+//! ```
+//! use controller::{io::Inputs, params::Params, time::Instant};
+//! use embedded_hal_mock::eh1::digital::{Mock, State, Transaction as T};
+//! use fw_app::Task;
+//!
+//! let brake = Mock::new(&[T::set(State::Low)]);
+//! let lamp = Mock::new(&[T::set(State::Low)]);
+//! let mut task = Task::new(Params::default().validate().unwrap(), brake, lamp);
+//! let out = task.cycle(Instant::from_millis(10), &Inputs::default()).unwrap();
+//! assert_eq!(out.request.level, controller::io::BrakeLevel::None);
+//! let (mut brake, mut lamp) = task.release();
+//! brake.done();
+//! lamp.done();
+//! ```
+#![cfg_attr(not(test), no_std)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod can_io;
+pub mod load;
+pub mod schedule;
+pub mod summary;
+
+use controller::io::{BrakeLevel, Inputs, Outputs};
+use controller::params::ValidParams;
+use controller::time::Instant;
+use controller::Controller;
+use embedded_hal::digital::{Error as _, ErrorKind, OutputPin, PinState};
+
+/// Which output line failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Line {
+    /// The brake-request-active line to the brake ECU.
+    BrakeActive,
+    /// The driver's warning lamp.
+    WarningLamp,
+}
+
+/// An output line could not be driven; the step itself ran and its outputs stand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LineError {
+    /// The line.
+    pub line: Line,
+    /// What the pin driver reported.
+    pub kind: ErrorKind,
+}
+
+/// The line levels one cycle's outputs call for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct LineLevels {
+    /// High while a brake request (either stage) is out.
+    pub brake_active: bool,
+    /// On while a request is out or a stage's TTC condition holds: the driver is warned as
+    /// soon as a crash is near enough to matter, before or while the brake acts.
+    pub warning_lamp: bool,
+}
+
+impl LineLevels {
+    /// The levels for `outputs`.
+    ///
+    /// ```
+    /// use controller::io::{BrakeLevel, Outputs, BrakeRequest, Diagnostics};
+    /// let mut out = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
+    /// assert_eq!(fw_app::LineLevels::of(&out), fw_app::LineLevels::default());
+    /// out.diagnostics.emergency.ttc_condition = true;
+    /// assert!(fw_app::LineLevels::of(&out).warning_lamp);
+    /// ```
+    pub fn of(outputs: &Outputs) -> Self {
+        let brake_active = outputs.request.level != BrakeLevel::None;
+        let d = &outputs.diagnostics;
+        LineLevels {
+            brake_active,
+            warning_lamp: brake_active || d.partial.ttc_condition || d.emergency.ttc_condition,
+        }
+    }
+}
+
+/// The 10 ms task: the controller and the lines it drives.
+pub struct Task<B, L> {
+    controller: Controller,
+    brake_active: B,
+    warning_lamp: L,
+}
+
+impl<B: OutputPin, L: OutputPin> Task<B, L> {
+    /// A task in its initial state driving the given lines.
+    pub fn new(params: ValidParams, brake_active: B, warning_lamp: L) -> Self {
+        Task {
+            controller: Controller::new(params),
+            brake_active,
+            warning_lamp,
+        }
+    }
+
+    /// One cycle: `step`, then both lines driven to what the outputs call for.
+    ///
+    /// Both lines are written every cycle (a glitch on one is corrected within 10 ms); the
+    /// first line that failed is reported, after the other has been attempted too.
+    pub fn cycle(&mut self, now: Instant, inputs: &Inputs) -> Result<Outputs, LineError> {
+        let outputs = self.controller.step(now, inputs);
+        self.drive(LineLevels::of(&outputs))?;
+        Ok(outputs)
+    }
+
+    /// Only the step, lines untouched: for measuring what `step` alone costs.
+    pub fn step_only(&mut self, now: Instant, inputs: &Inputs) -> Outputs {
+        self.controller.step(now, inputs)
+    }
+
+    /// The controller back to its initial state with new parameters (a new PIL case).
+    pub fn restart(&mut self, params: ValidParams) {
+        self.controller = Controller::new(params);
+    }
+
+    /// The pins back, e.g. to check a mock's expectations.
+    pub fn release(self) -> (B, L) {
+        (self.brake_active, self.warning_lamp)
+    }
+
+    fn drive(&mut self, levels: LineLevels) -> Result<(), LineError> {
+        let brake = self
+            .brake_active
+            .set_state(PinState::from(levels.brake_active))
+            .map_err(|e| LineError {
+                line: Line::BrakeActive,
+                kind: e.kind(),
+            });
+        let lamp = self
+            .warning_lamp
+            .set_state(PinState::from(levels.warning_lamp))
+            .map_err(|e| LineError {
+                line: Line::WarningLamp,
+                kind: e.kind(),
+            });
+        brake.and(lamp)
+    }
+}

@@ -1,0 +1,175 @@
+//! The synthetic full-load cycle the cost budget is measured on: every list at capacity and
+//! every object on a collision course, so each of the step's collision predictions runs to
+//! the end instead of leaving early.
+
+use controller::geometry::Vec2;
+use controller::io::{EgoState, Inputs, ObjectClass, SensorObject, V2xObject};
+use controller::time::Instant;
+use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
+
+/// The `now` of the full-load cycle.
+pub const NOW: Instant = Instant::from_millis(1_000);
+/// Ego speed (m/s), driving north from the origin.
+const EGO_SPEED: f32 = 15.0;
+/// Speed of every opponent (m/s) across the ego's path.
+const OPPONENT_SPEED: f32 = 10.0;
+/// Where the nearest opponent crosses the ego's path, and the spacing of the others (m).
+const FIRST_CROSSING: f32 = 8.0;
+const CROSSING_SPACING: f32 = 2.5;
+/// Ages of the reports, as the SIL's detection delays make them (s): every object is
+/// extrapolated.
+const V2X_AGE_S: f32 = 0.3;
+const SENSOR_AGE_S: f32 = 0.2;
+
+/// How the sensor objects relate to the V2X objects in a full-load cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Mix {
+    /// Each sensor object is the same road user as one V2X object: 8 fused tracks.
+    Associated,
+    /// Sensor objects come from the other side: 16 candidates, 8 dropped at capacity.
+    Distinct,
+}
+
+/// Both mixes: the budget is the worse of the two.
+pub const MIXES: [Mix; 2] = [Mix::Associated, Mix::Distinct];
+
+/// A cycle with [`MAX_V2X_OBJECTS`] V2X and [`MAX_SENSOR_OBJECTS`] sensor objects, every one
+/// of them on a collision course with the ego within the prediction horizon.
+///
+/// ```
+/// use fw_app::load::{full_load, Mix, NOW};
+/// let inputs = full_load(Mix::Distinct);
+/// assert_eq!((inputs.v2x.len(), inputs.sensor.len()), (8, 8));
+/// assert!(inputs.sensor.iter().all(|o| o.timestamp < NOW));
+/// ```
+pub fn full_load(mix: Mix) -> Inputs {
+    let mut inputs = Inputs {
+        ego: EgoState {
+            heading: Vec2::new(0.0, 1.0),
+            speed: EGO_SPEED,
+            ..EgoState::default()
+        },
+        ..Inputs::default()
+    };
+    for i in 0..MAX_V2X_OBJECTS {
+        let _ = inputs.v2x.push(v2x_opponent(i));
+    }
+    let side = match mix {
+        Mix::Associated => 1.0,
+        Mix::Distinct => -1.0,
+    };
+    for i in 0..MAX_SENSOR_OBJECTS {
+        let _ = inputs.sensor.push(sensor_opponent(i, side));
+    }
+    inputs
+}
+
+/// Where opponent `i` crosses the ego's path (m north of the ego) and how far east of the
+/// crossing it is now (m): both reach the crossing point at the same time.
+fn crossing(i: usize) -> (f32, f32) {
+    let y = FIRST_CROSSING + CROSSING_SPACING * i as f32;
+    (y, OPPONENT_SPEED * y / EGO_SPEED)
+}
+
+/// Opponent `i`, coming from the east, reported over V2X (local frame), as it was
+/// [`V2X_AGE_S`] ago.
+fn v2x_opponent(i: usize) -> V2xObject {
+    let (y, x) = crossing(i);
+    V2xObject {
+        id: 100 + i as u16,
+        timestamp: before_now(V2X_AGE_S),
+        position: Vec2::new(x + OPPONENT_SPEED * V2X_AGE_S, y),
+        velocity: Vec2::new(-OPPONENT_SPEED, 0.0),
+        length: 4.6,
+        width: 1.8,
+        class: ObjectClass::Car,
+    }
+}
+
+/// Opponent `i` seen by the onboard sensors (ego frame: x forward = north, y left = west), as
+/// it was [`SENSOR_AGE_S`] ago; `side` +1 is the V2X opponent itself, −1 its mirror image
+/// coming from the west.
+fn sensor_opponent(i: usize, side: f32) -> SensorObject {
+    let (forward, east) = crossing(i);
+    // Velocity relative to the ego: the opponent's (∓v, 0) minus the ego's (0, v_ego).
+    let velocity = Vec2::new(-EGO_SPEED, side * OPPONENT_SPEED);
+    let now_pos = Vec2::new(forward, -side * east);
+    SensorObject {
+        id: 200 + i as u16,
+        timestamp: before_now(SENSOR_AGE_S),
+        position: now_pos - velocity * SENSOR_AGE_S,
+        velocity,
+        length: 4.6,
+        width: 1.8,
+        class: ObjectClass::Car,
+    }
+}
+
+fn before_now(age_s: f32) -> Instant {
+    Instant::from_micros(NOW.micros() - (age_s * 1.0e6) as i64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use controller::io::BrakeLevel;
+    use controller::params::Params;
+    use controller::Controller;
+
+    fn step(inputs: &Inputs) -> controller::io::Outputs {
+        Controller::new(Params::default().validate().unwrap()).step(NOW, inputs)
+    }
+
+    #[test]
+    fn every_v2x_object_alone_is_a_predicted_crash() {
+        let full = full_load(Mix::Associated);
+        for o in full.v2x.iter() {
+            let mut one = Inputs {
+                ego: full.ego,
+                ..Inputs::default()
+            };
+            one.v2x.push(*o).unwrap();
+            let out = step(&one);
+            assert!(out.diagnostics.partial.threat, "v2x {}", o.id);
+            assert_eq!(out.diagnostics.counters.total_rejected(), 0);
+        }
+    }
+
+    #[test]
+    fn every_sensor_object_alone_is_a_predicted_crash_for_both_stages() {
+        for mix in MIXES {
+            let full = full_load(mix);
+            for o in full.sensor.iter() {
+                let mut one = Inputs {
+                    ego: full.ego,
+                    ..Inputs::default()
+                };
+                one.sensor.push(*o).unwrap();
+                let out = step(&one);
+                assert!(out.diagnostics.partial.threat, "{mix:?} sensor {}", o.id);
+                assert!(out.diagnostics.emergency.threat, "{mix:?} sensor {}", o.id);
+            }
+        }
+    }
+
+    #[test]
+    fn associated_mix_fuses_into_eight_tracks_and_brakes_at_once() {
+        let out = step(&full_load(Mix::Associated));
+        let d = out.diagnostics;
+        assert_eq!((d.tracks, d.sensor_objects), (8, 8));
+        assert_eq!(d.counters.dropped_at_capacity, 0);
+        assert_eq!(out.request.level, BrakeLevel::Emergency);
+        assert_eq!(d.critical.map(|c| c.sources.bits()), Some(0b11));
+    }
+
+    #[test]
+    fn distinct_mix_fills_the_track_list_and_drops_the_farthest_eight() {
+        let out = step(&full_load(Mix::Distinct));
+        let d = out.diagnostics;
+        assert_eq!((d.tracks, d.sensor_objects), (8, 8));
+        assert_eq!(d.counters.dropped_at_capacity, 8);
+        assert_eq!(d.counters.total_rejected(), 0);
+        assert_eq!(out.request.level, BrakeLevel::Emergency);
+    }
+}

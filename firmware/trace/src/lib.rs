@@ -1,0 +1,267 @@
+//! The processor-in-the-loop (PIL) trace format, shared by the host that records and checks
+//! traces and the firmware that replays them.
+//!
+//! A file is [`MAGIC`] followed by frames. A frame is a little-endian `u16` body length and a
+//! body of that many bytes: one value serialized with [postcard] 1.x (the serde data model of
+//! the controller's own types, so there is one definition of every field).
+//!
+//! - **Trace** (host → target, `traces.bin`): for each case one [`Record::Case`] then its
+//!   [`Record::Cycle`]s in order, and one [`Record::End`] after the last case.
+//! - **Results** (target → host, `outputs.bin`): one [`CycleResult`] frame per cycle replayed.
+//!
+//! Inputs are the controller's [`Inputs`] (phase 1): once the CAN codec exists, a cycle may
+//! carry the frames of the cycle instead and the target decodes them in front of `step`.
+//!
+//! ```
+//! use controller::{io::Inputs, params::Params, time::Instant};
+//! use pil_trace::{frame, CaseHeader, Frames, Record, MAX_FRAME};
+//!
+//! let mut buf = [0u8; MAX_FRAME];
+//! let case = Record::Case(CaseHeader { id: 7, params: Params::default(), cycles: 1 });
+//! let bytes = frame(&case, &mut buf).unwrap().to_vec();
+//! let mut frames = Frames::new(&bytes);
+//! let back: Record = pil_trace::decode(frames.next().unwrap().unwrap()).unwrap();
+//! assert_eq!(back, case);
+//! assert!(frames.next().is_none());
+//! # let _ = (Inputs::default(), Instant::from_millis(0));
+//! ```
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+use controller::io::{Inputs, Outputs};
+use controller::params::Params;
+use controller::time::Instant;
+use serde::{de::DeserializeOwned, Deserialize, Serialize};
+
+/// First bytes of a trace file: format name and version 1.
+pub const MAGIC: [u8; 8] = *b"V2XPIL01";
+
+/// Largest frame body: a cycle at full object capacity is about 700 bytes.
+pub const MAX_FRAME: usize = 1024;
+
+/// Bytes of the length prefix of a frame.
+pub const LEN_BYTES: usize = 2;
+
+/// Start of one case: the controller is made anew from `params`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CaseHeader {
+    /// Case number, unique in the file.
+    pub id: u32,
+    /// Parameters of the case (system and threshold: stage 1 disabled for `aeb`).
+    pub params: Params,
+    /// Number of [`Record::Cycle`] records that follow.
+    pub cycles: u32,
+}
+
+/// One 10 ms cycle of a case: what `step` is called with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cycle {
+    /// The `now` of the step.
+    pub now: Instant,
+    /// The step's inputs.
+    pub inputs: Inputs,
+}
+
+/// One frame of a trace file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Record {
+    /// A new case starts.
+    Case(CaseHeader),
+    /// A cycle of the current case.
+    Cycle(Cycle),
+    /// No more cases.
+    End,
+}
+
+/// What the target reports for one cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CycleResult {
+    /// [`CaseHeader::id`] of the case.
+    pub case: u32,
+    /// Index of the cycle within its case, from 0.
+    pub cycle: u32,
+    /// Instructions `step` took on the target (see the firmware's README for the method).
+    pub instructions: u32,
+    /// What `step` returned.
+    pub outputs: Outputs,
+}
+
+/// Why a frame could not be made or read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// The body does not fit [`MAX_FRAME`] (or the caller's buffer).
+    TooLong,
+    /// The bytes end inside a frame.
+    Truncated,
+    /// The body is not a valid postcard value of the expected type.
+    Malformed,
+    /// The file does not start with [`MAGIC`].
+    BadMagic,
+}
+
+/// Serializes `value` as one frame (length prefix and body) into `buf`; returns the frame.
+pub fn frame<'b, T: Serialize>(value: &T, buf: &'b mut [u8]) -> Result<&'b [u8], Error> {
+    if buf.len() < LEN_BYTES {
+        return Err(Error::TooLong);
+    }
+    let (head, tail) = buf.split_at_mut(LEN_BYTES);
+    let tail_len = tail.len().min(MAX_FRAME);
+    let body_len = postcard::to_slice(value, &mut tail[..tail_len])
+        .map_err(|_| Error::TooLong)?
+        .len();
+    head.copy_from_slice(&(body_len as u16).to_le_bytes());
+    Ok(&buf[..LEN_BYTES + body_len])
+}
+
+/// The body length a frame's prefix announces, checked against [`MAX_FRAME`].
+pub fn body_len(prefix: [u8; LEN_BYTES]) -> Result<usize, Error> {
+    let n = u16::from_le_bytes(prefix) as usize;
+    if n > MAX_FRAME {
+        Err(Error::TooLong)
+    } else {
+        Ok(n)
+    }
+}
+
+/// Deserializes one frame body.
+pub fn decode<T: DeserializeOwned>(body: &[u8]) -> Result<T, Error> {
+    postcard::from_bytes(body).map_err(|_| Error::Malformed)
+}
+
+/// The frames after [`MAGIC`], or [`Error::BadMagic`].
+pub fn after_magic(file: &[u8]) -> Result<Frames<'_>, Error> {
+    match file.strip_prefix(&MAGIC[..]) {
+        Some(rest) => Ok(Frames::new(rest)),
+        None => Err(Error::BadMagic),
+    }
+}
+
+/// The frame bodies of a byte string, in order.
+#[derive(Clone, Debug)]
+pub struct Frames<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Frames<'a> {
+    /// Frames of `bytes` (no magic: see [`after_magic`]).
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Frames { rest: bytes }
+    }
+}
+
+impl<'a> Iterator for Frames<'a> {
+    type Item = Result<&'a [u8], Error>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.rest.is_empty() {
+            return None;
+        }
+        let Some((prefix, rest)) = self.rest.split_first_chunk::<LEN_BYTES>() else {
+            self.rest = &[];
+            return Some(Err(Error::Truncated));
+        };
+        let item = body_len(*prefix).and_then(|n| {
+            if rest.len() < n {
+                Err(Error::Truncated)
+            } else {
+                Ok(rest.split_at(n))
+            }
+        });
+        Some(match item {
+            Ok((body, after)) => {
+                self.rest = after;
+                Ok(body)
+            }
+            Err(e) => {
+                self.rest = &[];
+                Err(e)
+            }
+        })
+    }
+}
+
+/// Appends `value` as one frame to `out`.
+#[cfg(feature = "std")]
+pub fn write_frame<T: Serialize, W: std::io::Write>(out: &mut W, value: &T) -> std::io::Result<()> {
+    let mut buf = [0u8; LEN_BYTES + MAX_FRAME];
+    let bytes = frame(value, &mut buf)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("{e:?}")))?;
+    out.write_all(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use controller::geometry::Vec2;
+    use controller::io::{ObjectClass, SensorObject, V2xObject};
+    use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
+
+    fn full_cycle() -> Cycle {
+        let mut inputs = Inputs::default();
+        for i in 0..MAX_V2X_OBJECTS as u16 {
+            let o = V2xObject {
+                id: 1000 + i,
+                timestamp: Instant::from_micros(-123_456_789),
+                position: Vec2::new(1.5e3, -2.5e3),
+                velocity: Vec2::new(-8.0, 0.1),
+                length: 4.6,
+                width: 1.8,
+                class: ObjectClass::Truck,
+            };
+            inputs.v2x.push(o).unwrap();
+        }
+        for i in 0..MAX_SENSOR_OBJECTS as u16 {
+            let o = SensorObject {
+                id: 60_000 + i,
+                timestamp: Instant::from_micros(i64::MIN),
+                position: Vec2::new(12.0, -3.0),
+                velocity: Vec2::new(-15.0, 8.0),
+                length: 1.8,
+                width: 0.6,
+                class: ObjectClass::Bicycle,
+            };
+            inputs.sensor.push(o).unwrap();
+        }
+        Cycle {
+            now: Instant::from_micros(i64::MAX),
+            inputs,
+        }
+    }
+
+    #[test]
+    fn a_full_capacity_cycle_fits_one_frame_and_round_trips() {
+        let cycle = Record::Cycle(full_cycle());
+        let mut buf = [0u8; LEN_BYTES + MAX_FRAME];
+        let bytes = frame(&cycle, &mut buf).unwrap();
+        assert!(bytes.len() < 800, "{} bytes", bytes.len());
+        let body = Frames::new(bytes).next().unwrap().unwrap();
+        assert_eq!(decode::<Record>(body).unwrap(), cycle);
+    }
+
+    #[test]
+    fn the_length_prefix_is_little_endian() {
+        let mut buf = [0u8; 16];
+        let bytes = frame(&Record::End, &mut buf).unwrap();
+        // `End` is variant 2 of the enum: one varint byte.
+        assert_eq!(bytes, &[1, 0, 2]);
+    }
+
+    #[test]
+    fn truncated_and_oversized_frames_are_errors_not_panics() {
+        assert_eq!(Frames::new(&[5, 0, 1]).next(), Some(Err(Error::Truncated)));
+        assert_eq!(Frames::new(&[7]).next(), Some(Err(Error::Truncated)));
+        assert_eq!(body_len([0xff, 0xff]), Err(Error::TooLong));
+        assert_eq!(after_magic(b"V2XPIL00").err(), Some(Error::BadMagic));
+        assert_eq!(decode::<Record>(&[9]), Err(Error::Malformed));
+    }
+
+    #[test]
+    fn a_too_small_buffer_is_refused() {
+        let mut buf = [0u8; 8];
+        assert_eq!(
+            frame(&Record::Cycle(full_cycle()), &mut buf),
+            Err(Error::TooLong)
+        );
+    }
+}

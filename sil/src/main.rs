@@ -1,4 +1,10 @@
+//! `sil`: reproduce the paper's Table V, run one case, or sweep cases.
+use clap::Parser;
+
 fn main() {
-    eprintln!("sil: the SIL harness is not built yet");
-    std::process::exit(2);
+    let cli = sil::cli::Cli::parse();
+    if let Err(e) = sil::cli::main_with(cli) {
+        eprintln!("sil: {e}");
+        std::process::exit(1);
+    }
 }

@@ -1,0 +1,188 @@
+//! The `sil` command line: `reproduce`, `run`, `sweep`.
+
+use crate::config::{Config, SensorSet, System};
+use crate::report::{defaults_in_force, Report};
+use crate::runner::run_all;
+use crate::scenarios::cases;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Software-in-the-loop harness of the V2X-enhanced 2-stage brake.
+#[derive(Debug, Parser)]
+#[command(name = "sil", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// All configurations of Table V against the paper.
+    Reproduce {
+        /// Configuration file read on top of the shipped defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Draw the per-scenario comparison (medium sensor set) as SVG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// One case, with its timeline.
+    Run(RunArgs),
+    /// Any set of cases from a file, one CSV row per case.
+    Sweep {
+        /// Configuration file with a `[sweep]` table.
+        #[arg(long)]
+        config: PathBuf,
+        /// CSV output.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Arguments of `sil run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scenario number (1…35).
+    #[arg(long)]
+    pub scenario: u32,
+    /// Ego speed (km/h).
+    #[arg(long)]
+    pub ego_kph: f64,
+    /// Opponent speed (km/h).
+    #[arg(long)]
+    pub opp_kph: f64,
+    /// Unbraked impact location (% of the opponent's length from its front).
+    #[arg(long)]
+    pub impact_pct: f64,
+    /// Onboard sensor set.
+    #[arg(long, value_enum)]
+    pub sensor: SensorArg,
+    /// System.
+    #[arg(long, value_enum)]
+    pub system: SystemArg,
+    /// Stage 1's TTC threshold (s), two_stage only (default 1.5).
+    #[arg(long)]
+    pub ttc: Option<f64>,
+    /// Configuration file read on top of the shipped defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write the timeline and outcome as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Draw the crossing from above as SVG.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+}
+
+/// Sensor set on the command line.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum SensorArg {
+    /// Minimal.
+    Min,
+    /// Medium.
+    Mid,
+    /// Premium.
+    Prem,
+}
+
+impl From<SensorArg> for SensorSet {
+    fn from(s: SensorArg) -> SensorSet {
+        match s {
+            SensorArg::Min => SensorSet::Min,
+            SensorArg::Mid => SensorSet::Mid,
+            SensorArg::Prem => SensorSet::Prem,
+        }
+    }
+}
+
+/// System on the command line.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum SystemArg {
+    /// AEB only.
+    Aeb,
+    /// 2-stage brake.
+    TwoStage,
+}
+
+impl From<SystemArg> for System {
+    fn from(s: SystemArg) -> System {
+        match s {
+            SystemArg::Aeb => System::Aeb,
+            SystemArg::TwoStage => System::TwoStage,
+        }
+    }
+}
+
+/// Any error of a command, as text for the user.
+pub type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Runs the command line.
+pub fn main_with(cli: Cli) -> CliResult {
+    match cli.command {
+        Command::Reproduce { config, json, plot } => {
+            reproduce(config.as_deref(), json.as_deref(), plot.as_deref())
+        }
+        Command::Run(args) => crate::cli_run::run(&args),
+        Command::Sweep { config, out } => crate::cli_run::sweep(&config, &out),
+    }
+}
+
+/// Loads `--config` or the defaults.
+pub fn load_config(path: Option<&Path>) -> Result<Config, Box<dyn std::error::Error>> {
+    Ok(match path {
+        Some(p) => Config::load(p)?,
+        None => Config::default(),
+    })
+}
+
+/// A progress bar on a terminal, nothing otherwise.
+pub fn progress_bar(total: u64) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total);
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} cases ({eta})")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Runs every configuration of the config and builds the report.
+pub fn reproduce_report(
+    cfg: &Config,
+    bar: &ProgressBar,
+) -> Result<Report, Box<dyn std::error::Error>> {
+    let all = cases(cfg);
+    let start = Instant::now();
+    let runs = run_all(cfg, &cfg.configurations, &all, &|n| bar.inc(n))?;
+    let wall = start.elapsed().as_secs_f64();
+    Ok(Report::new(cfg, &runs, wall))
+}
+
+fn reproduce(config: Option<&Path>, json: Option<&Path>, plot: Option<&Path>) -> CliResult {
+    let cfg = load_config(config)?;
+    let total = (cases(&cfg).len() * cfg.configurations.len()) as u64;
+    let bar = progress_bar(total);
+    let report = reproduce_report(&cfg, &bar)?;
+    bar.finish_and_clear();
+    println!("{}", report.table());
+    println!("{}", report.timing_table());
+    println!("{}", defaults_in_force(&cfg, &cfg.configurations));
+    if let Some(p) = json {
+        std::fs::write(p, report.to_json())?;
+    }
+    if let Some(p) = plot {
+        crate::plot::scenario_bars(&report, p)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,494 @@
+//! The one configuration of the SIL: every default of SPEC §2-§3 lives in
+//! `config/default.toml`, which is compiled in and which `--config` files override key by key.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The shipped defaults, as text (also what `sil reproduce` prints the values of).
+pub const DEFAULT_TOML: &str = include_str!("../config/default.toml");
+
+/// Everything the world, the KPIs and the command need.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Slot, start and cut-off times.
+    pub world: WorldConfig,
+    /// Vehicle shapes.
+    pub vehicles: Vehicles,
+    /// Brake actuator.
+    pub actuator: ActuatorConfig,
+    /// Detection delays.
+    pub delays: Delays,
+    /// Obstruction geometry.
+    pub obstruction: ObstructionConfig,
+    /// Sensor sectors.
+    pub sensors: Sensors,
+    /// Variations per opponent kind.
+    pub variations: VariationsConfig,
+    /// Scenario blocks (paper Table II).
+    pub scenarios: Vec<ScenarioBlock>,
+    /// Severity models.
+    pub severity: SeverityConfig,
+    /// Host timing of the controller step.
+    pub timing: TimingConfig,
+    /// The configurations `reproduce` runs, in Table V order.
+    pub configurations: Vec<SystemConfig>,
+    /// What `sweep` runs (only read by `sweep`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<SweepConfig>,
+}
+
+/// Time base of a case.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldConfig {
+    /// Slot length (s).
+    pub slot_s: f64,
+    /// Time of the unbraked first contact (s).
+    pub contact_time_s: f64,
+    /// Cut-off (s).
+    pub max_time_s: f64,
+}
+
+/// Shape of one vehicle kind.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleShape {
+    /// Length (m).
+    pub length_m: f64,
+    /// Width (m).
+    pub width_m: f64,
+    /// Wheelbase of the kinematic bicycle model (m).
+    pub wheelbase_m: f64,
+    /// Where its V2X antenna (point of recognition of V2X) sits behind its front (m).
+    pub antenna_behind_front_m: f64,
+}
+
+/// The two vehicle kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicles {
+    /// Passenger car (the ego is one).
+    pub car: VehicleShape,
+    /// Bicycle with rider.
+    pub bicycle: VehicleShape,
+}
+
+/// Brake actuator.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorConfig {
+    /// Dead time of every request change, release included (s).
+    pub dead_time_s: f64,
+    /// Ramp-down rate of a release (m/s³).
+    pub release_jerk_mps3: f64,
+}
+
+/// Detection delays.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Delays {
+    /// V2X (s).
+    pub v2x_s: f64,
+    /// Onboard sensors (s).
+    pub sensor_s: f64,
+}
+
+/// Obstruction geometry beyond the scenario distances.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstructionConfig {
+    /// Width of a parked-car row (m).
+    pub parked_row_width_m: f64,
+    /// Gap between a row's end and the corner point (m).
+    pub parked_row_gap_m: f64,
+    /// Length of a row (m).
+    pub parked_row_length_m: f64,
+    /// Size of the building beyond its corner (m).
+    pub building_extent_m: f64,
+}
+
+/// Which point of the opponent a sensor must see.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Recognition {
+    /// Front-centre point.
+    Front,
+    /// Centre point ("0.5 length").
+    Centre,
+    /// The V2X antenna.
+    Antenna,
+}
+
+/// One sensor sector.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Full opening angle (degrees).
+    pub angle_deg: f64,
+    /// Range (m).
+    pub range_m: f64,
+    /// Apex behind the front bumper (m).
+    pub mount_m: f64,
+    /// Point of recognition.
+    pub point: Recognition,
+    /// Whether obstructions block it.
+    pub occluded: bool,
+}
+
+/// The sectors of V2X and the three onboard sets.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensors {
+    /// V2X "sensor".
+    pub v2x: SensorSpec,
+    /// Minimal set (camera).
+    pub min: SensorSpec,
+    /// Medium set (radar + camera).
+    pub mid: SensorSpec,
+    /// Premium set (5 radars + camera).
+    pub prem: SensorSpec,
+}
+
+/// Onboard sensor set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorSet {
+    /// Minimal.
+    Min,
+    /// Medium class.
+    Mid,
+    /// Premium class.
+    Prem,
+}
+
+impl SensorSet {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorSet::Min => "min",
+            SensorSet::Mid => "mid",
+            SensorSet::Prem => "prem",
+        }
+    }
+}
+
+impl Sensors {
+    /// The sector of an onboard set.
+    pub fn onboard(&self, set: SensorSet) -> &SensorSpec {
+        match set {
+            SensorSet::Min => &self.min,
+            SensorSet::Mid => &self.mid,
+            SensorSet::Prem => &self.prem,
+        }
+    }
+}
+
+/// Variation lists of one opponent kind.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariationLists {
+    /// Opponent speeds (km/h), outer loop.
+    pub opp_kph: Vec<f64>,
+    /// Ego speeds (km/h).
+    pub ego_kph: Vec<f64>,
+    /// Unbraked impact locations (% of the opponent's length from its front), inner loop.
+    pub impact_pct: Vec<f64>,
+}
+
+/// Variations per opponent kind.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariationsConfig {
+    /// Car opponents.
+    pub car: VariationLists,
+    /// Bicycle opponents.
+    pub bicycle: VariationLists,
+}
+
+/// Use case: from which side the opponent comes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UseCase {
+    /// Straight crossing path, opponent from the right.
+    ScpRd,
+    /// Straight crossing path, opponent from the left.
+    ScpLd,
+    /// From the left, the ego's road a one-way street (only the distances differ).
+    ScpLdOneWay,
+}
+
+/// Opponent kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OpponentKind {
+    /// Passenger car.
+    Car,
+    /// Bicycle.
+    Bicycle,
+}
+
+/// Obstruction kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstructionKind {
+    /// A building filling the quadrant beyond its corner.
+    Building,
+    /// A row of parked cars along each path.
+    ParkedCars,
+    /// Only the row along the ego's path (scenario 35).
+    ParkedCarsEgoRow,
+}
+
+/// A block of scenarios: every (d_ego, d_opp) combination, numbered from `first`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioBlock {
+    /// Number of the first scenario of the block.
+    pub first: u32,
+    /// Use case.
+    pub use_case: UseCase,
+    /// Opponent kind.
+    pub opponent: OpponentKind,
+    /// Obstruction kind.
+    pub obstruction: ObstructionKind,
+    /// Distances of the ego path to the obstruction (m), outer loop.
+    pub d_ego_m: Vec<f64>,
+    /// Distances of the opponent path to the obstruction (m), inner loop.
+    pub d_opp_m: Vec<f64>,
+}
+
+/// Logistic severity model `1 / (1 + exp(a·v + b))`, v in km/h.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Logistic {
+    /// Slope (per km/h).
+    pub a: f64,
+    /// Offset.
+    pub b: f64,
+}
+
+/// The four severity models.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeverityConfig {
+    /// Bicycle opponent (no zones).
+    pub bicycle: Logistic,
+    /// Car opponent hit in zone B.
+    pub car_zone_b: Logistic,
+    /// Car opponent hit in zone A or C.
+    pub car_zone_ac: Logistic,
+    /// Ego occupants in a front crash with a car.
+    pub ego_front_car: Logistic,
+}
+
+/// Host timing of the controller step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimingConfig {
+    /// Budget of one step (ns).
+    pub budget_ns: u64,
+    /// Whether steps are timed at all.
+    pub enabled: bool,
+}
+
+/// Braking system under test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum System {
+    /// Stage 2 alone.
+    Aeb,
+    /// Stage 1 (V2X + sensors) and stage 2.
+    TwoStage,
+}
+
+impl System {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            System::Aeb => "aeb",
+            System::TwoStage => "two_stage",
+        }
+    }
+}
+
+/// One configuration of Table V.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemConfig {
+    /// Onboard sensor set.
+    pub sensor_set: SensorSet,
+    /// System.
+    pub system: System,
+    /// Stage 1's TTC threshold (s), two_stage only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ttc_threshold_s: Option<f64>,
+}
+
+impl SystemConfig {
+    /// A short label such as `mid - 1.5 s` or `min - AEB`.
+    pub fn label(&self) -> String {
+        match (self.system, self.ttc_threshold_s) {
+            (System::TwoStage, Some(t)) => format!("{} - {} s", self.sensor_set.name(), t),
+            (System::TwoStage, None) => format!("{} - 2-stage", self.sensor_set.name()),
+            (System::Aeb, _) => format!("{} - AEB", self.sensor_set.name()),
+        }
+    }
+}
+
+/// What `sil sweep` runs: subsets of scenarios and variations over some configurations.
+/// Missing lists mean "all".
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepConfig {
+    /// Scenario numbers.
+    #[serde(default)]
+    pub scenarios: Option<Vec<u32>>,
+    /// Ego speeds (km/h).
+    #[serde(default)]
+    pub ego_kph: Option<Vec<f64>>,
+    /// Opponent speeds (km/h).
+    #[serde(default)]
+    pub opp_kph: Option<Vec<f64>>,
+    /// Unbraked impact locations (%).
+    #[serde(default)]
+    pub impact_pct: Option<Vec<f64>>,
+    /// Configurations; the top-level `configurations` when absent.
+    #[serde(default)]
+    pub configurations: Option<Vec<SystemConfig>>,
+}
+
+/// Why a configuration could not be used.
+#[derive(Debug)]
+pub struct ConfigError(pub String);
+
+impl std::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config::from_toml("").expect("the shipped default configuration is valid")
+    }
+}
+
+impl Config {
+    /// The defaults overridden by `text` (a TOML document; tables merge, arrays replace).
+    pub fn from_toml(text: &str) -> Result<Config, ConfigError> {
+        let mut base: toml::Table = DEFAULT_TOML
+            .parse()
+            .map_err(|e| ConfigError(format!("default configuration: {e}")))?;
+        let over: toml::Table = text
+            .parse()
+            .map_err(|e| ConfigError(format!("configuration: {e}")))?;
+        merge(&mut base, over);
+        let cfg: Config = toml::Value::Table(base)
+            .try_into()
+            .map_err(|e| ConfigError(format!("configuration: {e}")))?;
+        cfg.check()?;
+        Ok(cfg)
+    }
+
+    /// Reads a configuration file on top of the defaults.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError(format!("{}: {e}", path.display())))?;
+        Config::from_toml(&text)
+    }
+
+    /// The configuration as TOML (what the report shows as the values in force).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Slots of a delay, which must be a whole number of slots.
+    pub fn slots(&self, seconds: f64) -> usize {
+        (seconds / self.world.slot_s).round() as usize
+    }
+
+    fn check(&self) -> Result<(), ConfigError> {
+        let whole =
+            |s: f64| ((s / self.world.slot_s) - (s / self.world.slot_s).round()).abs() < 1e-9;
+        let checks = [
+            (self.world.slot_s > 0.0, "world.slot_s must be positive"),
+            (
+                whole(self.world.contact_time_s),
+                "world.contact_time_s must be a whole number of slots",
+            ),
+            (
+                self.world.max_time_s > self.world.contact_time_s,
+                "world.max_time_s must exceed contact_time_s",
+            ),
+            (
+                whole(self.actuator.dead_time_s),
+                "actuator.dead_time_s must be a whole number of slots",
+            ),
+            (
+                whole(self.delays.v2x_s) && whole(self.delays.sensor_s),
+                "delays must be whole numbers of slots",
+            ),
+            (
+                self.actuator.release_jerk_mps3 > 0.0,
+                "actuator.release_jerk_mps3 must be positive",
+            ),
+        ];
+        match checks.iter().find(|(ok, _)| !ok) {
+            Some((_, msg)) => Err(ConfigError((*msg).to_string())),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Merges `over` into `base`: tables recursively, everything else replaced.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_specs() {
+        let c = Config::default();
+        assert_eq!(c.world.slot_s, 0.01);
+        assert_eq!(c.vehicles.car.length_m, 4.6);
+        assert_eq!(c.sensors.mid.mount_m, 0.25);
+        assert_eq!(c.sensors.min.point, Recognition::Centre);
+        assert_eq!(c.configurations.len(), 12);
+        assert_eq!(c.slots(c.delays.v2x_s), 30);
+        assert_eq!(c.slots(c.delays.sensor_s), 20);
+        assert_eq!(c.slots(c.actuator.dead_time_s), 12);
+    }
+
+    #[test]
+    fn an_override_changes_one_key_and_keeps_the_rest() {
+        let c = Config::from_toml("[sensors.min]\nrange_m = 40.0\n").unwrap();
+        assert_eq!(c.sensors.min.range_m, 40.0);
+        assert_eq!(c.sensors.min.angle_deg, 100.0);
+        assert_eq!(c.scenarios, Config::default().scenarios);
+    }
+
+    #[test]
+    fn the_printed_configuration_reads_back_identically() {
+        let c = Config::default();
+        assert_eq!(Config::from_toml(&c.to_toml()).unwrap(), c);
+    }
+
+    #[test]
+    fn unknown_keys_and_fractional_delays_are_refused() {
+        assert!(Config::from_toml("[world]\nslot = 1.0\n").is_err());
+        assert!(Config::from_toml("[delays]\nv2x_s = 0.305\n").is_err());
+    }
+}

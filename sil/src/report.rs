@@ -1,0 +1,337 @@
+//! The reproduction report: our Table V beside the paper's, per-scenario KPIs, step timing.
+
+use crate::config::{Config, SensorSet, System, SystemConfig};
+use crate::kpi::{aggregate, ScenarioKpi};
+use crate::runner::{controller_params, ConfigRun};
+use crate::timing::{Histogram, TimingSummary};
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// Tolerance of the acceptance target on avoided crashes (points).
+pub const AVOIDED_TOLERANCE: f64 = 2.0;
+/// Tolerance of the acceptance target on each severity (points).
+pub const SEVERITY_TOLERANCE: f64 = 0.5;
+
+/// The paper's KPIs of one configuration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PaperKpi {
+    /// Avoided crashes (%).
+    pub avoided_pct: f64,
+    /// Sev. ego (%).
+    pub sev_ego_pct: f64,
+    /// Sev. opp (%).
+    pub sev_opp_pct: f64,
+}
+
+/// The paper's Table V (shared reference `table5_paper.csv`), keyed by configuration.
+const PAPER: [(SensorSet, Option<f64>, PaperKpi); 12] = {
+    const fn k(avoided_pct: f64, sev_ego_pct: f64, sev_opp_pct: f64) -> PaperKpi {
+        PaperKpi {
+            avoided_pct,
+            sev_ego_pct,
+            sev_opp_pct,
+        }
+    }
+    use SensorSet::{Mid, Min, Prem};
+    [
+        (Min, None, k(38.97, 5.74, 7.84)),
+        (Mid, None, k(61.75, 3.45, 4.90)),
+        (Prem, None, k(64.48, 3.34, 4.70)),
+        (Min, Some(2.0), k(100.0, 0.0, 0.0)),
+        (Mid, Some(2.0), k(100.0, 0.0, 0.0)),
+        (Prem, Some(2.0), k(100.0, 0.0, 0.0)),
+        (Min, Some(1.5), k(96.83, 0.16, 0.30)),
+        (Mid, Some(1.5), k(98.87, 0.05, 0.09)),
+        (Prem, Some(1.5), k(98.87, 0.05, 0.09)),
+        (Min, Some(1.25), k(87.47, 0.80, 1.38)),
+        (Mid, Some(1.25), k(92.41, 0.46, 0.78)),
+        (Prem, Some(1.25), k(92.41, 0.46, 0.78)),
+    ]
+};
+
+/// The paper's figures for a configuration, if Table V has it.
+pub fn paper_kpi(sys: &SystemConfig) -> Option<PaperKpi> {
+    let ttc = match sys.system {
+        System::Aeb => None,
+        System::TwoStage => sys.ttc_threshold_s,
+    };
+    PAPER
+        .iter()
+        .find(|(s, t, _)| *s == sys.sensor_set && *t == ttc)
+        .map(|(_, _, k)| *k)
+}
+
+/// One row of the report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Row {
+    /// Onboard sensor set.
+    pub sensor_set: &'static str,
+    /// System.
+    pub system: &'static str,
+    /// Stage 1's threshold (s), `null` for AEB.
+    pub ttc_threshold_s: Option<f64>,
+    /// Avoided crashes, pooled (%).
+    pub avoided_pct: f64,
+    /// Sev. ego, mean of scenario means (%).
+    pub sev_ego_pct: f64,
+    /// Sev. opp, mean of scenario means (%).
+    pub sev_opp_pct: f64,
+    /// Sev. ego pooled over cases (%).
+    pub sev_ego_pooled_pct: f64,
+    /// Sev. opp pooled over cases (%).
+    pub sev_opp_pooled_pct: f64,
+    /// Crashes (count).
+    pub crashes: usize,
+    /// Cases cut off by the time cap (count; 0 expected).
+    pub capped: usize,
+    /// The paper's figures.
+    pub paper: Option<PaperKpi>,
+    /// Per scenario.
+    pub per_scenario: Vec<ScenarioKpi>,
+    /// Step timing of this configuration (absent when timing is off or stripped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<TimingSummary>,
+}
+
+impl Row {
+    /// Whether the row meets the acceptance target (true when the paper has no figures).
+    pub fn within_tolerance(&self) -> bool {
+        self.paper.is_none_or(|p| {
+            (self.avoided_pct - p.avoided_pct).abs() <= AVOIDED_TOLERANCE
+                && (self.sev_ego_pct - p.sev_ego_pct).abs() <= SEVERITY_TOLERANCE
+                && (self.sev_opp_pct - p.sev_opp_pct).abs() <= SEVERITY_TOLERANCE
+        })
+    }
+
+    /// The configuration's label.
+    pub fn label(&self) -> String {
+        match self.ttc_threshold_s {
+            Some(t) => format!("{} - {} s", self.sensor_set, t),
+            None => format!("{} - AEB", self.sensor_set),
+        }
+    }
+}
+
+/// Timing over all configurations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct OverallTiming {
+    /// Wall time of the whole run (s).
+    pub wall_s: f64,
+    /// Steps timed.
+    pub steps: u64,
+    /// Median (ns).
+    pub step_ns_p50: u64,
+    /// 99th percentile (ns).
+    pub step_ns_p99: u64,
+    /// Longest (ns).
+    pub step_ns_max: u64,
+    /// Budget (ns).
+    pub budget_ns: u64,
+    /// Steps over the budget.
+    pub budget_violations: u64,
+    /// Controller steps simulated, timed or not.
+    pub simulated_steps: u64,
+    /// Wall time per simulated step, the whole world included (ns).
+    pub wall_ns_per_step: f64,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+/// The whole report of `sil reproduce`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// Cases per configuration.
+    pub cases_per_configuration: usize,
+    /// One row per configuration.
+    pub rows: Vec<Row>,
+    /// Step timing (absent when stripped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<OverallTiming>,
+}
+
+fn row_of(run: &ConfigRun, timed: bool) -> Row {
+    let kpis: Vec<_> = run.results.iter().map(|r| r.kpi()).collect();
+    let a = aggregate(&kpis);
+    Row {
+        sensor_set: run.sys.sensor_set.name(),
+        system: run.sys.system.name(),
+        ttc_threshold_s: match run.sys.system {
+            System::Aeb => None,
+            System::TwoStage => run.sys.ttc_threshold_s,
+        },
+        avoided_pct: a.avoided_pct,
+        sev_ego_pct: a.sev_ego_pct,
+        sev_opp_pct: a.sev_opp_pct,
+        sev_ego_pooled_pct: a.sev_ego_pooled_pct,
+        sev_opp_pooled_pct: a.sev_opp_pooled_pct,
+        crashes: kpis.iter().filter(|k| k.crashed).count(),
+        capped: run.results.iter().filter(|r| r.outcome.capped).count(),
+        paper: paper_kpi(&run.sys),
+        per_scenario: a.per_scenario,
+        timing: timed.then(|| run.timing.summary()),
+    }
+}
+
+impl Report {
+    /// Builds the report from the runs (in their order) and the wall time.
+    pub fn new(cfg: &Config, runs: &[ConfigRun], wall_s: f64) -> Report {
+        let timed = cfg.timing.enabled;
+        let mut all = Histogram::new(cfg.timing.budget_ns);
+        for r in runs {
+            all.merge(&r.timing);
+        }
+        let s = all.summary();
+        let simulated: u64 = runs
+            .iter()
+            .flat_map(|r| r.results.iter())
+            .map(|r| u64::from(r.outcome.steps))
+            .sum();
+        Report {
+            cases_per_configuration: runs.first().map_or(0, |r| r.results.len()),
+            rows: runs.iter().map(|r| row_of(r, timed)).collect(),
+            timing: Some(OverallTiming {
+                wall_s,
+                steps: s.steps,
+                step_ns_p50: s.step_ns_p50,
+                step_ns_p99: s.step_ns_p99,
+                step_ns_max: s.step_ns_max,
+                budget_ns: s.budget_ns,
+                budget_violations: s.budget_violations,
+                simulated_steps: simulated,
+                wall_ns_per_step: if simulated > 0 {
+                    wall_s * 1e9 / simulated as f64
+                } else {
+                    0.0
+                },
+                threads: rayon::current_num_threads(),
+            }),
+        }
+    }
+
+    /// The report without anything measured on the host: the same bytes for any run.
+    pub fn without_timing(&self) -> Report {
+        let mut r = self.clone();
+        r.timing = None;
+        for row in &mut r.rows {
+            row.timing = None;
+        }
+        r
+    }
+
+    /// As pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Whether every row meets the acceptance target.
+    pub fn all_within_tolerance(&self) -> bool {
+        self.rows.iter().all(Row::within_tolerance)
+    }
+
+    /// The table: ours, the paper's, the difference, per KPI.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "Table V, {} cases per configuration (ours / paper / diff, %; sev. = mean of scenario means)",
+            self.cases_per_configuration
+        );
+        let _ = writeln!(
+            s,
+            "{:<13} | {:>22} | {:>19} | {:>19} | {:>13} | {:<3}",
+            "config", "avoided crashes", "sev. ego", "sev. opp", "pooled e/o", "tol"
+        );
+        let _ = writeln!(s, "{}", "-".repeat(104));
+        for r in &self.rows {
+            let _ = writeln!(s, "{}", row_line(r));
+        }
+        if let Some(t) = &self.timing {
+            let _ = writeln!(
+                s,
+                "\nwall {:.2} s on {} threads, {} simulated steps ({:.0} ns wall per step)",
+                t.wall_s, t.threads, t.simulated_steps, t.wall_ns_per_step
+            );
+        }
+        s
+    }
+
+    /// The timing budget table, per configuration and overall.
+    pub fn timing_table(&self) -> String {
+        let mut s = String::new();
+        let Some(t) = &self.timing else {
+            return s;
+        };
+        let _ = writeln!(
+            s,
+            "controller step on the host, budget {} ns:\n{:<13} | {:>10} | {:>8} | {:>8} | {:>9} | {:>10}",
+            t.budget_ns, "config", "steps", "p50 ns", "p99 ns", "max ns", "violations"
+        );
+        for r in &self.rows {
+            if let Some(x) = &r.timing {
+                let _ = writeln!(
+                    s,
+                    "{:<13} | {:>10} | {:>8} | {:>8} | {:>9} | {:>10}",
+                    r.label(),
+                    x.steps,
+                    x.step_ns_p50,
+                    x.step_ns_p99,
+                    x.step_ns_max,
+                    x.budget_violations
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "{:<13} | {:>10} | {:>8} | {:>8} | {:>9} | {:>10}",
+            "all", t.steps, t.step_ns_p50, t.step_ns_p99, t.step_ns_max, t.budget_violations
+        );
+        s
+    }
+}
+
+fn triple(ours: f64, paper: Option<f64>, width: usize) -> String {
+    match paper {
+        Some(p) => format!("{ours:>6.2} {p:>6.2} {:>+w$.2}", ours - p, w = width),
+        None => format!("{ours:>6.2} {:>6} {:>w$}", "-", "-", w = width),
+    }
+}
+
+fn row_line(r: &Row) -> String {
+    let p = r.paper;
+    format!(
+        "{:<13} | {} | {} | {} | {:>5.2} / {:>5.2} | {}",
+        r.label(),
+        triple(r.avoided_pct, p.map(|p| p.avoided_pct), 8),
+        triple(r.sev_ego_pct, p.map(|p| p.sev_ego_pct), 5),
+        triple(r.sev_opp_pct, p.map(|p| p.sev_opp_pct), 5),
+        r.sev_ego_pooled_pct,
+        r.sev_opp_pooled_pct,
+        if r.within_tolerance() { "ok" } else { "OUT" }
+    )
+}
+
+/// The defaults in force: the SIL configuration (without its scenario and configuration
+/// lists, which the table shows) and the controller's parameters per system.
+pub fn defaults_in_force(cfg: &Config, systems: &[SystemConfig]) -> String {
+    let mut shown = cfg.clone();
+    shown.scenarios.clear();
+    shown.configurations.clear();
+    shown.sweep = None;
+    let mut s = String::from("SIL defaults in force (config/default.toml; none calibrated):\n");
+    s.push_str(&shown.to_toml());
+    let _ = writeln!(
+        s,
+        "\nscenarios: {} blocks; configurations: {}",
+        cfg.scenarios.len(),
+        systems.len()
+    );
+    if let Some(first) = systems.first() {
+        let p = controller_params(first);
+        let _ = writeln!(
+            s,
+            "\ncontroller parameters (its defaults; the SIL sets only partial.enabled and partial.ttc_threshold):\n{}",
+            toml::to_string(&p).unwrap_or_default()
+        );
+    }
+    s
+}

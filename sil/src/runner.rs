@@ -1,0 +1,447 @@
+//! Runs cases: the slot loop that drives the controller through its public API, and the
+//! parallel run of whole configurations with results combined in a fixed order.
+
+use crate::actuator::{Actuator, Command};
+use crate::config::{Config, OpponentKind, SensorSet, System, SystemConfig};
+use crate::geometry::{Aabb, V2};
+use crate::kpi::{self, CaseKpi};
+use crate::scenarios::Case;
+use crate::sensors::{to_body, Sensor};
+use crate::timing::Histogram;
+use crate::world::{Contact, World};
+use controller::geometry::Vec2;
+use controller::io::{EgoState, Inputs, ObjectClass, Outputs, SensorObject, V2xObject};
+use controller::params::{Params, ValidParams};
+use controller::time::Instant;
+use controller::Controller;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Id of the opponent in the V2X list (its station id).
+pub const V2X_ID: u16 = 100;
+/// Id of the opponent in the sensor list (the fusion unit's track id).
+pub const SENSOR_ID: u16 = 1;
+
+/// The controller's parameters for a configuration: its defaults, with only stage 1's
+/// threshold set and stage 1 disabled for `aeb`.
+pub fn controller_params(sys: &SystemConfig) -> Params {
+    let mut p = Params::default();
+    match sys.system {
+        System::Aeb => p.partial.enabled = false,
+        System::TwoStage => {
+            if let Some(t) = sys.ttc_threshold_s {
+                p.partial.ttc_threshold = t as f32;
+            }
+        }
+    }
+    p
+}
+
+/// Everything a case of one configuration needs, prepared once.
+#[derive(Clone, Debug)]
+pub struct Harness {
+    /// The world configuration.
+    pub cfg: Config,
+    /// The configuration under test.
+    pub sys: SystemConfig,
+    /// Controller parameters in force.
+    pub params: ValidParams<f32>,
+    /// The V2X "sensor".
+    pub v2x: Sensor,
+    /// The onboard sensor set.
+    pub onboard: Sensor,
+    slot_us: i64,
+    v2x_delay: usize,
+    sensor_delay: usize,
+    dead_slots: usize,
+    max_slots: usize,
+}
+
+/// Why a harness could not be made.
+#[derive(Debug)]
+pub struct HarnessError(pub String);
+
+impl std::fmt::Display for HarnessError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for HarnessError {}
+
+impl Harness {
+    /// Prepares a configuration.
+    pub fn new(cfg: &Config, sys: SystemConfig) -> Result<Harness, HarnessError> {
+        let params = controller_params(&sys).validate::<f32>().map_err(|e| {
+            HarnessError(format!("controller parameters for {}: {e:?}", sys.label()))
+        })?;
+        Ok(Harness {
+            cfg: cfg.clone(),
+            sys,
+            params,
+            v2x: Sensor::new(cfg.sensors.v2x),
+            onboard: Sensor::new(*cfg.sensors.onboard(sys.sensor_set)),
+            slot_us: (cfg.world.slot_s * 1e6).round() as i64,
+            v2x_delay: cfg.slots(cfg.delays.v2x_s),
+            sensor_delay: cfg.slots(cfg.delays.sensor_s),
+            dead_slots: cfg.slots(cfg.actuator.dead_time_s),
+            max_slots: cfg.slots(cfg.world.max_time_s),
+        })
+    }
+
+    fn uses_v2x(&self) -> bool {
+        self.sys.system == System::TwoStage
+    }
+}
+
+/// What one case ended with.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Outcome {
+    /// First contact, if any.
+    pub contact: Option<Contact>,
+    /// Ego occupants' severity probability (0…1).
+    pub sev_ego: f64,
+    /// Opponent's severity probability (0…1).
+    pub sev_opp: f64,
+    /// First slot time at which stage 1 fired (s).
+    pub partial_trigger_s: Option<f64>,
+    /// First slot time at which stage 2 fired (s).
+    pub emergency_trigger_s: Option<f64>,
+    /// When the case ended (s).
+    pub end_s: f64,
+    /// Slots (controller steps) run.
+    pub steps: u32,
+    /// Ended by the time cap rather than by contact or settling.
+    pub capped: bool,
+    /// Ego speed at the end (m/s).
+    pub end_speed: f64,
+}
+
+impl Outcome {
+    /// Whether it crashed.
+    pub fn crashed(&self) -> bool {
+        self.contact.is_some()
+    }
+}
+
+/// What an observer sees of one slot (after the controller step).
+pub struct SlotView<'a> {
+    /// Slot number.
+    pub k: usize,
+    /// Its time (s).
+    pub time: f64,
+    /// Both vehicles.
+    pub world: &'a World,
+    /// V2X saw the opponent in this slot.
+    pub seen_v2x: bool,
+    /// The onboard set saw it in this slot.
+    pub seen_sensor: bool,
+    /// What the controller received.
+    pub inputs: &'a Inputs<f32>,
+    /// What it answered.
+    pub outputs: &'a Outputs<f32>,
+    /// Current brake deceleration (m/s²).
+    pub decel: f64,
+    /// The actuator command in force.
+    pub in_force: Command,
+}
+
+/// Watches a case slot by slot (the `run` timeline); the batch run uses [`NoObserver`].
+pub trait Observer {
+    /// One slot.
+    fn slot(&mut self, view: &SlotView<'_>);
+}
+
+/// Watches nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn slot(&mut self, _: &SlotView<'_>) {}
+}
+
+/// The reports of one slot, kept until their delay has passed.
+#[derive(Clone, Copy, Debug, Default)]
+struct Seen {
+    v2x: Option<V2xObject<f32>>,
+    sensor: Option<SensorObject<f32>>,
+}
+
+fn v32(v: V2) -> Vec2<f32> {
+    Vec2::new(v.x as f32, v.y as f32)
+}
+
+fn class_of(kind: OpponentKind) -> ObjectClass {
+    match kind {
+        OpponentKind::Car => ObjectClass::Car,
+        OpponentKind::Bicycle => ObjectClass::Bicycle,
+    }
+}
+
+/// The V2X message of the opponent's true state at `stamp`.
+fn v2x_message(w: &World, stamp: Instant, class: ObjectClass) -> V2xObject<f32> {
+    V2xObject {
+        id: V2X_ID,
+        timestamp: stamp,
+        position: v32(w.opp.center),
+        velocity: v32(w.opp.velocity()),
+        length: w.opp.shape.length_m as f32,
+        width: w.opp.shape.width_m as f32,
+        class,
+    }
+}
+
+/// The sensor message: the opponent relative to the ego's centre, in the ego's body frame.
+fn sensor_message(w: &World, stamp: Instant, class: ObjectClass) -> SensorObject<f32> {
+    let h = w.ego.heading;
+    SensorObject {
+        id: SENSOR_ID,
+        timestamp: stamp,
+        position: v32(to_body(w.opp.center - w.ego.center, h)),
+        velocity: v32(to_body(w.opp.velocity() - w.ego.velocity(), h)),
+        length: w.opp.shape.length_m as f32,
+        width: w.opp.shape.width_m as f32,
+        class,
+    }
+}
+
+/// The ego state the controller reads: the brake's deceleration while moving.
+fn ego_state(w: &World, decel: f64) -> EgoState<f32> {
+    let accel = if w.ego.speed > 0.0 { -decel } else { 0.0 };
+    EgoState {
+        position: v32(w.ego.center),
+        heading: v32(w.ego.heading),
+        speed: w.ego.speed as f32,
+        accel: accel as f32,
+        yaw_rate: 0.0,
+        steering_angle: w.ego.steering as f32,
+    }
+}
+
+/// Runs one case to its end, timing every controller step into `timer` (when given).
+pub fn run_case<O: Observer>(
+    h: &Harness,
+    case: &Case,
+    mut timer: Option<&mut Histogram>,
+    observer: &mut O,
+) -> Outcome {
+    let cfg = &h.cfg;
+    let dt = cfg.world.slot_s;
+    let obstructions: Vec<Aabb> = case.scenario.obstructions(&cfg.obstruction);
+    let class = class_of(case.scenario.opponent);
+    let mut world = World::place(case, cfg);
+    let mut act = Actuator::new(h.dead_slots, cfg.actuator.release_jerk_mps3);
+    let mut ctl: Controller<f32> = Controller::new(h.params);
+    let ring_len = h.v2x_delay.max(h.sensor_delay) + 1;
+    let mut ring = vec![Seen::default(); ring_len];
+    let mut inputs = Inputs::default();
+    let mut out = Outcome {
+        contact: None,
+        sev_ego: 0.0,
+        sev_opp: 0.0,
+        partial_trigger_s: None,
+        emergency_trigger_s: None,
+        end_s: h.max_slots as f64 * dt,
+        steps: 0,
+        capped: true,
+        end_speed: 0.0,
+    };
+    for k in 0..=h.max_slots {
+        let t = k as f64 * dt;
+        if k > 0 {
+            let motion = act.advance(world.ego.speed, dt);
+            let start = world;
+            world.advance(&motion, dt);
+            if world.in_contact() {
+                out.contact = Some(World::refine_contact(&start, &motion, t - dt, dt));
+                out.end_s = t;
+                out.capped = false;
+                break;
+            }
+            if world.settled() {
+                out.end_s = t;
+                out.capped = false;
+                break;
+            }
+        }
+        let stamp = Instant::from_micros(k as i64 * h.slot_us);
+        let seen_v2x = h.uses_v2x() && h.v2x.sees(&world.ego, &world.opp, &obstructions);
+        let seen_sensor = h.onboard.sees(&world.ego, &world.opp, &obstructions);
+        ring[k % ring_len] = Seen {
+            v2x: seen_v2x.then(|| v2x_message(&world, stamp, class)),
+            sensor: seen_sensor.then(|| sensor_message(&world, stamp, class)),
+        };
+        fill_inputs(&mut inputs, &ring, k, h, &world, act.decel());
+        let outputs = timed_step(&mut ctl, stamp, &inputs, timer.as_deref_mut());
+        out.steps += 1;
+        let d = &outputs.diagnostics;
+        if d.partial.triggered && out.partial_trigger_s.is_none() {
+            out.partial_trigger_s = Some(t);
+        }
+        if d.emergency.triggered && out.emergency_trigger_s.is_none() {
+            out.emergency_trigger_s = Some(t);
+        }
+        act.request(
+            f64::from(outputs.request.target_decel),
+            f64::from(outputs.request.jerk),
+        );
+        observer.slot(&SlotView {
+            k,
+            time: t,
+            world: &world,
+            seen_v2x,
+            seen_sensor,
+            inputs: &inputs,
+            outputs: &outputs,
+            decel: act.decel(),
+            in_force: act.in_force(),
+        });
+    }
+    out.end_speed = world.ego.speed;
+    let (e, o) = kpi::severities(out.contact.as_ref(), case.scenario.opponent, &cfg.severity);
+    out.sev_ego = e;
+    out.sev_opp = o;
+    out
+}
+
+/// This slot's inputs: the ego now, and what was seen one delay ago.
+fn fill_inputs(
+    inputs: &mut Inputs<f32>,
+    ring: &[Seen],
+    k: usize,
+    h: &Harness,
+    w: &World,
+    decel: f64,
+) {
+    let n = ring.len();
+    inputs.ego = ego_state(w, decel);
+    inputs.v2x.clear();
+    inputs.sensor.clear();
+    if k >= h.v2x_delay {
+        if let Some(m) = ring[(k - h.v2x_delay) % n].v2x {
+            let _ = inputs.v2x.push(m);
+        }
+    }
+    if k >= h.sensor_delay {
+        if let Some(m) = ring[(k - h.sensor_delay) % n].sensor {
+            let _ = inputs.sensor.push(m);
+        }
+    }
+}
+
+/// One controller step, timed on the host when a histogram is given.
+fn timed_step(
+    ctl: &mut Controller<f32>,
+    now: Instant,
+    inputs: &Inputs<f32>,
+    timer: Option<&mut Histogram>,
+) -> Outputs<f32> {
+    match timer {
+        Some(hist) => {
+            let t0 = std::time::Instant::now();
+            let out = ctl.step(now, inputs);
+            hist.record(t0.elapsed().as_nanos() as u64);
+            out
+        }
+        None => ctl.step(now, inputs),
+    }
+}
+
+/// One case's result as the batch keeps it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CaseResult {
+    /// The case.
+    pub case: Case,
+    /// Its outcome.
+    pub outcome: Outcome,
+}
+
+impl CaseResult {
+    /// What aggregation needs.
+    pub fn kpi(&self) -> CaseKpi {
+        CaseKpi {
+            scenario: self.case.scenario.id,
+            crashed: self.outcome.crashed(),
+            sev_ego: self.outcome.sev_ego,
+            sev_opp: self.outcome.sev_opp,
+        }
+    }
+}
+
+/// The results of one configuration, in case order, and its step timing.
+#[derive(Clone, Debug)]
+pub struct ConfigRun {
+    /// The configuration.
+    pub sys: SystemConfig,
+    /// Per case, in the order of the input.
+    pub results: Vec<CaseResult>,
+    /// Step durations.
+    pub timing: Histogram,
+}
+
+/// Cases per unit of parallel work: large enough that merging histograms is cheap.
+const CHUNK: usize = 25;
+
+/// Runs every case of every configuration in parallel; results come back in input order,
+/// so they are the same for any thread count. `progress` is called once per finished chunk
+/// with the number of cases in it.
+pub fn run_all(
+    cfg: &Config,
+    systems: &[SystemConfig],
+    cases: &[Case],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<ConfigRun>, HarnessError> {
+    let harnesses: Vec<Harness> = systems
+        .iter()
+        .map(|s| Harness::new(cfg, *s))
+        .collect::<Result<_, _>>()?;
+    let budget = cfg.timing.budget_ns;
+    let timed = cfg.timing.enabled;
+    let units: Vec<(usize, &[Case])> = (0..harnesses.len())
+        .flat_map(|i| cases.chunks(CHUNK).map(move |c| (i, c)))
+        .collect();
+    let done: Vec<(usize, Vec<CaseResult>, Histogram)> = units
+        .par_iter()
+        .map(|&(i, chunk)| {
+            let mut hist = Histogram::new(budget);
+            let results = chunk
+                .iter()
+                .map(|case| CaseResult {
+                    case: *case,
+                    outcome: run_case(
+                        &harnesses[i],
+                        case,
+                        timed.then_some(&mut hist),
+                        &mut NoObserver,
+                    ),
+                })
+                .collect();
+            progress(chunk.len() as u64);
+            (i, results, hist)
+        })
+        .collect();
+    let mut runs: Vec<ConfigRun> = systems
+        .iter()
+        .map(|s| ConfigRun {
+            sys: *s,
+            results: Vec::with_capacity(cases.len()),
+            timing: Histogram::new(budget),
+        })
+        .collect();
+    for (i, results, hist) in done {
+        runs[i].results.extend(results);
+        runs[i].timing.merge(&hist);
+    }
+    Ok(runs)
+}
+
+/// A configuration from the command line's words.
+pub fn system_config(sensor: SensorSet, system: System, ttc: Option<f64>) -> SystemConfig {
+    SystemConfig {
+        sensor_set: sensor,
+        system,
+        ttc_threshold_s: match system {
+            System::Aeb => None,
+            System::TwoStage => Some(ttc.unwrap_or(1.5)),
+        },
+    }
+}

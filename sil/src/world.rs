@@ -1,0 +1,237 @@
+//! The world of one case: placement, motion over a slot, contact and settling.
+
+use crate::actuator::SlotMotion;
+use crate::config::{Config, OpponentKind, VehicleShape};
+use crate::geometry::{overlaps, Rect, V2};
+use crate::scenarios::Case;
+use crate::vehicle::Vehicle;
+use serde::Serialize;
+
+/// Bisection steps of the contact refinement (a slot of 10 ms resolved to < 1e-14 s).
+const REFINE_STEPS: usize = 40;
+
+/// Impact zone along the opponent's side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Zone {
+    /// Front third.
+    A,
+    /// Middle third.
+    B,
+    /// Rear third.
+    C,
+}
+
+impl Zone {
+    /// The zone of a location given as a fraction of the length from the front.
+    pub fn of(location: f64) -> Zone {
+        if location < 1.0 / 3.0 {
+            Zone::A
+        } else if location <= 2.0 / 3.0 {
+            Zone::B
+        } else {
+            Zone::C
+        }
+    }
+}
+
+/// First contact of the two rectangles.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Contact {
+    /// Time since the start (s).
+    pub time: f64,
+    /// Ego speed at that instant (m/s).
+    pub ego_speed: f64,
+    /// Ego front-centre offset from the opponent's front over its length, in [0, 1].
+    pub location: f64,
+    /// Zone of the location.
+    pub zone: Zone,
+}
+
+/// The two vehicles (the obstructions stay with the scenario: they never move).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct World {
+    /// Ego (heading north along x = 0).
+    pub ego: Vehicle,
+    /// Opponent (along y = 0).
+    pub opp: Vehicle,
+}
+
+/// The shape of an opponent kind.
+pub fn opponent_shape(cfg: &Config, kind: OpponentKind) -> VehicleShape {
+    match kind {
+        OpponentKind::Car => cfg.vehicles.car,
+        OpponentKind::Bicycle => cfg.vehicles.bicycle,
+    }
+}
+
+impl World {
+    /// Places both vehicles so that, unbraked, the ego's front-centre touches the opponent's
+    /// near side at fraction `p` of its length from its front exactly at `contact_time_s`.
+    pub fn place(case: &Case, cfg: &Config) -> World {
+        let sc = &case.scenario;
+        let var = &case.variation;
+        let s = sc.side();
+        let ego_shape = cfg.vehicles.car;
+        let opp_shape = opponent_shape(cfg, sc.opponent);
+        let t_c = cfg.world.contact_time_s;
+        let (v_e, v_o) = (var.ego_kph / 3.6, var.opp_kph / 3.6);
+        let p = var.impact_pct / 100.0;
+        let ego_y = -(0.5 * opp_shape.width_m + 0.5 * ego_shape.length_m) - v_e * t_c;
+        let opp_x = s * (opp_shape.length_m * (0.5 - p) + v_o * t_c);
+        World {
+            ego: Vehicle::new(ego_shape, V2::new(0.0, ego_y), V2::new(0.0, 1.0), v_e),
+            opp: Vehicle::new(opp_shape, V2::new(opp_x, 0.0), V2::new(-s, 0.0), v_o),
+        }
+    }
+
+    /// The world `t` seconds into a slot that starts in `self` with the ego's `motion`.
+    pub fn at(&self, motion: &SlotMotion, t: f64) -> World {
+        let (ds, v) = motion.at(t);
+        let mut w = *self;
+        w.ego.drive(ds);
+        w.ego.speed = v;
+        w.opp.drive(w.opp.speed * t);
+        w
+    }
+
+    /// Advances one slot of length `h` in place.
+    pub fn advance(&mut self, motion: &SlotMotion, h: f64) {
+        let (ds, v) = motion.at(h);
+        self.ego.drive(ds);
+        self.ego.speed = v;
+        let d_opp = self.opp.speed * h;
+        self.opp.drive(d_opp);
+    }
+
+    /// Whether the rectangles overlap (touching counts).
+    pub fn in_contact(&self) -> bool {
+        overlaps(&self.ego.rect(), &self.opp.rect())
+    }
+
+    /// The contact as it is in this state.
+    pub fn contact_here(&self, time: f64) -> Contact {
+        let opp_front = self.opp.front_center();
+        let along = (self.ego.front_center() - opp_front).dot(-self.opp.heading);
+        let location = (along / self.opp.shape.length_m).clamp(0.0, 1.0);
+        Contact {
+            time,
+            ego_speed: self.ego.speed,
+            location,
+            zone: Zone::of(location),
+        }
+    }
+
+    /// Refines the first contact inside a slot that started (apart) at `start` at time
+    /// `t0` and ended in contact: bisection on the exact intra-slot motion.
+    pub fn refine_contact(start: &World, motion: &SlotMotion, t0: f64, h: f64) -> Contact {
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..REFINE_STEPS {
+            let mid = 0.5 * (lo + hi);
+            if start.at(motion, mid).in_contact() {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        start.at(motion, hi).contact_here(t0 + hi)
+    }
+
+    /// A case is settled once the opponent's rear has passed the ego's far side or the ego's
+    /// rear has passed the opponent's far side: no contact can follow.
+    pub fn settled(&self) -> bool {
+        passed(&self.opp.rect(), &self.ego.rect()) || passed(&self.ego.rect(), &self.opp.rect())
+    }
+}
+
+/// Whether `mover`'s rear lies beyond `other`'s far side along `mover`'s heading.
+fn passed(mover: &Rect, other: &Rect) -> bool {
+    let u = mover.heading;
+    let rear = mover.center.dot(u) - mover.half_length;
+    let far = other
+        .corners()
+        .iter()
+        .map(|c| c.dot(u))
+        .fold(f64::MIN, f64::max);
+    rear > far
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::Piece;
+    use crate::scenarios::{cases, Case};
+
+    fn coast(v: f64) -> SlotMotion {
+        SlotMotion {
+            v0: v,
+            pieces: [
+                Piece {
+                    decel: 0.0,
+                    rate: 0.0,
+                    duration: 0.01,
+                },
+                Piece::default(),
+            ],
+        }
+    }
+
+    /// Runs a case unbraked, returning its contact.
+    fn unbraked(case: &Case, cfg: &Config) -> Option<Contact> {
+        let mut w = World::place(case, cfg);
+        let h = cfg.world.slot_s;
+        for k in 1..=cfg.slots(cfg.world.max_time_s) {
+            let m = coast(w.ego.speed);
+            let start = w;
+            w.advance(&m, h);
+            if w.in_contact() {
+                return Some(World::refine_contact(&start, &m, (k - 1) as f64 * h, h));
+            }
+            if w.settled() {
+                return None;
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn without_braking_every_case_crashes_where_and_when_intended() {
+        let cfg = Config::default();
+        for case in cases(&cfg) {
+            let c = unbraked(&case, &cfg).expect("an unbraked case crashes");
+            let v = &case.variation;
+            assert!(
+                (c.time - cfg.world.contact_time_s).abs() < 1e-9,
+                "{case:?}: {c:?}"
+            );
+            assert!((c.ego_speed - v.ego_kph / 3.6).abs() < 1e-12);
+            // Within 1 % of the opponent's length.
+            assert!(
+                (c.location - v.impact_pct / 100.0).abs() < 0.01,
+                "{case:?}: {c:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn zones_split_the_side_in_thirds() {
+        assert_eq!(Zone::of(0.0), Zone::A);
+        assert_eq!(Zone::of(0.25), Zone::A);
+        assert_eq!(Zone::of(0.5), Zone::B);
+        assert_eq!(Zone::of(0.75), Zone::C);
+        assert_eq!(Zone::of(1.0), Zone::C);
+    }
+
+    #[test]
+    fn a_stopped_ego_settles_once_the_opponent_is_past() {
+        let cfg = Config::default();
+        let case = cases(&cfg)[0];
+        let mut w = World::place(&case, &cfg);
+        w.ego.center.y = -10.0;
+        w.ego.speed = 0.0;
+        w.opp.center.x = 2.0;
+        assert!(!w.settled());
+        // Opponent (car, westbound) rear beyond the ego's west side x = −0.9.
+        w.opp.center.x = -0.9 - 2.3 - 1e-9;
+        assert!(w.settled());
+    }
+}

@@ -1,0 +1,644 @@
+//! Frames in, [`Inputs`] out: the controller's receive side.
+//!
+//! Every frame passes one boundary check (id, length, CRC, signal ranges, alive counter, list
+//! consistency); a frame that fails is counted by [`RejectReason`] and changes nothing, so it
+//! can never reach the step. Messages that stay away longer than the configured number of
+//! cycles time out: their fields become NaN (the controller's own "unusable" marker: no
+//! triggering on an unknown ego state, no override on unknown driver inputs) and object lists
+//! become empty.
+
+use crate::e2e::{self, check_counter, CounterCheck};
+use crate::frame::standard_parts;
+use crate::messages::{
+    meta_by_id, DriverInputs, EgoMotion, EgoPose, Message, SensorObjA, SensorObjB, V2xObjA, V2xObjB,
+};
+use crate::signal::DecodeError;
+use controller::geometry::Vec2;
+use controller::io::{
+    DriverInputs as Driver, EgoState, Inputs, ObjectClass, SensorObject, V2xObject,
+};
+use controller::time::Instant;
+use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
+use embedded_can::Frame;
+use heapless::Vec;
+
+/// Objects one list message block can carry (`NumObjects` ≤ 8, `ObjIndex` 0..=7).
+pub const LIST_CAPACITY: usize = 8;
+
+// The bus must carry the controller's full capacity, and no more than it can take.
+const _: () = assert!(MAX_V2X_OBJECTS == LIST_CAPACITY && MAX_SENSOR_OBJECTS == LIST_CAPACITY);
+
+/// Why a frame was rejected (or, for `Timeout`, why a message is no longer used).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RejectReason {
+    /// Not a standard data frame of a message the controller receives.
+    UnknownId,
+    /// Length differs from the message's DLC.
+    WrongLength,
+    /// CRC does not match data id and payload.
+    Crc,
+    /// Alive counter repeated, skipped, or not the open object list's.
+    Counter,
+    /// A signal's raw value is outside its range (and not its invalid value).
+    Range,
+    /// An object frame that belongs to no open list: no header, index ≥ count, or a duplicate.
+    Inconsistent,
+    /// The message was not received for longer than the timeout.
+    Timeout,
+}
+
+/// Rejections since the adapter was made, by reason (saturating).
+///
+/// ```
+/// let c = can_dbc::adapter::RejectCounters::default();
+/// assert_eq!(c.rejected_frames(), 0);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RejectCounters {
+    /// Frames with an unknown id (or extended / remote frames).
+    pub unknown_id: u32,
+    /// Frames with a wrong length.
+    pub wrong_length: u32,
+    /// Frames with a bad CRC.
+    pub crc: u32,
+    /// Frames with a bad alive counter.
+    pub counter: u32,
+    /// Frames with a signal out of range.
+    pub range: u32,
+    /// Object frames belonging to no open list.
+    pub inconsistent: u32,
+    /// Times a message timed out (counted once per outage).
+    pub timeout: u32,
+    /// Object lists discarded because the next header came before they were complete.
+    pub incomplete_lists: u32,
+    /// Objects of complete lists dropped because a signal was at its invalid value.
+    pub invalid_objects: u32,
+}
+
+impl RejectCounters {
+    fn bump(&mut self, reason: RejectReason) {
+        let c = match reason {
+            RejectReason::UnknownId => &mut self.unknown_id,
+            RejectReason::WrongLength => &mut self.wrong_length,
+            RejectReason::Crc => &mut self.crc,
+            RejectReason::Counter => &mut self.counter,
+            RejectReason::Range => &mut self.range,
+            RejectReason::Inconsistent => &mut self.inconsistent,
+            RejectReason::Timeout => &mut self.timeout,
+        };
+        *c = c.saturating_add(1);
+    }
+
+    /// Frames rejected by [`Adapter::receive`], all reasons.
+    pub fn rejected_frames(&self) -> u32 {
+        [
+            self.unknown_id,
+            self.wrong_length,
+            self.crc,
+            self.counter,
+            self.range,
+            self.inconsistent,
+        ]
+        .iter()
+        .fold(0u32, |a, b| a.saturating_add(*b))
+    }
+}
+
+/// What the brake request reports about the controller's inputs (`FaultState`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
+pub enum FaultState {
+    /// All inputs fresh.
+    #[default]
+    Ok = 0,
+    /// At least one input message missing or timed out.
+    Degraded = 1,
+    /// The controller itself is faulty.
+    Fault = 2,
+}
+
+/// Adapter settings.
+///
+/// ```
+/// let cfg = can_dbc::adapter::AdapterConfig::default();
+/// assert_eq!((cfg.timeout_cycles, cfg.max_counter_jump), (3, 1));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AdapterConfig {
+    /// A message times out once more than this many of its cycles pass without a valid frame.
+    pub timeout_cycles: u32,
+    /// Largest accepted alive-counter step: 1 rejects the first frame after a lost one (the
+    /// one after it re-synchronises).
+    pub max_counter_jump: u8,
+}
+
+impl Default for AdapterConfig {
+    fn default() -> Self {
+        AdapterConfig {
+            timeout_cycles: 3,
+            max_counter_jump: 1,
+        }
+    }
+}
+
+impl AdapterConfig {
+    fn timeout_us(&self, cycle_ms: u32) -> i64 {
+        i64::from(self.timeout_cycles).saturating_mul(i64::from(cycle_ms) * 1000)
+    }
+}
+
+/// Reception state shared by single messages and list headers.
+#[derive(Clone, Copy, Debug, Default)]
+struct Freshness {
+    counter: Option<u8>,
+    last_rx: Option<Instant>,
+    timed_out: bool,
+}
+
+impl Freshness {
+    fn fresh(&self, now: Instant, timeout_us: i64) -> bool {
+        self.last_rx
+            .is_some_and(|t| now.micros().saturating_sub(t.micros()) <= timeout_us)
+    }
+
+    /// Alive-counter check; a skipped counter re-synchronises the reference.
+    fn check(&mut self, now: Instant, counter: u8, timeout_us: i64, max_jump: u8) -> bool {
+        let reference = if self.fresh(now, timeout_us) {
+            self.counter
+        } else {
+            None
+        };
+        match check_counter(reference, counter, max_jump) {
+            CounterCheck::Initial | CounterCheck::Ok => true,
+            CounterCheck::Repeated => false,
+            CounterCheck::Skipped => {
+                self.counter = Some(counter);
+                false
+            }
+        }
+    }
+
+    fn accept(&mut self, now: Instant, counter: u8) {
+        self.counter = Some(counter);
+        self.last_rx = Some(now);
+        self.timed_out = false;
+    }
+
+    /// Whether usable now; counts a timeout once when a received message goes stale.
+    fn poll(&mut self, now: Instant, timeout_us: i64, counters: &mut RejectCounters) -> bool {
+        let fresh = self.fresh(now, timeout_us);
+        if !fresh && self.last_rx.is_some() && !self.timed_out {
+            self.timed_out = true;
+            counters.bump(RejectReason::Timeout);
+        }
+        fresh
+    }
+}
+
+/// A single cyclic message: the last accepted value and its freshness.
+#[derive(Clone, Copy, Debug)]
+struct Slot<M> {
+    msg: Option<M>,
+    rx: Freshness,
+}
+
+impl<M> Default for Slot<M> {
+    fn default() -> Self {
+        Slot {
+            msg: None,
+            rx: Freshness::default(),
+        }
+    }
+}
+
+/// One part (A or B) of an object in a list.
+trait ListPart: Copy {
+    fn obj_index(&self) -> u8;
+    fn counter(&self) -> u8;
+}
+
+macro_rules! list_part {
+    ($($t:ty),*) => {$(
+        impl ListPart for $t {
+            fn obj_index(&self) -> u8 {
+                <$t>::obj_index(self)
+            }
+            fn counter(&self) -> u8 {
+                <$t>::alive_counter(self)
+            }
+        }
+    )*};
+}
+list_part!(SensorObjA, SensorObjB, V2xObjA, V2xObjB);
+
+/// The two object lists differ in their frames and object type only.
+trait ListKind {
+    type A: ListPart;
+    type B: ListPart;
+    type Object: Copy;
+    /// The object, or `None` when a signal is at its invalid value.
+    fn object(a: &Self::A, b: &Self::B, cycle: Instant) -> Option<Self::Object>;
+}
+
+fn class_of(raw: Option<u8>) -> ObjectClass {
+    match raw {
+        Some(1) => ObjectClass::Car,
+        Some(2) => ObjectClass::Truck,
+        Some(3) => ObjectClass::Motorcycle,
+        Some(4) => ObjectClass::Bicycle,
+        Some(5) => ObjectClass::Pedestrian,
+        _ => ObjectClass::Unknown,
+    }
+}
+
+macro_rules! list_kind {
+    ($kind:ident, $a:ty, $b:ty, $obj:ident) => {
+        struct $kind;
+        impl ListKind for $kind {
+            type A = $a;
+            type B = $b;
+            type Object = $obj;
+            fn object(a: &$a, b: &$b, cycle: Instant) -> Option<$obj> {
+                let age_us = i64::from(a.age()?) * 1000;
+                Some($obj {
+                    id: u16::from(b.obj_id()?),
+                    timestamp: Instant::from_micros(cycle.micros().saturating_sub(age_us)),
+                    position: Vec2::new(a.pos_x()?, a.pos_y()?),
+                    velocity: Vec2::new(b.vel_x()?, b.vel_y()?),
+                    length: b.length()?,
+                    width: b.width()?,
+                    class: class_of(a.class()),
+                })
+            }
+        }
+    };
+}
+list_kind!(SensorKind, SensorObjA, SensorObjB, SensorObject);
+list_kind!(V2xKind, V2xObjA, V2xObjB, V2xObject);
+
+/// A list being assembled: its header and the parts received so far.
+struct OpenList<K: ListKind> {
+    counter: u8,
+    count: u8,
+    cycle: Instant,
+    a: [Option<K::A>; LIST_CAPACITY],
+    b: [Option<K::B>; LIST_CAPACITY],
+}
+
+impl<K: ListKind> OpenList<K> {
+    fn parts(&self) -> impl Iterator<Item = (Option<&K::A>, Option<&K::B>)> {
+        let n = usize::from(self.count);
+        self.a
+            .iter()
+            .zip(self.b.iter())
+            .take(n)
+            .map(|(a, b)| (a.as_ref(), b.as_ref()))
+    }
+
+    fn complete(&self) -> bool {
+        self.parts().all(|(a, b)| a.is_some() && b.is_some())
+    }
+
+    /// The index a part may fill: in range, belonging to this list, not yet received.
+    fn slot<P: ListPart>(
+        counter: u8,
+        count: u8,
+        slots: &mut [Option<P>; LIST_CAPACITY],
+        part: &P,
+    ) -> Result<usize, RejectReason> {
+        if part.counter() != counter {
+            return Err(RejectReason::Counter);
+        }
+        let i = usize::from(part.obj_index());
+        match slots.get(i) {
+            Some(None) if i < usize::from(count) => Ok(i),
+            _ => Err(RejectReason::Inconsistent),
+        }
+    }
+}
+
+/// Assembles an object list; publishes it only when complete and consistent.
+struct ListRx<K: ListKind> {
+    header: Freshness,
+    open: Option<OpenList<K>>,
+    published: Vec<K::Object, LIST_CAPACITY>,
+    complete: Freshness,
+}
+
+impl<K: ListKind> Default for ListRx<K> {
+    fn default() -> Self {
+        ListRx {
+            header: Freshness::default(),
+            open: None,
+            published: Vec::new(),
+            complete: Freshness::default(),
+        }
+    }
+}
+
+impl<K: ListKind> ListRx<K> {
+    fn on_header(
+        &mut self,
+        now: Instant,
+        counter: u8,
+        count: Option<u8>,
+        cfg: &Ctx,
+        counters: &mut RejectCounters,
+    ) -> Result<(), RejectReason> {
+        let count = count.ok_or(RejectReason::Range)?;
+        if !self
+            .header
+            .check(now, counter, cfg.timeout_us, cfg.max_jump)
+        {
+            self.abandon(counters);
+            return Err(RejectReason::Counter);
+        }
+        self.header.accept(now, counter);
+        self.abandon(counters);
+        self.open = Some(OpenList {
+            counter,
+            count,
+            cycle: now,
+            a: [None; LIST_CAPACITY],
+            b: [None; LIST_CAPACITY],
+        });
+        self.try_publish(now, counters);
+        Ok(())
+    }
+
+    fn abandon(&mut self, counters: &mut RejectCounters) {
+        if self.open.take().is_some() {
+            counters.incomplete_lists = counters.incomplete_lists.saturating_add(1);
+        }
+    }
+
+    fn on_a(
+        &mut self,
+        now: Instant,
+        a: K::A,
+        counters: &mut RejectCounters,
+    ) -> Result<(), RejectReason> {
+        let open = self.open.as_mut().ok_or(RejectReason::Inconsistent)?;
+        let i = OpenList::<K>::slot(open.counter, open.count, &mut open.a, &a)?;
+        if let Some(s) = open.a.get_mut(i) {
+            *s = Some(a);
+        }
+        self.try_publish(now, counters);
+        Ok(())
+    }
+
+    fn on_b(
+        &mut self,
+        now: Instant,
+        b: K::B,
+        counters: &mut RejectCounters,
+    ) -> Result<(), RejectReason> {
+        let open = self.open.as_mut().ok_or(RejectReason::Inconsistent)?;
+        let i = OpenList::<K>::slot(open.counter, open.count, &mut open.b, &b)?;
+        if let Some(s) = open.b.get_mut(i) {
+            *s = Some(b);
+        }
+        self.try_publish(now, counters);
+        Ok(())
+    }
+
+    fn try_publish(&mut self, now: Instant, counters: &mut RejectCounters) {
+        let Some(open) = self.open.take_if(|o| o.complete()) else {
+            return;
+        };
+        self.published.clear();
+        for (a, b) in open.parts() {
+            let object = a.zip(b).and_then(|(a, b)| K::object(a, b, open.cycle));
+            match object {
+                // Cannot fail: at most LIST_CAPACITY parts.
+                Some(o) => drop(self.published.push(o)),
+                None => counters.invalid_objects = counters.invalid_objects.saturating_add(1),
+            }
+        }
+        self.complete.accept(now, open.counter);
+    }
+
+    fn poll(
+        &mut self,
+        now: Instant,
+        timeout_us: i64,
+        counters: &mut RejectCounters,
+    ) -> Vec<K::Object, LIST_CAPACITY> {
+        if self.complete.poll(now, timeout_us, counters) {
+            self.published.clone()
+        } else {
+            Vec::new()
+        }
+    }
+}
+
+/// Settings resolved for one message's cycle.
+struct Ctx {
+    timeout_us: i64,
+    max_jump: u8,
+}
+
+/// The controller's receive side: feed it every frame, then take one [`Inputs`] per cycle.
+///
+/// ```
+/// use can_dbc::adapter::{Adapter, AdapterConfig};
+/// use can_dbc::encode::VehicleEncoder;
+/// use controller::{io::Inputs, time::Instant};
+///
+/// let mut world = Inputs::default();
+/// world.ego.speed = 10.0;
+/// let mut bus = VehicleEncoder::new();
+/// let mut adapter = Adapter::new(AdapterConfig::default());
+/// let now = Instant::from_millis(10);
+/// for frame in bus.encode_cycle(now, &world).unwrap() {
+///     adapter.receive(now, &frame).unwrap();
+/// }
+/// let inputs = adapter.inputs(now);
+/// assert!((inputs.ego.speed - 10.0).abs() <= 0.005);
+/// assert_eq!(adapter.counters().rejected_frames(), 0);
+/// ```
+pub struct Adapter {
+    cfg: AdapterConfig,
+    ego_motion: Slot<EgoMotion>,
+    ego_pose: Slot<EgoPose>,
+    driver: Slot<DriverInputs>,
+    sensor: ListRx<SensorKind>,
+    v2x: ListRx<V2xKind>,
+    counters: RejectCounters,
+}
+
+impl Adapter {
+    /// An adapter that has received nothing: every input unavailable.
+    pub fn new(cfg: AdapterConfig) -> Self {
+        Adapter {
+            cfg,
+            ego_motion: Slot::default(),
+            ego_pose: Slot::default(),
+            driver: Slot::default(),
+            sensor: ListRx::default(),
+            v2x: ListRx::default(),
+            counters: RejectCounters::default(),
+        }
+    }
+
+    /// Rejection counters so far.
+    pub fn counters(&self) -> &RejectCounters {
+        &self.counters
+    }
+
+    /// Takes one received frame at time `now`; a rejected frame changes nothing but a counter.
+    pub fn receive<F: Frame>(&mut self, now: Instant, frame: &F) -> Result<(), RejectReason> {
+        let result = self.accept(now, frame);
+        if let Err(reason) = result {
+            self.counters.bump(reason);
+        }
+        result
+    }
+
+    fn ctx(&self, cycle_ms: u32) -> Ctx {
+        Ctx {
+            timeout_us: self.cfg.timeout_us(cycle_ms),
+            max_jump: self.cfg.max_counter_jump,
+        }
+    }
+
+    fn accept<F: Frame>(&mut self, now: Instant, frame: &F) -> Result<(), RejectReason> {
+        let (id, data) = standard_parts(frame).ok_or(RejectReason::UnknownId)?;
+        let meta = meta_by_id(id).ok_or(RejectReason::UnknownId)?;
+        let buf = meta.validate(data).map_err(|e| match e {
+            DecodeError::UnknownId => RejectReason::UnknownId,
+            DecodeError::WrongLength => RejectReason::WrongLength,
+            DecodeError::Range { .. } => RejectReason::Range,
+        });
+        // The CRC is checked before ranges: a corrupted frame is a CRC error.
+        if let Err(RejectReason::WrongLength) = buf {
+            return Err(RejectReason::WrongLength);
+        }
+        let mut raw = [0u8; 8];
+        for (d, s) in raw.iter_mut().zip(data) {
+            *d = *s;
+        }
+        if meta.e2e && !e2e::crc_ok(id, &raw) {
+            return Err(RejectReason::Crc);
+        }
+        let msg = Message::decode(id, &buf?).map_err(|_| RejectReason::Range)?;
+        let ctx = self.ctx(meta.cycle_ms);
+        let counter = e2e::counter(&raw);
+        let c = &mut self.counters;
+        match msg {
+            Message::EgoMotion(m) => accept_single(&mut self.ego_motion, now, m, counter, &ctx),
+            Message::EgoPose(m) => accept_single(&mut self.ego_pose, now, m, counter, &ctx),
+            Message::DriverInputs(m) => accept_single(&mut self.driver, now, m, counter, &ctx),
+            Message::SensorListHeader(h) => {
+                self.sensor
+                    .on_header(now, counter, h.num_objects(), &ctx, c)
+            }
+            Message::V2xListHeader(h) => self.v2x.on_header(now, counter, h.num_objects(), &ctx, c),
+            Message::SensorObjA(a) => self.sensor.on_a(now, a, c),
+            Message::SensorObjB(b) => self.sensor.on_b(now, b, c),
+            Message::V2xObjA(a) => self.v2x.on_a(now, a, c),
+            Message::V2xObjB(b) => self.v2x.on_b(now, b, c),
+            // The controller's own transmissions are not inputs.
+            Message::BrakeRequest(_) | Message::ControllerStatus(_) => Err(RejectReason::UnknownId),
+        }
+    }
+
+    /// The inputs of the step at `now`, from the latest accepted frames.
+    ///
+    /// Timed-out or invalid ego and driver signals are NaN; a timed-out object list is empty.
+    /// Object timestamps are the list cycle (header reception) minus each object's age.
+    pub fn inputs(&mut self, now: Instant) -> Inputs {
+        let t = self.cfg.timeout_us(EgoMotion::CYCLE_TIME_MS);
+        let c = &mut self.counters;
+        let motion = poll_single(&mut self.ego_motion, now, t, c);
+        let pose = poll_single(&mut self.ego_pose, now, t, c);
+        let driver = poll_single(&mut self.driver, now, t, c);
+        let mut inputs = Inputs {
+            ego: ego_state(motion.as_ref(), pose.as_ref()),
+            driver: driver_inputs(driver.as_ref()),
+            v2x: Vec::new(),
+            sensor: Vec::new(),
+        };
+        let t = self
+            .cfg
+            .timeout_us(crate::messages::V2xListHeader::CYCLE_TIME_MS);
+        inputs.v2x = self.v2x.poll(now, t, c);
+        let t = self
+            .cfg
+            .timeout_us(crate::messages::SensorListHeader::CYCLE_TIME_MS);
+        inputs.sensor = self.sensor.poll(now, t, c);
+        inputs
+    }
+
+    /// `Degraded` unless every input message is fresh at `now`.
+    pub fn fault_state(&self, now: Instant) -> FaultState {
+        let t = self.cfg.timeout_us(EgoMotion::CYCLE_TIME_MS);
+        let all_fresh = self.ego_motion.rx.fresh(now, t)
+            && self.ego_pose.rx.fresh(now, t)
+            && self.driver.rx.fresh(now, t)
+            && self.v2x.complete.fresh(now, t)
+            && self.sensor.complete.fresh(now, t);
+        if all_fresh {
+            FaultState::Ok
+        } else {
+            FaultState::Degraded
+        }
+    }
+}
+
+fn accept_single<M: Copy>(
+    slot: &mut Slot<M>,
+    now: Instant,
+    msg: M,
+    counter: u8,
+    ctx: &Ctx,
+) -> Result<(), RejectReason> {
+    if !slot.rx.check(now, counter, ctx.timeout_us, ctx.max_jump) {
+        return Err(RejectReason::Counter);
+    }
+    slot.rx.accept(now, counter);
+    slot.msg = Some(msg);
+    Ok(())
+}
+
+fn poll_single<M: Copy>(
+    slot: &mut Slot<M>,
+    now: Instant,
+    timeout_us: i64,
+    counters: &mut RejectCounters,
+) -> Option<M> {
+    if slot.rx.poll(now, timeout_us, counters) {
+        slot.msg
+    } else {
+        None
+    }
+}
+
+fn or_nan(v: Option<f32>) -> f32 {
+    v.unwrap_or(f32::NAN)
+}
+
+fn ego_state(motion: Option<&EgoMotion>, pose: Option<&EgoPose>) -> EgoState {
+    let heading = pose.and_then(EgoPose::heading);
+    let (sin, cos) = heading.map_or((f32::NAN, f32::NAN), libm::sincosf);
+    EgoState {
+        position: Vec2::new(
+            or_nan(pose.and_then(EgoPose::pos_x)),
+            or_nan(pose.and_then(EgoPose::pos_y)),
+        ),
+        heading: Vec2::new(cos, sin),
+        speed: or_nan(motion.and_then(EgoMotion::speed)),
+        accel: or_nan(motion.and_then(EgoMotion::long_accel)),
+        yaw_rate: or_nan(motion.and_then(EgoMotion::yaw_rate)),
+        steering_angle: or_nan(motion.and_then(EgoMotion::steering_angle)),
+    }
+}
+
+fn driver_inputs(d: Option<&DriverInputs>) -> Driver {
+    let pct = |v: Option<f32>| or_nan(v) * 0.01;
+    Driver {
+        accelerator: pct(d.and_then(DriverInputs::accel_pedal)),
+        brake_pedal: pct(d.and_then(DriverInputs::brake_pedal)),
+        steering_wheel_rate: or_nan(d.and_then(DriverInputs::steering_wheel_rate)),
+    }
+}

@@ -1,0 +1,207 @@
+//! The database's description of messages and signals, and the bit-level codec the generated
+//! types share.
+//!
+//! All signals are Intel (little-endian) and fit in 8 bytes, so a payload is read as one
+//! `u64`: no per-bit loops, no indexing that could panic.
+
+use crate::frame::CanFrame;
+
+/// Why a value could not be set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RangeError {
+    /// NaN or infinite.
+    NotFinite {
+        /// DBC name of the signal.
+        signal: &'static str,
+    },
+    /// Outside the signal's `[min, max]`.
+    OutOfRange {
+        /// DBC name of the signal.
+        signal: &'static str,
+    },
+}
+
+/// Why a payload is not a valid message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DecodeError {
+    /// No message of the database has this id.
+    UnknownId,
+    /// The payload length is not the message's DLC.
+    WrongLength,
+    /// A signal's raw value is neither in its range nor its invalid value.
+    Range {
+        /// DBC name of the signal.
+        signal: &'static str,
+    },
+}
+
+/// One signal, as the DBC describes it.
+///
+/// ```
+/// use can_dbc::messages::EgoMotion;
+/// let speed = EgoMotion::META.signal("Speed").unwrap();
+/// assert_eq!((speed.start, speed.len, speed.factor), (12, 14, 0.01));
+/// assert_eq!(speed.invalid, Some(16383));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SignalMeta {
+    /// DBC name.
+    pub name: &'static str,
+    /// Start bit (Intel: least significant bit).
+    pub start: u8,
+    /// Length in bits (1..=32).
+    pub len: u8,
+    /// Two's complement.
+    pub signed: bool,
+    /// Physical = raw · factor + offset.
+    pub factor: f32,
+    /// Physical = raw · factor + offset.
+    pub offset: f32,
+    /// Smallest valid physical value.
+    pub min: f32,
+    /// Largest valid physical value.
+    pub max: f32,
+    /// Smallest valid raw value (that of `min`).
+    pub raw_min: i64,
+    /// Largest valid raw value (that of `max`).
+    pub raw_max: i64,
+    /// Raw value meaning "not available" (`GenSigInvalidValue`), outside the valid range.
+    pub invalid: Option<i64>,
+    /// Unit.
+    pub unit: &'static str,
+    /// Named values (`VAL_`).
+    pub choices: &'static [(i64, &'static str)],
+}
+
+impl SignalMeta {
+    fn mask(&self) -> u64 {
+        (1u64 << self.len) - 1
+    }
+
+    /// The raw value in `data` (sign-extended for signed signals).
+    pub fn read_raw(&self, data: &[u8; 8]) -> i64 {
+        let field = (u64::from_le_bytes(*data) >> self.start) & self.mask();
+        if self.signed && field >> (self.len - 1) & 1 == 1 {
+            (field | !self.mask()) as i64
+        } else {
+            field as i64
+        }
+    }
+
+    /// Whether `raw` is the invalid value.
+    pub fn is_invalid(&self, raw: i64) -> bool {
+        self.invalid == Some(raw)
+    }
+
+    /// Whether `raw` may appear on the bus: in range, or the invalid value.
+    pub fn accepts(&self, raw: i64) -> bool {
+        (self.raw_min..=self.raw_max).contains(&raw) || self.is_invalid(raw)
+    }
+
+    /// Writes `raw` after checking it is in range (the invalid value is not accepted here).
+    pub fn write_raw(&self, data: &mut [u8; 8], raw: i64) -> Result<(), RangeError> {
+        if !(self.raw_min..=self.raw_max).contains(&raw) {
+            return Err(RangeError::OutOfRange { signal: self.name });
+        }
+        self.put(data, raw);
+        Ok(())
+    }
+
+    /// Writes the invalid value (or 0 for signals without one).
+    pub fn write_invalid(&self, data: &mut [u8; 8]) {
+        self.put(data, self.invalid.unwrap_or(0));
+    }
+
+    fn put(&self, data: &mut [u8; 8], raw: i64) {
+        let bits = u64::from_le_bytes(*data) & !(self.mask() << self.start);
+        let field = (raw as u64) & self.mask();
+        *data = (bits | field << self.start).to_le_bytes();
+    }
+
+    /// Physical value of `raw`.
+    pub fn to_phys(&self, raw: i64) -> f32 {
+        raw as f32 * self.factor + self.offset
+    }
+
+    /// Nearest raw value of a physical value, range-checked.
+    pub fn to_raw(&self, phys: f32) -> Result<i64, RangeError> {
+        if !phys.is_finite() {
+            return Err(RangeError::NotFinite { signal: self.name });
+        }
+        let raw = libm::roundf((phys - self.offset) / self.factor);
+        if raw < self.raw_min as f32 || raw > self.raw_max as f32 {
+            return Err(RangeError::OutOfRange { signal: self.name });
+        }
+        Ok(raw as i64)
+    }
+}
+
+/// One message, as the DBC describes it.
+///
+/// ```
+/// use can_dbc::messages::{BrakeRequest, MESSAGES};
+/// assert_eq!(BrakeRequest::META.id, 0x100);
+/// assert!(MESSAGES.iter().all(|m| m.dlc == 8 && m.cycle_ms == 10));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MessageMeta {
+    /// DBC name.
+    pub name: &'static str,
+    /// Standard CAN id.
+    pub id: u16,
+    /// Data length.
+    pub dlc: u8,
+    /// Cycle time (ms), `GenMsgCycleTime`.
+    pub cycle_ms: u32,
+    /// Protected by `Crc` and `AliveCounter` (see [`crate::e2e`]).
+    pub e2e: bool,
+    /// Transmitting node.
+    pub sender: &'static str,
+    /// DBC comment.
+    pub comment: &'static str,
+    /// Signals, in DBC order.
+    pub signals: &'static [SignalMeta],
+}
+
+impl MessageMeta {
+    /// The signal of that name.
+    pub fn signal(&self, name: &str) -> Option<&'static SignalMeta> {
+        self.signals.iter().find(|s| s.name == name)
+    }
+
+    /// A payload with every signal at its invalid value (0 where there is none).
+    pub const fn initial_data(&self) -> [u8; 8] {
+        let mut bits = 0u64;
+        let mut i = 0;
+        while i < self.signals.len() {
+            let s = &self.signals[i];
+            let raw = match s.invalid {
+                Some(v) => v,
+                None => 0,
+            };
+            bits |= ((raw as u64) & ((1u64 << s.len) - 1)) << s.start;
+            i += 1;
+        }
+        bits.to_le_bytes()
+    }
+
+    /// The boundary check every received payload passes once: length, then every signal.
+    pub fn validate(&self, data: &[u8]) -> Result<[u8; 8], DecodeError> {
+        if data.len() != self.dlc as usize {
+            return Err(DecodeError::WrongLength);
+        }
+        let mut buf = [0u8; 8];
+        for (dst, src) in buf.iter_mut().zip(data) {
+            *dst = *src;
+        }
+        match self.signals.iter().find(|s| !s.accepts(s.read_raw(&buf))) {
+            Some(s) => Err(DecodeError::Range { signal: s.name }),
+            None => Ok(buf),
+        }
+    }
+
+    /// The message's frame with `data`.
+    pub fn frame(&self, data: &[u8; 8]) -> CanFrame {
+        CanFrame::from_parts(self.id, data, self.dlc as usize)
+    }
+}

@@ -71,7 +71,11 @@ where
 }
 
 /// Drains the receive queue into `inputs`.
-fn receive<C: Can, K: Codec<C::Frame>>(can: &mut C, codec: &mut K, inputs: &mut Inputs) -> BusStats {
+fn receive<C: Can, K: Codec<C::Frame>>(
+    can: &mut C,
+    codec: &mut K,
+    inputs: &mut Inputs,
+) -> BusStats {
     let mut stats = BusStats::default();
     codec.start_cycle(inputs);
     for _ in 0..MAX_FRAMES_PER_CYCLE {

@@ -112,13 +112,14 @@ impl<B: OutputPin, L: OutputPin> Task<B, L> {
     /// Both lines are written every cycle (a glitch on one is corrected within 10 ms); the
     /// first line that failed is reported, after the other has been attempted too.
     pub fn cycle(&mut self, now: Instant, inputs: &Inputs) -> Result<Outputs, LineError> {
-        let outputs = self.controller.step(now, inputs);
-        self.drive(LineLevels::of(&outputs))?;
+        let outputs = self.step(now, inputs);
+        self.drive(&outputs)?;
         Ok(outputs)
     }
 
-    /// Only the step, lines untouched: for measuring what `step` alone costs.
-    pub fn step_only(&mut self, now: Instant, inputs: &Inputs) -> Outputs {
+    /// Only the step, lines untouched: [`Task::cycle`] in two halves, so a board can measure
+    /// what `step` alone costs.
+    pub fn step(&mut self, now: Instant, inputs: &Inputs) -> Outputs {
         self.controller.step(now, inputs)
     }
 
@@ -132,7 +133,9 @@ impl<B: OutputPin, L: OutputPin> Task<B, L> {
         (self.brake_active, self.warning_lamp)
     }
 
-    fn drive(&mut self, levels: LineLevels) -> Result<(), LineError> {
+    /// Both lines to what `outputs` call for: the second half of [`Task::cycle`].
+    pub fn drive(&mut self, outputs: &Outputs) -> Result<(), LineError> {
+        let levels = LineLevels::of(outputs);
         let brake = self
             .brake_active
             .set_state(PinState::from(levels.brake_active))

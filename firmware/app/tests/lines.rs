@@ -48,7 +48,9 @@ fn lines_follow_the_request_and_fall_once_the_threat_is_gone_for_half_a_second()
         Pin::new(&brake),
         Pin::new(&lamp),
     );
-    let first = task.cycle(Instant::from_millis(0), &crossing_car()).unwrap();
+    let first = task
+        .cycle(Instant::from_millis(0), &crossing_car())
+        .unwrap();
     assert_eq!(first.request.level, BrakeLevel::Partial);
     let quiet = Inputs {
         ego: crossing_car().ego,

@@ -1,1 +1,242 @@
+//! The brake ECU firmware on QEMU's MPS2 AN386 (Cortex-M4F), as the processor in the loop.
+//!
+//! Boot paints the stack and starts a 10 ms SysTick schedule. Each period replays one cycle
+//! of the host's trace (`traces.bin`, see `pil-trace`): the controller steps on the recorded
+//! `Inputs`, the lines are driven, and the outputs go back to the host (`outputs.bin`) with
+//! the instructions the step took. After the trace it measures a full-capacity cycle, then
+//! prints the summary (defmt over semihosting) and writes `report.bin`.
+//!
+//! When `can_dbc` lands, the per-cycle `Inputs` come from `fw_app::can_io::can_cycle`
+//! (frames decoded in front of `step`) instead of the trace.
 #![no_std]
+#![no_main]
+#![deny(missing_docs)]
+
+mod clock;
+mod leds;
+mod replay;
+mod stack;
+
+use controller::io::Outputs;
+use controller::params::Params;
+use cortex_m_rt::entry;
+use defmt_semihosting as _;
+use fw_app::load::{full_load, MIXES, NOW};
+use fw_app::schedule::Deadlines;
+use fw_app::summary::Summary;
+use fw_app::Task;
+use leds::Led;
+use pil_trace::{CycleResult, Record, TargetReport, CALIBRATION_NOPS};
+use replay::{FrameWriter, ReplayError, TraceReader};
+
+/// Steps of the full-load cycle measured per mix (the first triggers, the next ones hold).
+const FULL_LOAD_STEPS: i64 = 3;
+
+#[entry]
+fn main() -> ! {
+    stack::paint();
+    let cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("peripherals taken"));
+    clock::start(cp.SYST);
+    match run() {
+        Ok(()) => semihosting::process::exit(0),
+        Err(e) => {
+            defmt::error!("replay stopped: {}", e);
+            semihosting::process::exit(1)
+        }
+    }
+}
+
+/// The whole PIL run: calibration, replay, full load, report.
+fn run() -> Result<(), ReplayError> {
+    let overhead = clock::overhead();
+    let calibration = calibrate(overhead);
+    defmt::info!(
+        "counter: overhead {=u64} ticks, {=u32} nops read as {=u32}",
+        overhead,
+        CALIBRATION_NOPS,
+        calibration
+    );
+    let mut task = Task::new(default_params(), Led::new(0), Led::new(1));
+    let mut trace = TraceReader::open()?;
+    let mut results = FrameWriter::create(c"outputs.bin")?;
+    let replayed = replay(&mut task, &mut trace, &mut results, overhead)?;
+    let full = [
+        full_load_cost(&mut task, MIXES[0], overhead),
+        full_load_cost(&mut task, MIXES[1], overhead),
+    ];
+    let stack_bytes = stack::high_water();
+    print_summary(&replayed, full, stack_bytes);
+    let report = TargetReport {
+        cycles: replayed.deadlines.cycles(),
+        deadline_misses: replayed.deadlines.misses(),
+        full_load_instructions: full,
+        stack_bytes,
+        calibration_nops: calibration,
+    };
+    FrameWriter::create(c"report.bin")?.write(&report)
+}
+
+/// What the replay of the trace adds up to.
+struct Replayed {
+    summary: Summary,
+    deadlines: Deadlines,
+    max_instructions: u32,
+}
+
+/// Replays every case of the trace, one cycle per 10 ms period.
+fn replay(
+    task: &mut Task<Led, Led>,
+    trace: &mut TraceReader,
+    results: &mut FrameWriter,
+    overhead: u64,
+) -> Result<Replayed, ReplayError> {
+    let mut r = Replayed {
+        summary: Summary::new(),
+        deadlines: Deadlines::new(),
+        max_instructions: 0,
+    };
+    let mut period = 0u32;
+    let (mut case, mut cycle) = (0u32, 0u32);
+    loop {
+        match trace.next_record()? {
+            Record::Case(h) => {
+                task.restart(h.params.validate().map_err(|_| ReplayError::Format)?);
+                r.summary.start_case();
+                defmt::debug!("case {=u32}: {=u32} cycles", h.id, h.cycles);
+                (case, cycle) = (h.id, 0);
+            }
+            Record::Cycle(c) => {
+                clock::wait_for_period(period);
+                let (outputs, instructions) =
+                    clock::count(overhead, || task.step(c.now, &c.inputs));
+                drive(task, &outputs);
+                r.summary.add(&outputs);
+                r.max_instructions = r.max_instructions.max(instructions);
+                results.write(&CycleResult {
+                    case,
+                    cycle,
+                    instructions,
+                    outputs,
+                })?;
+                r.deadlines.finished(period, clock::periods());
+                period += 1;
+                cycle += 1;
+            }
+            Record::End => return Ok(r),
+        }
+    }
+}
+
+/// Drives the lines; the LEDs cannot fail (their error type is `Infallible`).
+fn drive(task: &mut Task<Led, Led>, outputs: &Outputs) {
+    if task.drive(outputs).is_err() {
+        defmt::error!("output line failed");
+    }
+}
+
+/// The worst step of a few consecutive full-capacity cycles of `mix`.
+fn full_load_cost(task: &mut Task<Led, Led>, mix: fw_app::load::Mix, overhead: u64) -> u32 {
+    let inputs = full_load(mix);
+    task.restart(default_params());
+    let mut worst = 0;
+    for k in 0..FULL_LOAD_STEPS {
+        let now = controller::time::Instant::from_micros(NOW.micros() + k * 10_000);
+        let (outputs, n) = clock::count(overhead, || task.step(now, &inputs));
+        defmt::debug!(
+            "full load {}: {=u32} instructions, {}",
+            mix,
+            n,
+            outputs.request.level
+        );
+        worst = worst.max(n);
+    }
+    worst
+}
+
+/// What the counter reads for exactly [`CALIBRATION_NOPS`] `nop` instructions.
+fn calibrate(overhead: u64) -> u32 {
+    let ((), n) = clock::count(overhead, || {
+        seq_macro_nops();
+    });
+    n
+}
+
+/// [`CALIBRATION_NOPS`] inline `nop`s in a straight line.
+#[inline(always)]
+fn seq_macro_nops() {
+    macro_rules! nop10 {
+        () => {
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+            cortex_m::asm::nop();
+        };
+    }
+    nop10!();
+    nop10!();
+    nop10!();
+    nop10!();
+    nop10!();
+    nop10!();
+    nop10!();
+    nop10!();
+    nop10!();
+    nop10!();
+}
+
+/// The summary: `summary:` lines are compared with the golden file, `cost:` lines with the
+/// budgets (by the host, from `report.bin` and `outputs.bin`).
+fn print_summary(r: &Replayed, full: [u32; 2], stack_bytes: u32) {
+    let s = &r.summary;
+    defmt::println!(
+        "summary: cases={=u32} cycles={=u32} partial={=u32} emergency={=u32} lamp={=u32}",
+        s.cases,
+        s.cycles,
+        s.partial,
+        s.emergency,
+        s.lamp
+    );
+    defmt::println!("summary: request digest={=u64:#018x}", s.digest);
+    defmt::println!(
+        "summary: deadline misses={=u32} of {=u32} cycles",
+        r.deadlines.misses(),
+        r.deadlines.cycles()
+    );
+    defmt::println!(
+        "cost: instructions per step: replayed max={=u32}, full load associated={=u32} distinct={=u32}",
+        r.max_instructions,
+        full[0],
+        full[1]
+    );
+    defmt::println!(
+        "cost: stack high-water mark={=u32} bytes, LEDs={=u32:#x}",
+        stack_bytes,
+        Led::register()
+    );
+}
+
+fn default_params() -> controller::params::ValidParams {
+    Params::default()
+        .validate()
+        .unwrap_or_else(|_| fail("default parameters invalid"))
+}
+
+/// Logs `why` and ends the run with a failure code.
+fn fail(why: &str) -> ! {
+    defmt::error!("{=str}", why);
+    semihosting::process::exit(2)
+}
+
+/// Panics are not expected (the controller is panic-free): log without formatting the
+/// message (no core::fmt in the image) and exit with a failure code.
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    defmt::error!("panic");
+    semihosting::process::exit(101)
+}

@@ -7,7 +7,8 @@
 //!
 //! - **Trace** (host → target, `traces.bin`): for each case one [`Record::Case`] then its
 //!   [`Record::Cycle`]s in order, and one [`Record::End`] after the last case.
-//! - **Results** (target → host, `outputs.bin`): one [`CycleResult`] frame per cycle replayed.
+//! - **Results** (target → host, `outputs.bin`): one [`CycleResult`] frame per cycle replayed;
+//!   `report.bin`: one [`TargetReport`] frame.
 //!
 //! Inputs are the controller's [`Inputs`] (phase 1): once the CAN codec exists, a cycle may
 //! carry the frames of the cycle instead and the target decodes them in front of `step`.
@@ -86,6 +87,25 @@ pub struct CycleResult {
     /// What `step` returned.
     pub outputs: Outputs,
 }
+
+/// What the target measured besides the per-cycle results (`report.bin`, one frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TargetReport {
+    /// Cycles replayed.
+    pub cycles: u32,
+    /// Cycles that finished after their absolute deadline.
+    pub deadline_misses: u32,
+    /// Instructions of the worst full-capacity step, per mix (associated, distinct).
+    pub full_load_instructions: [u32; 2],
+    /// Stack high-water mark (bytes), by painting.
+    pub stack_bytes: u32,
+    /// The counter's reading for a block of exactly [`CALIBRATION_NOPS`] `nop`s: equal to it
+    /// when the instruction count is exact.
+    pub calibration_nops: u32,
+}
+
+/// Length of the straight-line `nop` block the target measures to check its counter.
+pub const CALIBRATION_NOPS: u32 = 100;
 
 /// Why a frame could not be made or read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

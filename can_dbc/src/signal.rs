@@ -40,7 +40,7 @@ pub enum DecodeError {
 /// ```
 /// use can_dbc::messages::EgoMotion;
 /// let speed = EgoMotion::META.signal("Speed").unwrap();
-/// assert_eq!((speed.start, speed.len, speed.factor), (12, 14, 0.01));
+/// assert_eq!((speed.start, speed.len, speed.factor), (12, 14, 0.01_f64));
 /// assert_eq!(speed.invalid, Some(16383));
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,10 +53,10 @@ pub struct SignalMeta {
     pub len: u8,
     /// Two's complement.
     pub signed: bool,
+    /// Physical = raw · factor + offset (f64: `18 · 0.1` must come out as the `f32` 1.8).
+    pub factor: f64,
     /// Physical = raw · factor + offset.
-    pub factor: f32,
-    /// Physical = raw · factor + offset.
-    pub offset: f32,
+    pub offset: f64,
     /// Smallest valid physical value.
     pub min: f32,
     /// Largest valid physical value.
@@ -120,7 +120,7 @@ impl SignalMeta {
 
     /// Physical value of `raw`.
     pub fn to_phys(&self, raw: i64) -> f32 {
-        raw as f32 * self.factor + self.offset
+        (raw as f64 * self.factor + self.offset) as f32
     }
 
     /// Nearest raw value of a physical value, range-checked.
@@ -128,8 +128,8 @@ impl SignalMeta {
         if !phys.is_finite() {
             return Err(RangeError::NotFinite { signal: self.name });
         }
-        let raw = libm::roundf((phys - self.offset) / self.factor);
-        if raw < self.raw_min as f32 || raw > self.raw_max as f32 {
+        let raw = libm::round((f64::from(phys) - self.offset) / self.factor);
+        if raw < self.raw_min as f64 || raw > self.raw_max as f64 {
             return Err(RangeError::OutOfRange { signal: self.name });
         }
         Ok(raw as i64)

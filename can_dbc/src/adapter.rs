@@ -432,6 +432,12 @@ impl<K: ListKind> ListRx<K> {
     }
 }
 
+/// What the controller sends: on the bus, but never an input.
+const OWN_MESSAGES: [u16; 2] = [
+    crate::messages::BrakeRequest::ID,
+    crate::messages::ControllerStatus::ID,
+];
+
 /// Settings resolved for one message's cycle.
 struct Ctx {
     timeout_us: i64,
@@ -504,7 +510,9 @@ impl Adapter {
 
     fn accept<F: Frame>(&mut self, now: Instant, frame: &F) -> Result<(), RejectReason> {
         let (id, data) = standard_parts(frame).ok_or(RejectReason::UnknownId)?;
-        let meta = meta_by_id(id).ok_or(RejectReason::UnknownId)?;
+        let meta = meta_by_id(id)
+            .filter(|m| !OWN_MESSAGES.contains(&m.id))
+            .ok_or(RejectReason::UnknownId)?;
         let buf = meta.validate(data).map_err(|e| match e {
             DecodeError::UnknownId => RejectReason::UnknownId,
             DecodeError::WrongLength => RejectReason::WrongLength,

@@ -65,6 +65,10 @@ pub struct Cycle {
 }
 
 /// One frame of a trace file.
+#[expect(
+    clippy::large_enum_variant,
+    reason = "no heap on the target: one record at a time is decoded in place"
+)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Record {
     /// A new case starts.

@@ -37,6 +37,28 @@ pub fn run(mut data: &[u8]) -> u32 {
     accepted
 }
 
+/// One frame as a record of the format [`run`] reads, for writing corpus seeds.
+///
+/// ```
+/// use can_dbc::{fuzzing, CanFrame};
+/// let rec = fuzzing::record(10, &CanFrame::from_parts(0x110, &[0; 8], 8));
+/// assert_eq!(&rec[..4], &[10, 0x80, 0x10, 0x01]);
+/// assert_eq!(rec.len(), 12);
+/// ```
+pub fn record(dt_ms: u8, frame: &CanFrame) -> heapless::Vec<u8, 14> {
+    let mut out = heapless::Vec::new();
+    let flags = (frame.is_extended() as u8) | ((frame.is_remote_frame() as u8) << 1);
+    let _ = out.push(dt_ms);
+    let _ = out.push(flags | ((frame.dlc() as u8) << 4));
+    let id = frame.raw_id().to_le_bytes();
+    let id_len = if frame.is_extended() { 4 } else { 2 };
+    let _ = out.extend_from_slice(id.get(..id_len).unwrap_or(&[]));
+    if !frame.is_remote_frame() {
+        let _ = out.extend_from_slice(frame.data());
+    }
+    out
+}
+
 fn next_frame(data: &[u8]) -> Option<(CanFrame, u8, &[u8])> {
     let (&dt, rest) = data.split_first()?;
     let (&flags, rest) = rest.split_first()?;
@@ -54,7 +76,11 @@ fn next_frame(data: &[u8]) -> Option<(CanFrame, u8, &[u8])> {
         Id::Standard(StandardId::new((raw & 0x7FF) as u16)?)
     };
     let n = len.min(8);
-    let payload = rest.get(..n).unwrap_or(rest);
+    let payload = if remote {
+        &[][..]
+    } else {
+        rest.get(..n).unwrap_or(rest)
+    };
     let rest = rest.get(payload.len()..).unwrap_or(&[]);
     let frame = if remote {
         CanFrame::new_remote(id, n)?

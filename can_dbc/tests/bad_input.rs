@@ -19,13 +19,14 @@ fn at(cycle: i64) -> Instant {
 }
 
 fn calm_world() -> Inputs {
-    let mut w = Inputs::default();
-    w.ego = EgoState {
-        heading: Vec2::new(0.0, 1.0),
-        speed: 10.0,
-        ..EgoState::default()
-    };
-    w
+    Inputs {
+        ego: EgoState {
+            heading: Vec2::new(0.0, 1.0),
+            speed: 10.0,
+            ..EgoState::default()
+        },
+        ..Inputs::default()
+    }
 }
 
 /// A car crossing 12 m ahead, known over V2X: the partial brake triggers on it.

@@ -102,6 +102,7 @@ impl SlotMotion {
 #[derive(Clone, Debug)]
 pub struct Actuator {
     queue: VecDeque<Command>,
+    requested: Command,
     in_force: Command,
     decel: f64,
     release_jerk: f64,
@@ -116,6 +117,7 @@ impl Actuator {
         };
         Actuator {
             queue: std::iter::repeat_n(released, dead_slots).collect(),
+            requested: released,
             in_force: released,
             decel: 0.0,
             release_jerk,
@@ -132,9 +134,10 @@ impl Actuator {
         self.in_force
     }
 
-    /// Hands over a request at the end of a slot; a zero target is a release.
+    /// Hands over a request at the end of a slot (it stands until the next one); a zero
+    /// target is a release.
     pub fn request(&mut self, decel: f64, jerk: f64) {
-        let cmd = if decel <= 0.0 {
+        self.requested = if decel <= 0.0 {
             Command {
                 decel: 0.0,
                 jerk: self.release_jerk,
@@ -142,12 +145,12 @@ impl Actuator {
         } else {
             Command { decel, jerk }
         };
-        self.queue.push_back(cmd);
     }
 
-    /// Advances one slot of length `h` from speed `v0`: the command given a dead time ago
+    /// Advances one slot of length `h` from speed `v0`: the request standing a dead time ago
     /// comes into force at the slot's start.
     pub fn advance(&mut self, v0: f64, h: f64) -> SlotMotion {
+        self.queue.push_back(self.requested);
         if let Some(cmd) = self.queue.pop_front() {
             self.in_force = cmd;
         }

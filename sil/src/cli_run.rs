@@ -1,14 +1,400 @@
 //! `sil run` (one case with its timeline) and `sil sweep` (cases to CSV).
 
-use crate::cli::{CliResult, RunArgs};
+use crate::cli::{load_config, progress_bar, CliResult, RunArgs};
+use crate::config::{Config, SystemConfig};
+use crate::geometry::V2;
+use crate::runner::{run_all, run_case, system_config, CaseResult, Harness, Observer, SlotView};
+use crate::scenarios::{self, lists, Case, Variation};
+use crate::world::World;
+use controller::io::BrakeLevel;
+use serde::Serialize;
 use std::path::Path;
 
+/// One event of a case's timeline.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Event {
+    /// Time since the start (s).
+    pub time_s: f64,
+    /// What happened.
+    pub what: String,
+}
+
+/// Both vehicles at a moment worth drawing.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Snapshot {
+    /// Time (s).
+    pub time_s: f64,
+    /// Label on the drawing.
+    pub label: &'static str,
+    /// Ego centre.
+    pub ego: V2,
+    /// Opponent centre.
+    pub opp: V2,
+    /// Ego speed (m/s).
+    pub ego_speed: f64,
+}
+
+/// Records the timeline of one case.
+#[derive(Debug, Default)]
+pub struct Timeline {
+    /// Events in time order.
+    pub events: Vec<Event>,
+    /// Moments to draw.
+    pub snapshots: Vec<Snapshot>,
+    seen_v2x: bool,
+    seen_sensor: bool,
+    reported_v2x: bool,
+    reported_sensor: bool,
+    partial_fired: bool,
+    emergency_fired: bool,
+    level: BrakeLevel,
+    command: Option<(f64, f64)>,
+    plateau: bool,
+    closest: Option<(f64, Snapshot)>,
+}
+
+fn snapshot(view: &SlotView<'_>, label: &'static str) -> Snapshot {
+    Snapshot {
+        time_s: view.time,
+        label,
+        ego: view.world.ego.center,
+        opp: view.world.opp.center,
+        ego_speed: view.world.ego.speed,
+    }
+}
+
+/// Gap between the two footprints along the separating axes (0 when touching).
+fn gap(w: &World) -> f64 {
+    let d = w.opp.center - w.ego.center;
+    let dx = d.x.abs() - 0.5 * (w.ego.shape.width_m + w.opp.shape.length_m);
+    let dy = d.y.abs() - 0.5 * (w.ego.shape.length_m + w.opp.shape.width_m);
+    dx.max(dy).max(0.0)
+}
+
+impl Timeline {
+    fn note(&mut self, t: f64, what: String) {
+        self.events.push(Event { time_s: t, what });
+    }
+
+    fn sights(&mut self, v: &SlotView<'_>) {
+        if v.seen_v2x && !self.seen_v2x {
+            self.seen_v2x = true;
+            self.note(v.time, "first sight: V2X".into());
+            self.snapshots.push(snapshot(v, "V2X sight"));
+        }
+        if v.seen_sensor && !self.seen_sensor {
+            self.seen_sensor = true;
+            self.note(v.time, "first sight: onboard sensors".into());
+            self.snapshots.push(snapshot(v, "sensor sight"));
+        }
+        if !v.inputs.v2x.is_empty() && !self.reported_v2x {
+            self.reported_v2x = true;
+            self.note(v.time, "object reported to the controller: V2X".into());
+        }
+        if !v.inputs.sensor.is_empty() && !self.reported_sensor {
+            self.reported_sensor = true;
+            self.note(
+                v.time,
+                "object reported to the controller: onboard sensors".into(),
+            );
+        }
+    }
+
+    fn triggers(&mut self, v: &SlotView<'_>) {
+        let d = &v.outputs.diagnostics;
+        let crit = d
+            .critical
+            .map_or((f32::NAN, f32::NAN), |c| (c.ttc, c.x_crash));
+        if d.partial.triggered && !self.partial_fired {
+            self.partial_fired = true;
+            self.note(
+                v.time,
+                format!(
+                    "stage 1 (partial) triggers: TTC {:.3} s, x_crash {:.2} m, x_stop {:.2} m",
+                    crit.0, crit.1, d.partial.x_stop
+                ),
+            );
+            self.snapshots.push(snapshot(v, "partial trigger"));
+        }
+        if d.emergency.triggered && !self.emergency_fired {
+            self.emergency_fired = true;
+            self.note(
+                v.time,
+                format!(
+                    "stage 2 (AEB) triggers: TTC {:.3} s, x_crash {:.2} m, x_stop {:.2} m",
+                    crit.0, crit.1, d.emergency.x_stop
+                ),
+            );
+            self.snapshots.push(snapshot(v, "AEB trigger"));
+        }
+    }
+
+    fn brake(&mut self, v: &SlotView<'_>) {
+        let level = v.outputs.request.level;
+        if level != self.level {
+            self.level = level;
+            self.note(v.time, format!("brake request: {level:?}"));
+        }
+        let cmd = (v.in_force.decel, v.in_force.jerk);
+        if self.command != Some(cmd) {
+            if self.command.is_some() {
+                self.note(
+                    v.time - 0.0,
+                    format!(
+                        "brake: dead time over, decel {:.2} m/s² → {:.1} m/s² at {:.0} m/s³",
+                        v.decel, cmd.0, cmd.1
+                    ),
+                );
+            }
+            self.command = Some(cmd);
+            self.plateau = false;
+        }
+        if !self.plateau && cmd.0 > 0.0 && (v.decel - cmd.0).abs() < 1e-9 {
+            self.plateau = true;
+            self.note(v.time, format!("brake: {:.1} m/s² reached", cmd.0));
+        }
+    }
+}
+
+impl Observer for Timeline {
+    fn slot(&mut self, v: &SlotView<'_>) {
+        self.sights(v);
+        self.triggers(v);
+        self.brake(v);
+        let g = gap(v.world);
+        if self.closest.is_none_or(|(best, _)| g < best) {
+            self.closest = Some((g, snapshot(v, "closest approach")));
+        }
+    }
+}
+
+/// The JSON of `sil run`.
+#[derive(Debug, Serialize)]
+struct RunReport<'a> {
+    case: &'a Case,
+    configuration: SystemConfig,
+    events: &'a [Event],
+    outcome: &'a crate::runner::Outcome,
+    impact_kph: Option<f64>,
+    snapshots: &'a [Snapshot],
+}
+
+/// Finds a scenario by number.
+fn scenario(cfg: &Config, id: u32) -> Result<scenarios::Scenario, String> {
+    scenarios::scenarios(cfg)
+        .into_iter()
+        .find(|s| s.id == id)
+        .ok_or_else(|| format!("no scenario {id}"))
+}
+
 /// `sil run`.
-pub fn run(_args: &RunArgs) -> CliResult {
-    Err("not yet".into())
+pub fn run(args: &RunArgs) -> CliResult {
+    let cfg = load_config(args.config.as_deref())?;
+    let case = Case {
+        scenario: scenario(&cfg, args.scenario)?,
+        variation: Variation {
+            ego_kph: args.ego_kph,
+            opp_kph: args.opp_kph,
+            impact_pct: args.impact_pct,
+        },
+    };
+    let sys = system_config(args.sensor.into(), args.system.into(), args.ttc);
+    let harness = Harness::new(&cfg, sys)?;
+    let mut tl = Timeline::default();
+    let outcome = run_case(&harness, &case, None, &mut tl);
+    let end = match &outcome.contact {
+        Some(c) => {
+            tl.note(
+                c.time,
+                format!(
+                    "CONTACT at {:.1} km/h, impact location {:.1} % (zone {:?}); sev. ego {:.2} %, sev. opp {:.2} %",
+                    c.ego_speed * 3.6,
+                    c.location * 100.0,
+                    c.zone,
+                    outcome.sev_ego * 100.0,
+                    outcome.sev_opp * 100.0
+                ),
+            );
+            let w = World::place(&case, &cfg);
+            let _ = w;
+            tl.closest.map(|(_, s)| Snapshot {
+                label: "contact",
+                ..s
+            })
+        }
+        None => {
+            let (g, s) = tl.closest.unwrap_or((
+                f64::NAN,
+                Snapshot {
+                    time_s: 0.0,
+                    label: "",
+                    ego: V2::default(),
+                    opp: V2::default(),
+                    ego_speed: 0.0,
+                },
+            ));
+            tl.note(
+                outcome.end_s,
+                format!(
+                    "MISS: closest approach {:.2} m at {:.2} s; ego ends at {:.1} km/h",
+                    g,
+                    s.time_s,
+                    outcome.end_speed * 3.6
+                ),
+            );
+            tl.closest.map(|(_, s)| s)
+        }
+    };
+    tl.events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    if let Some(s) = end {
+        tl.snapshots.push(s);
+    }
+    println!(
+        "scenario {} ({:?}, {:?} opponent, {:?}, d_ego {} m, d_opp {} m), ego {} km/h, opponent {} km/h, impact {} %, {}",
+        case.scenario.id,
+        case.scenario.use_case,
+        case.scenario.opponent,
+        case.scenario.obstruction,
+        case.scenario.d_ego,
+        case.scenario.d_opp,
+        args.ego_kph,
+        args.opp_kph,
+        args.impact_pct,
+        sys.label()
+    );
+    for e in &tl.events {
+        println!("{:>8.3} s  {}", e.time_s, e.what);
+    }
+    if let Some(p) = &args.json {
+        let report = RunReport {
+            case: &case,
+            configuration: sys,
+            events: &tl.events,
+            outcome: &outcome,
+            impact_kph: outcome.contact.map(|c| c.ego_speed * 3.6),
+            snapshots: &tl.snapshots,
+        };
+        std::fs::write(p, serde_json::to_string_pretty(&report)?)?;
+    }
+    if let Some(p) = &args.svg {
+        crate::plot::crossing(&cfg, &harness, &case, &tl.snapshots, p)?;
+    }
+    Ok(())
+}
+
+/// The cases a sweep selects, in the order of SPEC §2.
+pub fn sweep_cases(cfg: &Config) -> Vec<Case> {
+    let sel = cfg.sweep.clone().unwrap_or_default();
+    let keep = |list: &Option<Vec<f64>>, v: f64| list.as_ref().is_none_or(|l| l.contains(&v));
+    scenarios::scenarios(cfg)
+        .into_iter()
+        .filter(|s| sel.scenarios.as_ref().is_none_or(|l| l.contains(&s.id)))
+        .flat_map(|s| {
+            scenarios::variations(lists(cfg, s.opponent))
+                .into_iter()
+                .map(move |variation| Case {
+                    scenario: s,
+                    variation,
+                })
+        })
+        .filter(|c| {
+            keep(&sel.ego_kph, c.variation.ego_kph)
+                && keep(&sel.opp_kph, c.variation.opp_kph)
+                && keep(&sel.impact_pct, c.variation.impact_pct)
+        })
+        .collect()
+}
+
+/// One CSV row of `sil sweep`.
+#[derive(Debug, Serialize)]
+pub struct SweepRow {
+    /// Scenario number.
+    pub scenario: u32,
+    /// Opponent kind.
+    pub opponent: &'static str,
+    /// Ego speed (km/h).
+    pub ego_kph: f64,
+    /// Opponent speed (km/h).
+    pub opp_kph: f64,
+    /// Unbraked impact location (%).
+    pub impact_pct: f64,
+    /// System.
+    pub system: &'static str,
+    /// Stage 1's threshold (s), empty for AEB.
+    pub ttc_threshold_s: Option<f64>,
+    /// Sensor set.
+    pub sensor_set: &'static str,
+    /// Crashed.
+    pub crashed: bool,
+    /// Impact speed (km/h), empty when avoided.
+    pub impact_kph: Option<f64>,
+    /// Impact location along the opponent (%), empty when avoided.
+    pub impact_location_pct: Option<f64>,
+    /// Zone A/B/C, empty when avoided.
+    pub zone: Option<String>,
+    /// Sev. ego (%).
+    pub sev_ego_pct: f64,
+    /// Sev. opp (%).
+    pub sev_opp_pct: f64,
+    /// Stage 1's first trigger (s).
+    pub partial_trigger_s: Option<f64>,
+    /// Stage 2's first trigger (s).
+    pub emergency_trigger_s: Option<f64>,
+    /// End of the case (s).
+    pub end_s: f64,
+}
+
+/// The CSV row of one result.
+pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
+    let o = &r.outcome;
+    SweepRow {
+        scenario: r.case.scenario.id,
+        opponent: match r.case.scenario.opponent {
+            crate::config::OpponentKind::Car => "car",
+            crate::config::OpponentKind::Bicycle => "bicycle",
+        },
+        ego_kph: r.case.variation.ego_kph,
+        opp_kph: r.case.variation.opp_kph,
+        impact_pct: r.case.variation.impact_pct,
+        system: sys.system.name(),
+        ttc_threshold_s: sys.ttc_threshold_s,
+        sensor_set: sys.sensor_set.name(),
+        crashed: o.crashed(),
+        impact_kph: o.contact.map(|c| c.ego_speed * 3.6),
+        impact_location_pct: o.contact.map(|c| c.location * 100.0),
+        zone: o.contact.map(|c| format!("{:?}", c.zone)),
+        sev_ego_pct: o.sev_ego * 100.0,
+        sev_opp_pct: o.sev_opp * 100.0,
+        partial_trigger_s: o.partial_trigger_s,
+        emergency_trigger_s: o.emergency_trigger_s,
+        end_s: o.end_s,
+    }
 }
 
 /// `sil sweep`.
-pub fn sweep(_config: &Path, _out: &Path) -> CliResult {
-    Err("not yet".into())
+pub fn sweep(config: &Path, out: &Path) -> CliResult {
+    let cfg = Config::load(config)?;
+    let systems = cfg
+        .sweep
+        .as_ref()
+        .and_then(|s| s.configurations.clone())
+        .unwrap_or_else(|| cfg.configurations.clone());
+    let cases = sweep_cases(&cfg);
+    let bar = progress_bar((cases.len() * systems.len()) as u64);
+    let runs = run_all(&cfg, &systems, &cases, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    let mut w = csv::Writer::from_path(out)?;
+    for run in &runs {
+        for r in &run.results {
+            w.serialize(sweep_row(&run.sys, r))?;
+        }
+    }
+    w.flush()?;
+    println!(
+        "{} cases × {} configurations written to {}",
+        cases.len(),
+        systems.len(),
+        out.display()
+    );
+    Ok(())
 }

@@ -212,21 +212,22 @@ impl Sector {
 mod tests {
     use super::*;
 
+    /// Dimensions exact in binary, so that touching is an exact tie.
     fn car(center: V2, heading: V2) -> Rect {
         Rect {
             center,
             heading,
-            half_length: 2.3,
-            half_width: 0.9,
+            half_length: 2.25,
+            half_width: 0.875,
         }
     }
 
     #[test]
     fn crossing_rectangles_touch_exactly_at_the_near_side() {
-        let ego = car(V2::new(0.0, -3.2), V2::new(0.0, 1.0));
+        let ego = car(V2::new(0.0, -3.125), V2::new(0.0, 1.0));
         let opp = car(V2::new(1.0, 0.0), V2::new(-1.0, 0.0));
         assert!(overlaps(&ego, &opp));
-        let short = car(V2::new(0.0, -3.2 - 1e-9), V2::new(0.0, 1.0));
+        let short = car(V2::new(0.0, -3.125 - 1e-9), V2::new(0.0, 1.0));
         assert!(!overlaps(&short, &opp));
     }
 

@@ -143,6 +143,8 @@ mod tests {
             ego_speed: kph / 3.6,
             location,
             zone: Zone::of(location),
+            ego_center: crate::geometry::V2::default(),
+            opp_center: crate::geometry::V2::default(),
         }
     }
 

@@ -7,3 +7,14 @@ use std::path::Path;
 pub fn scenario_bars(_report: &Report, _path: &Path) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
+
+/// The crossing from above with the vehicles at each snapshot.
+pub fn crossing(
+    _cfg: &crate::config::Config,
+    _h: &crate::runner::Harness,
+    _case: &crate::scenarios::Case,
+    _snaps: &[crate::cli_run::Snapshot],
+    _path: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    Ok(())
+}

@@ -45,6 +45,10 @@ pub struct Contact {
     pub location: f64,
     /// Zone of the location.
     pub zone: Zone,
+    /// Ego centre at contact.
+    pub ego_center: V2,
+    /// Opponent centre at contact.
+    pub opp_center: V2,
 }
 
 /// The two vehicles (the obstructions stay with the scenario: they never move).
@@ -118,6 +122,8 @@ impl World {
             ego_speed: self.ego.speed,
             location,
             zone: Zone::of(location),
+            ego_center: self.ego.center,
+            opp_center: self.opp.center,
         }
     }
 

@@ -37,6 +37,10 @@ macro_rules! set_or_invalid {
     }};
 }
 
+/// `EgoPose.Heading`'s range, `[-3.1415, 3.1415]` rad in the DBC (tested there).
+#[allow(clippy::approx_constant)] // a range limit, deliberately not π
+const HEADING_LIMIT: f32 = 3.1415;
+
 /// Heading angle of a unit vector, `None` when it is not one (norm outside 0.9..1.1).
 fn heading_angle(h: Vec2<f32>) -> Option<f32> {
     let norm2 = h.x * h.x + h.y * h.y;
@@ -69,10 +73,8 @@ pub fn encode_ego(ego: &EgoState, counter: u8) -> Result<[CanFrame; 2], RangeErr
     set_or_invalid!(p, set_pos_x, set_pos_x_invalid, ego.position.x);
     set_or_invalid!(p, set_pos_y, set_pos_y_invalid, ego.position.y);
     match heading_angle(ego.heading) {
-        // ±π sits half an LSB beyond the largest raw value: clamp onto it.
-        Some(a) => drop(
-            p.set_heading(a.clamp(EgoPose::META.signals[4].min, EgoPose::META.signals[4].max))?,
-        ),
+        // ±π sits a fraction of an LSB beyond the largest raw value: clamp onto the range.
+        Some(a) => drop(p.set_heading(a.clamp(-HEADING_LIMIT, HEADING_LIMIT))?),
         None => drop(p.set_heading_invalid()),
     }
     p.seal(counter);
@@ -135,8 +137,7 @@ macro_rules! encode_list {
                 let mut a = $a::new();
                 a.set_obj_index(i as u8)?.set_class(class_raw(o.class))?;
                 let age = age_ms(now, o.timestamp);
-                let age_sig = &$a::META.signals[4];
-                a.set_age(u16::try_from(age).map_err(|_| RangeError::OutOfRange { signal: age_sig.name })?)?;
+                a.set_age(u16::try_from(age).map_err(|_| RangeError::OutOfRange { signal: "Age" })?)?;
                 set_or_invalid!(a, set_pos_x, set_pos_x_invalid, o.position.x);
                 set_or_invalid!(a, set_pos_y, set_pos_y_invalid, o.position.y);
                 a.seal(counter);

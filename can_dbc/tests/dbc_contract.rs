@@ -1,0 +1,92 @@
+//! What the database promises, checked on the generated description: the required
+//! messages and signals, invalid values, E2E protection, capacity and bus load.
+
+use can_dbc::adapter::LIST_CAPACITY;
+use can_dbc::messages::{BrakeRequest, EgoPose, BAUDRATE, MESSAGES};
+use can_dbc::signal::MessageMeta;
+
+/// Frames of a message per cycle: object parts go once per object.
+fn frames_per_cycle(m: &MessageMeta) -> u32 {
+    if m.name.contains("Obj") && !m.name.contains("Header") {
+        LIST_CAPACITY as u32
+    } else {
+        1
+    }
+}
+
+/// Bits of a classic standard-id data frame with `n` bytes, with worst-case bit stuffing,
+/// including the 3-bit interframe space.
+fn worst_case_bits(n: u32) -> u32 {
+    let stuffable = 34 + 8 * n;
+    stuffable + (stuffable - 1) / 4 + 13
+}
+
+#[test]
+fn brake_request_has_the_required_signals() {
+    let names: Vec<_> = BrakeRequest::META.signals.iter().map(|s| s.name).collect();
+    for n in [
+        "Stage",
+        "TargetDecel",
+        "Jerk",
+        "FaultState",
+        "AliveCounter",
+        "Crc",
+    ] {
+        assert!(names.contains(&n), "{n}");
+    }
+    assert_eq!(
+        BrakeRequest::META.signal("TargetDecel").unwrap().unit,
+        "m/s^2"
+    );
+    assert_eq!(BrakeRequest::META.signal("Jerk").unwrap().unit, "m/s^3");
+}
+
+#[test]
+fn every_message_is_cyclic_protected_and_every_value_signal_has_an_invalid_value() {
+    for m in MESSAGES {
+        assert_eq!((m.dlc, m.cycle_ms), (8, 10), "{}", m.name);
+        assert!(m.e2e, "{} carries AliveCounter and Crc", m.name);
+        for s in m.signals {
+            let exempt = matches!(s.name, "Crc" | "AliveCounter" | "ObjIndex");
+            assert!(exempt || s.invalid.is_some(), "{}.{}", m.name, s.name);
+        }
+    }
+}
+
+#[test]
+fn object_lists_carry_the_controllers_capacity() {
+    for name in ["V2xListHeader", "SensorListHeader"] {
+        let m = MESSAGES.iter().find(|m| m.name == name).unwrap();
+        assert_eq!(
+            m.signal("NumObjects").unwrap().raw_max,
+            controller::MAX_V2X_OBJECTS as i64
+        );
+    }
+    for name in ["V2xObjA", "V2xObjB", "SensorObjA", "SensorObjB"] {
+        let m = MESSAGES.iter().find(|m| m.name == name).unwrap();
+        assert_eq!(
+            m.signal("ObjIndex").unwrap().raw_max + 1,
+            controller::MAX_SENSOR_OBJECTS as i64
+        );
+    }
+}
+
+#[test]
+#[allow(clippy::approx_constant)]
+fn heading_limit_matches_the_dbc() {
+    let h = EgoPose::META.signal("Heading").unwrap();
+    assert_eq!((h.min, h.max), (-3.1415, 3.1415));
+}
+
+/// 39 frames per 10 ms at full capacity: 52.7 % of 1 Mbit/s with worst-case stuffing.
+#[test]
+fn worst_case_bus_load_is_known() {
+    let frames: u32 = MESSAGES.iter().map(|m| frames_per_cycle(m)).sum();
+    let bits: u32 = MESSAGES
+        .iter()
+        .map(|m| frames_per_cycle(m) * worst_case_bits(u32::from(m.dlc)))
+        .sum();
+    let load = f64::from(bits) / (f64::from(BAUDRATE) * 0.010);
+    assert_eq!((frames, worst_case_bits(8), BAUDRATE), (39, 135, 1_000_000));
+    assert!((load - 0.5265).abs() < 1e-4, "{load}");
+}

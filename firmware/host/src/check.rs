@@ -292,3 +292,77 @@ mod tests {
         assert_eq!(failures(&summary_at(10), &c, &b).len(), 1);
     }
 }
+
+#[cfg(test)]
+mod compare_tests {
+    use super::*;
+    use crate::cases;
+
+    /// A two-case trace and the host's own results for it, as the target would write them.
+    fn trace_and_results() -> (Vec<u8>, Vec<CycleResult>) {
+        let recorded: Vec<_> = cases::case_set()[..2].iter().map(cases::record).collect();
+        let mut trace = pil_trace::MAGIC.to_vec();
+        let mut results = Vec::new();
+        for r in &recorded {
+            pil_trace::write_frame(&mut trace, &Record::Case(cases::header(r))).unwrap();
+            let mut ctl = Controller::new(cases::params(r.spec.system).validate().unwrap());
+            for (k, c) in r.cycles.iter().enumerate() {
+                pil_trace::write_frame(&mut trace, &Record::Cycle(c.clone())).unwrap();
+                let outputs = ctl.step(c.now, &c.inputs);
+                results.push(CycleResult {
+                    case: r.spec.id,
+                    cycle: k as u32,
+                    instructions: 1000 + k as u32,
+                    outputs,
+                });
+            }
+        }
+        pil_trace::write_frame(&mut trace, &Record::End).unwrap();
+        (trace, results)
+    }
+
+    fn encode(results: &[CycleResult]) -> Vec<u8> {
+        let mut out = Vec::new();
+        for r in results {
+            pil_trace::write_frame(&mut out, r).unwrap();
+        }
+        out
+    }
+
+    #[test]
+    fn identical_results_compare_clean_and_the_worst_step_is_found() {
+        let (trace, results) = trace_and_results();
+        let c = compare(&trace, &encode(&results)).unwrap();
+        assert_eq!((c.cases, c.cycles as usize), (2, results.len()));
+        assert_eq!(
+            (c.request_mismatches, c.diagnostics_mismatches, c.missing),
+            (0, 0, 0)
+        );
+        let longest = results.iter().map(|r| r.cycle).max().unwrap();
+        assert_eq!(c.max_instructions, 1000 + u64::from(longest));
+    }
+
+    #[test]
+    fn one_bit_of_one_deceleration_is_a_mismatch() {
+        let (trace, mut results) = trace_and_results();
+        let i = results
+            .iter()
+            .position(|r| r.outputs.request.target_decel > 0.0)
+            .expect("a case brakes");
+        let d = &mut results[i].outputs.request.target_decel;
+        *d = f32::from_bits(d.to_bits() ^ 1);
+        let c = compare(&trace, &encode(&results)).unwrap();
+        assert_eq!((c.request_mismatches, c.diagnostics_mismatches), (1, 1));
+        assert_eq!(
+            c.first_mismatches,
+            vec![(results[i].case, results[i].cycle)]
+        );
+    }
+
+    #[test]
+    fn a_missing_cycle_is_reported() {
+        let (trace, results) = trace_and_results();
+        let c = compare(&trace, &encode(&results[..results.len() - 1])).unwrap();
+        assert_eq!(c.missing, 1);
+    }
+}

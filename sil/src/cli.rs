@@ -109,6 +109,7 @@ pub enum SystemArg {
     /// AEB only.
     Aeb,
     /// 2-stage brake.
+    #[value(name = "two_stage")]
     TwoStage,
 }
 

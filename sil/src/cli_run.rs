@@ -50,6 +50,7 @@ pub struct Timeline {
     level: BrakeLevel,
     command: Option<(f64, f64)>,
     plateau: bool,
+    last_decel: f64,
     closest: Option<(f64, Snapshot)>,
 }
 
@@ -139,10 +140,10 @@ impl Timeline {
         if self.command != Some(cmd) {
             if self.command.is_some() {
                 self.note(
-                    v.time - 0.0,
+                    v.time - v.slot_s,
                     format!(
                         "brake: dead time over, decel {:.2} m/s² → {:.1} m/s² at {:.0} m/s³",
-                        v.decel, cmd.0, cmd.1
+                        self.last_decel, cmd.0, cmd.1
                     ),
                 );
             }
@@ -153,6 +154,10 @@ impl Timeline {
             self.plateau = true;
             self.note(v.time, format!("brake: {:.1} m/s² reached", cmd.0));
         }
+        if cmd.0 == 0.0 && self.last_decel > 0.0 && v.decel == 0.0 {
+            self.note(v.time, "brake: released".into());
+        }
+        self.last_decel = v.decel;
     }
 }
 

@@ -1,20 +1,247 @@
 //! SVG drawings (plotters): the per-scenario comparison and the crossing seen from above.
 
-use crate::report::Report;
+use crate::cli_run::Snapshot;
+use crate::config::{Config, SensorSet, SensorSpec, System};
+use crate::geometry::{Aabb, V2};
+use crate::report::{Report, Row};
+use crate::runner::Harness;
+use crate::scenarios::Case;
+use crate::vehicle::Vehicle;
+use crate::world::{opponent_shape, World};
+use plotters::prelude::*;
+use std::ops::Range;
 use std::path::Path;
 
-/// Grouped bars per scenario (medium set): avoided crashes, sev. ego, sev. opp.
-pub fn scenario_bars(_report: &Report, _path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+/// Any drawing error, as text.
+pub type PlotResult = Result<(), Box<dyn std::error::Error>>;
+
+/// The four systems of the paper's figure, medium set: label, TTC threshold, colour.
+const SERIES: [(&str, Option<f64>, RGBColor); 4] = [
+    ("AEB only", None, RGBColor(40, 40, 40)),
+    ("2-stage 2 s", Some(2.0), RGBColor(0, 110, 40)),
+    ("2-stage 1.5 s", Some(1.5), RGBColor(60, 170, 90)),
+    ("2-stage 1.25 s", Some(1.25), RGBColor(150, 215, 160)),
+];
+
+fn mid_row(report: &Report, ttc: Option<f64>) -> Option<&Row> {
+    let system = match ttc {
+        None => System::Aeb.name(),
+        Some(_) => System::TwoStage.name(),
+    };
+    report.rows.iter().find(|r| {
+        r.sensor_set == SensorSet::Mid.name() && r.system == system && r.ttc_threshold_s == ttc
+    })
+}
+
+/// One panel of grouped bars: per scenario, one bar per series.
+fn bar_panel(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    rows: &[(&str, &Row, RGBColor)],
+    value: fn(&crate::kpi::ScenarioKpi) -> f64,
+) -> PlotResult {
+    let n = rows.first().map_or(0, |r| r.1.per_scenario.len());
+    let top = rows
+        .iter()
+        .flat_map(|r| r.1.per_scenario.iter().map(value))
+        .fold(1.0_f64, f64::max)
+        * 1.1;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 18))
+        .margin(8)
+        .x_label_area_size(28)
+        .y_label_area_size(44)
+        .build_cartesian_2d(0.5_f64..(n as f64 + 0.5), 0.0_f64..top)?;
+    chart
+        .configure_mesh()
+        .x_labels(n.max(1))
+        .x_label_formatter(&|x| format!("{}", x.round() as i64))
+        .y_desc("%")
+        .disable_x_mesh()
+        .draw()?;
+    let width = 0.8 / rows.len().max(1) as f64;
+    for (k, (label, row, colour)) in rows.iter().enumerate() {
+        let offset = -0.4 + width * k as f64;
+        let colour = *colour;
+        chart
+            .draw_series(row.per_scenario.iter().enumerate().map(|(i, s)| {
+                let x0 = i as f64 + 1.0 + offset;
+                Rectangle::new([(x0, 0.0), (x0 + width, value(s))], colour.filled())
+            }))?
+            .label(*label)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
     Ok(())
 }
 
-/// The crossing from above with the vehicles at each snapshot.
+/// Grouped bars per scenario (medium set, AEB only and the three 2-stage thresholds):
+/// avoided crashes, sev. ego and sev. opp, as in the paper's scenario figure.
+pub fn scenario_bars(report: &Report, path: &Path) -> PlotResult {
+    let rows: Vec<(&str, &Row, RGBColor)> = SERIES
+        .iter()
+        .filter_map(|(label, ttc, c)| mid_row(report, *ttc).map(|r| (*label, r, *c)))
+        .collect();
+    if rows.is_empty() {
+        return Err("the report has no medium-set rows to plot".into());
+    }
+    let root = SVGBackend::new(path, (1400, 1000)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((3, 1));
+    bar_panel(
+        &panels[0],
+        "avoided crashes per scenario (medium sensor set)",
+        &rows,
+        |s| s.avoided_pct,
+    )?;
+    bar_panel(&panels[1], "sev. ego per scenario", &rows, |s| {
+        s.sev_ego_pct
+    })?;
+    bar_panel(&panels[2], "sev. opp per scenario", &rows, |s| {
+        s.sev_opp_pct
+    })?;
+    root.present()?;
+    Ok(())
+}
+
+/// The polygon of a sensor sector on the ego (arc in 2° steps).
+fn sector_polygon(spec: &SensorSpec, ego: &Vehicle) -> Vec<(f64, f64)> {
+    let apex = ego.behind_front(spec.mount_m);
+    let base = ego.heading.y.atan2(ego.heading.x);
+    let half = (spec.angle_deg * 0.5).to_radians();
+    let steps = (spec.angle_deg / 2.0).ceil().max(2.0) as usize;
+    let mut pts = vec![(apex.x, apex.y)];
+    for i in 0..=steps {
+        let a = base - half + 2.0 * half * i as f64 / steps as f64;
+        pts.push((
+            apex.x + spec.range_m * a.cos(),
+            apex.y + spec.range_m * a.sin(),
+        ));
+    }
+    pts
+}
+
+fn corners(v: &Vehicle) -> Vec<(f64, f64)> {
+    v.rect().corners().iter().map(|c| (c.x, c.y)).collect()
+}
+
+/// The view: every snapshot with a margin, clipped to a neighbourhood of the crossing.
+fn view(snaps: &[Snapshot]) -> (Range<f64>, Range<f64>) {
+    let mut lo = V2::new(-15.0, -25.0);
+    let mut hi = V2::new(15.0, 10.0);
+    for snap in snaps {
+        for p in [snap.ego, snap.opp] {
+            lo = V2::new(lo.x.min(p.x - 6.0), lo.y.min(p.y - 6.0));
+            hi = V2::new(hi.x.max(p.x + 6.0), hi.y.max(p.y + 6.0));
+        }
+    }
+    let clip = 80.0;
+    (
+        lo.x.max(-clip)..hi.x.min(clip),
+        lo.y.max(-clip)..hi.y.min(clip),
+    )
+}
+
+fn clip_box(b: &Aabb, xr: &Range<f64>, yr: &Range<f64>) -> [(f64, f64); 2] {
+    [
+        (b.min.x.max(xr.start), b.min.y.max(yr.start)),
+        (b.max.x.min(xr.end), b.max.y.min(yr.end)),
+    ]
+}
+
+/// The crossing from above: obstructions, both paths, the sensor sectors where each source
+/// first saw the opponent, and both vehicles at every snapshot (first sight, triggers,
+/// contact or closest approach).
 pub fn crossing(
-    _cfg: &crate::config::Config,
-    _h: &crate::runner::Harness,
-    _case: &crate::scenarios::Case,
-    _snaps: &[crate::cli_run::Snapshot],
-    _path: &Path,
-) -> Result<(), Box<dyn std::error::Error>> {
+    cfg: &Config,
+    h: &Harness,
+    case: &Case,
+    snaps: &[Snapshot],
+    path: &Path,
+) -> PlotResult {
+    let (xr, yr) = view(snaps);
+    let scale = 1000.0 / (xr.end - xr.start).max(yr.end - yr.start);
+    let size = (
+        ((xr.end - xr.start) * scale) as u32 + 80,
+        ((yr.end - yr.start) * scale) as u32 + 80,
+    );
+    let root = SVGBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let title = format!(
+        "scenario {}: ego {} km/h, opponent {} km/h, impact {} %, {}",
+        case.scenario.id,
+        case.variation.ego_kph,
+        case.variation.opp_kph,
+        case.variation.impact_pct,
+        h.sys.label()
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 16))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(xr.clone(), yr.clone())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x east (m)")
+        .y_desc("y north (m)")
+        .draw()?;
+    for b in case.scenario.obstructions(&cfg.obstruction) {
+        let grey = RGBColor(170, 170, 170).filled();
+        chart.draw_series([Rectangle::new(clip_box(&b, &xr, &yr), grey)])?;
+    }
+    let path_style = BLUE.mix(0.5).stroke_width(1);
+    chart.draw_series(LineSeries::new(
+        [(0.0, yr.start), (0.0, yr.end)],
+        path_style,
+    ))?;
+    chart.draw_series(LineSeries::new(
+        [(xr.start, 0.0), (xr.end, 0.0)],
+        path_style,
+    ))?;
+    let start = World::place(case, cfg);
+    let at = |label: &str| snaps.iter().find(|s| s.label == label);
+    if let Some(s) = at("sensor sight") {
+        let ego = Vehicle {
+            center: s.ego,
+            ..start.ego
+        };
+        let onboard = cfg.sensors.onboard(h.sys.sensor_set);
+        let fill = RGBColor(255, 165, 0).mix(0.15);
+        chart.draw_series([Polygon::new(sector_polygon(onboard, &ego), fill)])?;
+    }
+    if let Some(s) = at("V2X sight") {
+        let ego = Vehicle {
+            center: s.ego,
+            ..start.ego
+        };
+        let fill = BLUE.mix(0.05);
+        chart.draw_series([Polygon::new(sector_polygon(&cfg.sensors.v2x, &ego), fill)])?;
+    }
+    let opp_shape = opponent_shape(cfg, case.scenario.opponent);
+    for s in snaps {
+        let ego = Vehicle {
+            center: s.ego,
+            ..start.ego
+        };
+        let opp = Vehicle {
+            center: s.opp,
+            shape: opp_shape,
+            ..start.opp
+        };
+        chart.draw_series([Polygon::new(corners(&ego), RED.mix(0.5))])?;
+        chart.draw_series([Polygon::new(corners(&opp), GREEN.mix(0.5))])?;
+        let label = format!("{} {:.2} s", s.label, s.time_s);
+        let font = ("sans-serif", 12);
+        chart.draw_series([Text::new(label.clone(), (s.ego.x + 1.2, s.ego.y), font)])?;
+        chart.draw_series([Text::new(label, (s.opp.x - 2.0, s.opp.y + 1.5), font)])?;
+    }
+    root.present()?;
     Ok(())
 }

@@ -130,6 +130,8 @@ pub struct SlotView<'a> {
     pub k: usize,
     /// Its time (s).
     pub time: f64,
+    /// Slot length (s).
+    pub slot_s: f64,
     /// Both vehicles.
     pub world: &'a World,
     /// V2X saw the opponent in this slot.
@@ -287,6 +289,7 @@ pub fn run_case<O: Observer>(
         observer.slot(&SlotView {
             k,
             time: t,
+            slot_s: dt,
             world: &world,
             seen_v2x,
             seen_sensor,

@@ -432,24 +432,14 @@ fn gen_message(o: &mut String, m: &Message) {
     } else {
         &m.comment
     };
-    let first = m
-        .signals
-        .iter()
-        .find(|s| !matches!(s.name.as_str(), "Crc" | "AliveCounter"))
-        .unwrap_or(&m.signals[0]);
     let _ = writeln!(
         o,
-        "/// {doc}\n///\n/// `{}` (0x{:03X}), {} bytes, every {} ms{}.\n///\n/// ```\n/// use can_dbc::messages::{};\n/// let msg = {}::new();\n/// let back = {}::from_bytes(msg.data()).unwrap();\n/// assert_eq!(back, msg);\n/// assert_eq!(back.{}(), msg.{}());\n/// ```",
+        "/// {doc}\n///\n/// `{}` (0x{:03X}), {} bytes, every {} ms{}. Used as in the [module example](self).",
         m.name,
         m.id,
         m.dlc,
         m.cycle_ms.unwrap_or(0),
         if e2e(m) { ", E2E protected" } else { "" },
-        m.name,
-        m.name,
-        m.name,
-        snake(&first.name),
-        snake(&first.name),
     );
     let _ = writeln!(
         o,

@@ -12,10 +12,9 @@
 //! reports it 300 ms late, the sensors (50 m, ±60°) 200 ms late. The controller sees only
 //! what the adapter decodes, and the ego brakes only as the decoded `BrakeRequest` says.
 
-use can_dbc::actuator;
-use can_dbc::adapter::{Adapter, AdapterConfig};
+use can_dbc::adapter::AdapterConfig;
 use can_dbc::candump::{self, Writer};
-use can_dbc::encode::{OutputEncoder, VehicleEncoder};
+use can_dbc::link::CanLink;
 use can_dbc::messages::{meta_by_id, MESSAGES};
 use can_dbc::signal::MessageMeta;
 use can_dbc::CanFrame;
@@ -109,9 +108,8 @@ fn simulate(out: &str) -> Res {
     let mut log = Writer::new(BufWriter::new(file), "can0");
     let params = Params::default().validate().map_err(|e| format!("{e:?}"))?;
     let mut ctl = Controller::new(params);
-    let (mut world_tx, mut ctl_tx) = (VehicleEncoder::new(), OutputEncoder::new());
-    let mut adapter = Adapter::new(AdapterConfig::default());
-    let mut brake_rx = actuator::Receiver::new(3);
+    let mut link = CanLink::new(AdapterConfig::default());
+    let mut io_error = None;
     let mut ego = Ego {
         y: -60.0,
         speed: 10.0,
@@ -159,34 +157,30 @@ fn simulate(out: &str) -> Res {
                 let _ = world.sensor.push(o);
             }
         }
-        let frames = world_tx
-            .encode_cycle(now, &world)
+        let mut sink = |f: &CanFrame| {
+            if let Err(e) = log.write(now, f) {
+                io_error.get_or_insert(e.to_string());
+            }
+        };
+        let inputs = link
+            .inputs(now, &world, &mut sink)
+            .map_err(|e| format!("t={t}: {e:?}"))?;
+        let outputs: Outputs = ctl.step(now, &inputs);
+        let request = link
+            .request(now, &outputs, &mut sink)
             .map_err(|e| format!("{e:?}"))?;
-        for f in &frames {
-            log.write(now, f).map_err(|e| e.to_string())?;
-            adapter
-                .receive(now, f)
-                .map_err(|e| format!("t={t}: {e:?}"))?;
-        }
-        let outputs: Outputs = ctl.step(now, &adapter.inputs(now));
-        let tx = ctl_tx
-            .encode(&outputs, adapter.fault_state(now))
-            .map_err(|e| format!("{e:?}"))?;
-        for f in [tx.brake_request, tx.status] {
-            log.write(now, &f).map_err(|e| e.to_string())?;
-        }
-        let cmd = brake_rx
-            .receive(now, &tx.brake_request)
-            .map_err(|e| format!("{e:?}"))?;
-        max_level = max_level.max(cmd.request.level);
-        ego.advance(cmd.request.target_decel, cmd.request.jerk.max(1.0), 0.01);
+        max_level = max_level.max(request.level);
+        ego.advance(request.target_decel, request.jerk.max(1.0), 0.01);
+    }
+    if let Some(e) = io_error {
+        return Err(e);
     }
     log.into_inner().flush().map_err(|e| e.to_string())?;
     eprintln!(
         "crossing: ego stopped at y = {:.2} m, speed {:.2} m/s, strongest request {max_level:?}, {} rejected",
         ego.y,
         ego.speed,
-        adapter.counters().rejected_frames()
+        link.counters().rejected_frames()
     );
     Ok(())
 }

@@ -10,7 +10,8 @@
 use crate::e2e::{self, check_counter, CounterCheck};
 use crate::frame::standard_parts;
 use crate::messages::{
-    meta_by_id, DriverInputs, EgoMotion, EgoPose, Message, SensorObjA, SensorObjB, V2xObjA, V2xObjB,
+    meta_by_id, DriverInputs, EgoMotion, EgoPose, Message, SensorListHeader, SensorObjA,
+    SensorObjB, V2xListHeader, V2xObjA, V2xObjB,
 };
 use crate::signal::DecodeError;
 use controller::geometry::Vec2;
@@ -556,10 +557,21 @@ impl Adapter {
     /// Timed-out or invalid ego and driver signals are NaN; a timed-out object list is empty.
     /// Object timestamps are the list cycle (header reception) minus each object's age.
     pub fn inputs(&mut self, now: Instant) -> Inputs {
-        let t = self.cfg.timeout_us(EgoMotion::CYCLE_TIME_MS);
+        let cfg = self.cfg;
         let c = &mut self.counters;
-        let motion = poll_single(&mut self.ego_motion, now, t, c);
-        let pose = poll_single(&mut self.ego_pose, now, t, c);
+        let motion = poll_single(
+            &mut self.ego_motion,
+            now,
+            cfg.timeout_us(EgoMotion::CYCLE_TIME_MS),
+            c,
+        );
+        let pose = poll_single(
+            &mut self.ego_pose,
+            now,
+            cfg.timeout_us(EgoPose::CYCLE_TIME_MS),
+            c,
+        );
+        let t = cfg.timeout_us(DriverInputs::CYCLE_TIME_MS);
         let driver = poll_single(&mut self.driver, now, t, c);
         let mut inputs = Inputs {
             ego: ego_state(motion.as_ref(), pose.as_ref()),
@@ -567,25 +579,27 @@ impl Adapter {
             v2x: Vec::new(),
             sensor: Vec::new(),
         };
-        let t = self
-            .cfg
-            .timeout_us(crate::messages::V2xListHeader::CYCLE_TIME_MS);
+        let t = self.cfg.timeout_us(V2xListHeader::CYCLE_TIME_MS);
         inputs.v2x = self.v2x.poll(now, t, c);
-        let t = self
-            .cfg
-            .timeout_us(crate::messages::SensorListHeader::CYCLE_TIME_MS);
+        let t = self.cfg.timeout_us(SensorListHeader::CYCLE_TIME_MS);
         inputs.sensor = self.sensor.poll(now, t, c);
         inputs
     }
 
     /// `Degraded` unless every input message is fresh at `now`.
     pub fn fault_state(&self, now: Instant) -> FaultState {
-        let t = self.cfg.timeout_us(EgoMotion::CYCLE_TIME_MS);
-        let all_fresh = self.ego_motion.rx.fresh(now, t)
-            && self.ego_pose.rx.fresh(now, t)
-            && self.driver.rx.fresh(now, t)
-            && self.v2x.complete.fresh(now, t)
-            && self.sensor.complete.fresh(now, t);
+        let t = |ms| self.cfg.timeout_us(ms);
+        let all_fresh = self.ego_motion.rx.fresh(now, t(EgoMotion::CYCLE_TIME_MS))
+            && self.ego_pose.rx.fresh(now, t(EgoPose::CYCLE_TIME_MS))
+            && self.driver.rx.fresh(now, t(DriverInputs::CYCLE_TIME_MS))
+            && self
+                .v2x
+                .complete
+                .fresh(now, t(V2xListHeader::CYCLE_TIME_MS))
+            && self
+                .sensor
+                .complete
+                .fresh(now, t(SensorListHeader::CYCLE_TIME_MS));
         if all_fresh {
             FaultState::Ok
         } else {

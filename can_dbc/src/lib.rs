@@ -41,9 +41,11 @@ pub mod e2e;
 pub mod encode;
 pub mod frame;
 pub mod fuzzing;
+pub mod link;
 pub mod messages;
 pub mod signal;
 
 pub use adapter::{Adapter, AdapterConfig, FaultState, RejectCounters, RejectReason};
 pub use frame::CanFrame;
+pub use link::{CanLink, LinkError};
 pub use signal::{DecodeError, RangeError};

@@ -1,0 +1,101 @@
+//! The whole bus of one SIL slot in two calls: world → frames → adapter → `Inputs`, and
+//! `Outputs` → frames → the brake system's request. Every frame is handed to a sink on the
+//! way (for `--candump`), in transmission order.
+
+use crate::actuator::{self, Command};
+use crate::adapter::{Adapter, AdapterConfig, RejectCounters, RejectReason};
+use crate::encode::{OutputEncoder, VehicleEncoder};
+use crate::frame::CanFrame;
+use crate::signal::RangeError;
+use controller::io::{BrakeRequest, Inputs, Outputs};
+use controller::time::Instant;
+
+/// Why a slot could not go over the bus.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkError {
+    /// A value the database cannot carry (e.g. an object id above 254).
+    Encode(RangeError),
+    /// A frame the receiver refused (a bug, since the sender is ours).
+    Rejected(RejectReason),
+}
+
+/// Vehicle encoders, the controller's adapter and output encoder, and the brake receiver.
+///
+/// ```
+/// use can_dbc::link::CanLink;
+/// use can_dbc::AdapterConfig;
+/// use controller::{Controller, io::Inputs, params::Params, time::Instant};
+///
+/// let mut link = CanLink::new(AdapterConfig::default());
+/// let mut ctl = Controller::new(Params::default().validate().unwrap());
+/// let mut log = Vec::new();
+/// let now = Instant::from_millis(0);
+/// let mut world = Inputs::default();
+/// world.ego.speed = 10.0;
+/// let inputs = link.inputs(now, &world, |f| log.push(*f)).unwrap();
+/// let out = ctl.step(now, &inputs);
+/// let request = link.request(now, &out, |f| log.push(*f)).unwrap();
+/// assert_eq!(request, out.request);
+/// assert_eq!(log.len(), 7, "5 input frames, BrakeRequest, ControllerStatus");
+/// ```
+pub struct CanLink {
+    vehicle: VehicleEncoder,
+    adapter: Adapter,
+    tx: OutputEncoder,
+    brake: actuator::Receiver,
+}
+
+impl CanLink {
+    /// A link whose receivers time out after `cfg.timeout_cycles` missed cycles.
+    pub fn new(cfg: AdapterConfig) -> Self {
+        CanLink {
+            vehicle: VehicleEncoder::new(),
+            adapter: Adapter::new(cfg),
+            tx: OutputEncoder::new(),
+            brake: actuator::Receiver::new(cfg.timeout_cycles),
+        }
+    }
+
+    /// Encodes the world's view of slot `now`, passes every frame to `sink` and the adapter,
+    /// and returns what the controller reads.
+    pub fn inputs(
+        &mut self,
+        now: Instant,
+        world: &Inputs,
+        mut sink: impl FnMut(&CanFrame),
+    ) -> Result<Inputs, LinkError> {
+        let frames = self
+            .vehicle
+            .encode_cycle(now, world)
+            .map_err(LinkError::Encode)?;
+        for f in &frames {
+            sink(f);
+            self.adapter.receive(now, f).map_err(LinkError::Rejected)?;
+        }
+        Ok(self.adapter.inputs(now))
+    }
+
+    /// Encodes the step's outputs, passes both frames to `sink`, and returns the request as
+    /// the brake system decodes it.
+    pub fn request(
+        &mut self,
+        now: Instant,
+        outputs: &Outputs,
+        mut sink: impl FnMut(&CanFrame),
+    ) -> Result<BrakeRequest, LinkError> {
+        let fault = self.adapter.fault_state(now);
+        let frames = self.tx.encode(outputs, fault).map_err(LinkError::Encode)?;
+        sink(&frames.brake_request);
+        sink(&frames.status);
+        let cmd: Command = self
+            .brake
+            .receive(now, &frames.brake_request)
+            .map_err(LinkError::Rejected)?;
+        Ok(cmd.request)
+    }
+
+    /// The adapter's rejection counters.
+    pub fn counters(&self) -> &RejectCounters {
+        self.adapter.counters()
+    }
+}

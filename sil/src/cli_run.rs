@@ -403,3 +403,55 @@ pub fn sweep(config: &Path, out: &Path) -> CliResult {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{SensorSet, System};
+
+    #[test]
+    fn sweep_selects_subsets_in_spec_order() {
+        let text = "[sweep]\nscenarios = [2, 31]\nego_kph = [60.0]\nimpact_pct = [50.0]\n";
+        let cfg = Config::from_toml(text).unwrap();
+        let c = sweep_cases(&cfg);
+        // Scenario 2: 5 opponent speeds; scenario 31: 5 bicycle speeds.
+        assert_eq!(c.len(), 10);
+        assert!(c[..5].iter().all(|c| c.scenario.id == 2));
+        assert_eq!(c[5].scenario.id, 31);
+        assert!(c
+            .iter()
+            .all(|c| c.variation.ego_kph == 60.0 && c.variation.impact_pct == 50.0));
+        assert_eq!(sweep_cases(&Config::default()).len(), 4175);
+    }
+
+    #[test]
+    fn timeline_orders_sight_report_trigger_and_brake() {
+        let cfg = Config::default();
+        let case = Case {
+            scenario: scenario(&cfg, 2).unwrap(),
+            variation: Variation {
+                ego_kph: 50.0,
+                opp_kph: 30.0,
+                impact_pct: 50.0,
+            },
+        };
+        let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
+        let h = Harness::new(&cfg, sys).unwrap();
+        let mut tl = Timeline::default();
+        let out = run_case(&h, &case, None, &mut tl);
+        assert!(out.contact.is_none());
+        let when = |prefix: &str| {
+            tl.events
+                .iter()
+                .find(|e| e.what.starts_with(prefix))
+                .map(|e| e.time_s)
+                .unwrap_or_else(|| panic!("no event {prefix}"))
+        };
+        let sight = when("first sight: V2X");
+        assert!((when("object reported to the controller: V2X") - sight - 0.3).abs() < 1e-9);
+        let trigger = when("stage 1 (partial) triggers");
+        assert!((trigger - 8.5).abs() < 1e-9);
+        assert!((when("brake: dead time over") - trigger - 0.12).abs() < 1e-9);
+        assert!(tl.snapshots.iter().any(|s| s.label == "partial trigger"));
+    }
+}

@@ -45,7 +45,7 @@ fn bar_panel(
         .iter()
         .flat_map(|r| r.1.per_scenario.iter().map(value))
         .fold(1.0_f64, f64::max)
-        * 1.1;
+        * 1.45; // headroom for the legend
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(8)

@@ -448,3 +448,112 @@ pub fn system_config(sensor: SensorSet, system: System, ttc: Option<f64>) -> Sys
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Config, SensorSet, System};
+    use crate::scenarios::{cases, Scenario, Variation};
+    use crate::vehicle::Vehicle;
+
+    fn world() -> World {
+        let car = Config::default().vehicles.car;
+        World {
+            ego: Vehicle::new(car, V2::new(0.0, -20.0), V2::new(0.0, 1.0), 10.0),
+            opp: Vehicle::new(car, V2::new(20.0, 0.0), V2::new(-1.0, 0.0), 10.0),
+        }
+    }
+
+    #[test]
+    fn sensor_message_is_relative_in_the_body_frame() {
+        let m = sensor_message(&world(), Instant::from_millis(70), ObjectClass::Car);
+        // 20 m ahead, 20 m to the right (east); relative velocity 10 m/s towards the ego
+        // and 10 m/s to its left (westward).
+        assert_eq!(m.position, Vec2::new(20.0, -20.0));
+        assert_eq!(m.velocity, Vec2::new(-10.0, 10.0));
+        assert_eq!(m.timestamp, Instant::from_millis(70));
+        let v = v2x_message(&world(), Instant::from_millis(70), ObjectClass::Car);
+        assert_eq!(
+            (v.position, v.velocity),
+            (Vec2::new(20.0, 0.0), Vec2::new(-10.0, 0.0))
+        );
+    }
+
+    #[test]
+    fn ego_reports_the_brake_as_negative_acceleration_while_moving() {
+        let mut w = world();
+        assert_eq!(ego_state(&w, 4.0).accel, -4.0);
+        w.ego.speed = 0.0;
+        assert_eq!(
+            ego_state(&w, 4.0).accel,
+            0.0,
+            "a stopped car does not decelerate"
+        );
+    }
+
+    #[test]
+    fn aeb_disables_stage_1_and_two_stage_sets_only_its_threshold() {
+        let aeb = controller_params(&system_config(SensorSet::Mid, System::Aeb, None));
+        assert!(!aeb.partial.enabled);
+        let two = controller_params(&system_config(SensorSet::Mid, System::TwoStage, Some(2.0)));
+        assert!(two.partial.enabled);
+        assert_eq!(two.partial.ttc_threshold, 2.0);
+        let mut expected = Params::default();
+        expected.partial.ttc_threshold = 2.0;
+        assert_eq!(
+            two, expected,
+            "nothing else of the controller's defaults changes"
+        );
+    }
+
+    fn one(scenario: u32, ego: f64, opp: f64, impact: f64, sys: SystemConfig) -> Outcome {
+        let cfg = Config::default();
+        let sc: Scenario = cases(&cfg)
+            .into_iter()
+            .find(|c| c.scenario.id == scenario)
+            .map(|c| c.scenario)
+            .unwrap();
+        let case = Case {
+            scenario: sc,
+            variation: Variation {
+                ego_kph: ego,
+                opp_kph: opp,
+                impact_pct: impact,
+            },
+        };
+        run_case(
+            &Harness::new(&cfg, sys).unwrap(),
+            &case,
+            None,
+            &mut NoObserver,
+        )
+    }
+
+    #[test]
+    fn a_late_sight_aeb_mitigates_and_v2x_avoids() {
+        // Scenario 2, ego 50 km/h, opponent 30 km/h, 50 %: the medium set sees the opponent
+        // at 9.02 s, the report arrives 0.2 s later and the AEB fires at once: too late.
+        let aeb = one(
+            2,
+            50.0,
+            30.0,
+            50.0,
+            system_config(SensorSet::Mid, System::Aeb, None),
+        );
+        assert_eq!(aeb.emergency_trigger_s, Some(9.22));
+        assert_eq!(aeb.partial_trigger_s, None);
+        let c = aeb.contact.expect("crash");
+        assert!(c.ego_speed * 3.6 > 20.0 && c.ego_speed * 3.6 < 50.0);
+        // With V2X the partial brake fires at TTC = 1.5 s exactly (unbraked contact at 10 s).
+        let two = one(
+            2,
+            50.0,
+            30.0,
+            50.0,
+            system_config(SensorSet::Mid, System::TwoStage, Some(1.5)),
+        );
+        assert_eq!(two.partial_trigger_s, Some(8.5));
+        assert!(two.contact.is_none());
+        assert!(!two.capped);
+    }
+}

@@ -169,9 +169,23 @@ pub fn summary(c: &Comparison, report: &TargetReport, sizes: Sizes) -> Summary {
     }
 }
 
-/// Every reason the run fails: budgets exceeded, limits looser than targets, mismatches.
-pub fn failures(s: &Summary, c: &Comparison, b: &Budgets) -> Vec<String> {
+/// Every reason the run fails: budgets exceeded, limits looser than targets, mismatches, an
+/// instruction counter that misreads its calibration block, missed deadlines.
+pub fn failures(s: &Summary, c: &Comparison, r: &TargetReport, b: &Budgets) -> Vec<String> {
     let mut f = Vec::new();
+    if r.calibration_nops != pil_trace::CALIBRATION_NOPS {
+        f.push(format!(
+            "instruction counter reads {} for {} nops: check -icount shift against the firmware",
+            r.calibration_nops,
+            pil_trace::CALIBRATION_NOPS
+        ));
+    }
+    if r.deadline_misses > 0 {
+        f.push(format!(
+            "{} cycles missed their deadline",
+            r.deadline_misses
+        ));
+    }
     let l = &b.limits;
     let t = &b.targets;
     let checks = [
@@ -245,6 +259,13 @@ mod tests {
         }
     }
 
+    fn report() -> TargetReport {
+        TargetReport {
+            calibration_nops: pil_trace::CALIBRATION_NOPS,
+            ..TargetReport::default()
+        }
+    }
+
     fn compared() -> Comparison {
         Comparison {
             cycles: 1,
@@ -258,7 +279,7 @@ mod tests {
             targets: limits(100),
             limits: limits(90),
         };
-        assert!(failures(&summary_at(90), &compared(), &b).is_empty());
+        assert!(failures(&summary_at(90), &compared(), &report(), &b).is_empty());
     }
 
     #[test]
@@ -267,7 +288,10 @@ mod tests {
             targets: limits(100),
             limits: limits(90),
         };
-        assert_eq!(failures(&summary_at(92), &compared(), &b).len(), 4);
+        assert_eq!(
+            failures(&summary_at(92), &compared(), &report(), &b).len(),
+            4
+        );
     }
 
     #[test]
@@ -276,7 +300,24 @@ mod tests {
             targets: limits(100),
             limits: limits(101),
         };
-        assert_eq!(failures(&summary_at(10), &compared(), &b).len(), 4);
+        assert_eq!(
+            failures(&summary_at(10), &compared(), &report(), &b).len(),
+            4
+        );
+    }
+
+    #[test]
+    fn a_misreading_counter_or_a_missed_deadline_fails_the_run() {
+        let b = Budgets {
+            targets: limits(100),
+            limits: limits(90),
+        };
+        let r = TargetReport {
+            calibration_nops: pil_trace::CALIBRATION_NOPS + 1,
+            deadline_misses: 2,
+            ..TargetReport::default()
+        };
+        assert_eq!(failures(&summary_at(10), &compared(), &r, &b).len(), 2);
     }
 
     #[test]
@@ -289,7 +330,7 @@ mod tests {
             request_mismatches: 1,
             ..compared()
         };
-        assert_eq!(failures(&summary_at(10), &c, &b).len(), 1);
+        assert_eq!(failures(&summary_at(10), &c, &report(), &b).len(), 1);
     }
 }
 

@@ -103,7 +103,7 @@ fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), String> {
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     fs::write(dir.join("summary.json"), json + "\n").map_err(|e| e.to_string())?;
     print_table(&summary, &comparison, &report, &budgets.limits);
-    let failures = check::failures(&summary, &comparison, &budgets);
+    let failures = check::failures(&summary, &comparison, &report, &budgets);
     if failures.is_empty() {
         Ok(())
     } else {

@@ -1,15 +1,15 @@
 //! The CAN boundary of the 10 ms task: receive the cycle's frames, decode, step, encode,
 //! transmit.
 //!
-//! **Seam for `can_dbc`.** [`Codec`] is what the CAN database crate will implement (decode
-//! each received frame into the cycle's `Inputs`, encode the brake request). This crate has
-//! no implementation of it, on purpose: nothing is stubbed. Until `can_dbc` lands, the PIL
-//! replays recorded `Inputs` and calls [`Task::cycle`](crate::Task::cycle) directly, which is
-//! exactly what [`can_cycle`] calls after decoding; inserting the decoder changes only where
-//! the `Inputs` come from.
+//! **Seam for `can_dbc`.** [`Codec`] is what the CAN database crate provides (take each
+//! received frame, assemble the cycle's `Inputs`, encode the outputs). This crate has no
+//! implementation of it, on purpose: nothing is stubbed. Until the board uses `can_dbc`, the
+//! PIL replays recorded `Inputs` and calls [`Task::step`](crate::Task::step) and
+//! [`Task::drive`](crate::Task::drive), exactly what [`can_cycle`] runs after decoding;
+//! inserting the decoder changes only where the `Inputs` come from.
 
 use crate::{LineError, Task};
-use controller::io::{BrakeRequest, Inputs, Outputs};
+use controller::io::{Inputs, Outputs};
 use controller::time::Instant;
 use embedded_can::nb::Can;
 use embedded_can::Frame;
@@ -19,42 +19,41 @@ use embedded_hal::digital::OutputPin;
 /// stretch the task past its deadline; the rest wait for the next cycle.
 pub const MAX_FRAMES_PER_CYCLE: usize = 64;
 
-/// Frames to and from the controller's types: implemented by `can_dbc`.
+/// Frames to and from the controller's types: implemented by `can_dbc` (its `Adapter` for
+/// receiving, its `OutputEncoder` for sending), wrapped in a small type on the board.
 pub trait Codec<F: Frame> {
-    /// Prepares `inputs` for a new cycle (e.g. clears the object lists, keeps the last ego
-    /// state until a newer one arrives).
-    fn start_cycle(&mut self, inputs: &mut Inputs);
-    /// Folds one received frame into `inputs`; `false` when the frame is not one the
-    /// controller reads or does not decode (counted, not fatal).
-    fn decode(&mut self, frame: &F, inputs: &mut Inputs) -> bool;
-    /// The frame that carries `request`.
-    fn encode(&mut self, request: &BrakeRequest) -> F;
+    /// What [`Codec::encode`] hands back to transmit, in order.
+    type Tx: IntoIterator<Item = F>;
+    /// Takes one received frame at `now`; `false` when rejected (unknown id, bad length,
+    /// E2E failure…), which the codec counts by reason.
+    fn receive(&mut self, now: Instant, frame: &F) -> bool;
+    /// The step's inputs at `now` from what has been received (timeouts are the codec's).
+    fn inputs(&mut self, now: Instant) -> Inputs;
+    /// The frames that carry this cycle's outputs.
+    fn encode(&mut self, now: Instant, outputs: &Outputs) -> Self::Tx;
 }
 
 /// What the bus did in one cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct BusStats {
-    /// Frames received and decoded.
-    pub decoded: u16,
-    /// Frames received that the codec did not take.
-    pub ignored: u16,
-    /// Receive errors reported by the controller (overrun, bus errors).
+    /// Frames received and accepted.
+    pub accepted: u16,
+    /// Frames received that the codec rejected.
+    pub rejected: u16,
+    /// Receive errors reported by the CAN controller (overrun, bus errors).
     pub rx_errors: u16,
-    /// The request frame could not be queued for transmission this cycle.
-    pub tx_failed: bool,
+    /// Frames that could not be queued for transmission this cycle.
+    pub tx_failed: u16,
 }
 
-/// One cycle of the task on a CAN bus: drain up to [`MAX_FRAMES_PER_CYCLE`] frames into
-/// `inputs` through `codec`, run [`Task::cycle`], transmit the request.
-///
-/// `inputs` lives across cycles so the codec decides what a cycle without a frame keeps.
+/// One cycle of the task on a CAN bus: take up to [`MAX_FRAMES_PER_CYCLE`] frames into the
+/// codec, run [`Task::cycle`] on its inputs, transmit what it encodes.
 pub fn can_cycle<C, K, B, L>(
     task: &mut Task<B, L>,
     can: &mut C,
     codec: &mut K,
     now: Instant,
-    inputs: &mut Inputs,
 ) -> (Result<Outputs, LineError>, BusStats)
 where
     C: Can,
@@ -62,26 +61,25 @@ where
     B: OutputPin,
     L: OutputPin,
 {
-    let mut stats = receive(can, codec, inputs);
-    let result = task.cycle(now, inputs);
+    let mut stats = receive(can, codec, now);
+    let result = task.cycle(now, &codec.inputs(now));
     if let Ok(outputs) = &result {
-        stats.tx_failed = !transmit(can, &codec.encode(&outputs.request));
+        for frame in codec.encode(now, outputs) {
+            if !transmit(can, &frame) {
+                stats.tx_failed += 1;
+            }
+        }
     }
     (result, stats)
 }
 
-/// Drains the receive queue into `inputs`.
-fn receive<C: Can, K: Codec<C::Frame>>(
-    can: &mut C,
-    codec: &mut K,
-    inputs: &mut Inputs,
-) -> BusStats {
+/// Drains the receive queue into the codec.
+fn receive<C: Can, K: Codec<C::Frame>>(can: &mut C, codec: &mut K, now: Instant) -> BusStats {
     let mut stats = BusStats::default();
-    codec.start_cycle(inputs);
     for _ in 0..MAX_FRAMES_PER_CYCLE {
         match can.receive() {
-            Ok(frame) if codec.decode(&frame, inputs) => stats.decoded += 1,
-            Ok(_) => stats.ignored += 1,
+            Ok(frame) if codec.receive(now, &frame) => stats.accepted += 1,
+            Ok(_) => stats.rejected += 1,
             Err(nb::Error::WouldBlock) => break,
             Err(nb::Error::Other(_)) => stats.rx_errors += 1,
         }
@@ -90,7 +88,7 @@ fn receive<C: Can, K: Codec<C::Frame>>(
 }
 
 /// Queues `frame`; `false` when the controller could not take it now. A lower-priority frame
-/// the controller hands back to make room is dropped: the request is what must go out.
+/// the controller hands back to make room is dropped: the controller's own frames must go.
 fn transmit<C: Can>(can: &mut C, frame: &C::Frame) -> bool {
     can.transmit(frame).is_ok()
 }

@@ -1,10 +1,10 @@
 //! The CAN path of the task against a fake bus and embedded-hal-mock pins.
 //!
-//! The codec here is a test double of what `can_dbc` will provide: one frame carries the
-//! ego speed, one a V2X object, one the request.
+//! The codec here is a test double of what `can_dbc` provides: one frame carries the ego
+//! speed, one a V2X object, one the request.
 
 use controller::geometry::Vec2;
-use controller::io::{BrakeLevel, BrakeRequest, Inputs, ObjectClass, V2xObject};
+use controller::io::{BrakeLevel, Inputs, ObjectClass, Outputs, V2xObject};
 use controller::params::Params;
 use controller::time::Instant;
 use embedded_can::{ErrorKind, Frame, Id, StandardId};
@@ -94,19 +94,20 @@ impl embedded_can::nb::Can for FakeBus {
 }
 
 /// Ego speed: f32 LE (heading north). Object: x, y as f32 LE, moving west at 8 m/s.
-/// Request: level byte then target deceleration as f32 LE.
-struct TestCodec;
+/// Request: level byte then target deceleration as f32 LE. Objects last one cycle.
+#[derive(Default)]
+struct TestCodec {
+    inputs: Inputs,
+}
 
 fn f32_at(d: &[u8], at: usize) -> f32 {
     f32::from_le_bytes(d[at..at + 4].try_into().unwrap())
 }
 
 impl Codec<TestFrame> for TestCodec {
-    fn start_cycle(&mut self, inputs: &mut Inputs) {
-        inputs.v2x.clear();
-        inputs.sensor.clear();
-    }
-    fn decode(&mut self, f: &TestFrame, inputs: &mut Inputs) -> bool {
+    type Tx = Option<TestFrame>;
+    fn receive(&mut self, now: Instant, f: &TestFrame) -> bool {
+        let inputs = &mut self.inputs;
         match f.id {
             EGO => {
                 inputs.ego.heading = Vec2::new(0.0, 1.0);
@@ -117,7 +118,7 @@ impl Codec<TestFrame> for TestCodec {
                 .v2x
                 .push(V2xObject {
                     id: inputs.v2x.len() as u16 + 1,
-                    timestamp: Instant::from_millis(0),
+                    timestamp: now,
                     position: Vec2::new(f32_at(&f.data, 0), f32_at(&f.data, 4)),
                     velocity: Vec2::new(-8.0, 0.0),
                     length: 4.6,
@@ -128,10 +129,17 @@ impl Codec<TestFrame> for TestCodec {
             _ => false,
         }
     }
-    fn encode(&mut self, r: &BrakeRequest) -> TestFrame {
+    fn inputs(&mut self, _now: Instant) -> Inputs {
+        let inputs = self.inputs.clone();
+        self.inputs.v2x.clear();
+        self.inputs.sensor.clear();
+        inputs
+    }
+    fn encode(&mut self, _now: Instant, out: &Outputs) -> Option<TestFrame> {
+        let r = &out.request;
         let mut data = vec![r.level as u8];
         data.extend_from_slice(&r.target_decel.to_le_bytes());
-        frame(REQUEST, &data)
+        Some(frame(REQUEST, &data))
     }
 }
 
@@ -162,18 +170,12 @@ fn a_crossing_car_on_the_bus_raises_both_lines_and_sends_a_partial_request() {
     bus.rx.push_back(Some(frame(EGO, &10.0f32.to_le_bytes())));
     bus.rx.push_back(Some(object_frame(9.0, 12.0)));
     bus.rx.push_back(Some(frame(0x7ff, &[1, 2]))); // not ours
-    let mut inputs = Inputs::default();
-    let (result, stats) = can_cycle(
-        &mut task,
-        &mut bus,
-        &mut TestCodec,
-        Instant::from_millis(0),
-        &mut inputs,
-    );
+    let mut codec = TestCodec::default();
+    let (result, stats) = can_cycle(&mut task, &mut bus, &mut codec, Instant::from_millis(0));
     let out = result.unwrap();
     assert_eq!(out.request.level, BrakeLevel::Partial);
-    assert_eq!((stats.decoded, stats.ignored, stats.rx_errors), (2, 1, 0));
-    assert!(!stats.tx_failed);
+    assert_eq!((stats.accepted, stats.rejected, stats.rx_errors), (2, 1, 0));
+    assert_eq!(stats.tx_failed, 0);
     assert_eq!(bus.tx.len(), 1);
     assert_eq!(bus.tx[0].id, REQUEST);
     assert_eq!(bus.tx[0].data[0], BrakeLevel::Partial as u8);
@@ -185,16 +187,10 @@ fn a_crossing_car_on_the_bus_raises_both_lines_and_sends_a_partial_request() {
 fn an_empty_bus_keeps_lines_low_and_still_sends_the_none_request() {
     let mut task = task(&[T::set(State::Low)], &[T::set(State::Low)]);
     let mut bus = FakeBus::default();
-    let mut inputs = Inputs::default();
-    let (result, stats) = can_cycle(
-        &mut task,
-        &mut bus,
-        &mut TestCodec,
-        Instant::from_millis(10),
-        &mut inputs,
-    );
+    let mut codec = TestCodec::default();
+    let (result, stats) = can_cycle(&mut task, &mut bus, &mut codec, Instant::from_millis(10));
     assert_eq!(result.unwrap().request.level, BrakeLevel::None);
-    assert_eq!(stats.decoded + stats.ignored, 0);
+    assert_eq!(stats.accepted + stats.rejected, 0);
     assert_eq!(bus.tx[0].data[0], 0);
     done(task);
 }
@@ -210,17 +206,11 @@ fn receive_errors_are_counted_and_the_drain_is_bounded() {
     for _ in 0..MAX_FRAMES_PER_CYCLE + 5 {
         bus.rx.push_back(Some(frame(0x7ff, &[])));
     }
-    let mut inputs = Inputs::default();
-    let (_, stats) = can_cycle(
-        &mut task,
-        &mut bus,
-        &mut TestCodec,
-        Instant::from_millis(10),
-        &mut inputs,
-    );
+    let mut codec = TestCodec::default();
+    let (_, stats) = can_cycle(&mut task, &mut bus, &mut codec, Instant::from_millis(10));
     assert_eq!(stats.rx_errors, 1);
-    assert_eq!(stats.ignored as usize, MAX_FRAMES_PER_CYCLE - 1);
+    assert_eq!(stats.rejected as usize, MAX_FRAMES_PER_CYCLE - 1);
     assert_eq!(bus.rx.len(), 6, "the rest waits for the next cycle");
-    assert!(stats.tx_failed);
+    assert_eq!(stats.tx_failed, 1);
     done(task);
 }

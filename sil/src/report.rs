@@ -2,7 +2,7 @@
 
 use crate::config::{Config, SensorSet, System, SystemConfig};
 use crate::kpi::{aggregate, ScenarioKpi};
-use crate::runner::{controller_params, ConfigRun};
+use crate::runner::ConfigRun;
 use crate::timing::{Histogram, TimingSummary};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -318,20 +318,76 @@ pub fn defaults_in_force(cfg: &Config, systems: &[SystemConfig]) -> String {
     shown.configurations.clear();
     shown.sweep = None;
     let mut s = String::from("SIL defaults in force (config/default.toml; none calibrated):\n");
-    s.push_str(&shown.to_toml());
+    for line in shown.to_toml().lines() {
+        if line != "scenarios = []" && line != "configurations = []" {
+            s.push_str(line);
+            s.push('\n');
+        }
+    }
     let _ = writeln!(
         s,
-        "\nscenarios: {} blocks; configurations: {}",
+        "scenarios: {} blocks; configurations: {}",
         cfg.scenarios.len(),
         systems.len()
     );
-    if let Some(first) = systems.first() {
-        let p = controller_params(first);
-        let _ = writeln!(
-            s,
-            "\ncontroller parameters (its defaults; the SIL sets only partial.enabled and partial.ttc_threshold):\n{}",
-            toml::to_string(&p).unwrap_or_default()
-        );
-    }
+    let _ = writeln!(
+        s,
+        "\ncontroller parameters: its defaults, except partial.enabled = false for aeb rows and \
+         partial.ttc_threshold = the row's threshold for two_stage rows:\n{}",
+        toml::to_string(&controller::params::Params::default()).unwrap_or_default()
+    );
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(avoided_pct: f64, sev_ego_pct: f64, sev_opp_pct: f64) -> Row {
+        let sys = SystemConfig {
+            sensor_set: SensorSet::Mid,
+            system: System::TwoStage,
+            ttc_threshold_s: Some(1.25),
+        };
+        Row {
+            sensor_set: "mid",
+            system: "two_stage",
+            ttc_threshold_s: Some(1.25),
+            avoided_pct,
+            sev_ego_pct,
+            sev_opp_pct,
+            sev_ego_pooled_pct: 0.0,
+            sev_opp_pooled_pct: 0.0,
+            crashes: 0,
+            capped: 0,
+            paper: paper_kpi(&sys),
+            per_scenario: Vec::new(),
+            timing: None,
+        }
+    }
+
+    #[test]
+    fn paper_values_are_found_by_configuration() {
+        let min_aeb = SystemConfig {
+            sensor_set: SensorSet::Min,
+            system: System::Aeb,
+            ttc_threshold_s: None,
+        };
+        assert_eq!(paper_kpi(&min_aeb).unwrap().avoided_pct, 38.97);
+        let odd = SystemConfig {
+            ttc_threshold_s: Some(1.75),
+            system: System::TwoStage,
+            ..min_aeb
+        };
+        assert_eq!(paper_kpi(&odd), None);
+    }
+
+    #[test]
+    fn tolerance_is_two_points_and_half_a_point() {
+        // Paper: 92.41, 0.46, 0.78.
+        assert!(row(94.40, 0.95, 0.29).within_tolerance());
+        assert!(!row(94.42, 0.46, 0.78).within_tolerance());
+        assert!(!row(92.41, 0.97, 0.78).within_tolerance());
+        assert!(row(92.41, 0.46, 0.78).label() == "mid - 1.25 s");
+    }
 }

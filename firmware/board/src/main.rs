@@ -156,14 +156,14 @@ fn full_load_cost(task: &mut Task<Led, Led>, mix: fw_app::load::Mix, overhead: u
 /// What the counter reads for exactly [`CALIBRATION_NOPS`] `nop` instructions.
 fn calibrate(overhead: u64) -> u32 {
     let ((), n) = clock::count(overhead, || {
-        seq_macro_nops();
+        hundred_nops();
     });
     n
 }
 
 /// [`CALIBRATION_NOPS`] inline `nop`s in a straight line.
 #[inline(always)]
-fn seq_macro_nops() {
+fn hundred_nops() {
     macro_rules! nop10 {
         () => {
             cortex_m::asm::nop();

@@ -425,6 +425,16 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_sweep_example_parses_and_selects() {
+        let cfg = Config::from_toml(include_str!("../config/sweep_example.toml")).unwrap();
+        // Three car scenarios × 5 × 3 × 5 and one bicycle scenario × 5 × 3 × 3.
+        assert_eq!(sweep_cases(&cfg).len(), 3 * 75 + 45);
+        let systems = cfg.sweep.unwrap().configurations.unwrap();
+        assert_eq!(systems.len(), 2);
+        assert_eq!(systems[1].ttc_threshold_s, Some(1.25));
+    }
+
+    #[test]
     fn timeline_orders_sight_report_trigger_and_brake() {
         let cfg = Config::default();
         let case = Case {

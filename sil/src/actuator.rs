@@ -30,6 +30,10 @@ pub struct Piece {
 impl Piece {
     /// Distance and speed after `t` (≤ duration) from speed `v0`, stopping at zero speed.
     pub fn integrate(&self, v0: f64, t: f64) -> (f64, f64) {
+        if self.decel == 0.0 && self.rate == 0.0 {
+            // Coasting, the common case: no root to find.
+            return (v0 * t, v0);
+        }
         let t = t.min(self.stop_time(v0));
         let (d0, k) = (self.decel, self.rate);
         let v = (v0 - d0 * t - 0.5 * k * t * t).max(0.0);

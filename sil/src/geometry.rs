@@ -78,7 +78,7 @@ pub struct Rect {
 
 impl Rect {
     /// Half the extent of the projection on unit axis `u`.
-    fn half_extent(&self, u: V2) -> f64 {
+    pub fn half_extent(&self, u: V2) -> f64 {
         self.half_length * self.heading.dot(u).abs()
             + self.half_width * self.heading.perp().dot(u).abs()
     }
@@ -203,8 +203,9 @@ impl Sector {
     /// ```
     pub fn contains(&self, p: V2) -> bool {
         let d = p - self.apex;
-        let r = d.norm();
-        r <= self.range && d.dot(self.heading) >= r * self.cos_half_angle
+        let r2 = d.dot(d);
+        // Range first, without a square root: most slots end here.
+        r2 <= self.range * self.range && d.dot(self.heading) >= r2.sqrt() * self.cos_half_angle
     }
 }
 

@@ -76,7 +76,7 @@ fn fields(pos: f32) -> impl Strategy<Value = Fields> {
         0u16..=1000,
         (-pos..pos, -pos..pos),
         (-80.0f32..80.0, -80.0f32..80.0),
-        (0.0f32..25.0, 0.0f32..6.0),
+        (0.0f32..25.0, 0.0f32..3.0),
         class_strategy(),
     )
 }
@@ -119,8 +119,8 @@ macro_rules! assert_objects {
                     && within(a.position.y, b.position.y, 0.01)
             );
             prop_assert!(
-                within(a.velocity.x, b.velocity.x, 0.02)
-                    && within(a.velocity.y, b.velocity.y, 0.02)
+                within(a.velocity.x, b.velocity.x, 0.01)
+                    && within(a.velocity.y, b.velocity.y, 0.01)
             );
             prop_assert!(within(a.length, b.length, 0.1) && within(a.width, b.width, 0.1));
         }

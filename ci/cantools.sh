@@ -20,4 +20,5 @@ if [[ -z "$log" ]]; then
     log="$work/crossing.log"
     "$decoder" --candump "$log"
 fi
+[[ -s "$log" ]] || { echo "cantools.sh: no candump log at $log" >&2; exit 1; }
 python3 can_dbc/tests/cantools_check.py can_dbc/brake_controller.dbc "$log" "$decoder"

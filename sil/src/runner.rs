@@ -72,7 +72,17 @@ impl std::error::Error for HarnessError {}
 impl Harness {
     /// Prepares a configuration.
     pub fn new(cfg: &Config, sys: SystemConfig) -> Result<Harness, HarnessError> {
-        let params = controller_params(&sys).validate::<f32>().map_err(|e| {
+        Harness::with_params(cfg, sys, controller_params(&sys))
+    }
+
+    /// Prepares a configuration with explicit controller parameters (for experiments and
+    /// tests; the reproduction uses [`Harness::new`]).
+    pub fn with_params(
+        cfg: &Config,
+        sys: SystemConfig,
+        params: Params,
+    ) -> Result<Harness, HarnessError> {
+        let params = params.validate::<f32>().map_err(|e| {
             HarnessError(format!("controller parameters for {}: {e:?}", sys.label()))
         })?;
         Ok(Harness {
@@ -527,6 +537,31 @@ mod tests {
             None,
             &mut NoObserver,
         )
+    }
+
+    #[test]
+    fn without_braking_every_case_crashes_as_placed_through_the_whole_loop() {
+        let cfg = Config::default();
+        let sys = system_config(SensorSet::Prem, System::TwoStage, Some(2.0));
+        let mut never = controller_params(&sys);
+        never.partial.enabled = false;
+        never.emergency.enabled = false;
+        let h = Harness::with_params(&cfg, sys, never).unwrap();
+        for case in cases(&cfg) {
+            let o = run_case(&h, &case, None, &mut NoObserver);
+            let c = o.contact.unwrap_or_else(|| panic!("no crash: {case:?}"));
+            let v = &case.variation;
+            assert!((c.time - 10.0).abs() < 1e-9, "{case:?}: {c:?}");
+            assert!(
+                (c.ego_speed - v.ego_kph / 3.6).abs() < 1e-12,
+                "{case:?}: {c:?}"
+            );
+            assert!(
+                (c.location - v.impact_pct / 100.0).abs() < 0.01,
+                "{case:?}: {c:?}"
+            );
+            assert_eq!(o.partial_trigger_s, None);
+        }
     }
 
     #[test]

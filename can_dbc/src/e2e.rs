@@ -4,11 +4,13 @@
 //! (polynomial 0x1D, initial value 0xFF, final XOR 0xFF) over the data id, low byte first,
 //! then payload bytes 1..8. The data id is the CAN id, so a frame copied onto another id fails.
 
-/// CRC-8/SAE-J1850 over `bytes`, continuing from `crc` (pass 0xFF to start).
-const fn crc8_update(mut crc: u8, bytes: &[u8]) -> u8 {
+/// The CRC of every byte value, built at compile time: one lookup per byte instead of eight
+/// shifts (256 bytes of flash on the ECU; the SIL runs it for every frame of every slot).
+const TABLE: [u8; 256] = {
+    let mut table = [0u8; 256];
     let mut i = 0;
-    while i < bytes.len() {
-        crc ^= bytes[i];
+    while i < 256 {
+        let mut crc = i as u8;
         let mut bit = 0;
         while bit < 8 {
             crc = if crc & 0x80 != 0 {
@@ -18,6 +20,17 @@ const fn crc8_update(mut crc: u8, bytes: &[u8]) -> u8 {
             };
             bit += 1;
         }
+        table[i] = crc;
+        i += 1;
+    }
+    table
+};
+
+/// CRC-8/SAE-J1850 over `bytes`, continuing from `crc` (pass 0xFF to start).
+const fn crc8_update(mut crc: u8, bytes: &[u8]) -> u8 {
+    let mut i = 0;
+    while i < bytes.len() {
+        crc = TABLE[(crc ^ bytes[i]) as usize];
         i += 1;
     }
     crc

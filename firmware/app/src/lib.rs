@@ -4,11 +4,8 @@
 //! - [`Task`] owns the [`Controller`] and the two output lines (embedded-hal `OutputPin`s):
 //!   the brake-request-active line and the warning lamp. One [`Task::cycle`] per 10 ms.
 //! - [`can_io`] is the frame boundary: receive the cycle's frames through an embedded-can
-//!   [`nb::Can`](embedded_can::nb::Can), decode them into `Inputs`, encode and transmit the
-//!   outputs. **The codec is the seam for `can_dbc`**: [`can_io::Codec`] has no
-//!   implementation in this crate on purpose; until the board wraps `can_dbc` in one, the PIL
-//!   replays `Inputs` directly into [`Task::step`] and [`Task::drive`], what runs behind the
-//!   decode.
+//!   [`nb::Can`](embedded_can::nb::Can), decode them into `Inputs` with `can_dbc`
+//!   ([`can_io::DbcCodec`]), step, encode and transmit the outputs ([`can_io::can_cycle`]).
 //! - [`schedule`] counts missed absolute deadlines; [`load`] makes the full-capacity cycle
 //!   the cost budget is measured on; [`summary`] sums up a replay for the golden file.
 //!

@@ -80,6 +80,31 @@ pub struct RunArgs {
     /// Draw the crossing from above as SVG.
     #[arg(long)]
     pub svg: Option<PathBuf>,
+    /// Drive the controller only through CAN frames.
+    ///
+    /// The world encodes its inputs into frames, the controller's adapter decodes them, the
+    /// controller steps, and its request is encoded and decoded by the brake system, which
+    /// brakes as decoded (see can_dbc/README.md).
+    #[arg(long)]
+    pub can: bool,
+    /// Write the case's bus traffic as a candump log (implies --can).
+    ///
+    /// One line per frame, e.g. `(1700000000.010000) can0 1A0#0011223344556677`, in
+    /// transmission order. Per 10 ms slot k: the world's frames (EgoMotion, EgoPose,
+    /// DriverInputs, SensorListHeader and V2xListHeader, each header followed by an A and a
+    /// B frame per reported object), then the controller's BrakeRequest and
+    /// ControllerStatus: 7 frames plus 2 per reported object. Every
+    /// frame of slot k is stamped with the slot time, 1700000000 s + k × 10 ms. Check a log
+    /// with `ci/cantools.sh F`.
+    #[arg(long, value_name = "F")]
+    pub candump: Option<PathBuf>,
+}
+
+impl RunArgs {
+    /// Whether the case runs over CAN (`--can`, or implied by `--candump`).
+    pub fn over_can(&self) -> bool {
+        self.can || self.candump.is_some()
+    }
 }
 
 /// Sensor set on the command line.

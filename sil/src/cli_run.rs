@@ -3,11 +3,17 @@
 use crate::cli::{load_config, progress_bar, CliResult, RunArgs};
 use crate::config::{Config, SystemConfig};
 use crate::geometry::V2;
-use crate::runner::{run_all, run_case, system_config, CaseResult, Harness, Observer, SlotView};
+use crate::runner::{
+    run_all, run_case, system_config, CaseResult, Harness, Observer, SlotView, Transport,
+};
 use crate::scenarios::{self, lists, Case, Variation};
 use crate::world::World;
+use can_dbc::{candump, CanFrame};
 use controller::io::BrakeLevel;
+use controller::time::Instant;
 use serde::Serialize;
+use std::fs::File;
+use std::io::{BufWriter, Write as _};
 use std::path::Path;
 
 /// One event of a case's timeline.
@@ -173,6 +179,60 @@ impl Observer for Timeline {
     }
 }
 
+/// The timeline, and the bus traffic as a candump log when one is asked for.
+struct Recorder<'a> {
+    timeline: &'a mut Timeline,
+    dump: Option<candump::Writer<BufWriter<File>>>,
+    written: u64,
+    /// The first write error: the run goes on, the command fails at the end.
+    error: Option<std::io::Error>,
+}
+
+impl<'a> Recorder<'a> {
+    fn new(timeline: &'a mut Timeline, candump: Option<&Path>) -> std::io::Result<Self> {
+        let dump = match candump {
+            Some(p) => Some(candump::Writer::new(
+                BufWriter::new(File::create(p)?),
+                "can0",
+            )),
+            None => None,
+        };
+        Ok(Recorder {
+            timeline,
+            dump,
+            written: 0,
+            error: None,
+        })
+    }
+
+    /// Flushes the log; the number of frames written.
+    fn finish(self) -> std::io::Result<u64> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        if let Some(d) = self.dump {
+            d.into_inner().flush()?;
+        }
+        Ok(self.written)
+    }
+}
+
+impl Observer for Recorder<'_> {
+    fn slot(&mut self, view: &SlotView<'_>) {
+        self.timeline.slot(view);
+    }
+
+    fn frame(&mut self, now: Instant, frame: &CanFrame) {
+        let (Some(d), None) = (self.dump.as_mut(), self.error.as_ref()) else {
+            return;
+        };
+        match d.write(now, frame) {
+            Ok(()) => self.written += 1,
+            Err(e) => self.error = Some(e),
+        }
+    }
+}
+
 /// The JSON of `sil run`.
 #[derive(Debug, Serialize)]
 struct RunReport<'a> {
@@ -204,9 +264,16 @@ pub fn run(args: &RunArgs) -> CliResult {
         },
     };
     let sys = system_config(args.sensor.into(), args.system.into(), args.ttc);
-    let harness = Harness::new(&cfg, sys)?;
+    let transport = if args.over_can() {
+        Transport::Can
+    } else {
+        Transport::Direct
+    };
+    let harness = Harness::new(&cfg, sys)?.over(transport);
     let mut tl = Timeline::default();
-    let outcome = run_case(&harness, &case, None, &mut tl);
+    let mut rec = Recorder::new(&mut tl, args.candump.as_deref())?;
+    let outcome = run_case(&harness, &case, None, &mut rec)?;
+    let written = rec.finish()?;
     let end = match &outcome.contact {
         Some(c) => {
             tl.note(
@@ -269,6 +336,15 @@ pub fn run(args: &RunArgs) -> CliResult {
     );
     for e in &tl.events {
         println!("{:>8.3} s  {}", e.time_s, e.what);
+    }
+    if let Some(b) = &outcome.bus {
+        println!(
+            "over CAN: {} frames, {} rejected, {} lost (timeouts, incomplete lists, invalid objects)",
+            b.frames, b.rejected_frames, b.lost
+        );
+    }
+    if let Some(p) = &args.candump {
+        println!("candump: {written} frames written to {}", p.display());
     }
     if let Some(p) = &args.json {
         let report = RunReport {
@@ -448,7 +524,7 @@ mod tests {
         let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
         let h = Harness::new(&cfg, sys).unwrap();
         let mut tl = Timeline::default();
-        let out = run_case(&h, &case, None, &mut tl);
+        let out = run_case(&h, &case, None, &mut tl).unwrap();
         assert!(out.contact.is_none());
         let when = |prefix: &str| {
             tl.events

@@ -1,16 +1,20 @@
-//! Runs cases: the slot loop that drives the controller through its public API, and the
-//! parallel run of whole configurations with results combined in a fixed order.
+//! Runs cases: the slot loop that drives the controller through its public API (directly,
+//! or only through CAN frames), and the parallel run of whole configurations with results
+//! combined in a fixed order.
 
 use crate::actuator::{Actuator, Command};
-use crate::config::{Config, OpponentKind, SensorSet, System, SystemConfig};
+use crate::config::{Config, OpponentKind, SensorSet, System, SystemConfig, VehicleShape};
 use crate::geometry::{Aabb, V2};
 use crate::kpi::{self, CaseKpi};
 use crate::scenarios::Case;
 use crate::sensors::{to_body, Sensor};
 use crate::timing::Histogram;
 use crate::world::{Contact, World};
+use can_dbc::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
 use controller::geometry::Vec2;
-use controller::io::{EgoState, Inputs, ObjectClass, Outputs, SensorObject, V2xObject};
+use controller::io::{
+    BrakeRequest, EgoState, Inputs, ObjectClass, Outputs, SensorObject, V2xObject,
+};
 use controller::params::{Params, ValidParams};
 use controller::time::Instant;
 use controller::Controller;
@@ -23,7 +27,7 @@ pub const V2X_ID: u16 = 100;
 pub const SENSOR_ID: u16 = 1;
 
 /// The controller's parameters for a configuration: its defaults, with only stage 1's
-/// threshold set and stage 1 disabled for `aeb`.
+/// threshold set and stage 1 disabled for `aeb` (the ego's shape is set by the harness).
 pub fn controller_params(sys: &SystemConfig) -> Params {
     let mut p = Params::default();
     match sys.system {
@@ -35,6 +39,25 @@ pub fn controller_params(sys: &SystemConfig) -> Params {
         }
     }
     p
+}
+
+/// The ego's footprint as the controller is told it: the world's car, so the two cannot
+/// diverge.
+pub fn with_ego_shape(mut p: Params, car: &VehicleShape) -> Params {
+    p.ego_length = car.length_m as f32;
+    p.ego_width = car.width_m as f32;
+    p
+}
+
+/// What connects the world and the controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Transport {
+    /// `Inputs` and `Outputs` passed as values.
+    #[default]
+    Direct,
+    /// Only CAN frames: the world encodes, the adapter decodes, the controller steps, its
+    /// request is encoded and decoded by the brake system ([`CanLink`]).
+    Can,
 }
 
 /// Everything a case of one configuration needs, prepared once.
@@ -50,6 +73,8 @@ pub struct Harness {
     pub v2x: Sensor,
     /// The onboard sensor set.
     pub onboard: Sensor,
+    /// Direct or over CAN.
+    pub transport: Transport,
     slot_us: i64,
     v2x_delay: usize,
     sensor_delay: usize,
@@ -57,7 +82,7 @@ pub struct Harness {
     max_slots: usize,
 }
 
-/// Why a harness could not be made.
+/// Why a harness could not be made, or a case not be run.
 #[derive(Debug)]
 pub struct HarnessError(pub String);
 
@@ -76,12 +101,14 @@ impl Harness {
     }
 
     /// Prepares a configuration with explicit controller parameters (for experiments and
-    /// tests; the reproduction uses [`Harness::new`]).
+    /// tests; the reproduction uses [`Harness::new`]). The ego's shape is always the
+    /// configuration's car.
     pub fn with_params(
         cfg: &Config,
         sys: SystemConfig,
         params: Params,
     ) -> Result<Harness, HarnessError> {
+        let params = with_ego_shape(params, &cfg.vehicles.car);
         let params = params.validate::<f32>().map_err(|e| {
             HarnessError(format!("controller parameters for {}: {e:?}", sys.label()))
         })?;
@@ -91,12 +118,19 @@ impl Harness {
             params,
             v2x: Sensor::new(cfg.sensors.v2x),
             onboard: Sensor::new(*cfg.sensors.onboard(sys.sensor_set)),
+            transport: Transport::Direct,
             slot_us: (cfg.world.slot_s * 1e6).round() as i64,
             v2x_delay: cfg.slots(cfg.delays.v2x_s),
             sensor_delay: cfg.slots(cfg.delays.sensor_s),
             dead_slots: cfg.slots(cfg.actuator.dead_time_s),
             max_slots: cfg.slots(cfg.world.max_time_s),
         })
+    }
+
+    /// The same harness, connected by `transport`.
+    pub fn over(mut self, transport: Transport) -> Harness {
+        self.transport = transport;
+        self
     }
 
     fn uses_v2x(&self) -> bool {
@@ -125,6 +159,50 @@ pub struct Outcome {
     pub capped: bool,
     /// Ego speed at the end (m/s).
     pub end_speed: f64,
+    /// The bus's counters (over CAN only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bus: Option<BusStats>,
+}
+
+/// What the bus of one case (or of many, summed) carried and refused.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct BusStats {
+    /// Frames sent (world and controller).
+    pub frames: u64,
+    /// Frames the adapter rejected, all reasons.
+    pub rejected_frames: u64,
+    /// Message timeouts, incomplete lists and objects dropped at an invalid value.
+    pub lost: u64,
+}
+
+impl std::ops::Add for BusStats {
+    type Output = BusStats;
+
+    fn add(self, o: BusStats) -> BusStats {
+        BusStats {
+            frames: self.frames + o.frames,
+            rejected_frames: self.rejected_frames + o.rejected_frames,
+            lost: self.lost + o.lost,
+        }
+    }
+}
+
+impl BusStats {
+    fn of(frames: u64, c: &RejectCounters) -> BusStats {
+        BusStats {
+            frames,
+            rejected_frames: u64::from(c.rejected_frames()),
+            lost: [c.timeout, c.incomplete_lists, c.invalid_objects]
+                .iter()
+                .map(|&n| u64::from(n))
+                .sum(),
+        }
+    }
+
+    /// Whether nothing was rejected or lost.
+    pub fn clean(&self) -> bool {
+        self.rejected_frames == 0 && self.lost == 0
+    }
 }
 
 impl Outcome {
@@ -162,6 +240,10 @@ pub struct SlotView<'a> {
 pub trait Observer {
     /// One slot.
     fn slot(&mut self, view: &SlotView<'_>);
+
+    /// One frame on the bus (over CAN only), in transmission order: the world's frames of
+    /// slot `now`, then the controller's `BrakeRequest` and `ControllerStatus`.
+    fn frame(&mut self, _now: Instant, _frame: &CanFrame) {}
 }
 
 /// Watches nothing.
@@ -229,20 +311,80 @@ fn ego_state(w: &World, decel: f64) -> EgoState<f32> {
     }
 }
 
+/// The controller and, over CAN, the link that is then its only connection to the world.
+struct Ecu {
+    ctl: Controller<f32>,
+    link: Option<CanLink>,
+    /// What the adapter decoded in the last slot (over CAN).
+    read: Inputs<f32>,
+    frames: u64,
+}
+
+impl Ecu {
+    fn new(h: &Harness) -> Ecu {
+        Ecu {
+            ctl: Controller::new(h.params),
+            link: (h.transport == Transport::Can).then(|| CanLink::new(AdapterConfig::default())),
+            read: Inputs::default(),
+            frames: 0,
+        }
+    }
+
+    /// One slot: the controller's outputs for the world's `inputs`, and the request as the
+    /// brake system receives it. Every frame goes to the observer.
+    fn step<O: Observer>(
+        &mut self,
+        now: Instant,
+        inputs: &Inputs<f32>,
+        timer: Option<&mut Histogram>,
+        observer: &mut O,
+    ) -> Result<(Outputs<f32>, BrakeRequest<f32>), LinkError> {
+        let Some(link) = self.link.as_mut() else {
+            let out = timed_step(&mut self.ctl, now, inputs, timer);
+            return Ok((out, out.request));
+        };
+        let frames = &mut self.frames;
+        let mut sink = |f: &CanFrame| {
+            *frames += 1;
+            observer.frame(now, f);
+        };
+        self.read = link.inputs(now, inputs, &mut sink)?;
+        let out = timed_step(&mut self.ctl, now, &self.read, timer);
+        let request = link.request(now, &out, &mut sink)?;
+        Ok((out, request))
+    }
+
+    /// What the controller read in the last slot, given what the world sent.
+    fn read<'a>(&'a self, world: &'a Inputs<f32>) -> &'a Inputs<f32> {
+        if self.link.is_some() {
+            &self.read
+        } else {
+            world
+        }
+    }
+
+    fn bus(&self) -> Option<BusStats> {
+        self.link
+            .as_ref()
+            .map(|l| BusStats::of(self.frames, l.counters()))
+    }
+}
+
 /// Runs one case to its end, timing every controller step into `timer` (when given).
+/// Fails only over CAN, when a slot's values do not fit the database.
 pub fn run_case<O: Observer>(
     h: &Harness,
     case: &Case,
     mut timer: Option<&mut Histogram>,
     observer: &mut O,
-) -> Outcome {
+) -> Result<Outcome, HarnessError> {
     let cfg = &h.cfg;
     let dt = cfg.world.slot_s;
     let obstructions: Vec<Aabb> = case.scenario.obstructions(&cfg.obstruction);
     let class = class_of(case.scenario.opponent);
     let mut world = World::place(case, cfg);
     let mut act = Actuator::new(h.dead_slots, cfg.actuator.release_jerk_mps3);
-    let mut ctl: Controller<f32> = Controller::new(h.params);
+    let mut ecu = Ecu::new(h);
     let ring_len = h.v2x_delay.max(h.sensor_delay) + 1;
     let mut ring = vec![Seen::default(); ring_len];
     let mut inputs = Inputs::default();
@@ -256,6 +398,7 @@ pub fn run_case<O: Observer>(
         steps: 0,
         capped: true,
         end_speed: 0.0,
+        bus: None,
     };
     for k in 0..=h.max_slots {
         let t = k as f64 * dt;
@@ -283,7 +426,9 @@ pub fn run_case<O: Observer>(
             sensor: seen_sensor.then(|| sensor_message(&world, stamp, class)),
         };
         fill_inputs(&mut inputs, &ring, k, h, &world, act.decel());
-        let outputs = timed_step(&mut ctl, stamp, &inputs, timer.as_deref_mut());
+        let (outputs, request) = ecu
+            .step(stamp, &inputs, timer.as_deref_mut(), observer)
+            .map_err(|e| link_failure(case, t, e))?;
         out.steps += 1;
         let d = &outputs.diagnostics;
         if d.partial.triggered && out.partial_trigger_s.is_none() {
@@ -292,10 +437,7 @@ pub fn run_case<O: Observer>(
         if d.emergency.triggered && out.emergency_trigger_s.is_none() {
             out.emergency_trigger_s = Some(t);
         }
-        act.request(
-            f64::from(outputs.request.target_decel),
-            f64::from(outputs.request.jerk),
-        );
+        act.request(f64::from(request.target_decel), f64::from(request.jerk));
         observer.slot(&SlotView {
             k,
             time: t,
@@ -303,17 +445,26 @@ pub fn run_case<O: Observer>(
             world: &world,
             seen_v2x,
             seen_sensor,
-            inputs: &inputs,
+            inputs: ecu.read(&inputs),
             outputs: &outputs,
             decel: act.decel(),
             in_force: act.in_force(),
         });
     }
     out.end_speed = world.ego.speed;
+    out.bus = ecu.bus();
     let (e, o) = kpi::severities(out.contact.as_ref(), case.scenario.opponent, &cfg.severity);
     out.sev_ego = e;
     out.sev_opp = o;
-    out
+    Ok(out)
+}
+
+fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
+    let v = &case.variation;
+    HarnessError(format!(
+        "scenario {} (ego {} km/h, opponent {} km/h, impact {} %): the bus failed at {t:.2} s: {e:?}",
+        case.scenario.id, v.ego_kph, v.opp_kph, v.impact_pct
+    ))
 }
 
 /// This slot's inputs: the ego now, and what was seen one delay ago.
@@ -391,6 +542,16 @@ pub struct ConfigRun {
     pub timing: Histogram,
 }
 
+impl ConfigRun {
+    /// The bus counters summed over all cases (`None` for a direct run).
+    pub fn bus(&self) -> Option<BusStats> {
+        self.results
+            .iter()
+            .filter_map(|r| r.outcome.bus)
+            .reduce(std::ops::Add::add)
+    }
+}
+
 /// Cases per unit of parallel work: large enough that merging histograms is cheap.
 const CHUNK: usize = 25;
 
@@ -403,9 +564,20 @@ pub fn run_all(
     cases: &[Case],
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<ConfigRun>, HarnessError> {
+    run_all_over(cfg, systems, cases, Transport::Direct, progress)
+}
+
+/// [`run_all`], connected by `transport`.
+pub fn run_all_over(
+    cfg: &Config,
+    systems: &[SystemConfig],
+    cases: &[Case],
+    transport: Transport,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<ConfigRun>, HarnessError> {
     let harnesses: Vec<Harness> = systems
         .iter()
-        .map(|s| Harness::new(cfg, *s))
+        .map(|s| Harness::new(cfg, *s).map(|h| h.over(transport)))
         .collect::<Result<_, _>>()?;
     let budget = cfg.timing.budget_ns;
     let timed = cfg.timing.enabled;
@@ -418,20 +590,23 @@ pub fn run_all(
             let mut hist = Histogram::new(budget);
             let results = chunk
                 .iter()
-                .map(|case| CaseResult {
-                    case: *case,
-                    outcome: run_case(
+                .map(|case| {
+                    let outcome = run_case(
                         &harnesses[i],
                         case,
                         timed.then_some(&mut hist),
                         &mut NoObserver,
-                    ),
+                    )?;
+                    Ok(CaseResult {
+                        case: *case,
+                        outcome,
+                    })
                 })
-                .collect();
+                .collect::<Result<_, HarnessError>>()?;
             progress(chunk.len() as u64);
-            (i, results, hist)
+            Ok((i, results, hist))
         })
-        .collect();
+        .collect::<Result<_, HarnessError>>()?;
     let mut runs: Vec<ConfigRun> = systems
         .iter()
         .map(|s| ConfigRun {
@@ -537,6 +712,7 @@ mod tests {
             None,
             &mut NoObserver,
         )
+        .unwrap()
     }
 
     #[test]
@@ -548,7 +724,7 @@ mod tests {
         never.emergency.enabled = false;
         let h = Harness::with_params(&cfg, sys, never).unwrap();
         for case in cases(&cfg) {
-            let o = run_case(&h, &case, None, &mut NoObserver);
+            let o = run_case(&h, &case, None, &mut NoObserver).unwrap();
             let c = o.contact.unwrap_or_else(|| panic!("no crash: {case:?}"));
             let v = &case.variation;
             assert!((c.time - 10.0).abs() < 1e-9, "{case:?}: {c:?}");
@@ -590,5 +766,53 @@ mod tests {
         assert_eq!(two.partial_trigger_s, Some(8.5));
         assert!(two.contact.is_none());
         assert!(!two.capped);
+    }
+
+    /// Frames as the observer is given them, per slot time.
+    #[derive(Default)]
+    struct Frames(Vec<(Instant, u32)>);
+
+    impl Observer for Frames {
+        fn slot(&mut self, _: &SlotView<'_>) {}
+        fn frame(&mut self, now: Instant, f: &CanFrame) {
+            self.0.push((now, f.raw_id()));
+        }
+    }
+
+    #[test]
+    fn over_can_each_slot_sends_the_world_then_request_and_status_at_the_slot_time() {
+        let cfg = Config::default();
+        let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
+        let case = cases(&cfg)
+            .into_iter()
+            .find(|c| c.scenario.id == 2)
+            .unwrap();
+        let h = Harness::new(&cfg, sys).unwrap().over(Transport::Can);
+        let mut seen = Frames::default();
+        let out = run_case(&h, &case, None, &mut seen).unwrap();
+        let bus = out.bus.expect("over CAN");
+        assert!(bus.clean(), "{bus:?}");
+        assert_eq!(bus.frames, seen.0.len() as u64);
+        let mut slots = 0;
+        for slot in seen.0.chunk_by(|a, b| a.0 == b.0) {
+            let ids: Vec<u32> = slot.iter().map(|f| f.1).collect();
+            assert_eq!(ids[..3], [0x110, 0x111, 0x120], "{ids:x?}");
+            assert_eq!(ids[ids.len() - 2..], [0x100, 0x400], "{ids:x?}");
+            assert_eq!((ids.len() - 7) % 2, 0, "A and B per object: {ids:x?}");
+            assert_eq!(slot[0].0.micros(), slots * 10_000);
+            slots += 1;
+        }
+        assert_eq!(slots, i64::from(out.steps));
+        assert!(
+            seen.0.iter().any(|f| f.1 == 0x301),
+            "V2X objects on the bus"
+        );
+        let direct = run_case(
+            &Harness::new(&cfg, sys).unwrap(),
+            &case,
+            None,
+            &mut NoObserver,
+        );
+        assert_eq!(direct.unwrap().bus, None);
     }
 }

@@ -1,8 +1,8 @@
 //! The `sil` command line: `reproduce`, `run`, `sweep`.
 
 use crate::config::{Config, SensorSet, System};
-use crate::report::{defaults_in_force, Report};
-use crate::runner::run_all;
+use crate::report::{defaults_in_force, CanComparison, Report};
+use crate::runner::{run_all_over, Transport};
 use crate::scenarios::cases;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -33,6 +33,10 @@ pub enum Command {
         /// Draw the per-scenario comparison (medium sensor set) as SVG.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Also run every configuration over CAN and report its KPI differences to the
+        /// direct run (JSON: `can`).
+        #[arg(long)]
+        can: bool,
     },
     /// One case, with its timeline.
     Run(RunArgs),
@@ -153,9 +157,12 @@ pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 /// Runs the command line.
 pub fn main_with(cli: Cli) -> CliResult {
     match cli.command {
-        Command::Reproduce { config, json, plot } => {
-            reproduce(config.as_deref(), json.as_deref(), plot.as_deref())
-        }
+        Command::Reproduce {
+            config,
+            json,
+            plot,
+            can,
+        } => reproduce(config.as_deref(), json.as_deref(), plot.as_deref(), can),
         Command::Run(args) => crate::cli_run::run(&args),
         Command::Sweep { config, out } => crate::cli_run::sweep(&config, &out),
     }
@@ -183,25 +190,51 @@ pub fn progress_bar(total: u64) -> ProgressBar {
     bar
 }
 
-/// Runs every configuration of the config and builds the report.
+/// Runs every configuration of the config and builds the report; with `can`, runs them
+/// over CAN as well and adds the comparison.
 pub fn reproduce_report(
     cfg: &Config,
+    can: bool,
     bar: &ProgressBar,
 ) -> Result<Report, Box<dyn std::error::Error>> {
     let all = cases(cfg);
-    let start = Instant::now();
-    let runs = run_all(cfg, &cfg.configurations, &all, &|n| bar.inc(n))?;
-    let wall = start.elapsed().as_secs_f64();
-    Ok(Report::new(cfg, &runs, wall))
+    let (runs, wall) = timed_run(cfg, &all, Transport::Direct, bar)?;
+    let mut report = Report::new(cfg, &runs, wall);
+    if can {
+        let (can_runs, can_wall) = timed_run(cfg, &all, Transport::Can, bar)?;
+        report.can = Some(CanComparison::new(&report, &runs, &can_runs, can_wall));
+    }
+    Ok(report)
 }
 
-fn reproduce(config: Option<&Path>, json: Option<&Path>, plot: Option<&Path>) -> CliResult {
+/// All configurations of the config over `transport`, and the wall time (s).
+fn timed_run(
+    cfg: &Config,
+    all: &[crate::scenarios::Case],
+    transport: Transport,
+    bar: &ProgressBar,
+) -> Result<(Vec<crate::runner::ConfigRun>, f64), Box<dyn std::error::Error>> {
+    let start = Instant::now();
+    let runs = run_all_over(cfg, &cfg.configurations, all, transport, &|n| bar.inc(n))?;
+    Ok((runs, start.elapsed().as_secs_f64()))
+}
+
+fn reproduce(
+    config: Option<&Path>,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+    can: bool,
+) -> CliResult {
     let cfg = load_config(config)?;
-    let total = (cases(&cfg).len() * cfg.configurations.len()) as u64;
+    let passes = if can { 2 } else { 1 };
+    let total = (cases(&cfg).len() * cfg.configurations.len() * passes) as u64;
     let bar = progress_bar(total);
-    let report = reproduce_report(&cfg, &bar)?;
+    let report = reproduce_report(&cfg, can, &bar)?;
     bar.finish_and_clear();
     println!("{}", report.table());
+    if let Some(c) = &report.can {
+        println!("{}", c.table());
+    }
     println!("{}", report.timing_table());
     println!("{}", defaults_in_force(&cfg, &cfg.configurations));
     if let Some(p) = json {

@@ -2,7 +2,7 @@
 
 use crate::config::{Config, SensorSet, System, SystemConfig};
 use crate::kpi::{aggregate, ScenarioKpi};
-use crate::runner::ConfigRun;
+use crate::runner::{BusStats, ConfigRun};
 use crate::timing::{Histogram, TimingSummary};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -147,6 +147,151 @@ pub struct Report {
     /// Step timing (absent when stripped).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timing: Option<OverallTiming>,
+    /// The same configurations over CAN, against this direct run (`reproduce --can` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub can: Option<CanComparison>,
+}
+
+/// One configuration over CAN: its KPIs and their differences to the direct run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CanRow {
+    /// Onboard sensor set.
+    pub sensor_set: &'static str,
+    /// System.
+    pub system: &'static str,
+    /// Stage 1's threshold (s), `null` for AEB.
+    pub ttc_threshold_s: Option<f64>,
+    /// Avoided crashes over CAN (%).
+    pub avoided_pct: f64,
+    /// Sev. ego over CAN (%).
+    pub sev_ego_pct: f64,
+    /// Sev. opp over CAN (%).
+    pub sev_opp_pct: f64,
+    /// CAN − direct, avoided crashes (points).
+    pub diff_avoided_pts: f64,
+    /// CAN − direct, sev. ego (points).
+    pub diff_sev_ego_pts: f64,
+    /// CAN − direct, sev. opp (points).
+    pub diff_sev_opp_pts: f64,
+    /// The largest of the three, absolute (points).
+    pub max_abs_diff_pts: f64,
+    /// Cases whose outcome (crash or not) differs from the direct run.
+    pub cases_flipped: usize,
+    /// The bus over all cases of the configuration.
+    pub bus: BusStats,
+}
+
+impl CanRow {
+    fn label(&self) -> String {
+        match self.ttc_threshold_s {
+            Some(t) => format!("{} - {} s", self.sensor_set, t),
+            None => format!("{} - AEB", self.sensor_set),
+        }
+    }
+}
+
+/// `reproduce --can`: every configuration over the bus against the direct run, to show
+/// that the database's quantisation does not change the results materially.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CanComparison {
+    /// The largest absolute KPI difference of any row (points).
+    pub max_abs_diff_pts: f64,
+    /// Wall time of the CAN run (s; absent when stripped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall_s: Option<f64>,
+    /// One row per configuration, in the direct report's order.
+    pub rows: Vec<CanRow>,
+}
+
+impl CanComparison {
+    /// Compares the CAN runs (same configurations and cases, same order) with the direct
+    /// report and its runs.
+    pub fn new(
+        direct: &Report,
+        direct_runs: &[ConfigRun],
+        can_runs: &[ConfigRun],
+        wall_s: f64,
+    ) -> Self {
+        let rows: Vec<CanRow> = direct
+            .rows
+            .iter()
+            .zip(direct_runs)
+            .zip(can_runs)
+            .map(|((d, dr), cr)| can_row(d, dr, cr))
+            .collect();
+        CanComparison {
+            max_abs_diff_pts: rows.iter().map(|r| r.max_abs_diff_pts).fold(0.0, f64::max),
+            wall_s: Some(wall_s),
+            rows,
+        }
+    }
+
+    /// Whether no frame was rejected and nothing lost on any bus.
+    pub fn buses_clean(&self) -> bool {
+        self.rows.iter().all(|r| r.bus.clean())
+    }
+
+    /// The table: per configuration, the KPIs over CAN and their differences to direct.
+    pub fn table(&self) -> String {
+        let mut s =
+            String::from("Over CAN (DBC quantisation) vs direct, CAN − direct in points:\n");
+        let _ = writeln!(
+            s,
+            "{:<13} | {:>15} | {:>15} | {:>15} | {:>7} | {:>9} | {:>8} | {:>4}",
+            "config", "avoided", "sev. ego", "sev. opp", "max |Δ|", "flipped", "frames", "rej."
+        );
+        for r in &self.rows {
+            let _ = writeln!(
+                s,
+                "{:<13} | {:>6.2} {:>+8.3} | {:>6.2} {:>+8.3} | {:>6.2} {:>+8.3} | {:>7.3} | {:>9} | {:>7.1}M | {:>4}",
+                r.label(),
+                r.avoided_pct,
+                r.diff_avoided_pts,
+                r.sev_ego_pct,
+                r.diff_sev_ego_pts,
+                r.sev_opp_pct,
+                r.diff_sev_opp_pts,
+                r.max_abs_diff_pts,
+                r.cases_flipped,
+                r.bus.frames as f64 / 1e6,
+                r.bus.rejected_frames + r.bus.lost
+            );
+        }
+        let _ = writeln!(s, "largest difference: {:.3} points", self.max_abs_diff_pts);
+        if let Some(w) = self.wall_s {
+            let _ = writeln!(s, "CAN run wall {w:.2} s");
+        }
+        s
+    }
+}
+
+fn can_row(direct: &Row, direct_run: &ConfigRun, can_run: &ConfigRun) -> CanRow {
+    let can = row_of(can_run, false);
+    let diffs = [
+        can.avoided_pct - direct.avoided_pct,
+        can.sev_ego_pct - direct.sev_ego_pct,
+        can.sev_opp_pct - direct.sev_opp_pct,
+    ];
+    let flipped = direct_run
+        .results
+        .iter()
+        .zip(&can_run.results)
+        .filter(|(d, c)| d.outcome.crashed() != c.outcome.crashed())
+        .count();
+    CanRow {
+        sensor_set: can.sensor_set,
+        system: can.system,
+        ttc_threshold_s: can.ttc_threshold_s,
+        avoided_pct: can.avoided_pct,
+        sev_ego_pct: can.sev_ego_pct,
+        sev_opp_pct: can.sev_opp_pct,
+        diff_avoided_pts: diffs[0],
+        diff_sev_ego_pts: diffs[1],
+        diff_sev_opp_pts: diffs[2],
+        max_abs_diff_pts: diffs.iter().map(|d| d.abs()).fold(0.0, f64::max),
+        cases_flipped: flipped,
+        bus: can_run.bus().unwrap_or_default(),
+    }
 }
 
 fn row_of(run: &ConfigRun, timed: bool) -> Row {
@@ -205,6 +350,7 @@ impl Report {
                 },
                 threads: rayon::current_num_threads(),
             }),
+            can: None,
         }
     }
 
@@ -212,6 +358,9 @@ impl Report {
     pub fn without_timing(&self) -> Report {
         let mut r = self.clone();
         r.timing = None;
+        if let Some(c) = &mut r.can {
+            c.wall_s = None;
+        }
         for row in &mut r.rows {
             row.timing = None;
         }
@@ -332,8 +481,9 @@ pub fn defaults_in_force(cfg: &Config, systems: &[SystemConfig]) -> String {
     );
     let _ = writeln!(
         s,
-        "\ncontroller parameters: its defaults, except partial.enabled = false for aeb rows and \
-         partial.ttc_threshold = the row's threshold for two_stage rows:\n{}",
+        "\ncontroller parameters: its defaults, except ego_length / ego_width = the car above, \
+         partial.enabled = false for aeb rows and partial.ttc_threshold = the row's threshold \
+         for two_stage rows:\n{}",
         toml::to_string(&controller::params::Params::default()).unwrap_or_default()
     );
     s

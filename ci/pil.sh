@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Processor-in-the-loop: the controller on the ECU's core (QEMU MPS2 AN386, Cortex-M4F)
-# against the host, bit for bit, plus its cost on the target against ci/budgets.toml.
+# Processor-in-the-loop: the firmware on the ECU's core (QEMU MPS2 AN386, Cortex-M4F) replays
+# the CAN frames the SIL recorded for the cases of firmware/pil/cases.txt; its BrakeRequest
+# and ControllerStatus frames must equal the SIL's bit for bit, and its cost on the target
+# must stay within ci/budgets.toml.
 #
 #   ci/pil.sh           the whole PIL; writes target/pil/summary.json
 #   ci/pil.sh --bless   the same, but rewrites the golden summary from this run
@@ -17,6 +19,9 @@ step() { printf '\n==> %s\n' "$*"; }
 
 pil="$root/target/pil"
 golden="$root/firmware/pil/golden_summary.txt"
+cases="$root/firmware/pil/cases.txt"
+# The SIL is a host-workspace crate: its own target directory (default: the workspace's).
+sil_target="${SIL_TARGET_DIR:-$root/target}"
 # The firmware workspace keeps its own target directory whatever the caller set.
 export CARGO_TARGET_DIR="$root/firmware/target"
 elf="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/board"
@@ -40,9 +45,20 @@ step "firmware: fmt, clippy, host tests"
 step "build the firmware (release, thumbv7em-none-eabihf)"
 (cd firmware/board && cargo build --release)
 
-step "record the traces"
-rm -rf "$pil" && mkdir -p "$pil"
-(cd firmware && cargo run -q --release -p pil-host -- record "$pil")
+step "record the cases with the SIL (sil run --candump --json)"
+rm -rf "$pil" && mkdir -p "$pil/sil"
+CARGO_TARGET_DIR="$sil_target" cargo build -q --release -p sil
+n=0
+while read -r args; do
+  n=$((n + 1))
+  id=$(printf '%03d' "$n")
+  # shellcheck disable=SC2086 # one line holds the case's arguments
+  "$sil_target/release/sil" run $args --candump "$pil/sil/case-$id.log" --json "$pil/sil/case-$id.json" >/dev/null
+done < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$cases")
+echo "$n cases recorded"
+
+step "traces from the SIL's logs"
+(cd firmware && cargo run -q --release -p pil-host -- record "$pil" --cases "$cases")
 
 step "run the firmware on QEMU (mps2-an386, -icount)"
 (cd firmware/board && PIL_DIR="$pil" cargo run -q --release) | tee "$pil/firmware.log"

@@ -1,32 +1,34 @@
 //! The brake ECU firmware on QEMU's MPS2 AN386 (Cortex-M4F), as the processor in the loop.
 //!
 //! Boot paints the stack and starts a 10 ms SysTick schedule. Each period replays one cycle
-//! of the host's trace (`traces.bin`, see `pil-trace`): the controller steps on the recorded
-//! `Inputs`, the lines are driven, and the outputs go back to the host (`outputs.bin`) with
-//! the instructions the step took. After the trace it measures a full-capacity cycle, then
-//! prints the summary (defmt over semihosting) and writes `report.bin`.
-//!
-//! When `can_dbc` lands, the per-cycle `Inputs` come from `fw_app::can_io::can_cycle`
-//! (frames decoded in front of `step`) instead of the trace.
+//! of the host's trace (`traces.bin`, see `pil-trace`): the cycle's recorded CAN frames are
+//! received through an `nb::Can` ([`bus::TraceBus`]) by `fw_app::can_io::can_cycle_metered`
+//! (decode with `can_dbc`, step, encode, transmit, lines), and the transmitted frames and
+//! outputs go back to the host (`outputs.bin`) with the instructions of each phase. After
+//! the trace it measures the step on a synthetic full-capacity cycle, then prints the
+//! summary (defmt over semihosting) and writes `report.bin`.
 #![no_std]
 #![no_main]
 #![deny(missing_docs)]
 
+mod bus;
 mod clock;
 mod leds;
 mod replay;
 mod stack;
 
-use controller::io::Outputs;
+use bus::TraceBus;
+use can_dbc::AdapterConfig;
 use controller::params::Params;
 use cortex_m_rt::entry;
 use defmt_semihosting as _;
+use fw_app::can_io::{can_cycle_metered, DbcCodec, Meter, Phase};
 use fw_app::load::{full_load, MIXES, NOW};
 use fw_app::schedule::Deadlines;
 use fw_app::summary::Summary;
 use fw_app::Task;
 use leds::Led;
-use pil_trace::{CycleResult, Record, TargetReport, CALIBRATION_NOPS};
+use pil_trace::{Cost, CycleResult, Record, TargetReport, CALIBRATION_NOPS};
 use replay::{FrameWriter, ReplayError, TraceReader};
 
 /// Steps of the full-load cycle measured per mix (the first triggers, the next ones hold).
@@ -80,7 +82,10 @@ fn run() -> Result<(), ReplayError> {
 struct Replayed {
     summary: Summary,
     deadlines: Deadlines,
-    max_instructions: u32,
+    /// The worst cycle (decode + step + encode) and the worst step alone.
+    max_cycle: u32,
+    max_step: u32,
+    rejected: u32,
 }
 
 /// Replays every case of the trace, one cycle per 10 ms period.
@@ -93,32 +98,45 @@ fn replay(
     let mut r = Replayed {
         summary: Summary::new(),
         deadlines: Deadlines::new(),
-        max_instructions: 0,
+        max_cycle: 0,
+        max_step: 0,
+        rejected: 0,
     };
+    let mut codec = DbcCodec::new(AdapterConfig::default());
     let mut period = 0u32;
     let (mut case, mut cycle) = (0u32, 0u32);
     loop {
         match trace.next_record()? {
             Record::Case(h) => {
                 task.restart(h.params.validate().map_err(|_| ReplayError::Format)?);
+                codec = DbcCodec::new(AdapterConfig::default());
                 r.summary.start_case();
                 defmt::debug!("case {=u32}: {=u32} cycles", h.id, h.cycles);
                 (case, cycle) = (h.id, 0);
             }
             Record::Cycle(c) => {
                 clock::wait_for_period(period);
-                let (outputs, instructions) =
-                    clock::count(overhead, || task.step(c.now, &c.inputs));
-                drive(task, &outputs);
+                let mut bus = TraceBus::new(&c.frames);
+                let mut meter = Counting {
+                    overhead,
+                    cost: Cost::default(),
+                };
+                let (lines, stats) =
+                    can_cycle_metered(task, &mut bus, &mut codec, c.now, &mut meter);
+                r.deadlines.finished(period, clock::periods());
+                let outputs = lines.unwrap_or_else(|_| fail("output line failed"));
                 r.summary.add(&outputs);
-                r.max_instructions = r.max_instructions.max(instructions);
+                r.max_cycle = r.max_cycle.max(meter.cost.total());
+                r.max_step = r.max_step.max(meter.cost.step);
+                r.rejected = r.rejected.saturating_add(u32::from(stats.rejected));
                 results.write(&CycleResult {
                     case,
                     cycle,
-                    instructions,
+                    cost: meter.cost,
+                    rejected: stats.rejected,
+                    frames: bus.transmitted(),
                     outputs,
                 })?;
-                r.deadlines.finished(period, clock::periods());
                 period += 1;
                 cycle += 1;
             }
@@ -127,10 +145,22 @@ fn replay(
     }
 }
 
-/// Drives the lines; the LEDs cannot fail (their error type is `Infallible`).
-fn drive(task: &mut Task<Led, Led>, outputs: &Outputs) {
-    if task.drive(outputs).is_err() {
-        defmt::error!("output line failed");
+/// Counts the instructions of each phase of a cycle.
+struct Counting {
+    overhead: u64,
+    cost: Cost,
+}
+
+impl Meter for Counting {
+    #[inline(always)]
+    fn measure<R>(&mut self, phase: Phase, f: impl FnOnce() -> R) -> R {
+        let (r, n) = clock::count(self.overhead, f);
+        match phase {
+            Phase::Receive => self.cost.receive = n,
+            Phase::Step => self.cost.step = n,
+            Phase::Transmit => self.cost.transmit = n,
+        }
+        r
     }
 }
 
@@ -208,9 +238,14 @@ fn print_summary(r: &Replayed, full: [u32; 2], stack_bytes: u32) {
         r.deadlines.misses(),
         r.deadlines.cycles()
     );
+    defmt::println!("summary: frames rejected={=u32}", r.rejected);
     defmt::println!(
-        "cost: instructions per step: replayed max={=u32}, full load associated={=u32} distinct={=u32}",
-        r.max_instructions,
+        "cost: instructions replayed: cycle (decode+step+encode) max={=u32}, step max={=u32}",
+        r.max_cycle,
+        r.max_step
+    );
+    defmt::println!(
+        "cost: instructions per step, full load: associated={=u32} distinct={=u32}",
         full[0],
         full[1]
     );

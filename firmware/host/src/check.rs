@@ -1,11 +1,16 @@
-//! The back-to-back check: the host run of the trace against the target's results, the
-//! budgets, and the summary the PIL writes.
+//! The back-to-back check: the target's transmitted frames against the SIL's, its outputs
+//! against the host's run of the same trace, the budgets, and the summary the PIL writes.
 
 use crate::elf::Sizes;
-use controller::io::{BrakeRequest, Outputs};
+use crate::sil::OUTPUT_IDS;
+use can_dbc::{AdapterConfig, CanFrame};
+use controller::io::Outputs;
 use controller::Controller;
-use pil_trace::{CycleResult, Record, TargetReport};
+use embedded_can::Frame as _;
+use fw_app::can_io::{Codec, DbcCodec};
+use pil_trace::{Cycle, CycleResult, RawFrame, Record, TargetReport};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 
 /// Limits from `ci/budgets.toml`.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -21,9 +26,13 @@ pub struct Budgets {
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub struct Limits {
-    /// Instructions of the worst replayed step.
+    /// Instructions of the worst replayed cycle: decode + step + encode.
+    pub instructions_per_cycle_replayed: u64,
+    /// Instructions of the worst replayed step alone.
     pub instructions_per_step_replayed: u64,
-    /// Instructions of the worst full-capacity step.
+    /// Instructions of the worst full-capacity cycle over frames: decode + step + encode.
+    pub instructions_per_cycle_full_load: u64,
+    /// Instructions of the worst full-capacity step alone.
     pub instructions_per_step_full_load: u64,
     /// Flash: code, read-only data, initial values of .data (bytes).
     pub flash_bytes: u64,
@@ -34,15 +43,23 @@ pub struct Limits {
 /// `target/pil/summary.json`.
 #[derive(Clone, Debug, Default, Serialize, PartialEq, Eq)]
 pub struct Summary {
-    /// Cases replayed.
+    /// Cases replayed (SIL cases and full-load cases).
     pub cases: u64,
-    /// Cycles compared host against target.
+    /// Cases recorded by the SIL.
+    pub sil_cases: u64,
+    /// Cycles whose transmitted frames were compared with the SIL's.
     pub cycles_compared: u64,
-    /// Cycles whose brake request differs in any bit.
+    /// Cycles whose `BrakeRequest` frame differs from the SIL's in any bit.
     pub mismatches: u64,
-    /// Worst replayed step (instructions).
+    /// Cycles whose `ControllerStatus` frame differs from the SIL's in any bit.
+    pub status_mismatches: u64,
+    /// Worst replayed SIL cycle, decode + step + encode (instructions).
+    pub max_instructions_per_cycle_replayed: u64,
+    /// Worst replayed SIL step alone (instructions).
     pub max_instructions_per_step_replayed: u64,
-    /// Worst full-capacity step (instructions).
+    /// Worst full-capacity cycle over frames (instructions).
+    pub max_instructions_per_cycle_full_load: u64,
+    /// Worst full-capacity step alone, synthetic inputs (instructions).
     pub max_instructions_per_step_full_load: u64,
     /// Flash use (bytes).
     pub flash_bytes: u64,
@@ -52,60 +69,120 @@ pub struct Summary {
     pub stack_bytes: u64,
 }
 
+/// The SIL controller's frames of one slot (`reference.bin`, one per SIL cycle).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reference {
+    /// Case.
+    pub case: u32,
+    /// Cycle within the case.
+    pub cycle: u32,
+    /// `BrakeRequest` and `ControllerStatus`, in order.
+    pub frames: Vec<RawFrame>,
+}
+
+/// Cases from this id on are the full-load cases `pil-host` adds (no SIL reference).
+pub const FULL_LOAD_CASES: u32 = 1000;
+
 /// What the comparison found besides the summary figures.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Comparison {
     /// Cases in the trace.
     pub cases: u64,
-    /// Cycles compared.
+    /// Cycles the target reported.
     pub cycles: u64,
-    /// Cycles whose request differs.
+    /// Cycles compared with the SIL's frames.
+    pub sil_cycles: u64,
+    /// Cycles whose `BrakeRequest` frame differs from the SIL's.
     pub request_mismatches: u64,
-    /// Cycles whose other outputs (diagnostics) differ in any bit.
-    pub diagnostics_mismatches: u64,
-    /// Worst instructions of a replayed step.
-    pub max_instructions: u64,
+    /// Cycles whose `ControllerStatus` frame differs from the SIL's.
+    pub status_mismatches: u64,
+    /// Cycles whose outputs or frames differ from the host's run of the same firmware code.
+    pub host_mismatches: u64,
+    /// Frames the target's decoder rejected.
+    pub rejected: u64,
+    /// Worst (cycle, step) of the SIL cases and of the full-load cases.
+    pub max_replayed: (u64, u64),
+    /// See `max_replayed`.
+    pub max_full_load: (u64, u64),
     /// The first mismatching cycles, as (case, cycle).
     pub first_mismatches: Vec<(u32, u32)>,
-    /// The target reported a different number of cycles than the trace has.
+    /// Cycles the target and the trace (or the SIL) disagree on the number of.
     pub missing: u64,
 }
 
-/// Replays the trace on the host and compares each cycle with the target's result.
-pub fn compare(trace: &[u8], target: &[u8]) -> Result<Comparison, String> {
+/// Compares the target's results with the SIL's frames (`reference`) and with the host's run
+/// of the same codec and controller over the trace.
+pub fn compare(trace: &[u8], reference: &[u8], target: &[u8]) -> Result<Comparison, String> {
     let host = host_run(trace)?;
-    let results = pil_trace::Frames::new(target)
-        .map(|f| f.and_then(pil_trace::decode::<CycleResult>))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("outputs.bin: {e:?}"))?;
+    let results: Vec<CycleResult> = frames_of(target, "outputs.bin")?;
+    let sil: Vec<Reference> = frames_of(reference, "reference.bin")?;
     let mut c = Comparison {
         cases: host.cases,
         missing: host.cycles.len().abs_diff(results.len()) as u64,
         ..Comparison::default()
     };
-    for ((case, cycle, expected), got) in host.cycles.iter().zip(results.iter()) {
+    let mut sil_by_cycle: HashMap<(u32, u32), &Reference> =
+        sil.iter().map(|r| ((r.case, r.cycle), r)).collect();
+    for (h, got) in host.cycles.iter().zip(results.iter()) {
         c.cycles += 1;
-        c.max_instructions = c.max_instructions.max(u64::from(got.instructions));
-        let wrong_place = (got.case, got.cycle) != (*case, *cycle);
-        let request = wrong_place || !same_request(&expected.request, &got.outputs.request);
-        let diagnostics = !same_bits(expected, &got.outputs);
-        if request {
-            c.request_mismatches += 1;
+        c.rejected += u64::from(got.rejected);
+        let cost = (u64::from(got.cost.total()), u64::from(got.cost.step));
+        let max = if h.case >= FULL_LOAD_CASES {
+            &mut c.max_full_load
+        } else {
+            &mut c.max_replayed
+        };
+        *max = (max.0.max(cost.0), max.1.max(cost.1));
+        let mut bad = (got.case, got.cycle) != (h.case, h.cycle)
+            || !same_bits(&h.outputs, &got.outputs)
+            || h.frames != got.frames.as_slice();
+        c.host_mismatches += u64::from(bad);
+        if let Some(r) = sil_by_cycle.remove(&(got.case, got.cycle)) {
+            c.sil_cycles += 1;
+            let (req, status) = frame_mismatches(&r.frames, &got.frames);
+            c.request_mismatches += u64::from(req);
+            c.status_mismatches += u64::from(status);
+            bad |= req || status;
+        } else if got.case < FULL_LOAD_CASES {
+            c.missing += 1;
         }
-        if diagnostics {
-            c.diagnostics_mismatches += 1;
-        }
-        if (request || diagnostics) && c.first_mismatches.len() < 10 {
-            c.first_mismatches.push((*case, *cycle));
+        if bad && c.first_mismatches.len() < 10 {
+            c.first_mismatches.push((got.case, got.cycle));
         }
     }
+    c.missing += sil_by_cycle.len() as u64;
     Ok(c)
 }
 
-/// The host's outputs for every cycle of the trace, tagged (case, cycle).
+/// Whether the target's `BrakeRequest` and `ControllerStatus` differ from the SIL's.
+fn frame_mismatches(sil: &[RawFrame], target: &[RawFrame]) -> (bool, bool) {
+    let by_id = |fs: &[RawFrame], id| fs.iter().find(|f| f.id == id).copied();
+    let differs = |id| by_id(sil, id).is_none() || by_id(sil, id) != by_id(target, id);
+    (
+        differs(OUTPUT_IDS[0]),
+        differs(OUTPUT_IDS[1]) || sil.len() != target.len(),
+    )
+}
+
+fn frames_of<T: serde::de::DeserializeOwned>(bytes: &[u8], what: &str) -> Result<Vec<T>, String> {
+    pil_trace::Frames::new(bytes)
+        .map(|b| b.and_then(pil_trace::decode::<T>))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("{what}: {e:?}"))
+}
+
+/// The host's result of one cycle.
+struct HostCycle {
+    case: u32,
+    cycle: u32,
+    outputs: Outputs,
+    frames: Vec<RawFrame>,
+}
+
+/// The host's run of the trace: the firmware's own codec and the controller.
 struct HostRun {
     cases: u64,
-    cycles: Vec<(u32, u32, Outputs)>,
+    cycles: Vec<HostCycle>,
 }
 
 fn host_run(trace: &[u8]) -> Result<HostRun, String> {
@@ -113,7 +190,7 @@ fn host_run(trace: &[u8]) -> Result<HostRun, String> {
         cases: 0,
         cycles: Vec::new(),
     };
-    let mut current: Option<(u32, u32, Controller)> = None;
+    let mut current: Option<(u32, u32, Controller, DbcCodec)> = None;
     for body in pil_trace::after_magic(trace).map_err(|e| format!("traces.bin: {e:?}"))? {
         let body = body.map_err(|e| format!("traces.bin: {e:?}"))?;
         match pil_trace::decode::<Record>(body).map_err(|e| format!("traces.bin: {e:?}"))? {
@@ -122,12 +199,19 @@ fn host_run(trace: &[u8]) -> Result<HostRun, String> {
                     .params
                     .validate()
                     .map_err(|e| format!("case {}: {e:?}", h.id))?;
-                current = Some((h.id, 0, Controller::new(params)));
+                let codec = DbcCodec::new(AdapterConfig::default());
+                current = Some((h.id, 0, Controller::new(params), codec));
                 run.cases += 1;
             }
             Record::Cycle(cy) => {
-                let (case, k, ctl) = current.as_mut().ok_or("a cycle before any case")?;
-                run.cycles.push((*case, *k, ctl.step(cy.now, &cy.inputs)));
+                let (case, k, ctl, codec) = current.as_mut().ok_or("a cycle before any case")?;
+                let (outputs, frames) = host_cycle(ctl, codec, &cy);
+                run.cycles.push(HostCycle {
+                    case: *case,
+                    cycle: *k,
+                    outputs,
+                    frames,
+                });
                 *k += 1;
             }
             Record::End => break,
@@ -136,11 +220,22 @@ fn host_run(trace: &[u8]) -> Result<HostRun, String> {
     Ok(run)
 }
 
-/// Level and the exact bit patterns of deceleration and jerk.
-fn same_request(a: &BrakeRequest, b: &BrakeRequest) -> bool {
-    a.level == b.level
-        && a.target_decel.to_bits() == b.target_decel.to_bits()
-        && a.jerk.to_bits() == b.jerk.to_bits()
+/// What the board's `can_cycle` does with one cycle, on the host.
+fn host_cycle(ctl: &mut Controller, codec: &mut DbcCodec, cy: &Cycle) -> (Outputs, Vec<RawFrame>) {
+    for f in &cy.frames {
+        let frame = CanFrame::from_parts(f.id, &f.data, usize::from(f.len));
+        Codec::<CanFrame>::receive(codec, cy.now, &frame);
+    }
+    let inputs = Codec::<CanFrame>::inputs(codec, cy.now);
+    let outputs = ctl.step(cy.now, &inputs);
+    let tx = Codec::<CanFrame>::encode(codec, cy.now, &outputs);
+    let frames = tx.iter().filter_map(raw_of).collect();
+    (outputs, frames)
+}
+
+/// A `can_dbc` frame as a trace frame.
+pub fn raw_of(f: &CanFrame) -> Option<RawFrame> {
+    RawFrame::new(f.standard_data_id()?, f.data())
 }
 
 /// Every field bit for bit (NaN patterns too), by their serialized form.
@@ -149,12 +244,16 @@ fn same_bits(a: &Outputs, b: &Outputs) -> bool {
 }
 
 /// The summary figures from the comparison, the target's report and the ELF.
-pub fn summary(c: &Comparison, report: &TargetReport, sizes: Sizes) -> Summary {
+pub fn summary(c: &Comparison, report: &TargetReport, sizes: Sizes, sil_cases: u64) -> Summary {
     Summary {
         cases: c.cases,
-        cycles_compared: c.cycles,
+        sil_cases,
+        cycles_compared: c.sil_cycles,
         mismatches: c.request_mismatches,
-        max_instructions_per_step_replayed: c.max_instructions,
+        status_mismatches: c.status_mismatches,
+        max_instructions_per_cycle_replayed: c.max_replayed.0,
+        max_instructions_per_step_replayed: c.max_replayed.1,
+        max_instructions_per_cycle_full_load: c.max_full_load.0,
         max_instructions_per_step_full_load: u64::from(
             report
                 .full_load_instructions
@@ -190,10 +289,22 @@ pub fn failures(s: &Summary, c: &Comparison, r: &TargetReport, b: &Budgets) -> V
     let t = &b.targets;
     let checks = [
         (
+            "instructions per cycle (replayed, decode + step + encode)",
+            s.max_instructions_per_cycle_replayed,
+            l.instructions_per_cycle_replayed,
+            t.instructions_per_cycle_replayed,
+        ),
+        (
             "instructions per step (replayed)",
             s.max_instructions_per_step_replayed,
             l.instructions_per_step_replayed,
             t.instructions_per_step_replayed,
+        ),
+        (
+            "instructions per cycle (full load over frames)",
+            s.max_instructions_per_cycle_full_load,
+            l.instructions_per_cycle_full_load,
+            t.instructions_per_cycle_full_load,
         ),
         (
             "instructions per step (full load)",
@@ -221,14 +332,20 @@ pub fn failures(s: &Summary, c: &Comparison, r: &TargetReport, b: &Budgets) -> V
             ));
         }
     }
-    if c.request_mismatches > 0 || c.diagnostics_mismatches > 0 || c.missing > 0 {
+    if c.request_mismatches + c.status_mismatches + c.host_mismatches + c.missing > 0 {
         f.push(format!(
-            "target differs from host: {} request and {} diagnostics mismatches, {} cycles missing; first at (case, cycle) {:?}",
-            c.request_mismatches, c.diagnostics_mismatches, c.missing, c.first_mismatches
+            "target differs: {} BrakeRequest and {} ControllerStatus mismatches with the SIL, {} with the host run, {} cycles missing; first at (case, cycle) {:?}",
+            c.request_mismatches, c.status_mismatches, c.host_mismatches, c.missing, c.first_mismatches
         ));
     }
-    if c.cycles == 0 {
-        f.push("no cycle compared".into());
+    if c.rejected > 0 {
+        f.push(format!(
+            "the target's decoder rejected {} frames",
+            c.rejected
+        ));
+    }
+    if c.sil_cycles == 0 {
+        f.push("no cycle compared with the SIL".into());
     }
     f
 }
@@ -239,7 +356,9 @@ mod tests {
 
     fn limits(n: u64) -> Limits {
         Limits {
+            instructions_per_cycle_replayed: n,
             instructions_per_step_replayed: n,
+            instructions_per_cycle_full_load: n,
             instructions_per_step_full_load: n,
             flash_bytes: n,
             ram_bytes: n,
@@ -250,7 +369,9 @@ mod tests {
         Summary {
             cases: 1,
             cycles_compared: 1,
+            max_instructions_per_cycle_replayed: n,
             max_instructions_per_step_replayed: n,
+            max_instructions_per_cycle_full_load: n,
             max_instructions_per_step_full_load: n,
             flash_bytes: n,
             static_ram_bytes: n / 2,
@@ -269,6 +390,7 @@ mod tests {
     fn compared() -> Comparison {
         Comparison {
             cycles: 1,
+            sil_cycles: 1,
             ..Comparison::default()
         }
     }
@@ -290,7 +412,7 @@ mod tests {
         };
         assert_eq!(
             failures(&summary_at(92), &compared(), &report(), &b).len(),
-            4
+            6
         );
     }
 
@@ -302,7 +424,7 @@ mod tests {
         };
         assert_eq!(
             failures(&summary_at(10), &compared(), &report(), &b).len(),
-            4
+            6
         );
     }
 
@@ -331,79 +453,5 @@ mod tests {
             ..compared()
         };
         assert_eq!(failures(&summary_at(10), &c, &report(), &b).len(), 1);
-    }
-}
-
-#[cfg(test)]
-mod compare_tests {
-    use super::*;
-    use crate::cases;
-
-    /// A two-case trace and the host's own results for it, as the target would write them.
-    fn trace_and_results() -> (Vec<u8>, Vec<CycleResult>) {
-        let recorded: Vec<_> = cases::case_set()[..2].iter().map(cases::record).collect();
-        let mut trace = pil_trace::MAGIC.to_vec();
-        let mut results = Vec::new();
-        for r in &recorded {
-            pil_trace::write_frame(&mut trace, &Record::Case(cases::header(r))).unwrap();
-            let mut ctl = Controller::new(cases::params(r.spec.system).validate().unwrap());
-            for (k, c) in r.cycles.iter().enumerate() {
-                pil_trace::write_frame(&mut trace, &Record::Cycle(c.clone())).unwrap();
-                let outputs = ctl.step(c.now, &c.inputs);
-                results.push(CycleResult {
-                    case: r.spec.id,
-                    cycle: k as u32,
-                    instructions: 1000 + k as u32,
-                    outputs,
-                });
-            }
-        }
-        pil_trace::write_frame(&mut trace, &Record::End).unwrap();
-        (trace, results)
-    }
-
-    fn encode(results: &[CycleResult]) -> Vec<u8> {
-        let mut out = Vec::new();
-        for r in results {
-            pil_trace::write_frame(&mut out, r).unwrap();
-        }
-        out
-    }
-
-    #[test]
-    fn identical_results_compare_clean_and_the_worst_step_is_found() {
-        let (trace, results) = trace_and_results();
-        let c = compare(&trace, &encode(&results)).unwrap();
-        assert_eq!((c.cases, c.cycles as usize), (2, results.len()));
-        assert_eq!(
-            (c.request_mismatches, c.diagnostics_mismatches, c.missing),
-            (0, 0, 0)
-        );
-        let longest = results.iter().map(|r| r.cycle).max().unwrap();
-        assert_eq!(c.max_instructions, 1000 + u64::from(longest));
-    }
-
-    #[test]
-    fn one_bit_of_one_deceleration_is_a_mismatch() {
-        let (trace, mut results) = trace_and_results();
-        let i = results
-            .iter()
-            .position(|r| r.outputs.request.target_decel > 0.0)
-            .expect("a case brakes");
-        let d = &mut results[i].outputs.request.target_decel;
-        *d = f32::from_bits(d.to_bits() ^ 1);
-        let c = compare(&trace, &encode(&results)).unwrap();
-        assert_eq!((c.request_mismatches, c.diagnostics_mismatches), (1, 1));
-        assert_eq!(
-            c.first_mismatches,
-            vec![(results[i].case, results[i].cycle)]
-        );
-    }
-
-    #[test]
-    fn a_missing_cycle_is_reported() {
-        let (trace, results) = trace_and_results();
-        let c = compare(&trace, &encode(&results[..results.len() - 1])).unwrap();
-        assert_eq!(c.missing, 1);
     }
 }

@@ -1,29 +1,48 @@
 //! Host side of the processor-in-the-loop (PIL) run.
 //!
 //! ```text
-//! pil-host record DIR                          write DIR/traces.bin and DIR/cases.json
-//! pil-host check DIR --elf ELF --budgets TOML  compare DIR/outputs.bin with the host run,
-//!                                              check budgets, write DIR/summary.json
+//! pil-host record DIR --cases LIST             read the SIL's DIR/sil/case-NNN.{log,json} for
+//!                                              each line of LIST; write DIR/traces.bin (input
+//!                                              frames per cycle, plus the full-load cases),
+//!                                              DIR/reference.bin (the SIL's output frames) and
+//!                                              DIR/cases.json; check the case mix
+//! pil-host check DIR --elf ELF --budgets TOML  compare DIR/outputs.bin with the SIL's frames and
+//!                                              the host run, check budgets, write summary.json
 //! ```
 //! `ci/pil.sh` runs both around the QEMU run. Exit status 1 when a check fails.
 #![deny(missing_docs)]
 
-mod cases;
 mod check;
 mod elf;
+mod sil;
 
-use pil_trace::{Record, TargetReport, MAGIC};
+use can_dbc::encode::VehicleEncoder;
+use check::{Reference, FULL_LOAD_CASES};
+use controller::params::Params;
+use controller::time::Instant;
+use fw_app::load::{full_load, MIXES, NOW};
+use pil_trace::{CaseHeader, Cycle, Record, TargetReport, MAGIC};
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// Cycles of each full-load case: the first triggers, the next ones hold.
+const FULL_LOAD_CYCLES: i64 = 3;
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        Some("record") if args.len() == 2 => record(Path::new(&args[1])),
-        Some("check") => parse_check(&args[1..]).and_then(|(d, e, b)| check(&d, &e, &b)),
-        _ => Err("usage: pil-host record DIR | pil-host check DIR --elf ELF --budgets TOML".into()),
+    let result = match args.as_slice() {
+        [cmd, dir, flag, list] if cmd == "record" && flag == "--cases" => {
+            record(Path::new(dir), Path::new(list))
+        }
+        [cmd, rest @ ..] if cmd == "check" => {
+            parse_check(rest).and_then(|(d, e, b)| check(&d, &e, &b))
+        }
+        _ => Err(
+            "usage: pil-host record DIR --cases LIST | pil-host check DIR --elf ELF --budgets TOML"
+                .into(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -34,42 +53,118 @@ fn main() -> ExitCode {
     }
 }
 
-/// Records every case of the synthetic set into `dir`.
-fn record(dir: &Path) -> Result<(), String> {
-    fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let recorded: Vec<cases::Recorded> = cases::case_set().iter().map(cases::record).collect();
-    let path = dir.join("traces.bin");
-    let file = fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut out = BufWriter::new(file);
-    write_trace(&mut out, &recorded).map_err(|e| format!("{}: {e}", path.display()))?;
-    let manifest: Vec<_> = recorded
+/// The SIL's cases of `list`, as recorded under `dir/sil`, into the trace and the reference.
+fn record(dir: &Path, list: &Path) -> Result<(), String> {
+    let text = fs::read_to_string(list).map_err(|e| format!("{}: {e}", list.display()))?;
+    let cases = sil::case_lines(&text)
         .iter()
-        .map(|r| serde_json::json!({"case": r.spec, "cycles": r.cycles.len(), "crash": r.crash}))
+        .enumerate()
+        .map(|(i, args)| sil::load(&dir.join("sil"), i as u32 + 1, args))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mix = sil::mix(&cases);
+    let full = full_load_cases()?;
+    write_file(&dir.join("traces.bin"), |w| write_trace(w, &cases, &full))?;
+    write_file(&dir.join("reference.bin"), |w| write_reference(w, &cases))?;
+    let manifest: Vec<_> = cases
+        .iter()
+        .map(|c| {
+            serde_json::json!({"case": c.id, "sil_run": c.args, "scenario": c.meta.case.scenario.id,
+                "use_case": c.meta.case.scenario.use_case, "opponent": c.meta.case.scenario.opponent,
+                "sensor_set": c.meta.configuration.sensor_set, "system": c.meta.system_label(),
+                "crash": c.meta.crashed(), "cycles": c.slots.len()})
+        })
         .collect();
     let json = serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?;
-    fs::write(dir.join("cases.json"), json).map_err(|e| e.to_string())?;
-    let crashes = recorded.iter().filter(|r| r.crash).count();
-    let cycles: usize = recorded.iter().map(|r| r.cycles.len()).sum();
+    fs::write(dir.join("cases.json"), json + "\n").map_err(|e| e.to_string())?;
+    let cycles: usize = cases.iter().map(|c| c.slots.len()).sum();
     println!(
-        "recorded {} cases ({} crashes, {} avoided), {} cycles",
-        recorded.len(),
-        crashes,
-        recorded.len() - crashes,
-        cycles
+        "recorded {} SIL cases ({} crashes, {} avoided; {} with a partial, {} with an emergency request), {} cycles; use cases {:?}, opponents {:?}, sensor sets {:?}, systems {:?}; + {} full-load cases",
+        mix.cases, mix.crashes, mix.cases - mix.crashes, mix.partial_cases, mix.emergency_cases,
+        cycles, mix.use_cases, mix.opponents, mix.sensor_sets, mix.systems, full.len()
     );
-    Ok(())
+    let failures = sil::mix_failures(&mix);
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("case mix: {}", failures.join("; ")))
+    }
 }
 
-fn write_trace(out: &mut impl Write, recorded: &[cases::Recorded]) -> std::io::Result<()> {
+/// The full-capacity cycles of `fw_app::load` (both mixes) as frames, as the vehicle's
+/// encoders would send them: the frame path's cost at full load.
+fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, String> {
+    let mut out = Vec::new();
+    for (i, mix) in MIXES.iter().enumerate() {
+        let inputs = full_load(*mix);
+        let mut enc = VehicleEncoder::new();
+        let mut cycles = Vec::new();
+        for k in 0..FULL_LOAD_CYCLES {
+            let now = Instant::from_micros(NOW.micros() + k * 10_000);
+            let frames = enc
+                .encode_cycle(now, &inputs)
+                .map_err(|e| format!("full load {mix:?}: {e:?}"))?;
+            let frames = frames.iter().filter_map(check::raw_of).collect();
+            cycles.push(Cycle { now, frames });
+        }
+        let header = CaseHeader {
+            id: FULL_LOAD_CASES + i as u32,
+            params: Params::default(),
+            cycles: cycles.len() as u32,
+        };
+        out.push((header, cycles));
+    }
+    Ok(out)
+}
+
+fn write_file(
+    path: &Path,
+    f: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
+) -> Result<(), String> {
+    let file = fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = BufWriter::new(file);
+    f(&mut out)
+        .and_then(|()| out.flush())
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn write_trace(
+    out: &mut impl Write,
+    cases: &[sil::SilCase],
+    full: &[(CaseHeader, Vec<Cycle>)],
+) -> std::io::Result<()> {
     out.write_all(&MAGIC)?;
-    for r in recorded {
-        pil_trace::write_frame(out, &Record::Case(cases::header(r)))?;
-        for c in &r.cycles {
-            pil_trace::write_frame(out, &Record::Cycle(c.clone()))?;
+    for c in cases {
+        let header = CaseHeader {
+            id: c.id,
+            params: c.params.clone(),
+            cycles: c.slots.len() as u32,
+        };
+        pil_trace::write_frame(out, &Record::Case(header))?;
+        for s in &c.slots {
+            pil_trace::write_frame(out, &Record::Cycle(s.cycle.clone()))?;
         }
     }
-    pil_trace::write_frame(out, &Record::End)?;
-    out.flush()
+    for (header, cycles) in full {
+        pil_trace::write_frame(out, &Record::Case(header.clone()))?;
+        for cy in cycles {
+            pil_trace::write_frame(out, &Record::Cycle(cy.clone()))?;
+        }
+    }
+    pil_trace::write_frame(out, &Record::End)
+}
+
+fn write_reference(out: &mut impl Write, cases: &[sil::SilCase]) -> std::io::Result<()> {
+    for c in cases {
+        for (k, s) in c.slots.iter().enumerate() {
+            let r = Reference {
+                case: c.id,
+                cycle: k as u32,
+                frames: s.outputs.clone(),
+            };
+            pil_trace::write_frame(out, &r)?;
+        }
+    }
+    Ok(())
 }
 
 fn parse_check(args: &[String]) -> Result<(PathBuf, PathBuf, PathBuf), String> {
@@ -86,8 +181,10 @@ fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), String> {
     let read = |p: &Path| fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
     let comparison = check::compare(
         &read(&dir.join("traces.bin"))?,
+        &read(&dir.join("reference.bin"))?,
         &read(&dir.join("outputs.bin"))?,
     )?;
+    let sil_cases = comparison.cases.saturating_sub(MIXES.len() as u64);
     let report_bytes = read(&dir.join("report.bin"))?;
     let report: TargetReport = pil_trace::Frames::new(&report_bytes)
         .next()
@@ -99,7 +196,7 @@ fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), String> {
         &fs::read_to_string(budgets).map_err(|e| format!("{}: {e}", budgets.display()))?,
     )
     .map_err(|e| format!("{}: {e}", budgets.display()))?;
-    let summary = check::summary(&comparison, &report, sizes);
+    let summary = check::summary(&comparison, &report, sizes, sil_cases);
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     fs::write(dir.join("summary.json"), json + "\n").map_err(|e| e.to_string())?;
     print_table(&summary, &comparison, &report, &budgets.limits);
@@ -113,8 +210,8 @@ fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), String> {
 
 fn print_table(s: &check::Summary, c: &check::Comparison, r: &TargetReport, l: &check::Limits) {
     println!(
-        "cases {}, cycles compared {}, request mismatches {}, diagnostics mismatches {}",
-        s.cases, s.cycles_compared, s.mismatches, c.diagnostics_mismatches
+        "cases {} ({} from the SIL), cycles compared with the SIL {}: BrakeRequest mismatches {}, ControllerStatus mismatches {}; with the host run ({} cycles): {} mismatches",
+        s.cases, s.sil_cases, s.cycles_compared, s.mismatches, s.status_mismatches, c.cycles, c.host_mismatches
     );
     println!(
         "deadline misses {} of {} cycles; counter check: {} nops read as {}",
@@ -126,9 +223,19 @@ fn print_table(s: &check::Summary, c: &check::Comparison, r: &TargetReport, l: &
     println!("{:<40} {:>10} {:>10}", "measure", "measured", "limit");
     let rows = [
         (
+            "instructions/cycle, replayed (max)",
+            s.max_instructions_per_cycle_replayed,
+            l.instructions_per_cycle_replayed,
+        ),
+        (
             "instructions/step, replayed (max)",
             s.max_instructions_per_step_replayed,
             l.instructions_per_step_replayed,
+        ),
+        (
+            "instructions/cycle, full load (max)",
+            s.max_instructions_per_cycle_full_load,
+            l.instructions_per_cycle_full_load,
         ),
         (
             "instructions/step, full load (max)",

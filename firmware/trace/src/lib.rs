@@ -6,15 +6,15 @@
 //! the controller's own types, so there is one definition of every field).
 //!
 //! - **Trace** (host → target, `traces.bin`): for each case one [`Record::Case`] then its
-//!   [`Record::Cycle`]s in order, and one [`Record::End`] after the last case.
-//! - **Results** (target → host, `outputs.bin`): one [`CycleResult`] frame per cycle replayed;
+//!   [`Record::Cycle`]s in order, and one [`Record::End`] after the last case. A cycle is the
+//!   CAN frames the controller received in that 10 ms slot (version 2; version 1 carried
+//!   decoded `Inputs`).
+//! - **Results** (target → host, `outputs.bin`): one [`CycleResult`] frame per cycle replayed
+//!   (the frames the target transmitted, its outputs, the instructions per phase);
 //!   `report.bin`: one [`TargetReport`] frame.
 //!
-//! Inputs are the controller's [`Inputs`] (phase 1): once the CAN codec exists, a cycle may
-//! carry the frames of the cycle instead and the target decodes them in front of `step`.
-//!
 //! ```
-//! use controller::{io::Inputs, params::Params, time::Instant};
+//! use controller::{params::Params, time::Instant};
 //! use pil_trace::{frame, CaseHeader, Frames, Record, MAX_FRAME};
 //!
 //! let mut buf = [0u8; MAX_FRAME];
@@ -24,22 +24,66 @@
 //! let back: Record = pil_trace::decode(frames.next().unwrap().unwrap()).unwrap();
 //! assert_eq!(back, case);
 //! assert!(frames.next().is_none());
-//! # let _ = (Inputs::default(), Instant::from_millis(0));
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
-use controller::io::{Inputs, Outputs};
+use controller::io::Outputs;
 use controller::params::Params;
 use controller::time::Instant;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
-/// First bytes of a trace file: format name and version 1.
-pub const MAGIC: [u8; 8] = *b"V2XPIL01";
+/// First bytes of a trace file: format name and version 2 (frames per cycle).
+pub const MAGIC: [u8; 8] = *b"V2XPIL02";
 
-/// Largest frame body: a cycle at full object capacity is about 700 bytes.
+/// Largest frame body: a cycle of [`MAX_RX_FRAMES`] CAN frames is about 700 bytes.
 pub const MAX_FRAME: usize = 1024;
+
+/// CAN frames one cycle may carry: the firmware's per-cycle drain limit (the database's full
+/// capacity is 37 input frames).
+pub const MAX_RX_FRAMES: usize = 64;
+
+/// Frames the target may report as transmitted in one cycle (it sends 2).
+pub const MAX_TX_FRAMES: usize = 4;
+
+/// A classic CAN data frame with a standard id: the only kind the database uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RawFrame {
+    /// 11-bit identifier.
+    pub id: u16,
+    /// Data length (0..=8).
+    pub len: u8,
+    /// Data; bytes from `len` on are zero.
+    pub data: [u8; 8],
+}
+
+impl RawFrame {
+    /// A frame with id `id` (11 bits) and `bytes` (at most 8), or `None`.
+    ///
+    /// ```
+    /// let f = pil_trace::RawFrame::new(0x100, &[1, 2]).unwrap();
+    /// assert_eq!((f.id, f.bytes()), (0x100, &[1u8, 2][..]));
+    /// assert!(pil_trace::RawFrame::new(0x800, &[]).is_none());
+    /// ```
+    pub fn new(id: u16, bytes: &[u8]) -> Option<Self> {
+        if id > 0x7FF || bytes.len() > 8 {
+            return None;
+        }
+        let mut data = [0u8; 8];
+        data[..bytes.len()].copy_from_slice(bytes);
+        Some(RawFrame {
+            id,
+            len: bytes.len() as u8,
+            data,
+        })
+    }
+
+    /// The data bytes.
+    pub fn bytes(&self) -> &[u8] {
+        &self.data[..usize::from(self.len).min(8)]
+    }
+}
 
 /// Bytes of the length prefix of a frame.
 pub const LEN_BYTES: usize = 2;
@@ -55,13 +99,13 @@ pub struct CaseHeader {
     pub cycles: u32,
 }
 
-/// One 10 ms cycle of a case: what `step` is called with.
+/// One 10 ms cycle of a case: the frames received in it, in bus order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cycle {
-    /// The `now` of the step.
+    /// The slot's time: every frame's reception time and the `now` of the step.
     pub now: Instant,
-    /// The step's inputs.
-    pub inputs: Inputs,
+    /// The frames, in the order they were on the bus.
+    pub frames: heapless::Vec<RawFrame, MAX_RX_FRAMES>,
 }
 
 /// One frame of a trace file.
@@ -79,15 +123,40 @@ pub enum Record {
     End,
 }
 
+/// Instructions of one cycle on the target, by phase (see the firmware's README for the
+/// method).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Cost {
+    /// Draining the frames into the decoder and taking the step's inputs.
+    pub receive: u32,
+    /// `Controller::step`.
+    pub step: u32,
+    /// Encoding the outputs and queueing the frames.
+    pub transmit: u32,
+}
+
+impl Cost {
+    /// Decode + step + encode.
+    pub fn total(&self) -> u32 {
+        self.receive
+            .saturating_add(self.step)
+            .saturating_add(self.transmit)
+    }
+}
+
 /// What the target reports for one cycle.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CycleResult {
     /// [`CaseHeader::id`] of the case.
     pub case: u32,
     /// Index of the cycle within its case, from 0.
     pub cycle: u32,
-    /// Instructions `step` took on the target (see the firmware's README for the method).
-    pub instructions: u32,
+    /// Instructions per phase.
+    pub cost: Cost,
+    /// Received frames the decoder rejected.
+    pub rejected: u16,
+    /// The frames transmitted, in order.
+    pub frames: heapless::Vec<RawFrame, MAX_TX_FRAMES>,
     /// What `step` returned.
     pub outputs: Outputs,
 }
@@ -217,39 +286,18 @@ pub fn write_frame<T: Serialize, W: std::io::Write>(out: &mut W, value: &T) -> s
 #[cfg(test)]
 mod tests {
     use super::*;
-    use controller::geometry::Vec2;
-    use controller::io::{ObjectClass, SensorObject, V2xObject};
-    use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
 
+    /// [`MAX_RX_FRAMES`] frames of 8 bytes at the latest time: the largest cycle.
     fn full_cycle() -> Cycle {
-        let mut inputs = Inputs::default();
-        for i in 0..MAX_V2X_OBJECTS as u16 {
-            let o = V2xObject {
-                id: 1000 + i,
-                timestamp: Instant::from_micros(-123_456_789),
-                position: Vec2::new(1.5e3, -2.5e3),
-                velocity: Vec2::new(-8.0, 0.1),
-                length: 4.6,
-                width: 1.8,
-                class: ObjectClass::Truck,
-            };
-            inputs.v2x.push(o).unwrap();
-        }
-        for i in 0..MAX_SENSOR_OBJECTS as u16 {
-            let o = SensorObject {
-                id: 60_000 + i,
-                timestamp: Instant::from_micros(i64::MIN),
-                position: Vec2::new(12.0, -3.0),
-                velocity: Vec2::new(-15.0, 8.0),
-                length: 1.8,
-                width: 0.6,
-                class: ObjectClass::Bicycle,
-            };
-            inputs.sensor.push(o).unwrap();
+        let mut frames = heapless::Vec::new();
+        for i in 0..MAX_RX_FRAMES as u16 {
+            frames
+                .push(RawFrame::new(0x7F0 + i % 16, &[0xFF; 8]).unwrap())
+                .unwrap();
         }
         Cycle {
             now: Instant::from_micros(i64::MAX),
-            inputs,
+            frames,
         }
     }
 
@@ -259,6 +307,7 @@ mod tests {
         let mut buf = [0u8; LEN_BYTES + MAX_FRAME];
         let bytes = frame(&cycle, &mut buf).unwrap();
         assert!(bytes.len() < 800, "{} bytes", bytes.len());
+        assert!(RawFrame::new(1, &[0; 9]).is_none());
         let body = Frames::new(bytes).next().unwrap().unwrap();
         assert_eq!(decode::<Record>(body).unwrap(), cycle);
     }

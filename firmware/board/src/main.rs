@@ -240,7 +240,7 @@ fn print_summary(r: &Replayed, full: [u32; 2], stack_bytes: u32) {
     );
     defmt::println!("summary: frames rejected={=u32}", r.rejected);
     defmt::println!(
-        "cost: instructions replayed: cycle (decode+step+encode) max={=u32}, step max={=u32}",
+        "cost: instructions, every replayed case: cycle (decode+step+encode) max={=u32}, step max={=u32}",
         r.max_cycle,
         r.max_step
     );

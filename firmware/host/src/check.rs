@@ -104,6 +104,10 @@ pub struct Comparison {
     pub max_replayed: (u64, u64),
     /// See `max_replayed`.
     pub max_full_load: (u64, u64),
+    /// Worst (receive, transmit) phases of the SIL cases and of the full-load cases.
+    pub phases_replayed: (u64, u64),
+    /// See `phases_replayed`.
+    pub phases_full_load: (u64, u64),
     /// The first mismatching cycles, as (case, cycle).
     pub first_mismatches: Vec<(u32, u32)>,
     /// Cycles the target and the trace (or the SIL) disagree on the number of.
@@ -127,12 +131,14 @@ pub fn compare(trace: &[u8], reference: &[u8], target: &[u8]) -> Result<Comparis
         c.cycles += 1;
         c.rejected += u64::from(got.rejected);
         let cost = (u64::from(got.cost.total()), u64::from(got.cost.step));
-        let max = if h.case >= FULL_LOAD_CASES {
-            &mut c.max_full_load
+        let phases = (u64::from(got.cost.receive), u64::from(got.cost.transmit));
+        let (max, ph) = if h.case >= FULL_LOAD_CASES {
+            (&mut c.max_full_load, &mut c.phases_full_load)
         } else {
-            &mut c.max_replayed
+            (&mut c.max_replayed, &mut c.phases_replayed)
         };
         *max = (max.0.max(cost.0), max.1.max(cost.1));
+        *ph = (ph.0.max(phases.0), ph.1.max(phases.1));
         let mut bad = (got.case, got.cycle) != (h.case, h.cycle)
             || !same_bits(&h.outputs, &got.outputs)
             || h.frames != got.frames.as_slice();
@@ -453,5 +459,147 @@ mod tests {
             ..compared()
         };
         assert_eq!(failures(&summary_at(10), &c, &report(), &b).len(), 1);
+    }
+}
+
+#[cfg(test)]
+mod compare_tests {
+    use super::*;
+    use can_dbc::CanLink;
+    use controller::geometry::Vec2;
+    use controller::io::{EgoState, Inputs, ObjectClass, V2xObject};
+    use controller::params::Params;
+    use controller::time::Instant;
+    use pil_trace::{CaseHeader, Cost};
+
+    /// A crossing car over V2X, 300 cycles through the SIL's `CanLink`: the trace, the SIL's
+    /// reference frames, and the host's own results as a faithful target would write them.
+    fn recorded() -> (Vec<u8>, Vec<u8>, Vec<CycleResult>) {
+        let params = Params::default();
+        let mut link = CanLink::new(AdapterConfig::default());
+        let mut sil = Controller::new(params.validate().unwrap());
+        let (mut target, mut codec) = (
+            Controller::new(params.validate().unwrap()),
+            DbcCodec::new(AdapterConfig::default()),
+        );
+        let mut trace = pil_trace::MAGIC.to_vec();
+        let header = CaseHeader {
+            id: 1,
+            params,
+            cycles: 300,
+        };
+        pil_trace::write_frame(&mut trace, &Record::Case(header)).unwrap();
+        let (mut reference, mut results) = (Vec::new(), Vec::new());
+        for k in 0..300u32 {
+            let now = Instant::from_millis(10 * i64::from(k));
+            let mut input = heapless::Vec::new();
+            let inputs = link
+                .inputs(now, &world(k), |f| input.push(raw_of(f).unwrap()).unwrap())
+                .unwrap();
+            let out = sil.step(now, &inputs);
+            let mut frames = Vec::new();
+            link.request(now, &out, |f| frames.push(raw_of(f).unwrap()))
+                .unwrap();
+            let cy = Cycle { now, frames: input };
+            pil_trace::write_frame(&mut trace, &Record::Cycle(cy.clone())).unwrap();
+            let r = Reference {
+                case: 1,
+                cycle: k,
+                frames,
+            };
+            pil_trace::write_frame(&mut reference, &r).unwrap();
+            let (outputs, tx) = host_cycle(&mut target, &mut codec, &cy);
+            let cost = Cost {
+                receive: 100,
+                step: 1000 + k,
+                transmit: 50,
+            };
+            let frames = tx.into_iter().collect();
+            results.push(CycleResult {
+                case: 1,
+                cycle: k,
+                cost,
+                rejected: 0,
+                frames,
+                outputs,
+            });
+        }
+        pil_trace::write_frame(&mut trace, &Record::End).unwrap();
+        (trace, reference, results)
+    }
+
+    fn world(k: u32) -> Inputs {
+        let t = k as f32 * 0.01;
+        let mut w = Inputs {
+            ego: EgoState {
+                position: Vec2::new(0.0, 10.0 * t - 30.0),
+                heading: Vec2::new(0.0, 1.0),
+                speed: 10.0,
+                ..EgoState::default()
+            },
+            ..Inputs::default()
+        };
+        let car = V2xObject {
+            id: 100,
+            timestamp: Instant::from_millis(10 * i64::from(k)),
+            position: Vec2::new(24.0 - 8.0 * t, 0.0),
+            velocity: Vec2::new(-8.0, 0.0),
+            length: 4.6,
+            width: 1.8,
+            class: ObjectClass::Car,
+        };
+        w.v2x.push(car).unwrap();
+        w
+    }
+
+    fn encode(results: &[CycleResult]) -> Vec<u8> {
+        let mut out = Vec::new();
+        for r in results {
+            pil_trace::write_frame(&mut out, r).unwrap();
+        }
+        out
+    }
+
+    #[test]
+    fn identical_frames_compare_clean_and_the_worst_cycle_is_found() {
+        let (trace, reference, results) = recorded();
+        let c = compare(&trace, &reference, &encode(&results)).unwrap();
+        assert_eq!((c.cases, c.cycles, c.sil_cycles), (1, 300, 300));
+        let bad = (
+            c.request_mismatches,
+            c.status_mismatches,
+            c.host_mismatches,
+            c.missing,
+        );
+        assert_eq!(bad, (0, 0, 0, 0));
+        assert_eq!(c.max_replayed, (100 + 1299 + 50, 1299));
+        assert!(
+            results.iter().any(|r| r.frames[0].data[1] >> 4 & 3 == 1),
+            "stage 1 braked"
+        );
+    }
+
+    #[test]
+    fn one_bit_of_one_brake_request_frame_is_a_mismatch() {
+        let (trace, reference, mut results) = recorded();
+        results[200].frames[0].data[3] ^= 1;
+        let c = compare(&trace, &reference, &encode(&results)).unwrap();
+        assert_eq!(
+            (c.request_mismatches, c.status_mismatches, c.host_mismatches),
+            (1, 0, 1)
+        );
+        assert_eq!(c.first_mismatches, vec![(1, 200)]);
+    }
+
+    #[test]
+    fn a_missing_status_frame_and_a_missing_cycle_are_reported() {
+        let (trace, reference, mut results) = recorded();
+        results[10].frames.pop();
+        let c = compare(&trace, &reference, &encode(&results[..299])).unwrap();
+        assert_eq!((c.request_mismatches, c.status_mismatches), (0, 1));
+        assert_eq!(
+            c.missing, 2,
+            "one cycle short of the trace and of the reference"
+        );
     }
 }

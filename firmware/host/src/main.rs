@@ -136,7 +136,7 @@ fn write_trace(
     for c in cases {
         let header = CaseHeader {
             id: c.id,
-            params: c.params.clone(),
+            params: c.params,
             cycles: c.slots.len() as u32,
         };
         pil_trace::write_frame(out, &Record::Case(header))?;
@@ -219,6 +219,10 @@ fn print_table(s: &check::Summary, c: &check::Comparison, r: &TargetReport, l: &
         r.cycles,
         pil_trace::CALIBRATION_NOPS,
         r.calibration_nops
+    );
+    println!(
+        "worst phases (instructions): replayed receive {} transmit {}; full load receive {} transmit {}",
+        c.phases_replayed.0, c.phases_replayed.1, c.phases_full_load.0, c.phases_full_load.1
     );
     println!("{:<40} {:>10} {:>10}", "measure", "measured", "limit");
     let rows = [

@@ -60,7 +60,9 @@ fn full_inputs() -> Inputs {
 }
 
 fn cycle_frames() -> Vec<CanFrame> {
-    let frames = VehicleEncoder::new().encode_cycle(NOW, &full_inputs()).unwrap();
+    let frames = VehicleEncoder::new()
+        .encode_cycle(NOW, &full_inputs())
+        .unwrap();
     frames.iter().copied().collect()
 }
 

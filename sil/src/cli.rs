@@ -201,7 +201,10 @@ pub fn reproduce_report(
     let (runs, wall) = timed_run(cfg, &all, Transport::Direct, bar)?;
     let mut report = Report::new(cfg, &runs, wall);
     if can {
-        let (can_runs, can_wall) = timed_run(cfg, &all, Transport::Can, bar)?;
+        // The CAN pass only compares KPIs: timing its steps would cost ~10 % and show nothing.
+        let mut untimed = cfg.clone();
+        untimed.timing.enabled = false;
+        let (can_runs, can_wall) = timed_run(&untimed, &all, Transport::Can, bar)?;
         report.can = Some(CanComparison::new(&report, &runs, &can_runs, can_wall));
     }
     Ok(report)

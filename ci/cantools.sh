@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Cross-checks the can_dbc codec against Python cantools (installed from PyPI if missing).
 # Usage: ci/cantools.sh [CANDUMP_LOG]
-#   Without an argument the log comes from the can_dbc `crossing` example (a synthetic
-#   crossing driven over CAN). Pass a log written by `sil run --candump F` to check that.
+#   Without an argument it checks two logs: one written by `sil run --candump` for a case
+#   in which both stages trigger and the ego still crashes (scenario 21, ego 60 km/h,
+#   opponent 40 km/h, impact 25 %, min, two_stage, TTC 1.25 s), so that BrakeRequest and
+#   ControllerStatus carry non-trivial values, and the can_dbc `crossing` example's
+#   (a synthetic crossing driven over CAN). With an argument it checks that log only.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -15,10 +18,33 @@ decoder="$target_dir/release/examples/crossing"
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-log="${1:-}"
-if [[ -z "$log" ]]; then
-    log="$work/crossing.log"
-    "$decoder" --candump "$log"
+
+check() {
+    [[ -s "$1" ]] || { echo "cantools.sh: no candump log at $1" >&2; exit 1; }
+    python3 can_dbc/tests/cantools_check.py can_dbc/brake_controller.dbc "$1" "$decoder"
+}
+
+# The SIL case over CAN; fails unless it crashed after both stages fired.
+sil_log() {
+    cargo build --quiet --release -p sil
+    "$target_dir/release/sil" run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
+        --sensor min --system two_stage --ttc 1.25 --candump "$1" > "$work/sil_run.txt"
+    for event in "brake request: Partial" "brake request: Emergency" "CONTACT" \
+        "over CAN: .* 0 rejected, 0 lost"; do
+        grep -q "$event" "$work/sil_run.txt" || {
+            cat "$work/sil_run.txt" >&2
+            echo "cantools.sh: sil run did not report '$event'" >&2
+            exit 1
+        }
+    done
+}
+
+if [[ -n "${1:-}" ]]; then
+    check "$1"
+    exit 0
 fi
-[[ -s "$log" ]] || { echo "cantools.sh: no candump log at $log" >&2; exit 1; }
-python3 can_dbc/tests/cantools_check.py can_dbc/brake_controller.dbc "$log" "$decoder"
+sil_log "$work/sil_s21.log"
+echo "sil run --candump: $(wc -l < "$work/sil_s21.log") frames"
+check "$work/sil_s21.log"
+"$decoder" --candump "$work/crossing.log"
+check "$work/crossing.log"

@@ -26,5 +26,5 @@ step "cargo test"
 cargo test --workspace --release
 cargo test -p controller --release --features fixed
 
-step "cantools cross-check"
+step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh

@@ -540,4 +540,39 @@ mod tests {
         assert!((when("brake: dead time over") - trigger - 0.12).abs() < 1e-9);
         assert!(tl.snapshots.iter().any(|s| s.label == "partial trigger"));
     }
+
+    #[test]
+    fn candump_holds_every_frame_of_the_case_in_time_order() {
+        let cfg = Config::default();
+        let case = Case {
+            scenario: scenario(&cfg, 21).unwrap(),
+            variation: Variation {
+                ego_kph: 60.0,
+                opp_kph: 40.0,
+                impact_pct: 25.0,
+            },
+        };
+        let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.25));
+        let h = Harness::new(&cfg, sys).unwrap().over(Transport::Can);
+        let path = std::env::temp_dir().join(format!("sil-candump-{}.log", std::process::id()));
+        let mut tl = Timeline::default();
+        let mut rec = Recorder::new(&mut tl, Some(&path)).unwrap();
+        let out = run_case(&h, &case, None, &mut rec).unwrap();
+        let written = rec.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        let records: Vec<_> = text
+            .lines()
+            .map(|l| candump::parse_line(l).unwrap())
+            .collect();
+        assert_eq!(records.len() as u64, written);
+        assert_eq!(Some(written), out.bus.map(|b| b.frames));
+        assert!(text.starts_with("(1700000000.000000) can0 110#"));
+        assert!(records.windows(2).all(|w| w[0].unix_us <= w[1].unix_us));
+        let last = records.last().unwrap();
+        assert_eq!(last.frame.raw_id(), 0x400, "ControllerStatus closes a slot");
+        let last_slot_us = i64::from(out.steps - 1) * 10_000;
+        assert_eq!(last.unix_us, 1_700_000_000_000_000 + last_slot_us);
+        assert!(out.contact.is_some() && out.emergency_trigger_s.is_some());
+    }
 }

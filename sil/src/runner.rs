@@ -815,4 +815,14 @@ mod tests {
         );
         assert_eq!(direct.unwrap().bus, None);
     }
+
+    #[test]
+    fn the_controller_is_told_the_worlds_car_and_the_defaults_agree() {
+        let mut car = Config::default().vehicles.car;
+        assert_eq!(with_ego_shape(Params::default(), &car), Params::default());
+        car.length_m = 5.0;
+        car.width_m = 2.0;
+        let p = with_ego_shape(Params::default(), &car);
+        assert_eq!((p.ego_length, p.ego_width), (5.0, 2.0));
+    }
 }

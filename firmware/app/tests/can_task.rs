@@ -1,7 +1,7 @@
 //! The CAN path of the task against a fake bus and embedded-hal-mock pins.
 //!
-//! The codec here is a test double of what `can_dbc` provides: one frame carries the ego
-//! speed, one a V2X object, one the request.
+//! The codec here is a minimal test double (one frame carries the ego speed, one a V2X object,
+//! one the request), for the cycle's own logic; `dbc_codec.rs` tests the real one.
 
 use controller::geometry::Vec2;
 use controller::io::{BrakeLevel, Inputs, ObjectClass, Outputs, V2xObject};
@@ -9,8 +9,9 @@ use controller::params::Params;
 use controller::time::Instant;
 use embedded_can::{ErrorKind, Frame, Id, StandardId};
 use embedded_hal_mock::eh1::digital::{Mock as Pin, State, Transaction as T};
+use embedded_hal_mock::eh1::MockError;
 use fw_app::can_io::{can_cycle, Codec, MAX_FRAMES_PER_CYCLE};
-use fw_app::Task;
+use fw_app::{Line, Task};
 use std::collections::VecDeque;
 
 const EGO: u16 = 0x100;
@@ -212,5 +213,20 @@ fn receive_errors_are_counted_and_the_drain_is_bounded() {
     assert_eq!(stats.rejected as usize, MAX_FRAMES_PER_CYCLE - 1);
     assert_eq!(bus.rx.len(), 6, "the rest waits for the next cycle");
     assert_eq!(stats.tx_failed, 1);
+    done(task);
+}
+
+#[test]
+fn a_failed_lamp_is_reported_and_the_request_still_goes_out() {
+    let lamp = [T::set(State::High).with_error(MockError::Io(std::io::ErrorKind::Other))];
+    let mut task = task(&[T::set(State::High)], &lamp);
+    let mut bus = FakeBus::default();
+    bus.rx.push_back(Some(frame(EGO, &10.0f32.to_le_bytes())));
+    bus.rx.push_back(Some(object_frame(9.0, 12.0)));
+    let mut codec = TestCodec::default();
+    let (result, _) = can_cycle(&mut task, &mut bus, &mut codec, Instant::from_millis(0));
+    assert_eq!(result.unwrap_err().line, Line::WarningLamp);
+    assert_eq!(bus.tx.len(), 1);
+    assert_eq!(bus.tx[0].data[0], BrakeLevel::Partial as u8);
     done(task);
 }

@@ -263,6 +263,19 @@ impl Signal {
         (lo, hi)
     }
 
+    /// The `f32` scaling the codec computes with: a division by an integer step count where the
+    /// factor is one (`0.01` → `/ 100`, correctly rounded, so raw 18 at 0.1 is exactly `1.8_f32`),
+    /// else a multiplication. The Cortex-M4F has single-precision hardware only.
+    fn scale_lit(&self) -> String {
+        let steps = 1.0 / self.factor;
+        let kind = if (steps - steps.round()).abs() < 1e-9 * steps {
+            format!("ScaleKind::StepsPerUnit({})", f32_lit(steps.round()))
+        } else {
+            format!("ScaleKind::Factor({})", f32_lit(self.factor))
+        };
+        format!("Scale {{ kind: {kind}, offset: {} }}", f32_lit(self.offset))
+    }
+
     /// Integer signals (factor 1, offset 0) get integer accessors; the rest `f32`.
     fn is_integer(&self) -> bool {
         self.factor == 1.0 && self.offset == 0.0
@@ -306,6 +319,11 @@ fn validate_signal(m: &Message, s: &Signal, used: &mut u64) {
     let ctx = format!("{}.{}", m.name, s.name);
     if s.len == 0 || s.len > 32 || s.start + s.len > 8 * m.dlc as u32 {
         fail(&format!("{ctx}: does not fit the frame"));
+    }
+    if s.len > 24 && !s.is_integer() {
+        fail(&format!(
+            "{ctx}: a scaled signal wider than 24 bits is not exact in f32"
+        ));
     }
     let mask = ((1u64 << s.len) - 1) << s.start;
     if *used & mask != 0 {
@@ -409,13 +427,14 @@ fn gen_meta(o: &mut String, m: &Message) {
             .collect();
         let _ = writeln!(
             o,
-            "            SignalMeta {{ name: {:?}, start: {}, len: {}, signed: {}, factor: {}, offset: {}, min: {}, max: {}, raw_min: {lo}, raw_max: {hi}, invalid: {:?}, unit: {:?}, choices: &[{}] }},",
+            "            SignalMeta {{ name: {:?}, start: {}, len: {}, signed: {}, factor: {}, offset: {}, scale: {}, min: {}, max: {}, raw_min: {lo}, raw_max: {hi}, invalid: {:?}, unit: {:?}, choices: &[{}] }},",
             s.name,
             s.start,
             s.len,
             s.signed,
             f64_lit(s.factor),
             f64_lit(s.offset),
+            s.scale_lit(),
             f32_lit(s.min),
             f32_lit(s.max),
             s.invalid,

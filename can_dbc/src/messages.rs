@@ -22,7 +22,7 @@
 #![allow(clippy::approx_constant)]
 
 use crate::frame::CanFrame;
-use crate::signal::{DecodeError, MessageMeta, RangeError, SignalMeta};
+use crate::signal::{DecodeError, MessageMeta, RangeError, Scale, ScaleKind, SignalMeta};
 
 include!(concat!(env!("OUT_DIR"), "/messages.rs"));
 

@@ -53,10 +53,12 @@ pub struct SignalMeta {
     pub len: u8,
     /// Two's complement.
     pub signed: bool,
-    /// Physical = raw · factor + offset (f64: `18 · 0.1` must come out as the `f32` 1.8).
+    /// Physical = raw · factor + offset, as the DBC writes it.
     pub factor: f64,
-    /// Physical = raw · factor + offset.
+    /// Physical = raw · factor + offset, as the DBC writes it.
     pub offset: f64,
+    /// The same scaling in `f32`, the form the codec computes with.
+    pub scale: Scale,
     /// Smallest valid physical value.
     pub min: f32,
     /// Largest valid physical value.
@@ -120,7 +122,13 @@ impl SignalMeta {
 
     /// Physical value of `raw`.
     pub fn to_phys(&self, raw: i64) -> f32 {
-        (raw as f64 * self.factor + self.offset) as f32
+        // Scaled signals are at most 24 bits wide (checked at build time): exact in f32.
+        let r = raw as i32 as f32;
+        let scaled = match self.scale.kind {
+            ScaleKind::StepsPerUnit(n) => r / n,
+            ScaleKind::Factor(f) => r * f,
+        };
+        scaled + self.scale.offset
     }
 
     /// Nearest raw value of a physical value, range-checked.
@@ -128,12 +136,43 @@ impl SignalMeta {
         if !phys.is_finite() {
             return Err(RangeError::NotFinite { signal: self.name });
         }
-        let raw = libm::round((f64::from(phys) - self.offset) / self.factor);
-        if raw < self.raw_min as f64 || raw > self.raw_max as f64 {
+        let x = phys - self.scale.offset;
+        let raw = libm::roundf(match self.scale.kind {
+            ScaleKind::StepsPerUnit(n) => x * n,
+            ScaleKind::Factor(f) => x / f,
+        });
+        if raw < self.raw_min as f32 || raw > self.raw_max as f32 {
             return Err(RangeError::OutOfRange { signal: self.name });
         }
         Ok(raw as i64)
     }
+}
+
+/// A signal's scaling in single precision: the ECU's FPU has no double precision.
+///
+/// ```
+/// use can_dbc::messages::EgoMotion;
+/// use can_dbc::signal::ScaleKind;
+/// let speed = EgoMotion::META.signal("Speed").unwrap();
+/// assert_eq!(speed.scale.kind, ScaleKind::StepsPerUnit(100.0));
+/// assert_eq!(speed.to_phys(1234), 12.34_f32);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scale {
+    /// How raw steps become physical units.
+    pub kind: ScaleKind,
+    /// Added after scaling.
+    pub offset: f32,
+}
+
+/// Raw-to-physical scaling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ScaleKind {
+    /// `phys = raw / n`: the factor is `1/n` for an integer `n`; division rounds correctly, so
+    /// decimal factors decode to the nearest `f32` of the exact value.
+    StepsPerUnit(f32),
+    /// `phys = raw · f`, for factors that are no integer's reciprocal.
+    Factor(f32),
 }
 
 /// One message, as the DBC describes it.

@@ -28,3 +28,6 @@ cargo test -p controller --release --features fixed
 
 step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh
+
+step "processor in the loop on QEMU: SIL frames replayed on the target, bit for bit, budgets"
+ci/pil.sh

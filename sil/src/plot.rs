@@ -45,7 +45,7 @@ fn bar_panel(
         .iter()
         .flat_map(|r| r.1.per_scenario.iter().map(value))
         .fold(1.0_f64, f64::max)
-        * 1.45; // headroom for the legend
+        * 1.05;
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(8)
@@ -60,23 +60,28 @@ fn bar_panel(
         .disable_x_mesh()
         .draw()?;
     let width = 0.8 / rows.len().max(1) as f64;
-    for (k, (label, row, colour)) in rows.iter().enumerate() {
+    for (k, (_, row, colour)) in rows.iter().enumerate() {
         let offset = -0.4 + width * k as f64;
         let colour = *colour;
-        chart
-            .draw_series(row.per_scenario.iter().enumerate().map(|(i, s)| {
-                let x0 = i as f64 + 1.0 + offset;
-                Rectangle::new([(x0, 0.0), (x0 + width, value(s))], colour.filled())
-            }))?
-            .label(*label)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled()));
+        chart.draw_series(row.per_scenario.iter().enumerate().map(|(i, s)| {
+            let x0 = i as f64 + 1.0 + offset;
+            Rectangle::new([(x0, 0.0), (x0 + width, value(s))], colour.filled())
+        }))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    Ok(())
+}
+
+/// One legend for all three panels, in a strip above them, so it never hides a bar.
+fn legend_strip(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    rows: &[(&str, &Row, RGBColor)],
+) -> PlotResult {
+    let style = ("sans-serif", 15).into_font();
+    for (k, (label, _, colour)) in rows.iter().enumerate() {
+        let x = 60 + 200 * k as i32;
+        area.draw(&Rectangle::new([(x, 14), (x + 14, 28)], colour.filled()))?;
+        area.draw(&Text::new(label.to_string(), (x + 20, 13), style.clone()))?;
+    }
     Ok(())
 }
 
@@ -90,9 +95,11 @@ pub fn scenario_bars(report: &Report, path: &Path) -> PlotResult {
     if rows.is_empty() {
         return Err("the report has no medium-set rows to plot".into());
     }
-    let root = SVGBackend::new(path, (1400, 1000)).into_drawing_area();
+    let root = SVGBackend::new(path, (1400, 1040)).into_drawing_area();
     root.fill(&WHITE)?;
-    let panels = root.split_evenly((3, 1));
+    let (header, body) = root.split_vertically(40);
+    legend_strip(&header, &rows)?;
+    let panels = body.split_evenly((3, 1));
     bar_panel(
         &panels[0],
         "avoided crashes per scenario (medium sensor set)",
@@ -225,7 +232,7 @@ pub fn crossing(
         chart.draw_series([Polygon::new(sector_polygon(&cfg.sensors.v2x, &ego), fill)])?;
     }
     let opp_shape = opponent_shape(cfg, case.scenario.opponent);
-    for s in snaps {
+    for (k, s) in snaps.iter().enumerate() {
         let ego = Vehicle {
             center: s.ego,
             ..start.ego
@@ -240,7 +247,9 @@ pub fn crossing(
         let label = format!("{} {:.2} s", s.label, s.time_s);
         let font = ("sans-serif", 12);
         chart.draw_series([Text::new(label.clone(), (s.ego.x + 1.2, s.ego.y), font)])?;
-        chart.draw_series([Text::new(label, (s.opp.x - 2.0, s.opp.y + 1.5), font)])?;
+        // Staggered: the opponent's snapshots bunch up near the crossing.
+        let lift = 1.5 + 1.8 * (k % 4) as f64;
+        chart.draw_series([Text::new(label, (s.opp.x - 2.0, s.opp.y + lift), font)])?;
     }
     root.present()?;
     Ok(())

@@ -145,7 +145,7 @@ impl<S: Real> Controller<S> {
 
     /// One 10 ms cycle at time `now`.
     pub fn step(&mut self, now: Instant, inputs: &Inputs<S>) -> Outputs<S> {
-        let p = self.params;
+        let p = &self.params;
         let ego = valid_ego(&inputs.ego);
         if ego.is_none() {
             self.counters.ego_invalid = self.counters.ego_invalid.saturating_add(1);
@@ -178,7 +178,7 @@ impl<S: Real> Controller<S> {
                 &ego,
                 &inputs.v2x,
                 &inputs.sensor,
-                &p,
+                p,
                 &mut self.counters,
             );
             let ego_rect = MovingRect {
@@ -188,8 +188,8 @@ impl<S: Real> Controller<S> {
                 half_width: p.ego_half_width,
                 velocity: ego.velocity(),
             };
-            let e1 = decision::partial_brake(&ego_rect, ego.speed, &scene.tracks, &p);
-            let e2 = decision::emergency_brake(&ego_rect, ego.speed, &scene.confirmed, &p);
+            let e1 = decision::partial_brake(&ego_rect, ego.speed, &scene.tracks, p);
+            let e2 = decision::emergency_brake(&ego_rect, ego.speed, &scene.confirmed, p);
             partial.triggered = e1.triggered;
             partial.threat = e1.threat;
             emergency.triggered = e2.triggered;
@@ -207,7 +207,7 @@ impl<S: Real> Controller<S> {
         diagnostics.emergency.active = self.emergency.is_braking();
         diagnostics.counters = self.counters;
         Outputs {
-            request: manager::arbitrate(self.partial, self.emergency, &p),
+            request: manager::arbitrate(self.partial, self.emergency, p),
             diagnostics,
         }
     }

@@ -514,23 +514,23 @@ impl Adapter {
         let meta = meta_by_id(id)
             .filter(|m| !OWN_MESSAGES.contains(&m.id))
             .ok_or(RejectReason::UnknownId)?;
-        let buf = meta.validate(data).map_err(|e| match e {
-            DecodeError::UnknownId => RejectReason::UnknownId,
-            DecodeError::WrongLength => RejectReason::WrongLength,
-            DecodeError::Range { .. } => RejectReason::Range,
-        });
-        // The CRC is checked before ranges: a corrupted frame is a CRC error.
-        if let Err(RejectReason::WrongLength) = buf {
+        if data.len() != usize::from(meta.dlc) {
             return Err(RejectReason::WrongLength);
         }
         let mut raw = [0u8; 8];
         for (d, s) in raw.iter_mut().zip(data) {
             *d = *s;
         }
+        // The CRC is checked before ranges: a corrupted frame is a CRC error.
         if meta.e2e && !e2e::crc_ok(id, &raw) {
             return Err(RejectReason::Crc);
         }
-        let msg = Message::decode(id, &buf?).map_err(|_| RejectReason::Range)?;
+        // One range check of every signal, inside decode.
+        let msg = Message::decode(id, data).map_err(|e| match e {
+            DecodeError::UnknownId => RejectReason::UnknownId,
+            DecodeError::WrongLength => RejectReason::WrongLength,
+            DecodeError::Range { .. } => RejectReason::Range,
+        })?;
         let ctx = self.ctx(meta.cycle_ms);
         let counter = e2e::counter(&raw);
         let c = &mut self.counters;

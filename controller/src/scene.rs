@@ -326,10 +326,8 @@ pub fn understand<S: Real>(
             Err(r) => r.count(counters),
         }
     }
-    let mut v2x_used: Vec<bool, MAX_V2X_OBJECTS> = Vec::new();
-    for _ in 0..v2x_states.len() {
-        let _ = v2x_used.push(false);
-    }
+    // Which V2X states a sensor object has claimed; indices beyond the list stay unused.
+    let mut v2x_used = [false; MAX_V2X_OBJECTS];
     for c in scene.confirmed.iter() {
         let partner = associate(&c.rect, &v2x_states, &v2x_used, params);
         if let Some(slot) = partner.and_then(|k| v2x_used.get_mut(k)) {

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Cross-checks the can_dbc codec against Python cantools (installed from PyPI if missing).
+# Cross-checks the can_dbc codec against Python cantools (from PyPI, in the ci/ tools'
+# virtual environment under target/, made on first use).
 # Usage: ci/cantools.sh [CANDUMP_LOG]
 #   Without an argument it checks two logs: one written by `sil run --candump` for a case
 #   in which both stages trigger and the ego still crashes (scenario 21, ego 60 km/h,
@@ -8,8 +9,10 @@
 #   (a synthetic crossing driven over CAN). With an argument it checks that log only.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=ci/lib.sh
+source ci/lib.sh
 
-python3 -c 'import cantools' 2>/dev/null || python3 -m pip install --quiet cantools
+python="$(ci_python cantools)"
 
 target_dir="${CARGO_TARGET_DIR:-target}"
 # Release, as `cargo test --release` in ci/test.sh has already built it.
@@ -21,7 +24,7 @@ trap 'rm -rf "$work"' EXIT
 
 check() {
     [[ -s "$1" ]] || { echo "cantools.sh: no candump log at $1" >&2; exit 1; }
-    python3 can_dbc/tests/cantools_check.py can_dbc/brake_controller.dbc "$1" "$decoder"
+    "$python" can_dbc/tests/cantools_check.py can_dbc/brake_controller.dbc "$1" "$decoder"
 }
 
 # The SIL case over CAN; fails unless it crashed after both stages fired.

@@ -10,12 +10,13 @@
 # Installs what it needs (qemu-system-arm, the thumbv7em target, defmt-print); safe to rerun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=ci/lib.sh
+source ci/lib.sh
 root=$(pwd)
 start=$(date +%s)
 bless=false
 [ "${1:-}" = "--bless" ] && bless=true
 
-step() { printf '\n==> %s\n' "$*"; }
 
 pil="$root/target/pil"
 golden="$root/firmware/pil/golden_summary.txt"
@@ -26,26 +27,23 @@ sil_target="${SIL_TARGET_DIR:-$root/target}"
 export CARGO_TARGET_DIR="$root/firmware/target"
 elf="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/board"
 
-step "tools: qemu-system-arm, thumbv7em-none-eabihf, defmt-print"
-if ! command -v qemu-system-arm >/dev/null; then
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get install -y qemu-system-arm >/dev/null || { apt-get update >/dev/null && apt-get install -y qemu-system-arm >/dev/null; }
-fi
-rustup target list --installed | grep -qx thumbv7em-none-eabihf || rustup target add thumbv7em-none-eabihf
-command -v defmt-print >/dev/null || cargo install --locked defmt-print
+ci_step "tools: qemu-system-arm, thumbv7em-none-eabihf, defmt-print"
+ci_apt qemu-system-arm qemu-system-arm
+ci_rust_target thumbv7em-none-eabihf
+command -v defmt-print >/dev/null || { ci_say "installing defmt-print (cargo install)"; cargo install --locked defmt-print; }
 qemu-system-arm --version | head -n 1
 
-step "firmware: fmt, clippy, host tests"
+ci_step "firmware: fmt, clippy, host tests"
 # Without --all: that would also reach the host workspace through the controller path dependency.
 (cd firmware && cargo fmt -- --check)
 (cd firmware && cargo clippy --all-targets -- -D warnings)
 (cd firmware/board && cargo clippy --release -- -D warnings)
 (cd firmware && cargo test --release)
 
-step "build the firmware (release, thumbv7em-none-eabihf)"
+ci_step "build the firmware (release, thumbv7em-none-eabihf)"
 (cd firmware/board && cargo build --release)
 
-step "record the cases with the SIL (sil run --candump --json)"
+ci_step "record the cases with the SIL (sil run --candump --json)"
 rm -rf "$pil" && mkdir -p "$pil/sil"
 CARGO_TARGET_DIR="$sil_target" cargo build -q --release -p sil
 n=0
@@ -57,13 +55,13 @@ while read -r args; do
 done < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$cases")
 echo "$n cases recorded"
 
-step "traces from the SIL's logs"
+ci_step "traces from the SIL's logs"
 (cd firmware && cargo run -q --release -p pil-host -- record "$pil" --cases "$cases")
 
-step "run the firmware on QEMU (mps2-an386, -icount)"
+ci_step "run the firmware on QEMU (mps2-an386, -icount)"
 (cd firmware/board && PIL_DIR="$pil" cargo run -q --release) | tee "$pil/firmware.log"
 
-step "summary against the golden file"
+ci_step "summary against the golden file"
 grep '^summary: ' "$pil/firmware.log" > "$pil/firmware_summary.txt"
 if $bless; then
   cp "$pil/firmware_summary.txt" "$golden"
@@ -71,8 +69,9 @@ if $bless; then
 fi
 diff -u "$golden" "$pil/firmware_summary.txt"
 
-step "back to back against the host, budgets"
+ci_step "back to back against the host, budgets"
 (cd firmware && cargo run -q --release -p pil-host -- check "$pil" --elf "$elf" --budgets "$root/ci/budgets.toml")
 cat "$pil/summary.json"
 
+ci_summary
 echo "PIL passed in $(( $(date +%s) - start )) s"

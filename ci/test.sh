@@ -1,33 +1,45 @@
 #!/usr/bin/env bash
-# The whole test suite, from a clean checkout. Installs what it needs; safe to run again.
+# The whole test suite, from a clean checkout, as CI runs it. Safe to run again.
+#
+# Installs only what is missing: rustup components and targets; Debian packages through
+# apt-get (root, or passwordless sudo for that call; otherwise it stops and names them);
+# Python tools in a virtual environment under target/ (never a system pip install);
+# defmt-print with cargo install. Every step prints its time, and the end lists them all.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=ci/lib.sh
+source ci/lib.sh
 
-step() { printf '\n==> %s\n' "$*"; }
+echo "ci/test.sh: installs if missing: rustup rustfmt clippy + target thumbv7em-none-eabihf;" \
+    "Debian qemu-system-arm (apt-get, needs root or sudo); cargo defmt-print;" \
+    "Python cantools in target/ci-venv (PyPI)"
 
-step "toolchain components and targets"
-rustup component add rustfmt clippy >/dev/null 2>&1 || true
-rustup target list --installed | grep -qx thumbv7em-none-eabihf || rustup target add thumbv7em-none-eabihf
+ci_step "toolchain components and targets"
+rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
+rustup component list --installed | grep -q '^clippy' || rustup component add clippy
+ci_rust_target thumbv7em-none-eabihf
 
-step "cargo fmt --check"
+ci_step "cargo fmt --check"
 cargo fmt --all -- --check
 
-step "cargo clippy"
+ci_step "cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 cargo clippy -p controller --all-targets --features fixed,defmt -- -D warnings
 
-step "controller for thumbv7em-none-eabihf (release, no std)"
+ci_step "controller for thumbv7em-none-eabihf (release, no std)"
 # The target has no std at all: these builds link only if nothing in the tree needs it.
 cargo build -p controller --release --target thumbv7em-none-eabihf
 cargo build -p controller --release --target thumbv7em-none-eabihf --features fixed,defmt
 cargo build -p can_dbc --release --target thumbv7em-none-eabihf --no-default-features
 
-step "cargo test"
+ci_step "cargo test"
 cargo test --workspace --release
 cargo test -p controller --release --features fixed
 
-step "cantools cross-check (a sil run --candump log, and the crossing example's)"
+ci_step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh
 
-step "processor in the loop on QEMU: SIL frames replayed on the target, bit for bit, budgets"
+ci_step "processor in the loop on QEMU: SIL frames replayed on the target, bit for bit, budgets"
 ci/pil.sh
+
+ci_summary

@@ -2,7 +2,8 @@
 //! `config/default.toml`, which is compiled in and which `--config` files override key by key.
 
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::fmt;
+use std::path::{Path, PathBuf};
 
 /// The shipped defaults, as text (also what `sil reproduce` prints the values of).
 pub const DEFAULT_TOML: &str = include_str!("../config/default.toml");
@@ -336,6 +337,19 @@ impl SystemConfig {
     }
 }
 
+/// A configuration from the command line's words: the threshold is dropped for `aeb` and
+/// defaults to 1.5 s for `two_stage`.
+pub fn system_config(sensor: SensorSet, system: System, ttc: Option<f64>) -> SystemConfig {
+    SystemConfig {
+        sensor_set: sensor,
+        system,
+        ttc_threshold_s: match system {
+            System::Aeb => None,
+            System::TwoStage => Some(ttc.unwrap_or(1.5)),
+        },
+    }
+}
+
 /// What `sil sweep` runs: subsets of scenarios and variations over some configurations.
 /// Missing lists mean "all".
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -360,15 +374,51 @@ pub struct SweepConfig {
 
 /// Why a configuration could not be used.
 #[derive(Debug)]
-pub struct ConfigError(pub String);
+pub enum ConfigError {
+    /// The shipped defaults do not parse (a bug of this crate).
+    Defaults(toml::de::Error),
+    /// The text is not TOML, or its keys and values do not fit the configuration.
+    Toml(toml::de::Error),
+    /// A value breaks a rule of the world (the message says which).
+    Rule(&'static str),
+    /// A configuration file could not be read.
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A configuration file is not a valid configuration.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: Box<ConfigError>,
+    },
+}
 
-impl std::fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::Defaults(_) => f.write_str("the shipped default configuration is invalid"),
+            ConfigError::Toml(_) => f.write_str("invalid configuration"),
+            ConfigError::Rule(rule) => write!(f, "invalid configuration: {rule}"),
+            ConfigError::Read { path, .. } => write!(f, "cannot read {}", path.display()),
+            ConfigError::File { path, .. } => write!(f, "{}", path.display()),
+        }
     }
 }
 
-impl std::error::Error for ConfigError {}
+impl std::error::Error for ConfigError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ConfigError::Defaults(e) | ConfigError::Toml(e) => Some(e),
+            ConfigError::Rule(_) => None,
+            ConfigError::Read { source, .. } => Some(source),
+            ConfigError::File { source, .. } => Some(source.as_ref()),
+        }
+    }
+}
 
 impl Default for Config {
     fn default() -> Self {
@@ -379,25 +429,26 @@ impl Default for Config {
 impl Config {
     /// The defaults overridden by `text` (a TOML document; tables merge, arrays replace).
     pub fn from_toml(text: &str) -> Result<Config, ConfigError> {
-        let mut base: toml::Table = DEFAULT_TOML
-            .parse()
-            .map_err(|e| ConfigError(format!("default configuration: {e}")))?;
-        let over: toml::Table = text
-            .parse()
-            .map_err(|e| ConfigError(format!("configuration: {e}")))?;
+        let mut base: toml::Table = DEFAULT_TOML.parse().map_err(ConfigError::Defaults)?;
+        let over: toml::Table = text.parse().map_err(ConfigError::Toml)?;
         merge(&mut base, over);
         let cfg: Config = toml::Value::Table(base)
             .try_into()
-            .map_err(|e| ConfigError(format!("configuration: {e}")))?;
+            .map_err(ConfigError::Toml)?;
         cfg.check()?;
         Ok(cfg)
     }
 
     /// Reads a configuration file on top of the defaults.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError(format!("{}: {e}", path.display())))?;
-        Config::from_toml(&text)
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Config::from_toml(&text).map_err(|e| ConfigError::File {
+            path: path.to_owned(),
+            source: Box::new(e),
+        })
     }
 
     /// The configuration as TOML (what the report shows as the values in force).
@@ -437,7 +488,7 @@ impl Config {
             ),
         ];
         match checks.iter().find(|(ok, _)| !ok) {
-            Some((_, msg)) => Err(ConfigError((*msg).to_string())),
+            Some((_, rule)) => Err(ConfigError::Rule(rule)),
             None => Ok(()),
         }
     }
@@ -490,5 +541,28 @@ mod tests {
     fn unknown_keys_and_fractional_delays_are_refused() {
         assert!(Config::from_toml("[world]\nslot = 1.0\n").is_err());
         assert!(Config::from_toml("[delays]\nv2x_s = 0.305\n").is_err());
+    }
+
+    #[test]
+    fn errors_say_what_is_wrong_and_keep_their_cause() {
+        use std::error::Error as _;
+        let e = Config::from_toml("[delays]\nv2x_s = 0.305\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid configuration: delays must be whole numbers of slots"
+        );
+        assert!(e.source().is_none());
+        let e = Config::from_toml("[world]\nslot = 1.0\n").unwrap_err();
+        assert_eq!(e.to_string(), "invalid configuration");
+        let toml = e.source().expect("the TOML error").to_string();
+        assert!(toml.contains("unknown field `slot`"), "{toml}");
+        let path = Path::new("no/such/sil.toml");
+        let e = Config::load(path).unwrap_err();
+        assert_eq!(e.to_string(), "cannot read no/such/sil.toml");
+        assert!(e
+            .source()
+            .unwrap()
+            .downcast_ref::<std::io::Error>()
+            .is_some());
     }
 }

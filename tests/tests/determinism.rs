@@ -3,8 +3,8 @@
 
 use sil::config::Config;
 use sil::report::Report;
-use sil::runner::run_all;
-use sil::scenarios::cases;
+use sil::run::run_all;
+use sil::world::scenarios::cases;
 
 fn report_json(threads: usize) -> String {
     let mut cfg = Config::default();

@@ -9,8 +9,8 @@ use std::sync::OnceLock;
 
 use sil::config::Config;
 use sil::report::{CanComparison, Report, AVOIDED_TOLERANCE, SEVERITY_TOLERANCE};
-use sil::runner::{run_all, run_all_over, ConfigRun, Transport};
-use sil::scenarios::cases;
+use sil::run::{run_all, run_all_over, ConfigRun, Transport};
+use sil::world::scenarios::cases;
 
 /// The largest KPI difference over CAN that still counts as "not material" (points).
 const CAN_TOLERANCE_PTS: f64 = 0.2;

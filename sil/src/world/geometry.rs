@@ -95,7 +95,7 @@ impl Rect {
 /// Whether two rectangles overlap; touching counts (separating axes).
 ///
 /// ```
-/// use sil::geometry::{overlaps, Rect, V2};
+/// use sil::world::geometry::{overlaps, Rect, V2};
 /// let a = Rect { center: V2::new(0.0, 0.0), heading: V2::new(0.0, 1.0), half_length: 2.0, half_width: 1.0 };
 /// let touching = Rect { center: V2::new(2.0, 0.0), ..a };
 /// assert!(overlaps(&a, &touching));
@@ -130,7 +130,7 @@ impl Aabb {
     /// sight that grazes an obstruction is blocked.
     ///
     /// ```
-    /// use sil::geometry::{Aabb, V2};
+    /// use sil::world::geometry::{Aabb, V2};
     /// let b = Aabb::from_corners(V2::new(1.0, 1.0), V2::new(2.0, 2.0));
     /// assert!(b.blocks(V2::new(0.0, 0.0), V2::new(3.0, 3.0)));
     /// assert!(!b.blocks(V2::new(0.0, 0.0), V2::new(3.0, 0.9)));
@@ -195,7 +195,7 @@ impl Sector {
     /// Whether `p` lies in the closed sector.
     ///
     /// ```
-    /// use sil::geometry::{Sector, V2};
+    /// use sil::world::geometry::{Sector, V2};
     /// let s = Sector::new(V2::new(0.0, 0.0), V2::new(0.0, 1.0), 50.0, 90.0);
     /// assert!(s.contains(V2::new(10.0, 10.0 + 1e-9)));
     /// assert!(!s.contains(V2::new(10.0, 10.0 - 1e-6)));

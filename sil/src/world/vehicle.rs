@@ -1,7 +1,7 @@
 //! Vehicles: rectangles moved by the kinematic bicycle model.
 
 use crate::config::VehicleShape;
-use crate::geometry::{Rect, V2};
+use crate::world::geometry::{Rect, V2};
 
 /// A vehicle's state; its reference point is the rectangle's centre.
 #[derive(Clone, Copy, Debug, PartialEq)]

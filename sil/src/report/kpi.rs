@@ -9,7 +9,7 @@ use serde::Serialize;
 /// ```
 /// use sil::config::Logistic;
 /// let bike = Logistic { a: -0.066, b: 2.64 };
-/// assert!((sil::kpi::probability(&bike, 20.0) - 0.21082).abs() < 1e-4);
+/// assert!((sil::report::kpi::probability(&bike, 20.0) - 0.21082).abs() < 1e-4);
 /// ```
 pub fn probability(m: &Logistic, v_kph: f64) -> f64 {
     1.0 / (1.0 + (m.a * v_kph + m.b).exp())
@@ -143,8 +143,8 @@ mod tests {
             ego_speed: kph / 3.6,
             location,
             zone: Zone::of(location),
-            ego_center: crate::geometry::V2::default(),
-            opp_center: crate::geometry::V2::default(),
+            ego_center: crate::world::geometry::V2::default(),
+            opp_center: crate::world::geometry::V2::default(),
         }
     }
 

@@ -1,10 +1,18 @@
-//! The world of one case: placement, motion over a slot, contact and settling.
+//! The simulated world: geometry, vehicles, the brake actuator, sensors, the scenarios and
+//! their variations, and the two vehicles of one case at the crossing (placement, motion over
+//! a slot, contact and settling).
 
-use crate::actuator::SlotMotion;
+pub mod actuator;
+pub mod geometry;
+pub mod scenarios;
+pub mod sensors;
+pub mod vehicle;
+
 use crate::config::{Config, OpponentKind, VehicleShape};
-use crate::geometry::{overlaps, Rect, V2};
-use crate::scenarios::Case;
-use crate::vehicle::Vehicle;
+use crate::world::actuator::SlotMotion;
+use crate::world::geometry::{overlaps, Rect, V2};
+use crate::world::scenarios::Case;
+use crate::world::vehicle::Vehicle;
 use serde::Serialize;
 
 /// Bisection steps of the contact refinement (a slot of 10 ms resolved to < 1e-14 s).
@@ -164,8 +172,8 @@ fn passed(mover: &Rect, other: &Rect) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::Piece;
-    use crate::scenarios::{cases, Case};
+    use crate::world::actuator::Piece;
+    use crate::world::scenarios::{cases, Case};
 
     fn coast(v: f64) -> SlotMotion {
         SlotMotion {

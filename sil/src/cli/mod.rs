@@ -1,14 +1,18 @@
-//! The `sil` command line: `reproduce`, `run`, `sweep`.
+//! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run` and
+//! `sweep`. It is the binary's own code: the library never depends on it.
 
-use crate::config::{Config, SensorSet, System};
-use crate::report::{defaults_in_force, CanComparison, Report};
-use crate::runner::{run_all_over, Transport};
-use crate::scenarios::cases;
+mod error;
+mod reproduce;
+mod run;
+mod sweep;
+
+pub use error::CliError;
+
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use sil::config::{Config, SensorSet, System};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// Software-in-the-loop harness of the V2X-enhanced 2-stage brake.
 #[derive(Debug, Parser)]
@@ -151,8 +155,8 @@ impl From<SystemArg> for System {
     }
 }
 
-/// Any error of a command, as text for the user.
-pub type CliResult = Result<(), Box<dyn std::error::Error>>;
+/// What a command ends with.
+pub type CliResult = Result<(), CliError>;
 
 /// Runs the command line.
 pub fn main_with(cli: Cli) -> CliResult {
@@ -162,14 +166,14 @@ pub fn main_with(cli: Cli) -> CliResult {
             json,
             plot,
             can,
-        } => reproduce(config.as_deref(), json.as_deref(), plot.as_deref(), can),
-        Command::Run(args) => crate::cli_run::run(&args),
-        Command::Sweep { config, out } => crate::cli_run::sweep(&config, &out),
+        } => reproduce::reproduce(config.as_deref(), json.as_deref(), plot.as_deref(), can),
+        Command::Run(args) => run::run(&args),
+        Command::Sweep { config, out } => sweep::sweep(&config, &out),
     }
 }
 
 /// Loads `--config` or the defaults.
-pub fn load_config(path: Option<&Path>) -> Result<Config, Box<dyn std::error::Error>> {
+fn load_config(path: Option<&Path>) -> Result<Config, CliError> {
     Ok(match path {
         Some(p) => Config::load(p)?,
         None => Config::default(),
@@ -177,7 +181,7 @@ pub fn load_config(path: Option<&Path>) -> Result<Config, Box<dyn std::error::Er
 }
 
 /// A progress bar on a terminal, nothing otherwise.
-pub fn progress_bar(total: u64) -> ProgressBar {
+fn progress_bar(total: u64) -> ProgressBar {
     if !std::io::stderr().is_terminal() {
         return ProgressBar::hidden();
     }
@@ -188,63 +192,4 @@ pub fn progress_bar(total: u64) -> ProgressBar {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
-}
-
-/// Runs every configuration of the config and builds the report; with `can`, runs them
-/// over CAN as well and adds the comparison.
-pub fn reproduce_report(
-    cfg: &Config,
-    can: bool,
-    bar: &ProgressBar,
-) -> Result<Report, Box<dyn std::error::Error>> {
-    let all = cases(cfg);
-    let (runs, wall) = timed_run(cfg, &all, Transport::Direct, bar)?;
-    let mut report = Report::new(cfg, &runs, wall);
-    if can {
-        // The CAN pass only compares KPIs: timing its steps would cost ~10 % and show nothing.
-        let mut untimed = cfg.clone();
-        untimed.timing.enabled = false;
-        let (can_runs, can_wall) = timed_run(&untimed, &all, Transport::Can, bar)?;
-        report.can = Some(CanComparison::new(&report, &runs, &can_runs, can_wall));
-    }
-    Ok(report)
-}
-
-/// All configurations of the config over `transport`, and the wall time (s).
-fn timed_run(
-    cfg: &Config,
-    all: &[crate::scenarios::Case],
-    transport: Transport,
-    bar: &ProgressBar,
-) -> Result<(Vec<crate::runner::ConfigRun>, f64), Box<dyn std::error::Error>> {
-    let start = Instant::now();
-    let runs = run_all_over(cfg, &cfg.configurations, all, transport, &|n| bar.inc(n))?;
-    Ok((runs, start.elapsed().as_secs_f64()))
-}
-
-fn reproduce(
-    config: Option<&Path>,
-    json: Option<&Path>,
-    plot: Option<&Path>,
-    can: bool,
-) -> CliResult {
-    let cfg = load_config(config)?;
-    let passes = if can { 2 } else { 1 };
-    let total = (cases(&cfg).len() * cfg.configurations.len() * passes) as u64;
-    let bar = progress_bar(total);
-    let report = reproduce_report(&cfg, can, &bar)?;
-    bar.finish_and_clear();
-    println!("{}", report.table());
-    if let Some(c) = &report.can {
-        println!("{}", c.table());
-    }
-    println!("{}", report.timing_table());
-    println!("{}", defaults_in_force(&cfg, &cfg.configurations));
-    if let Some(p) = json {
-        std::fs::write(p, report.to_json())?;
-    }
-    if let Some(p) = plot {
-        crate::plot::scenario_bars(&report, p)?;
-    }
-    Ok(())
 }

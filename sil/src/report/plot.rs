@@ -1,19 +1,53 @@
 //! SVG drawings (plotters): the per-scenario comparison and the crossing seen from above.
 
-use crate::cli_run::Snapshot;
 use crate::config::{Config, SensorSet, SensorSpec, System};
-use crate::geometry::{Aabb, V2};
+use crate::report::timeline::Snapshot;
 use crate::report::{Report, Row};
-use crate::runner::Harness;
-use crate::scenarios::Case;
-use crate::vehicle::Vehicle;
+use crate::run::Harness;
+use crate::world::geometry::{Aabb, V2};
+use crate::world::scenarios::Case;
+use crate::world::vehicle::Vehicle;
 use crate::world::{opponent_shape, World};
+use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;
 
-/// Any drawing error, as text.
-pub type PlotResult = Result<(), Box<dyn std::error::Error>>;
+/// Why a drawing could not be made.
+#[derive(Debug)]
+pub enum PlotError {
+    /// The report has none of the medium-set rows the scenario figure shows.
+    NoMediumRows,
+    /// The SVG could not be drawn or written.
+    Draw(DrawingAreaErrorKind<std::io::Error>),
+}
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            PlotError::NoMediumRows => "the report has no medium-set rows to plot",
+            PlotError::Draw(_) => "the drawing failed",
+        })
+    }
+}
+
+impl std::error::Error for PlotError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            PlotError::NoMediumRows => None,
+            PlotError::Draw(e) => Some(e),
+        }
+    }
+}
+
+impl From<DrawingAreaErrorKind<std::io::Error>> for PlotError {
+    fn from(e: DrawingAreaErrorKind<std::io::Error>) -> PlotError {
+        PlotError::Draw(e)
+    }
+}
+
+/// A drawing, or why it could not be made.
+pub type PlotResult = Result<(), PlotError>;
 
 /// The four systems of the paper's figure, medium set: label, TTC threshold, colour.
 const SERIES: [(&str, Option<f64>, RGBColor); 4] = [
@@ -38,7 +72,7 @@ fn bar_panel(
     area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
     title: &str,
     rows: &[(&str, &Row, RGBColor)],
-    value: fn(&crate::kpi::ScenarioKpi) -> f64,
+    value: fn(&crate::report::kpi::ScenarioKpi) -> f64,
 ) -> PlotResult {
     let n = rows.first().map_or(0, |r| r.1.per_scenario.len());
     let top = rows
@@ -93,7 +127,7 @@ pub fn scenario_bars(report: &Report, path: &Path) -> PlotResult {
         .filter_map(|(label, ttc, c)| mid_row(report, *ttc).map(|r| (*label, r, *c)))
         .collect();
     if rows.is_empty() {
-        return Err("the report has no medium-set rows to plot".into());
+        return Err(PlotError::NoMediumRows);
     }
     let root = SVGBackend::new(path, (1400, 1040)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -185,7 +219,7 @@ pub fn crossing(
         case.variation.ego_kph,
         case.variation.opp_kph,
         case.variation.impact_pct,
-        h.sys.label()
+        h.sys().label()
     );
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 16))
@@ -219,7 +253,7 @@ pub fn crossing(
             center: s.ego,
             ..start.ego
         };
-        let onboard = cfg.sensors.onboard(h.sys.sensor_set);
+        let onboard = cfg.sensors.onboard(h.sys().sensor_set);
         let fill = RGBColor(255, 165, 0).mix(0.15);
         chart.draw_series([Polygon::new(sector_polygon(onboard, &ego), fill)])?;
     }

@@ -1,9 +1,15 @@
-//! The reproduction report: our Table V beside the paper's, per-scenario KPIs, step timing.
+//! What runs are turned into: KPIs and severities ([`kpi`]), the reproduction report (our
+//! Table V beside the paper's, per-scenario KPIs, step timing), the timeline of one case
+//! ([`timeline`]) and the SVG drawings ([`plot`]).
+
+pub mod kpi;
+pub mod plot;
+pub mod timeline;
 
 use crate::config::{Config, SensorSet, System, SystemConfig};
-use crate::kpi::{aggregate, ScenarioKpi};
-use crate::runner::{BusStats, ConfigRun};
-use crate::timing::{Histogram, TimingSummary};
+use crate::report::kpi::{aggregate, ScenarioKpi};
+use crate::run::timing::{Histogram, TimingSummary};
+use crate::run::{BusStats, ConfigRun};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -367,9 +373,18 @@ impl Report {
         r
     }
 
-    /// As pretty JSON.
+    /// As pretty JSON (what `sil reproduce --json` writes).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// The golden form of the report: [`Report::without_timing`] (every `timing` member and
+    /// the CAN run's wall time dropped), keys sorted, one space of indent, no final newline.
+    /// The same bytes for every run of the same code and configuration, and the form of the
+    /// committed golden file.
+    pub fn golden_json(&self) -> String {
+        let value = serde_json::to_value(self.without_timing()).unwrap_or_default();
+        canonical_json(&value)
     }
 
     /// Whether every row meets the acceptance target.
@@ -435,6 +450,39 @@ impl Report {
             "all", t.steps, t.step_ns_p50, t.step_ns_p99, t.step_ns_max, t.budget_violations
         );
         s
+    }
+}
+
+/// A JSON value with every object's keys sorted, one space of indent per level and no final
+/// newline (what Python's `json.dumps(v, indent=1, sort_keys=True)` writes for ASCII text).
+pub fn canonical_json(value: &serde_json::Value) -> String {
+    use serde::Serialize as _;
+    let sorted = sort_keys(value);
+    let mut out = Vec::new();
+    let fmt = serde_json::ser::PrettyFormatter::with_indent(b" ");
+    let mut ser = serde_json::Serializer::with_formatter(&mut out, fmt);
+    match sorted.serialize(&mut ser) {
+        Ok(()) => String::from_utf8(out).unwrap_or_default(),
+        Err(_) => String::new(),
+    }
+}
+
+/// The value with the members of every object in key order (whatever map serde_json uses).
+fn sort_keys(value: &serde_json::Value) -> serde_json::Value {
+    match value {
+        serde_json::Value::Object(map) => {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            serde_json::Value::Object(
+                keys.into_iter()
+                    .map(|k| (k.clone(), sort_keys(&map[k])))
+                    .collect(),
+            )
+        }
+        serde_json::Value::Array(items) => {
+            serde_json::Value::Array(items.iter().map(sort_keys).collect())
+        }
+        other => other.clone(),
     }
 }
 
@@ -514,6 +562,22 @@ mod tests {
             per_scenario: Vec::new(),
             timing: None,
         }
+    }
+
+    #[test]
+    fn golden_json_sorts_keys_and_drops_timing() {
+        let mut r = Report {
+            cases_per_configuration: 1,
+            rows: vec![row(92.41, 0.46, 0.78)],
+            timing: Some(OverallTiming::default()),
+            can: None,
+        };
+        r.rows[0].timing = Some(TimingSummary::default());
+        let g = r.golden_json();
+        assert!(!g.contains("timing") && !g.ends_with('\n'), "{g}");
+        assert!(g.starts_with("{\n \"cases_per_configuration\": 1,\n \"rows\": [\n  {\n   \"avoided_pct\": 92.41,"), "{g}");
+        let v: serde_json::Value = serde_json::from_str(&g).unwrap();
+        assert_eq!(canonical_json(&v), g, "canonical twice is canonical once");
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! Sensor sectors with line-of-sight occlusion, and the messages the controller receives.
 
 use crate::config::{Recognition, SensorSpec};
-use crate::geometry::{Aabb, Sector, V2};
-use crate::vehicle::Vehicle;
+use crate::world::geometry::{Aabb, Sector, V2};
+use crate::world::vehicle::Vehicle;
 
 /// A sensor as the world evaluates it each slot (its angle's cosine computed once).
 #[derive(Clone, Copy, Debug, PartialEq)]

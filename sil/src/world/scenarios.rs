@@ -3,7 +3,7 @@
 use crate::config::{
     Config, ObstructionConfig, ObstructionKind, OpponentKind, UseCase, VariationLists,
 };
-use crate::geometry::{Aabb, V2};
+use crate::world::geometry::{Aabb, V2};
 use serde::Serialize;
 
 /// One scenario.
@@ -135,7 +135,8 @@ pub fn lists(cfg: &Config, kind: OpponentKind) -> &VariationLists {
     }
 }
 
-/// Every case of one configuration, scenario by scenario, in the order of SPEC §2.
+/// Every case of one configuration, scenario by scenario; within a scenario the opponent
+/// speed is the outer loop, then the ego speed, then the impact location.
 pub fn cases(cfg: &Config) -> Vec<Case> {
     scenarios(cfg)
         .into_iter()
@@ -150,9 +151,53 @@ pub fn cases(cfg: &Config) -> Vec<Case> {
         .collect()
 }
 
+/// The cases a sweep (`[sweep]` of the configuration) selects, in the order of [`cases`].
+pub fn sweep_cases(cfg: &Config) -> Vec<Case> {
+    let sel = cfg.sweep.clone().unwrap_or_default();
+    let keep = |list: &Option<Vec<f64>>, v: f64| list.as_ref().is_none_or(|l| l.contains(&v));
+    cases(cfg)
+        .into_iter()
+        .filter(|c| {
+            sel.scenarios
+                .as_ref()
+                .is_none_or(|l| l.contains(&c.scenario.id))
+        })
+        .filter(|c| {
+            keep(&sel.ego_kph, c.variation.ego_kph)
+                && keep(&sel.opp_kph, c.variation.opp_kph)
+                && keep(&sel.impact_pct, c.variation.impact_pct)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sweep_selects_subsets_in_case_order() {
+        let text = "[sweep]\nscenarios = [2, 31]\nego_kph = [60.0]\nimpact_pct = [50.0]\n";
+        let cfg = Config::from_toml(text).unwrap();
+        let c = sweep_cases(&cfg);
+        // Scenario 2: 5 opponent speeds; scenario 31: 5 bicycle speeds.
+        assert_eq!(c.len(), 10);
+        assert!(c[..5].iter().all(|c| c.scenario.id == 2));
+        assert_eq!(c[5].scenario.id, 31);
+        assert!(c
+            .iter()
+            .all(|c| c.variation.ego_kph == 60.0 && c.variation.impact_pct == 50.0));
+        assert_eq!(sweep_cases(&Config::default()), cases(&Config::default()));
+    }
+
+    #[test]
+    fn the_shipped_sweep_example_parses_and_selects() {
+        let cfg = Config::from_toml(include_str!("../../config/sweep_example.toml")).unwrap();
+        // Three car scenarios × 5 × 3 × 5 and one bicycle scenario × 5 × 3 × 3.
+        assert_eq!(sweep_cases(&cfg).len(), 3 * 75 + 45);
+        let systems = cfg.sweep.unwrap().configurations.unwrap();
+        assert_eq!(systems.len(), 2);
+        assert_eq!(systems[1].ttc_threshold_s, Some(1.25));
+    }
 
     #[test]
     fn thirty_five_scenarios_and_4175_cases() {
@@ -184,7 +229,7 @@ mod tests {
     }
 
     #[test]
-    fn building_corner_and_parked_rows_sit_where_spec_2_puts_them() {
+    fn building_corner_and_parked_rows_sit_in_the_quadrant_between_the_approaches() {
         let cfg = Config::default();
         let s = scenarios(&cfg);
         let b = s[1].obstructions(&cfg.obstruction);

@@ -1,0 +1,154 @@
+//! Why a command failed, as the user reads it.
+
+use sil::config::ConfigError;
+use sil::report::plot::PlotError;
+use sil::run::HarnessError;
+use std::error::Error;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Why a command failed.
+#[derive(Debug)]
+pub enum CliError {
+    /// The configuration could not be used.
+    Config(ConfigError),
+    /// A harness could not be made or a case not be run.
+    Harness(HarnessError),
+    /// `--scenario` names no scenario of the configuration.
+    NoScenario(u32),
+    /// An output file could not be written.
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The JSON of a run could not be made.
+    Json(serde_json::Error),
+    /// The CSV of a sweep could not be written.
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: csv::Error,
+    },
+    /// A drawing could not be made.
+    Plot {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: PlotError,
+    },
+}
+
+impl CliError {
+    /// Writing `path` failed.
+    pub fn write(path: &Path, source: std::io::Error) -> CliError {
+        CliError::Write {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    /// Drawing `path` failed.
+    pub fn plot(path: &Path, source: PlotError) -> CliError {
+        CliError::Plot {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    /// Writing the CSV `path` failed.
+    pub fn csv(path: &Path, source: csv::Error) -> CliError {
+        CliError::Csv {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    /// The message and its causes, as one line: `what: why: why`. A cause whose text the
+    /// message already holds is left out.
+    pub fn report(&self) -> String {
+        let mut line = self.to_string().trim_end().to_owned();
+        let mut cause = self.source();
+        while let Some(c) = cause {
+            let text = c.to_string().trim_end().to_owned();
+            if !line.contains(&text) {
+                line.push_str(": ");
+                line.push_str(&text);
+            }
+            cause = c.source();
+        }
+        line
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::Config(e) => e.fmt(f),
+            CliError::Harness(e) => e.fmt(f),
+            CliError::NoScenario(id) => write!(f, "no scenario {id}"),
+            CliError::Write { path, .. } => write!(f, "cannot write {}", path.display()),
+            CliError::Json(_) => f.write_str("cannot make the JSON"),
+            CliError::Csv { path, .. } => write!(f, "cannot write {}", path.display()),
+            CliError::Plot { path, .. } => write!(f, "cannot draw {}", path.display()),
+        }
+    }
+}
+
+impl Error for CliError {
+    fn source(&self) -> Option<&(dyn Error + 'static)> {
+        match self {
+            CliError::Config(e) => e.source(),
+            CliError::Harness(e) => e.source(),
+            CliError::NoScenario(_) => None,
+            CliError::Write { source, .. } => Some(source),
+            CliError::Json(e) => Some(e),
+            CliError::Csv { source, .. } => Some(source),
+            CliError::Plot { source, .. } => Some(source),
+        }
+    }
+}
+
+impl From<ConfigError> for CliError {
+    fn from(e: ConfigError) -> CliError {
+        CliError::Config(e)
+    }
+}
+
+impl From<HarnessError> for CliError {
+    fn from(e: HarnessError) -> CliError {
+        CliError::Harness(e)
+    }
+}
+
+impl From<serde_json::Error> for CliError {
+    fn from(e: serde_json::Error) -> CliError {
+        CliError::Json(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sil::config::Config;
+
+    #[test]
+    fn the_user_reads_the_message_and_its_causes_on_one_line() {
+        let missing = Path::new("no/such/dir/sil.toml");
+        let e = CliError::from(Config::load(missing).unwrap_err());
+        let line = e.report();
+        assert!(
+            line.starts_with("cannot read no/such/dir/sil.toml: "),
+            "{line}"
+        );
+        assert!(!line.contains("Read {"), "no Debug text: {line}");
+        assert_eq!(CliError::NoScenario(36).report(), "no scenario 36");
+        let e = CliError::plot(Path::new("f.svg"), PlotError::NoMediumRows);
+        assert_eq!(
+            e.report(),
+            "cannot draw f.svg: the report has no medium-set rows to plot"
+        );
+    }
+}

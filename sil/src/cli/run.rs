@@ -1,0 +1,210 @@
+//! `sil run`: one case with its timeline, its bus traffic as a candump log, its JSON and
+//! its drawing.
+
+use crate::cli::{load_config, CliError, CliResult, RunArgs};
+use can_dbc::{candump, CanFrame};
+use controller::time::Instant;
+use serde::Serialize;
+use sil::config::{system_config, Config, SystemConfig};
+use sil::report::plot;
+use sil::report::timeline::{Event, Snapshot, Timeline};
+use sil::run::{run_case, Harness, Observer, Outcome, SlotView, Transport};
+use sil::world::scenarios::{self, Case, Variation};
+use std::fs::File;
+use std::io::{BufWriter, Write as _};
+use std::path::Path;
+
+/// The timeline, and the bus traffic as a candump log when one is asked for.
+struct Recorder<'a> {
+    timeline: &'a mut Timeline,
+    dump: Option<candump::Writer<BufWriter<File>>>,
+    written: u64,
+    /// The first write error: the run goes on, the command fails at the end.
+    error: Option<std::io::Error>,
+}
+
+impl<'a> Recorder<'a> {
+    fn new(timeline: &'a mut Timeline, candump: Option<&Path>) -> std::io::Result<Self> {
+        let dump = match candump {
+            Some(p) => Some(candump::Writer::new(
+                BufWriter::new(File::create(p)?),
+                "can0",
+            )),
+            None => None,
+        };
+        Ok(Recorder {
+            timeline,
+            dump,
+            written: 0,
+            error: None,
+        })
+    }
+
+    /// Flushes the log; the number of frames written.
+    fn finish(self) -> std::io::Result<u64> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        if let Some(d) = self.dump {
+            d.into_inner().flush()?;
+        }
+        Ok(self.written)
+    }
+}
+
+impl Observer for Recorder<'_> {
+    fn slot(&mut self, view: &SlotView<'_>) {
+        self.timeline.slot(view);
+    }
+
+    fn frame(&mut self, now: Instant, frame: &CanFrame) {
+        let (Some(d), None) = (self.dump.as_mut(), self.error.as_ref()) else {
+            return;
+        };
+        match d.write(now, frame) {
+            Ok(()) => self.written += 1,
+            Err(e) => self.error = Some(e),
+        }
+    }
+}
+
+/// The JSON of `sil run`.
+#[derive(Debug, Serialize)]
+struct RunReport<'a> {
+    case: &'a Case,
+    configuration: SystemConfig,
+    events: &'a [Event],
+    outcome: &'a Outcome,
+    impact_kph: Option<f64>,
+    snapshots: &'a [Snapshot],
+}
+
+/// Finds a scenario by number.
+fn scenario(cfg: &Config, id: u32) -> Result<scenarios::Scenario, CliError> {
+    scenarios::scenarios(cfg)
+        .into_iter()
+        .find(|s| s.id == id)
+        .ok_or(CliError::NoScenario(id))
+}
+
+/// The case of the command line.
+fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
+    Ok(Case {
+        scenario: scenario(cfg, args.scenario)?,
+        variation: Variation {
+            ego_kph: args.ego_kph,
+            opp_kph: args.opp_kph,
+            impact_pct: args.impact_pct,
+        },
+    })
+}
+
+/// `sil run`.
+pub fn run(args: &RunArgs) -> CliResult {
+    let cfg = load_config(args.config.as_deref())?;
+    let case = case_of(&cfg, args)?;
+    let sys = system_config(args.sensor.into(), args.system.into(), args.ttc);
+    let transport = if args.over_can() {
+        Transport::Can
+    } else {
+        Transport::Direct
+    };
+    let harness = Harness::new(&cfg, sys)?.over(transport);
+    let mut tl = Timeline::default();
+    let candump = args.candump.as_deref();
+    let dump_error = |e| CliError::write(candump.unwrap_or(Path::new("candump")), e);
+    let mut rec = Recorder::new(&mut tl, candump).map_err(dump_error)?;
+    let outcome = run_case(&harness, &case, None, &mut rec)?;
+    let written = rec.finish().map_err(dump_error)?;
+    let (events, snapshots) = tl.finish(&outcome);
+    print_timeline(&case, &sys, &events);
+    if let Some(b) = &outcome.bus {
+        println!(
+            "over CAN: {} frames, {} rejected, {} lost (timeouts, incomplete lists, invalid objects)",
+            b.frames, b.rejected_frames, b.lost
+        );
+    }
+    if let Some(p) = &args.candump {
+        println!("candump: {written} frames written to {}", p.display());
+    }
+    if let Some(p) = &args.json {
+        let report = RunReport {
+            case: &case,
+            configuration: sys,
+            events: &events,
+            outcome: &outcome,
+            impact_kph: outcome.contact.map(|c| c.ego_speed * 3.6),
+            snapshots: &snapshots,
+        };
+        let json = serde_json::to_string_pretty(&report)?;
+        std::fs::write(p, json).map_err(|e| CliError::write(p, e))?;
+    }
+    if let Some(p) = &args.svg {
+        plot::crossing(&cfg, &harness, &case, &snapshots, p).map_err(|e| CliError::plot(p, e))?;
+    }
+    Ok(())
+}
+
+/// The case's line, then one line per event.
+fn print_timeline(case: &Case, sys: &SystemConfig, events: &[Event]) {
+    let (s, v) = (&case.scenario, &case.variation);
+    println!(
+        "scenario {} ({:?}, {:?} opponent, {:?}, d_ego {} m, d_opp {} m), ego {} km/h, opponent {} km/h, impact {} %, {}",
+        s.id,
+        s.use_case,
+        s.opponent,
+        s.obstruction,
+        s.d_ego,
+        s.d_opp,
+        v.ego_kph,
+        v.opp_kph,
+        v.impact_pct,
+        sys.label()
+    );
+    for e in events {
+        println!("{:>8.3} s  {}", e.time_s, e.what);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sil::config::{system_config, SensorSet, System};
+    use sil::run::{run_case, Transport};
+    use sil::world::scenarios::Variation;
+
+    #[test]
+    fn candump_holds_every_frame_of_the_case_in_time_order() {
+        let cfg = Config::default();
+        let case = Case {
+            scenario: scenario(&cfg, 21).unwrap(),
+            variation: Variation {
+                ego_kph: 60.0,
+                opp_kph: 40.0,
+                impact_pct: 25.0,
+            },
+        };
+        let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.25));
+        let h = Harness::new(&cfg, sys).unwrap().over(Transport::Can);
+        let path = std::env::temp_dir().join(format!("sil-candump-{}.log", std::process::id()));
+        let mut tl = Timeline::default();
+        let mut rec = Recorder::new(&mut tl, Some(&path)).unwrap();
+        let out = run_case(&h, &case, None, &mut rec).unwrap();
+        let written = rec.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        let records: Vec<_> = text
+            .lines()
+            .map(|l| candump::parse_line(l).unwrap())
+            .collect();
+        assert_eq!(records.len() as u64, written);
+        assert_eq!(Some(written), out.bus.map(|b| b.frames));
+        assert!(text.starts_with("(1700000000.000000) can0 110#"));
+        assert!(records.windows(2).all(|w| w[0].unix_us <= w[1].unix_us));
+        let last = records.last().unwrap();
+        assert_eq!(last.frame.raw_id(), 0x400, "ControllerStatus closes a slot");
+        let last_slot_us = i64::from(out.steps - 1) * 10_000;
+        assert_eq!(last.unix_us, 1_700_000_000_000_000 + last_slot_us);
+        assert!(out.contact.is_some() && out.emergency_trigger_s.is_some());
+    }
+}

@@ -1,0 +1,197 @@
+//! Whole configurations: every case of every configuration in parallel, results combined
+//! in a fixed order so they are the same for any thread count, and the reproduction of
+//! Table V that `sil reproduce` prints.
+
+use crate::config::{Config, SystemConfig};
+use crate::report::kpi::CaseKpi;
+use crate::report::{CanComparison, Report};
+use crate::run::case::{run_case, NoObserver, Outcome};
+use crate::run::ecu::{BusStats, Transport};
+use crate::run::error::HarnessError;
+use crate::run::harness::Harness;
+use crate::run::timing::Histogram;
+use crate::world::scenarios::{cases, Case};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// One case's result as the batch keeps it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CaseResult {
+    /// The case.
+    pub case: Case,
+    /// Its outcome.
+    pub outcome: Outcome,
+}
+
+impl CaseResult {
+    /// What aggregation needs.
+    pub fn kpi(&self) -> CaseKpi {
+        CaseKpi {
+            scenario: self.case.scenario.id,
+            crashed: self.outcome.crashed(),
+            sev_ego: self.outcome.sev_ego,
+            sev_opp: self.outcome.sev_opp,
+        }
+    }
+}
+
+/// The results of one configuration, in case order, and its step timing.
+#[derive(Clone, Debug)]
+pub struct ConfigRun {
+    /// The configuration.
+    pub sys: SystemConfig,
+    /// Per case, in the order of the input.
+    pub results: Vec<CaseResult>,
+    /// Step durations.
+    pub timing: Histogram,
+}
+
+impl ConfigRun {
+    /// The bus counters summed over all cases (`None` for a direct run).
+    pub fn bus(&self) -> Option<BusStats> {
+        self.results
+            .iter()
+            .filter_map(|r| r.outcome.bus)
+            .reduce(std::ops::Add::add)
+    }
+
+    /// Controller steps simulated over all cases.
+    pub fn steps(&self) -> u64 {
+        self.results
+            .iter()
+            .map(|r| u64::from(r.outcome.steps))
+            .sum()
+    }
+}
+
+/// Cases per unit of parallel work: large enough that merging histograms is cheap.
+const CHUNK: usize = 25;
+
+/// Runs every case of every configuration in parallel; results come back in input order,
+/// so they are the same for any thread count. `progress` is called once per finished chunk
+/// with the number of cases in it.
+pub fn run_all(
+    cfg: &Config,
+    systems: &[SystemConfig],
+    cases: &[Case],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<ConfigRun>, HarnessError> {
+    run_all_over(cfg, systems, cases, Transport::Direct, progress)
+}
+
+/// [`run_all`], connected by `transport`.
+pub fn run_all_over(
+    cfg: &Config,
+    systems: &[SystemConfig],
+    cases: &[Case],
+    transport: Transport,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<ConfigRun>, HarnessError> {
+    let harnesses: Vec<Harness> = systems
+        .iter()
+        .map(|s| Harness::new(cfg, *s).map(|h| h.over(transport)))
+        .collect::<Result<_, _>>()?;
+    let units: Vec<(usize, &[Case])> = (0..harnesses.len())
+        .flat_map(|i| cases.chunks(CHUNK).map(move |c| (i, c)))
+        .collect();
+    let done: Vec<(usize, Vec<CaseResult>, Histogram)> = units
+        .par_iter()
+        .map(|&(i, chunk)| {
+            let (results, hist) = run_chunk(&harnesses[i], chunk)?;
+            progress(chunk.len() as u64);
+            Ok((i, results, hist))
+        })
+        .collect::<Result<_, HarnessError>>()?;
+    Ok(combine(cfg, systems, cases.len(), done))
+}
+
+/// One unit of parallel work: some cases of one configuration, and their step timing.
+fn run_chunk(h: &Harness, chunk: &[Case]) -> Result<(Vec<CaseResult>, Histogram), HarnessError> {
+    let timing = &h.cfg().timing;
+    let mut hist = Histogram::new(timing.budget_ns);
+    let results = chunk
+        .iter()
+        .map(|case| {
+            let timer = timing.enabled.then_some(&mut hist);
+            let outcome = run_case(h, case, timer, &mut NoObserver)?;
+            Ok(CaseResult {
+                case: *case,
+                outcome,
+            })
+        })
+        .collect::<Result<_, HarnessError>>()?;
+    Ok((results, hist))
+}
+
+/// The finished units, in their (input) order, as one run per configuration.
+fn combine(
+    cfg: &Config,
+    systems: &[SystemConfig],
+    cases: usize,
+    done: Vec<(usize, Vec<CaseResult>, Histogram)>,
+) -> Vec<ConfigRun> {
+    let budget = cfg.timing.budget_ns;
+    let mut runs: Vec<ConfigRun> = systems
+        .iter()
+        .map(|s| ConfigRun {
+            sys: *s,
+            results: Vec::with_capacity(cases),
+            timing: Histogram::new(budget),
+        })
+        .collect();
+    for (i, results, hist) in done {
+        runs[i].results.extend(results);
+        runs[i].timing.merge(&hist);
+    }
+    runs
+}
+
+/// The runs of [`reproduce`] and the report built from them.
+#[derive(Clone, Debug)]
+pub struct Reproduction {
+    /// What `sil reproduce` prints and writes (`can` set when run over CAN too).
+    pub report: Report,
+    /// The direct runs, one per configuration.
+    pub direct: Vec<ConfigRun>,
+    /// The runs over CAN (`can` only).
+    pub can: Option<Vec<ConfigRun>>,
+}
+
+/// Runs every configuration of `cfg` over every case and builds the report, as
+/// `sil reproduce` does; with `can`, runs them over CAN as well and adds the comparison.
+/// `progress` is called with the number of cases of each finished unit of work.
+pub fn reproduce(
+    cfg: &Config,
+    can: bool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Reproduction, HarnessError> {
+    let all = cases(cfg);
+    let (direct, wall) = timed_run(cfg, &all, Transport::Direct, progress)?;
+    let mut report = Report::new(cfg, &direct, wall);
+    let mut can_runs = None;
+    if can {
+        // The CAN pass only compares KPIs: timing its steps would cost ~10 % and show nothing.
+        let mut untimed = cfg.clone();
+        untimed.timing.enabled = false;
+        let (runs, can_wall) = timed_run(&untimed, &all, Transport::Can, progress)?;
+        report.can = Some(CanComparison::new(&report, &direct, &runs, can_wall));
+        can_runs = Some(runs);
+    }
+    Ok(Reproduction {
+        report,
+        direct,
+        can: can_runs,
+    })
+}
+
+/// All configurations of the config over `transport`, and the wall time (s).
+fn timed_run(
+    cfg: &Config,
+    all: &[Case],
+    transport: Transport,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<ConfigRun>, f64), HarnessError> {
+    let start = std::time::Instant::now();
+    let runs = run_all_over(cfg, &cfg.configurations, all, transport, progress)?;
+    Ok((runs, start.elapsed().as_secs_f64()))
+}

@@ -1,0 +1,405 @@
+//! One case, slot by slot: advance the world, detect contact, see, report to the
+//! controller, step it, and hand its request to the brake actuator.
+
+use crate::report::kpi;
+use crate::run::ecu::{BusStats, Ecu};
+use crate::run::error::{BusFailure, HarnessError};
+use crate::run::harness::Harness;
+use crate::run::inputs::{class_of, sensor_message, v2x_message, Reports};
+use crate::run::timing::Histogram;
+use crate::world::actuator::{Actuator, Command};
+use crate::world::geometry::Aabb;
+use crate::world::scenarios::Case;
+use crate::world::{Contact, World};
+use can_dbc::{CanFrame, LinkError};
+use controller::io::{Inputs, ObjectClass, Outputs};
+use controller::time::Instant;
+use serde::Serialize;
+
+/// What one case ended with.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Outcome {
+    /// First contact, if any.
+    pub contact: Option<Contact>,
+    /// Ego occupants' severity probability (0…1).
+    pub sev_ego: f64,
+    /// Opponent's severity probability (0…1).
+    pub sev_opp: f64,
+    /// First slot time at which stage 1 fired (s).
+    pub partial_trigger_s: Option<f64>,
+    /// First slot time at which stage 2 fired (s).
+    pub emergency_trigger_s: Option<f64>,
+    /// When the case ended (s).
+    pub end_s: f64,
+    /// Slots (controller steps) run.
+    pub steps: u32,
+    /// Ended by the time cap rather than by contact or settling.
+    pub capped: bool,
+    /// Ego speed at the end (m/s).
+    pub end_speed: f64,
+    /// The bus's counters (over CAN only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bus: Option<BusStats>,
+}
+
+impl Outcome {
+    /// Whether it crashed.
+    pub fn crashed(&self) -> bool {
+        self.contact.is_some()
+    }
+
+    /// Nothing happened yet; the end is the time cap until contact or settling.
+    fn start(end_s: f64) -> Outcome {
+        Outcome {
+            contact: None,
+            sev_ego: 0.0,
+            sev_opp: 0.0,
+            partial_trigger_s: None,
+            emergency_trigger_s: None,
+            end_s,
+            steps: 0,
+            capped: true,
+            end_speed: 0.0,
+            bus: None,
+        }
+    }
+
+    /// The case ended at `t` (contact or settled), before the cap.
+    fn end_at(&mut self, t: f64) {
+        self.end_s = t;
+        self.capped = false;
+    }
+
+    /// Notes the first trigger of each stage.
+    fn note_triggers(&mut self, outputs: &Outputs<f32>, t: f64) {
+        let d = &outputs.diagnostics;
+        if d.partial.triggered && self.partial_trigger_s.is_none() {
+            self.partial_trigger_s = Some(t);
+        }
+        if d.emergency.triggered && self.emergency_trigger_s.is_none() {
+            self.emergency_trigger_s = Some(t);
+        }
+    }
+}
+
+/// What an observer sees of one slot (after the controller step).
+pub struct SlotView<'a> {
+    /// Slot number.
+    pub k: usize,
+    /// Its time (s).
+    pub time: f64,
+    /// Slot length (s).
+    pub slot_s: f64,
+    /// Both vehicles.
+    pub world: &'a World,
+    /// V2X saw the opponent in this slot.
+    pub seen_v2x: bool,
+    /// The onboard set saw it in this slot.
+    pub seen_sensor: bool,
+    /// What the controller received.
+    pub inputs: &'a Inputs<f32>,
+    /// What it answered.
+    pub outputs: &'a Outputs<f32>,
+    /// Current brake deceleration (m/s²).
+    pub decel: f64,
+    /// The actuator command in force.
+    pub in_force: Command,
+}
+
+/// Watches a case slot by slot (the timeline of `sil run`); the batch run uses
+/// [`NoObserver`].
+pub trait Observer {
+    /// One slot.
+    fn slot(&mut self, view: &SlotView<'_>);
+
+    /// One frame on the bus (over CAN only), in transmission order: the world's frames of
+    /// slot `now`, then the controller's `BrakeRequest` and `ControllerStatus`.
+    fn frame(&mut self, _now: Instant, _frame: &CanFrame) {}
+}
+
+/// Watches nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn slot(&mut self, _: &SlotView<'_>) {}
+}
+
+/// The state of one case between slots.
+struct CaseRun<'h> {
+    h: &'h Harness,
+    case: &'h Case,
+    obstructions: Vec<Aabb>,
+    class: ObjectClass,
+    world: World,
+    act: Actuator,
+    ecu: Ecu,
+    reports: Reports,
+    inputs: Inputs<f32>,
+    out: Outcome,
+}
+
+impl<'h> CaseRun<'h> {
+    fn new(h: &'h Harness, case: &'h Case) -> CaseRun<'h> {
+        let cfg = h.cfg();
+        CaseRun {
+            h,
+            case,
+            obstructions: case.scenario.obstructions(&cfg.obstruction),
+            class: class_of(case.scenario.opponent),
+            world: World::place(case, cfg),
+            act: Actuator::new(h.dead_slots(), cfg.actuator.release_jerk_mps3),
+            ecu: Ecu::new(h),
+            reports: Reports::new(h),
+            inputs: Inputs::default(),
+            out: Outcome::start(h.max_slots() as f64 * cfg.world.slot_s),
+        }
+    }
+
+    /// Moves the world over the slot that ends at `t`; whether the case ended there (contact
+    /// or settled).
+    fn advance(&mut self, t: f64, dt: f64) -> bool {
+        let motion = self.act.advance(self.world.ego.speed, dt);
+        let start = self.world;
+        self.world.advance(&motion, dt);
+        if self.world.in_contact() {
+            self.out.contact = Some(World::refine_contact(&start, &motion, t - dt, dt));
+            self.out.end_at(t);
+            return true;
+        }
+        if self.world.settled() {
+            self.out.end_at(t);
+            return true;
+        }
+        false
+    }
+
+    /// What each source sees of the opponent in slot `k`, kept for its delay.
+    fn sense(&mut self, k: usize, stamp: Instant) -> (bool, bool) {
+        let (h, w) = (self.h, &self.world);
+        let seen_v2x = h.uses_v2x() && h.v2x().sees(&w.ego, &w.opp, &self.obstructions);
+        let seen_sensor = h.onboard().sees(&w.ego, &w.opp, &self.obstructions);
+        self.reports.record(
+            k,
+            seen_v2x.then(|| v2x_message(w, stamp, self.class)),
+            seen_sensor.then(|| sensor_message(w, stamp, self.class)),
+        );
+        (seen_v2x, seen_sensor)
+    }
+
+    /// Slot `k` at time `t` after the world moved: see, report, step, brake, show.
+    fn slot<O: Observer>(
+        &mut self,
+        k: usize,
+        t: f64,
+        dt: f64,
+        timer: Option<&mut Histogram>,
+        observer: &mut O,
+    ) -> Result<(), HarnessError> {
+        let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
+        let (seen_v2x, seen_sensor) = self.sense(k, stamp);
+        self.reports
+            .fill(&mut self.inputs, k, &self.world, self.act.decel());
+        let (outputs, request) = self
+            .ecu
+            .step(stamp, &self.inputs, timer, observer)
+            .map_err(|e| link_failure(self.case, t, e))?;
+        self.out.steps += 1;
+        self.out.note_triggers(&outputs, t);
+        self.act
+            .request(f64::from(request.target_decel), f64::from(request.jerk));
+        observer.slot(&SlotView {
+            k,
+            time: t,
+            slot_s: dt,
+            world: &self.world,
+            seen_v2x,
+            seen_sensor,
+            inputs: self.ecu.read(&self.inputs),
+            outputs: &outputs,
+            decel: self.act.decel(),
+            in_force: self.act.in_force(),
+        });
+        Ok(())
+    }
+
+    /// The outcome: end speed, bus counters and severities.
+    fn finish(mut self) -> Outcome {
+        let cfg = self.h.cfg();
+        self.out.end_speed = self.world.ego.speed;
+        self.out.bus = self.ecu.bus();
+        let (e, o) = kpi::severities(
+            self.out.contact.as_ref(),
+            self.case.scenario.opponent,
+            &cfg.severity,
+        );
+        self.out.sev_ego = e;
+        self.out.sev_opp = o;
+        self.out
+    }
+}
+
+/// Runs one case to its end, timing every controller step into `timer` (when given).
+/// Fails only over CAN, when a slot's values do not fit the database.
+pub fn run_case<O: Observer>(
+    h: &Harness,
+    case: &Case,
+    mut timer: Option<&mut Histogram>,
+    observer: &mut O,
+) -> Result<Outcome, HarnessError> {
+    let dt = h.cfg().world.slot_s;
+    let mut run = CaseRun::new(h, case);
+    for k in 0..=h.max_slots() {
+        let t = k as f64 * dt;
+        if k > 0 && run.advance(t, dt) {
+            break;
+        }
+        run.slot(k, t, dt, timer.as_deref_mut(), observer)?;
+    }
+    Ok(run.finish())
+}
+
+fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
+    let v = &case.variation;
+    HarnessError::Bus {
+        scenario: case.scenario.id,
+        ego_kph: v.ego_kph,
+        opp_kph: v.opp_kph,
+        impact_pct: v.impact_pct,
+        time_s: t,
+        source: BusFailure(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{system_config, Config, SensorSet, System, SystemConfig};
+    use crate::run::ecu::Transport;
+    use crate::run::harness::controller_params;
+    use crate::world::scenarios::{cases, Scenario, Variation};
+
+    fn one(scenario: u32, ego: f64, opp: f64, impact: f64, sys: SystemConfig) -> Outcome {
+        let cfg = Config::default();
+        let sc: Scenario = cases(&cfg)
+            .into_iter()
+            .find(|c| c.scenario.id == scenario)
+            .map(|c| c.scenario)
+            .unwrap();
+        let case = Case {
+            scenario: sc,
+            variation: Variation {
+                ego_kph: ego,
+                opp_kph: opp,
+                impact_pct: impact,
+            },
+        };
+        run_case(
+            &Harness::new(&cfg, sys).unwrap(),
+            &case,
+            None,
+            &mut NoObserver,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn without_braking_every_case_crashes_as_placed_through_the_whole_loop() {
+        let cfg = Config::default();
+        let sys = system_config(SensorSet::Prem, System::TwoStage, Some(2.0));
+        let mut never = controller_params(&sys);
+        never.partial.enabled = false;
+        never.emergency.enabled = false;
+        let h = Harness::with_params(&cfg, sys, never).unwrap();
+        for case in cases(&cfg) {
+            let o = run_case(&h, &case, None, &mut NoObserver).unwrap();
+            let c = o.contact.unwrap_or_else(|| panic!("no crash: {case:?}"));
+            let v = &case.variation;
+            assert!((c.time - 10.0).abs() < 1e-9, "{case:?}: {c:?}");
+            assert!(
+                (c.ego_speed - v.ego_kph / 3.6).abs() < 1e-12,
+                "{case:?}: {c:?}"
+            );
+            assert!(
+                (c.location - v.impact_pct / 100.0).abs() < 0.01,
+                "{case:?}: {c:?}"
+            );
+            assert_eq!(o.partial_trigger_s, None);
+        }
+    }
+
+    #[test]
+    fn a_late_sight_aeb_mitigates_and_v2x_avoids() {
+        // Scenario 2, ego 50 km/h, opponent 30 km/h, 50 %: the medium set sees the opponent
+        // at 9.02 s, the report arrives 0.2 s later and the AEB fires at once: too late.
+        let aeb = one(
+            2,
+            50.0,
+            30.0,
+            50.0,
+            system_config(SensorSet::Mid, System::Aeb, None),
+        );
+        assert_eq!(aeb.emergency_trigger_s, Some(9.22));
+        assert_eq!(aeb.partial_trigger_s, None);
+        let c = aeb.contact.expect("crash");
+        assert!(c.ego_speed * 3.6 > 20.0 && c.ego_speed * 3.6 < 50.0);
+        // With V2X the partial brake fires at TTC = 1.5 s exactly (unbraked contact at 10 s).
+        let two = one(
+            2,
+            50.0,
+            30.0,
+            50.0,
+            system_config(SensorSet::Mid, System::TwoStage, Some(1.5)),
+        );
+        assert_eq!(two.partial_trigger_s, Some(8.5));
+        assert!(two.contact.is_none());
+        assert!(!two.capped);
+    }
+
+    /// Frames as the observer is given them, per slot time.
+    #[derive(Default)]
+    struct Frames(Vec<(Instant, u32)>);
+
+    impl Observer for Frames {
+        fn slot(&mut self, _: &SlotView<'_>) {}
+        fn frame(&mut self, now: Instant, f: &CanFrame) {
+            self.0.push((now, f.raw_id()));
+        }
+    }
+
+    #[test]
+    fn over_can_each_slot_sends_the_world_then_request_and_status_at_the_slot_time() {
+        let cfg = Config::default();
+        let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
+        let case = cases(&cfg)
+            .into_iter()
+            .find(|c| c.scenario.id == 2)
+            .unwrap();
+        let h = Harness::new(&cfg, sys).unwrap().over(Transport::Can);
+        let mut seen = Frames::default();
+        let out = run_case(&h, &case, None, &mut seen).unwrap();
+        let bus = out.bus.expect("over CAN");
+        assert!(bus.clean(), "{bus:?}");
+        assert_eq!(bus.frames, seen.0.len() as u64);
+        let mut slots = 0;
+        for slot in seen.0.chunk_by(|a, b| a.0 == b.0) {
+            let ids: Vec<u32> = slot.iter().map(|f| f.1).collect();
+            assert_eq!(ids[..3], [0x110, 0x111, 0x120], "{ids:x?}");
+            assert_eq!(ids[ids.len() - 2..], [0x100, 0x400], "{ids:x?}");
+            assert_eq!((ids.len() - 7) % 2, 0, "A and B per object: {ids:x?}");
+            assert_eq!(slot[0].0.micros(), slots * 10_000);
+            slots += 1;
+        }
+        assert_eq!(slots, i64::from(out.steps));
+        assert!(
+            seen.0.iter().any(|f| f.1 == 0x301),
+            "V2X objects on the bus"
+        );
+        let direct = run_case(
+            &Harness::new(&cfg, sys).unwrap(),
+            &case,
+            None,
+            &mut NoObserver,
+        );
+        assert_eq!(direct.unwrap().bus, None);
+    }
+}

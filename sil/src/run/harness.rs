@@ -1,0 +1,215 @@
+//! A configuration prepared once for all its cases: the world configuration, the controller
+//! parameters in force, the sensors, the transport, and the slot counts derived from them.
+
+use crate::config::{Config, System, SystemConfig, VehicleShape};
+use crate::run::ecu::Transport;
+use crate::run::error::{HarnessError, InvalidParams};
+use crate::world::sensors::Sensor;
+use controller::params::{Params, ValidParams};
+
+/// The controller's parameters for a configuration: its defaults, with only stage 1's
+/// threshold set and stage 1 disabled for `aeb` (the ego's shape is set by the harness).
+pub fn controller_params(sys: &SystemConfig) -> Params {
+    let mut p = Params::default();
+    match sys.system {
+        System::Aeb => p.partial.enabled = false,
+        System::TwoStage => {
+            if let Some(t) = sys.ttc_threshold_s {
+                p.partial.ttc_threshold = t as f32;
+            }
+        }
+    }
+    p
+}
+
+/// The ego's footprint as the controller is told it: the world's car, so the two cannot
+/// diverge.
+pub fn with_ego_shape(mut p: Params, car: &VehicleShape) -> Params {
+    p.ego_length = car.length_m as f32;
+    p.ego_width = car.width_m as f32;
+    p
+}
+
+/// Everything a case of one configuration needs, prepared once.
+///
+/// The fields are private: every derived value (slot counts, sensors, the ego's shape in the
+/// parameters) is computed from the configuration when the harness is made, and nothing can
+/// change one without the others.
+#[derive(Clone, Debug)]
+pub struct Harness {
+    cfg: Config,
+    sys: SystemConfig,
+    params: ValidParams<f32>,
+    v2x: Sensor,
+    onboard: Sensor,
+    transport: Transport,
+    slot_us: i64,
+    v2x_delay: usize,
+    sensor_delay: usize,
+    dead_slots: usize,
+    max_slots: usize,
+}
+
+impl Harness {
+    /// Prepares a configuration with the controller parameters of [`controller_params`].
+    pub fn new(cfg: &Config, sys: SystemConfig) -> Result<Harness, HarnessError> {
+        Harness::with_params(cfg, sys, controller_params(&sys))
+    }
+
+    /// Prepares a configuration with explicit controller parameters (for experiments and
+    /// tests; the reproduction uses [`Harness::new`]). The ego's shape is always the
+    /// configuration's car.
+    pub fn with_params(
+        cfg: &Config,
+        sys: SystemConfig,
+        params: Params,
+    ) -> Result<Harness, HarnessError> {
+        let params = with_ego_shape(params, &cfg.vehicles.car)
+            .validate::<f32>()
+            .map_err(|e| HarnessError::Params {
+                configuration: sys.label(),
+                source: InvalidParams(e),
+            })?;
+        Ok(Harness {
+            cfg: cfg.clone(),
+            sys,
+            params,
+            v2x: Sensor::new(cfg.sensors.v2x),
+            onboard: Sensor::new(*cfg.sensors.onboard(sys.sensor_set)),
+            transport: Transport::Direct,
+            slot_us: (cfg.world.slot_s * 1e6).round() as i64,
+            v2x_delay: cfg.slots(cfg.delays.v2x_s),
+            sensor_delay: cfg.slots(cfg.delays.sensor_s),
+            dead_slots: cfg.slots(cfg.actuator.dead_time_s),
+            max_slots: cfg.slots(cfg.world.max_time_s),
+        })
+    }
+
+    /// The same harness, connected by `transport`.
+    pub fn over(mut self, transport: Transport) -> Harness {
+        self.transport = transport;
+        self
+    }
+
+    /// The world configuration.
+    pub fn cfg(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// The configuration under test.
+    pub fn sys(&self) -> &SystemConfig {
+        &self.sys
+    }
+
+    /// The controller parameters in force (validated, the ego's shape included).
+    pub fn params(&self) -> &ValidParams<f32> {
+        &self.params
+    }
+
+    /// The V2X "sensor".
+    pub fn v2x(&self) -> &Sensor {
+        &self.v2x
+    }
+
+    /// The onboard sensor set.
+    pub fn onboard(&self) -> &Sensor {
+        &self.onboard
+    }
+
+    /// Direct or over CAN.
+    pub fn transport(&self) -> Transport {
+        self.transport
+    }
+
+    /// Whether V2X reports reach the controller (the 2-stage system only).
+    pub fn uses_v2x(&self) -> bool {
+        self.sys.system == System::TwoStage
+    }
+
+    /// Slot length (µs), the controller's clock step.
+    pub fn slot_us(&self) -> i64 {
+        self.slot_us
+    }
+
+    /// The V2X detection delay (slots).
+    pub fn v2x_delay(&self) -> usize {
+        self.v2x_delay
+    }
+
+    /// The onboard sensors' detection delay (slots).
+    pub fn sensor_delay(&self) -> usize {
+        self.sensor_delay
+    }
+
+    /// The brake's dead time (slots).
+    pub fn dead_slots(&self) -> usize {
+        self.dead_slots
+    }
+
+    /// The last slot of a case: the time cap (slots).
+    pub fn max_slots(&self) -> usize {
+        self.max_slots
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{system_config, SensorSet};
+
+    #[test]
+    fn aeb_disables_stage_1_and_two_stage_sets_only_its_threshold() {
+        let aeb = controller_params(&system_config(SensorSet::Mid, System::Aeb, None));
+        assert!(!aeb.partial.enabled);
+        let two = controller_params(&system_config(SensorSet::Mid, System::TwoStage, Some(2.0)));
+        assert!(two.partial.enabled);
+        assert_eq!(two.partial.ttc_threshold, 2.0);
+        let mut expected = Params::default();
+        expected.partial.ttc_threshold = 2.0;
+        assert_eq!(
+            two, expected,
+            "nothing else of the controller's defaults changes"
+        );
+    }
+
+    #[test]
+    fn the_controller_is_told_the_worlds_car_and_the_defaults_agree() {
+        let mut car = Config::default().vehicles.car;
+        assert_eq!(with_ego_shape(Params::default(), &car), Params::default());
+        car.length_m = 5.0;
+        car.width_m = 2.0;
+        let p = with_ego_shape(Params::default(), &car);
+        assert_eq!((p.ego_length, p.ego_width), (5.0, 2.0));
+    }
+
+    #[test]
+    fn derived_values_follow_the_configuration() {
+        let mut cfg = Config::default();
+        cfg.vehicles.car.length_m = 5.0;
+        let sys = system_config(SensorSet::Min, System::Aeb, None);
+        let h = Harness::new(&cfg, sys).unwrap();
+        assert_eq!(h.params().params().ego_length, 5.0);
+        assert_eq!(
+            (h.v2x_delay(), h.sensor_delay(), h.dead_slots()),
+            (30, 20, 12)
+        );
+        assert_eq!((h.slot_us(), h.max_slots()), (10_000, 2000));
+        assert!(!h.uses_v2x());
+        assert_eq!(h.transport(), Transport::Direct);
+    }
+
+    #[test]
+    fn refused_parameters_name_the_configuration_and_the_parameter() {
+        let cfg = Config::default();
+        let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
+        let mut p = controller_params(&sys);
+        p.horizon = -1.0;
+        let e = Harness::with_params(&cfg, sys, p).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "controller parameters for mid - 1.5 s are refused"
+        );
+        let source = std::error::Error::source(&e).expect("the controller's reason");
+        assert_eq!(source.to_string(), "horizon outside (0, 10] s");
+    }
+}

@@ -1,0 +1,165 @@
+//! What the controller is told each slot: the ego's state now, and the V2X and sensor
+//! reports of what was seen one detection delay ago.
+
+use crate::config::OpponentKind;
+use crate::run::harness::Harness;
+use crate::world::geometry::V2;
+use crate::world::sensors::to_body;
+use crate::world::World;
+use controller::geometry::Vec2;
+use controller::io::{EgoState, Inputs, ObjectClass, SensorObject, V2xObject};
+use controller::time::Instant;
+
+/// Id of the opponent in the V2X list (its station id).
+pub const V2X_ID: u16 = 100;
+/// Id of the opponent in the sensor list (the fusion unit's track id).
+pub const SENSOR_ID: u16 = 1;
+
+/// The reports of one slot, kept until their delay has passed.
+#[derive(Clone, Copy, Debug, Default)]
+struct Seen {
+    v2x: Option<V2xObject<f32>>,
+    sensor: Option<SensorObject<f32>>,
+}
+
+/// The reports of the last slots, long enough for the longer of the two delays.
+#[derive(Clone, Debug)]
+pub(crate) struct Reports {
+    ring: Vec<Seen>,
+    v2x_delay: usize,
+    sensor_delay: usize,
+}
+
+impl Reports {
+    pub(crate) fn new(h: &Harness) -> Reports {
+        let len = h.v2x_delay().max(h.sensor_delay()) + 1;
+        Reports {
+            ring: vec![Seen::default(); len],
+            v2x_delay: h.v2x_delay(),
+            sensor_delay: h.sensor_delay(),
+        }
+    }
+
+    /// Keeps the messages of what each source saw of the opponent in slot `k`.
+    pub(crate) fn record(
+        &mut self,
+        k: usize,
+        v2x: Option<V2xObject<f32>>,
+        sensor: Option<SensorObject<f32>>,
+    ) {
+        let n = self.ring.len();
+        self.ring[k % n] = Seen { v2x, sensor };
+    }
+
+    /// Slot `k`'s inputs: the ego now, and what was seen one delay ago.
+    pub(crate) fn fill(&self, inputs: &mut Inputs<f32>, k: usize, w: &World, decel: f64) {
+        let n = self.ring.len();
+        inputs.ego = ego_state(w, decel);
+        inputs.v2x.clear();
+        inputs.sensor.clear();
+        if k >= self.v2x_delay {
+            if let Some(m) = self.ring[(k - self.v2x_delay) % n].v2x {
+                let _ = inputs.v2x.push(m);
+            }
+        }
+        if k >= self.sensor_delay {
+            if let Some(m) = self.ring[(k - self.sensor_delay) % n].sensor {
+                let _ = inputs.sensor.push(m);
+            }
+        }
+    }
+}
+
+fn v32(v: V2) -> Vec2<f32> {
+    Vec2::new(v.x as f32, v.y as f32)
+}
+
+/// The object class the controller is told for an opponent kind.
+pub fn class_of(kind: OpponentKind) -> ObjectClass {
+    match kind {
+        OpponentKind::Car => ObjectClass::Car,
+        OpponentKind::Bicycle => ObjectClass::Bicycle,
+    }
+}
+
+/// The V2X message of the opponent's true state at `stamp`.
+pub fn v2x_message(w: &World, stamp: Instant, class: ObjectClass) -> V2xObject<f32> {
+    V2xObject {
+        id: V2X_ID,
+        timestamp: stamp,
+        position: v32(w.opp.center),
+        velocity: v32(w.opp.velocity()),
+        length: w.opp.shape.length_m as f32,
+        width: w.opp.shape.width_m as f32,
+        class,
+    }
+}
+
+/// The sensor message: the opponent relative to the ego's centre, in the ego's body frame.
+pub fn sensor_message(w: &World, stamp: Instant, class: ObjectClass) -> SensorObject<f32> {
+    let h = w.ego.heading;
+    SensorObject {
+        id: SENSOR_ID,
+        timestamp: stamp,
+        position: v32(to_body(w.opp.center - w.ego.center, h)),
+        velocity: v32(to_body(w.opp.velocity() - w.ego.velocity(), h)),
+        length: w.opp.shape.length_m as f32,
+        width: w.opp.shape.width_m as f32,
+        class,
+    }
+}
+
+/// The ego state the controller reads: the brake's deceleration while moving.
+pub fn ego_state(w: &World, decel: f64) -> EgoState<f32> {
+    let accel = if w.ego.speed > 0.0 { -decel } else { 0.0 };
+    EgoState {
+        position: v32(w.ego.center),
+        heading: v32(w.ego.heading),
+        speed: w.ego.speed as f32,
+        accel: accel as f32,
+        yaw_rate: 0.0,
+        steering_angle: w.ego.steering as f32,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::world::vehicle::Vehicle;
+
+    fn world() -> World {
+        let car = Config::default().vehicles.car;
+        World {
+            ego: Vehicle::new(car, V2::new(0.0, -20.0), V2::new(0.0, 1.0), 10.0),
+            opp: Vehicle::new(car, V2::new(20.0, 0.0), V2::new(-1.0, 0.0), 10.0),
+        }
+    }
+
+    #[test]
+    fn sensor_message_is_relative_in_the_body_frame() {
+        let m = sensor_message(&world(), Instant::from_millis(70), ObjectClass::Car);
+        // 20 m ahead, 20 m to the right (east); relative velocity 10 m/s towards the ego
+        // and 10 m/s to its left (westward).
+        assert_eq!(m.position, Vec2::new(20.0, -20.0));
+        assert_eq!(m.velocity, Vec2::new(-10.0, 10.0));
+        assert_eq!(m.timestamp, Instant::from_millis(70));
+        let v = v2x_message(&world(), Instant::from_millis(70), ObjectClass::Car);
+        assert_eq!(
+            (v.position, v.velocity),
+            (Vec2::new(20.0, 0.0), Vec2::new(-10.0, 0.0))
+        );
+    }
+
+    #[test]
+    fn ego_reports_the_brake_as_negative_acceleration_while_moving() {
+        let mut w = world();
+        assert_eq!(ego_state(&w, 4.0).accel, -4.0);
+        w.ego.speed = 0.0;
+        assert_eq!(
+            ego_state(&w, 4.0).accel,
+            0.0,
+            "a stopped car does not decelerate"
+        );
+    }
+}

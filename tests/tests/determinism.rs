@@ -21,7 +21,7 @@ fn report_json(threads: usize) -> String {
         .expect("thread pool");
     pool.install(|| {
         let runs = run_all(&cfg, &cfg.configurations, &subset, &|_| {}).expect("harness");
-        Report::new(&cfg, &runs, 0.0).without_timing().to_json()
+        Report::new(&cfg, &runs, 0.0).golden_json()
     })
 }
 

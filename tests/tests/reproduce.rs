@@ -2,14 +2,24 @@
 //! × 4175 cases): the direct run lands within ±2 points on avoided crashes and ±0.5 point on
 //! each severity, and the three 2 s rows avoid every crash; the same run over CAN (the DBC's
 //! quantisation) stays within 0.2 points of it on every KPI, and no frame is rejected or
-//! lost. The direct run is shared by both tests. About 15 s (direct) + 60 s (CAN) of CPU in
-//! release (CI runs `--release`); ~40 s wall on 2 cores.
+//! lost. The direct run is shared by the tests. About 15 s (direct) + 60 s (CAN) of CPU;
+//! ~40 s wall on 2 cores.
+//!
+//! Golden results: the direct report without its host timing ([`Report::golden_json`]) must
+//! equal `tests/golden/reproduce.json` byte for byte, so any drift fails, even one the
+//! paper's tolerance would let pass. After a change that is meant to move the results,
+//! rewrite the file and commit it with the reason:
+//!
+//! ```text
+//! BLESS=1 cargo test -p integration-tests --test reproduce golden
+//! ```
 
+use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use sil::config::Config;
-use sil::report::{CanComparison, Report, AVOIDED_TOLERANCE, SEVERITY_TOLERANCE};
-use sil::run::{run_all, run_all_over, ConfigRun, Transport};
+use sil::report::{CanComparison, Report};
+use sil::run::{reproduce, run_all_over, Reproduction, Transport};
 use sil::world::scenarios::cases;
 
 /// The largest KPI difference over CAN that still counts as "not material" (points).
@@ -21,38 +31,19 @@ fn config() -> Config {
     cfg
 }
 
-/// The direct run of every configuration, computed once for both tests.
-fn direct() -> &'static (Report, Vec<ConfigRun>) {
-    static DIRECT: OnceLock<(Report, Vec<ConfigRun>)> = OnceLock::new();
-    DIRECT.get_or_init(|| {
-        let cfg = config();
-        let all = cases(&cfg);
-        assert_eq!(all.len(), 4175);
-        let runs = run_all(&cfg, &cfg.configurations, &all, &|_| {}).expect("harness");
-        (Report::new(&cfg, &runs, 0.0), runs)
-    })
+/// The direct run of every configuration, as `sil reproduce` makes it, computed once.
+fn direct() -> &'static Reproduction {
+    static DIRECT: OnceLock<Reproduction> = OnceLock::new();
+    DIRECT.get_or_init(|| reproduce(&config(), false, &|_| {}).expect("harness"))
 }
 
 #[test]
 fn table_v_is_reproduced_within_tolerance() {
-    let (report, _) = direct();
+    let report = &direct().report;
     assert_eq!(report.rows.len(), 12);
-    let mut failures = Vec::new();
+    assert_eq!(report.cases_per_configuration, 4175);
     for row in &report.rows {
-        let paper = row
-            .paper
-            .expect("every default configuration is in Table V");
-        let d = [
-            row.avoided_pct - paper.avoided_pct,
-            row.sev_ego_pct - paper.sev_ego_pct,
-            row.sev_opp_pct - paper.sev_opp_pct,
-        ];
-        if d[0].abs() > AVOIDED_TOLERANCE
-            || d[1].abs() > SEVERITY_TOLERANCE
-            || d[2].abs() > SEVERITY_TOLERANCE
-        {
-            failures.push(format!("{}: diffs {d:?}", row.label()));
-        }
+        assert!(row.paper.is_some(), "{}: not in Table V", row.label());
         if row.ttc_threshold_s == Some(2.0) {
             assert_eq!(row.crashes, 0, "{}: a 2 s row crashed", row.label());
             assert_eq!(row.avoided_pct, 100.0);
@@ -62,12 +53,52 @@ fn table_v_is_reproduced_within_tolerance() {
         let cases: usize = row.per_scenario.iter().map(|s| s.cases).sum();
         assert_eq!(cases, 4175);
     }
-    assert!(failures.is_empty(), "out of tolerance:\n{}", report.table());
+    assert!(
+        report.all_within_tolerance(),
+        "out of tolerance:\n{}",
+        report.table()
+    );
+}
+
+/// The committed golden report.
+fn golden_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("golden/reproduce.json")
+}
+
+#[test]
+fn golden_report_is_unchanged_to_the_last_bit() {
+    let now = direct().report.golden_json();
+    let path = golden_path();
+    if std::env::var_os("BLESS").is_some_and(|v| v == "1") {
+        std::fs::write(&path, &now).expect("write the golden file");
+        return;
+    }
+    let golden = std::fs::read_to_string(&path).expect("the golden file");
+    if now != golden {
+        let first = now
+            .lines()
+            .zip(golden.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or(now.lines().count().min(golden.lines().count()));
+        let line = |s: &str| s.lines().nth(first).unwrap_or("(none)").to_owned();
+        panic!(
+            "the report differs from {} from line {}: now `{}`, golden `{}`\n\
+             (after an intended change: BLESS=1 cargo test -p integration-tests --test reproduce golden)",
+            path.display(),
+            first + 1,
+            line(&now),
+            line(&golden)
+        );
+    }
 }
 
 #[test]
 fn over_can_every_row_stays_within_0_2_points_of_the_direct_run() {
-    let (report, runs) = direct();
+    let Reproduction {
+        report,
+        direct: runs,
+        ..
+    } = direct();
     let cfg = config();
     let all = cases(&cfg);
     let can_runs =
@@ -90,8 +121,7 @@ fn over_can_every_row_stays_within_0_2_points_of_the_direct_run() {
         assert_eq!(row.bus.rejected_frames, 0, "{table}");
         assert_eq!(row.bus.lost, 0, "timeouts or lost objects\n{table}");
         // Every slot put its 7 fixed frames on the bus: the controller saw nothing else.
-        let steps: u64 = run.results.iter().map(|r| u64::from(r.outcome.steps)).sum();
-        assert!(row.bus.frames >= 7 * steps, "{table}");
+        assert!(row.bus.frames >= 7 * run.steps(), "{table}");
     }
     assert!(cmp.max_abs_diff_pts <= CAN_TOLERANCE_PTS, "{table}");
     assert!(cmp.buses_clean());

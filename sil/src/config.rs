@@ -2,6 +2,7 @@
 //! `config/default.toml`, which is compiled in and which `--config` files override key by key.
 
 use serde::{Deserialize, Serialize};
+pub use sil_schema::{ObstructionKind, OpponentKind, SensorSet, System, SystemConfig, UseCase};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -151,29 +152,6 @@ pub struct Sensors {
     pub prem: SensorSpec,
 }
 
-/// Onboard sensor set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SensorSet {
-    /// Minimal.
-    Min,
-    /// Medium class.
-    Mid,
-    /// Premium class.
-    Prem,
-}
-
-impl SensorSet {
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            SensorSet::Min => "min",
-            SensorSet::Mid => "mid",
-            SensorSet::Prem => "prem",
-        }
-    }
-}
-
 impl Sensors {
     /// The sector of an onboard set.
     pub fn onboard(&self, set: SensorSet) -> &SensorSpec {
@@ -205,40 +183,6 @@ pub struct VariationsConfig {
     pub car: VariationLists,
     /// Bicycle opponents.
     pub bicycle: VariationLists,
-}
-
-/// Use case: from which side the opponent comes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum UseCase {
-    /// Straight crossing path, opponent from the right.
-    ScpRd,
-    /// Straight crossing path, opponent from the left.
-    ScpLd,
-    /// From the left, the ego's road a one-way street (only the distances differ).
-    ScpLdOneWay,
-}
-
-/// Opponent kind.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum OpponentKind {
-    /// Passenger car.
-    Car,
-    /// Bicycle.
-    Bicycle,
-}
-
-/// Obstruction kind.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ObstructionKind {
-    /// A building filling the quadrant beyond its corner.
-    Building,
-    /// A row of parked cars along each path.
-    ParkedCars,
-    /// Only the row along the ego's path (scenario 35).
-    ParkedCarsEgoRow,
 }
 
 /// A block of scenarios: every (d_ego, d_opp) combination, numbered from `first`.
@@ -291,50 +235,6 @@ pub struct TimingConfig {
     pub budget_ns: u64,
     /// Whether steps are timed at all.
     pub enabled: bool,
-}
-
-/// Braking system under test.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum System {
-    /// Stage 2 alone.
-    Aeb,
-    /// Stage 1 (V2X + sensors) and stage 2.
-    TwoStage,
-}
-
-impl System {
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            System::Aeb => "aeb",
-            System::TwoStage => "two_stage",
-        }
-    }
-}
-
-/// One configuration of Table V.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SystemConfig {
-    /// Onboard sensor set.
-    pub sensor_set: SensorSet,
-    /// System.
-    pub system: System,
-    /// Stage 1's TTC threshold (s), two_stage only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ttc_threshold_s: Option<f64>,
-}
-
-impl SystemConfig {
-    /// A short label such as `mid - 1.5 s` or `min - AEB`.
-    pub fn label(&self) -> String {
-        match (self.system, self.ttc_threshold_s) {
-            (System::TwoStage, Some(t)) => format!("{} - {} s", self.sensor_set.name(), t),
-            (System::TwoStage, None) => format!("{} - 2-stage", self.sensor_set.name()),
-            (System::Aeb, _) => format!("{} - AEB", self.sensor_set.name()),
-        }
-    }
 }
 
 /// A configuration from the command line's words: the threshold is dropped for `aeb` and

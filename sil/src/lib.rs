@@ -14,9 +14,12 @@
 //! - [`report`]: KPIs and severities, Table V beside the paper's, the timeline of one case,
 //!   and the SVG drawings.
 //!
+//! [`schema`] (the `sil-schema` crate) holds the types of what `sil run --json` records.
 //! [`config`] holds every default, shipped as `config/default.toml`. The `sil` command line
 //! is the binary's own code and nothing here depends on it.
 #![deny(missing_docs)]
+
+pub use sil_schema as schema;
 
 pub mod config;
 pub mod report;

@@ -4,11 +4,10 @@
 use crate::cli::{load_config, CliError, CliResult, RunArgs};
 use can_dbc::{candump, CanFrame};
 use controller::time::Instant;
-use serde::Serialize;
 use sil::config::{system_config, Config, SystemConfig};
 use sil::report::plot;
-use sil::report::timeline::{Event, Snapshot, Timeline};
-use sil::run::{run_case, Harness, Observer, Outcome, SlotView, Transport};
+use sil::report::timeline::{run_record, Event, Timeline};
+use sil::run::{run_case, Harness, Observer, SlotView, Transport};
 use sil::world::scenarios::{self, Case, Variation};
 use std::fs::File;
 use std::io::{BufWriter, Write as _};
@@ -68,17 +67,6 @@ impl Observer for Recorder<'_> {
     }
 }
 
-/// The JSON of `sil run`.
-#[derive(Debug, Serialize)]
-struct RunReport<'a> {
-    case: &'a Case,
-    configuration: SystemConfig,
-    events: &'a [Event],
-    outcome: &'a Outcome,
-    impact_kph: Option<f64>,
-    snapshots: &'a [Snapshot],
-}
-
 /// Finds a scenario by number.
 fn scenario(cfg: &Config, id: u32) -> Result<scenarios::Scenario, CliError> {
     scenarios::scenarios(cfg)
@@ -128,15 +116,8 @@ pub fn run(args: &RunArgs) -> CliResult {
         println!("candump: {written} frames written to {}", p.display());
     }
     if let Some(p) = &args.json {
-        let report = RunReport {
-            case: &case,
-            configuration: sys,
-            events: &events,
-            outcome: &outcome,
-            impact_kph: outcome.contact.map(|c| c.ego_speed * 3.6),
-            snapshots: &snapshots,
-        };
-        let json = serde_json::to_string_pretty(&report)?;
+        let record = run_record(&harness, &case, &outcome, &events, &snapshots);
+        let json = serde_json::to_string_pretty(&record)?;
         std::fs::write(p, json).map_err(|e| CliError::write(p, e))?;
     }
     if let Some(p) = &args.svg {

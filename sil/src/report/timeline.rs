@@ -2,20 +2,14 @@
 //! the controller, triggers, the brake's phases, and the end (contact or closest approach),
 //! with snapshots of both vehicles at the moments worth drawing.
 
-use crate::run::{Observer, Outcome, SlotView};
+use crate::run::{Harness, Observer, Outcome, SlotView};
 use crate::world::geometry::V2;
+use crate::world::scenarios::Case;
 use crate::world::World;
 use controller::io::BrakeLevel;
 use serde::Serialize;
-
-/// One event of a case's timeline.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Event {
-    /// Time since the start (s).
-    pub time_s: f64,
-    /// What happened.
-    pub what: String,
-}
+pub use sil_schema::Event;
+use sil_schema::RunRecord;
 
 /// Both vehicles at a moment worth drawing.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -33,6 +27,17 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
+    /// The snapshot as a recording holds it.
+    pub fn record(&self) -> sil_schema::Snapshot {
+        sil_schema::Snapshot {
+            time_s: self.time_s,
+            label: self.label.to_owned(),
+            ego: self.ego.into(),
+            opp: self.opp.into(),
+            ego_speed: self.ego_speed,
+        }
+    }
+
     /// No moment (the end of a case that never ran a slot).
     const EMPTY: Snapshot = Snapshot {
         time_s: 0.0,
@@ -221,6 +226,27 @@ impl Timeline {
         self.events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         self.snapshots.extend(end);
         (self.events, self.snapshots)
+    }
+}
+
+/// The recording of one finished case, as `sil run --json` writes it: the case, the
+/// harness's configuration and controller parameters in force, the timeline closed by
+/// [`Timeline::finish`], and the outcome.
+pub fn run_record(
+    h: &Harness,
+    case: &Case,
+    outcome: &Outcome,
+    events: &[Event],
+    snapshots: &[Snapshot],
+) -> RunRecord {
+    RunRecord {
+        case: case.record(),
+        configuration: *h.sys(),
+        params: *h.params().params(),
+        events: events.to_vec(),
+        outcome: outcome.record(),
+        impact_kph: outcome.contact.map(|c| c.ego_speed * 3.6),
+        snapshots: snapshots.iter().map(Snapshot::record).collect(),
     }
 }
 

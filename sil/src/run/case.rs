@@ -48,6 +48,26 @@ impl Outcome {
         self.contact.is_some()
     }
 
+    /// The outcome as a recording holds it.
+    pub fn record(&self) -> sil_schema::Outcome {
+        sil_schema::Outcome {
+            contact: self.contact.map(|c| c.record()),
+            sev_ego: self.sev_ego,
+            sev_opp: self.sev_opp,
+            partial_trigger_s: self.partial_trigger_s,
+            emergency_trigger_s: self.emergency_trigger_s,
+            end_s: self.end_s,
+            steps: self.steps,
+            capped: self.capped,
+            end_speed: self.end_speed,
+            bus: self.bus.map(|b| sil_schema::BusStats {
+                frames: b.frames,
+                rejected_frames: b.rejected_frames,
+                lost: b.lost,
+            }),
+        }
+    }
+
     /// Nothing happened yet; the end is the time cap until contact or settling.
     fn start(end_s: f64) -> Outcome {
         Outcome {

@@ -35,6 +35,12 @@ impl V2 {
     }
 }
 
+impl From<V2> for sil_schema::Point {
+    fn from(v: V2) -> sil_schema::Point {
+        sil_schema::Point { x: v.x, y: v.y }
+    }
+}
+
 impl Add for V2 {
     type Output = V2;
     fn add(self, o: V2) -> V2 {

@@ -59,6 +59,24 @@ pub struct Contact {
     pub opp_center: V2,
 }
 
+impl Contact {
+    /// The contact as a recording holds it.
+    pub fn record(&self) -> sil_schema::Contact {
+        sil_schema::Contact {
+            time: self.time,
+            ego_speed: self.ego_speed,
+            location: self.location,
+            zone: match self.zone {
+                Zone::A => sil_schema::Zone::A,
+                Zone::B => sil_schema::Zone::B,
+                Zone::C => sil_schema::Zone::C,
+            },
+            ego_center: self.ego_center.into(),
+            opp_center: self.opp_center.into(),
+        }
+    }
+}
+
 /// The two vehicles (the obstructions stay with the scenario: they never move).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct World {

@@ -5,6 +5,7 @@ use crate::config::{
 };
 use crate::world::geometry::{Aabb, V2};
 use serde::Serialize;
+pub use sil_schema::Variation;
 
 /// One scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -24,6 +25,18 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The scenario as a recording holds it.
+    pub fn record(&self) -> sil_schema::Scenario {
+        sil_schema::Scenario {
+            id: self.id,
+            use_case: self.use_case,
+            opponent: self.opponent,
+            obstruction: self.obstruction,
+            d_ego: self.d_ego,
+            d_opp: self.d_opp,
+        }
+    }
+
     /// `+1` when the opponent comes from the right (east), `−1` from the left.
     pub fn side(&self) -> f64 {
         match self.use_case {
@@ -90,17 +103,6 @@ pub fn scenarios(cfg: &Config) -> Vec<Scenario> {
     out
 }
 
-/// One variation: initial speeds and the unbraked impact location.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Variation {
-    /// Ego speed (km/h).
-    pub ego_kph: f64,
-    /// Opponent speed (km/h).
-    pub opp_kph: f64,
-    /// Unbraked impact location (% of the opponent's length from its front).
-    pub impact_pct: f64,
-}
-
 /// Every combination: opponent speed outermost, then ego speed, then impact location.
 pub fn variations(lists: &VariationLists) -> Vec<Variation> {
     let mut out = Vec::new();
@@ -125,6 +127,16 @@ pub struct Case {
     pub scenario: Scenario,
     /// Variation.
     pub variation: Variation,
+}
+
+impl Case {
+    /// The case as a recording holds it.
+    pub fn record(&self) -> sil_schema::Case {
+        sil_schema::Case {
+            scenario: self.scenario.record(),
+            variation: self.variation,
+        }
+    }
 }
 
 /// The variation lists of an opponent kind.

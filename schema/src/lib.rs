@@ -1,0 +1,372 @@
+//! What the SIL records of one case: the types `sil run --json` writes, in one place, so the
+//! SIL that writes a recording and the tools that read it (the PIL host) cannot disagree.
+//!
+//! A recording ([`RunRecord`]) holds the case (scenario and variation), the configuration
+//! (sensor set, system, threshold), the controller [`Params`] in force (the ego's footprint
+//! included), the timeline's events, the outcome, the impact speed and the snapshots drawn.
+//! The configuration enums are also those of the SIL's configuration files.
+#![deny(missing_docs)]
+
+pub use controller::params::Params;
+use serde::{Deserialize, Serialize};
+
+/// Everything `sil run --json` writes about one case.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// The scenario and the variation.
+    pub case: Case,
+    /// Sensor set, system and stage 1's threshold.
+    pub configuration: SystemConfig,
+    /// The controller parameters in force, the ego's footprint included.
+    pub params: Params,
+    /// The timeline, in time order.
+    pub events: Vec<Event>,
+    /// How the case ended.
+    pub outcome: Outcome,
+    /// The ego's speed at contact (km/h), `null` when avoided.
+    pub impact_kph: Option<f64>,
+    /// Both vehicles at the moments worth drawing, in the order taken.
+    pub snapshots: Vec<Snapshot>,
+}
+
+impl RunRecord {
+    /// Whether the case ended in a crash.
+    pub fn crashed(&self) -> bool {
+        self.outcome.contact.is_some()
+    }
+}
+
+/// One simulated case: a scenario and a variation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Case {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The variation.
+    pub variation: Variation,
+}
+
+/// One of the paper's 35 scenarios (Table II).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Number, 1…35.
+    pub id: u32,
+    /// Use case.
+    pub use_case: UseCase,
+    /// Opponent kind.
+    pub opponent: OpponentKind,
+    /// Obstruction kind.
+    pub obstruction: ObstructionKind,
+    /// Distance of the ego path to the obstruction (m).
+    pub d_ego: f64,
+    /// Distance of the opponent path to the obstruction (m).
+    pub d_opp: f64,
+}
+
+/// One variation: initial speeds and the unbraked impact location.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Variation {
+    /// Ego speed (km/h).
+    pub ego_kph: f64,
+    /// Opponent speed (km/h).
+    pub opp_kph: f64,
+    /// Unbraked impact location (% of the opponent's length from its front).
+    pub impact_pct: f64,
+}
+
+/// Onboard sensor set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorSet {
+    /// Minimal.
+    Min,
+    /// Medium class.
+    Mid,
+    /// Premium class.
+    Prem,
+}
+
+impl SensorSet {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorSet::Min => "min",
+            SensorSet::Mid => "mid",
+            SensorSet::Prem => "prem",
+        }
+    }
+}
+
+/// Use case: from which side the opponent comes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UseCase {
+    /// Straight crossing path, opponent from the right.
+    ScpRd,
+    /// Straight crossing path, opponent from the left.
+    ScpLd,
+    /// From the left, the ego's road a one-way street (only the distances differ).
+    ScpLdOneWay,
+}
+
+/// Opponent kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OpponentKind {
+    /// Passenger car.
+    Car,
+    /// Bicycle.
+    Bicycle,
+}
+
+/// Obstruction kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstructionKind {
+    /// A building filling the quadrant beyond its corner.
+    Building,
+    /// A row of parked cars along each path.
+    ParkedCars,
+    /// Only the row along the ego's path (scenario 35).
+    ParkedCarsEgoRow,
+}
+
+/// Braking system under test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum System {
+    /// Stage 2 alone.
+    Aeb,
+    /// Stage 1 (V2X + sensors) and stage 2.
+    TwoStage,
+}
+
+impl System {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            System::Aeb => "aeb",
+            System::TwoStage => "two_stage",
+        }
+    }
+}
+
+/// One configuration of Table V.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemConfig {
+    /// Onboard sensor set.
+    pub sensor_set: SensorSet,
+    /// System.
+    pub system: System,
+    /// Stage 1's TTC threshold (s), two_stage only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ttc_threshold_s: Option<f64>,
+}
+
+impl SystemConfig {
+    /// A short label such as `mid - 1.5 s` or `min - AEB`.
+    pub fn label(&self) -> String {
+        match (self.system, self.ttc_threshold_s) {
+            (System::TwoStage, Some(t)) => format!("{} - {} s", self.sensor_set.name(), t),
+            (System::TwoStage, None) => format!("{} - 2-stage", self.sensor_set.name()),
+            (System::Aeb, _) => format!("{} - AEB", self.sensor_set.name()),
+        }
+    }
+}
+
+/// One event of a case's timeline.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Time since the start (s).
+    pub time_s: f64,
+    /// What happened.
+    pub what: String,
+}
+
+/// A point of the world frame (m): x east, y north, origin at the crossing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// East (m).
+    pub x: f64,
+    /// North (m).
+    pub y: f64,
+}
+
+/// Both vehicles at a moment worth drawing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Time (s).
+    pub time_s: f64,
+    /// Label on the drawing.
+    pub label: String,
+    /// Ego centre.
+    pub ego: Point,
+    /// Opponent centre.
+    pub opp: Point,
+    /// Ego speed (m/s).
+    pub ego_speed: f64,
+}
+
+/// Impact zone along the opponent's side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Zone {
+    /// Front third.
+    A,
+    /// Middle third.
+    B,
+    /// Rear third.
+    C,
+}
+
+/// The first contact of a case.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    /// Time since the start (s).
+    pub time: f64,
+    /// Ego speed at that instant (m/s).
+    pub ego_speed: f64,
+    /// Ego front-centre offset from the opponent's front over its length, in [0, 1].
+    pub location: f64,
+    /// Zone of the location.
+    pub zone: Zone,
+    /// Ego centre at contact.
+    pub ego_center: Point,
+    /// Opponent centre at contact.
+    pub opp_center: Point,
+}
+
+/// What the bus of a case carried and refused (over CAN only).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BusStats {
+    /// Frames sent (world and controller).
+    pub frames: u64,
+    /// Frames the adapter rejected, all reasons.
+    pub rejected_frames: u64,
+    /// Message timeouts, incomplete lists and objects dropped at an invalid value.
+    pub lost: u64,
+}
+
+/// How a case ended.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// First contact, `null` when avoided.
+    pub contact: Option<Contact>,
+    /// Ego occupants' severity probability (0…1).
+    pub sev_ego: f64,
+    /// Opponent's severity probability (0…1).
+    pub sev_opp: f64,
+    /// First slot time at which stage 1 fired (s).
+    pub partial_trigger_s: Option<f64>,
+    /// First slot time at which stage 2 fired (s).
+    pub emergency_trigger_s: Option<f64>,
+    /// When the case ended (s).
+    pub end_s: f64,
+    /// Slots (controller steps) run.
+    pub steps: u32,
+    /// Ended by the time cap rather than by contact or settling.
+    pub capped: bool,
+    /// Ego speed at the end (m/s).
+    pub end_speed: f64,
+    /// The bus's counters (over CAN only; absent for a direct run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bus: Option<BusStats>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(contact: Option<Contact>) -> RunRecord {
+        let at = Point { x: 0.0, y: -3.2 };
+        RunRecord {
+            case: Case {
+                scenario: Scenario {
+                    id: 21,
+                    use_case: UseCase::ScpLdOneWay,
+                    opponent: OpponentKind::Car,
+                    obstruction: ObstructionKind::ParkedCars,
+                    d_ego: 1.75,
+                    d_opp: 1.75,
+                },
+                variation: Variation {
+                    ego_kph: 60.0,
+                    opp_kph: 40.0,
+                    impact_pct: 25.0,
+                },
+            },
+            configuration: SystemConfig {
+                sensor_set: SensorSet::Min,
+                system: System::TwoStage,
+                ttc_threshold_s: Some(1.25),
+            },
+            params: Params::default(),
+            events: vec![Event {
+                time_s: 7.7700000000000005,
+                what: "first sight: V2X".into(),
+            }],
+            outcome: Outcome {
+                contact,
+                sev_ego: 0.09801675644297739,
+                sev_opp: 0.1,
+                partial_trigger_s: Some(8.75),
+                emergency_trigger_s: None,
+                end_s: 10.21,
+                steps: 1021,
+                capped: false,
+                end_speed: 10.3622222222223,
+                bus: Some(BusStats::default()),
+            },
+            impact_kph: contact.map(|c| c.ego_speed * 3.6),
+            snapshots: vec![Snapshot {
+                time_s: 7.47,
+                label: "V2X sight".into(),
+                ego: at,
+                opp: Point { x: -40.0, y: 0.0 },
+                ego_speed: 16.6,
+            }],
+        }
+    }
+
+    #[test]
+    fn a_record_reads_back_identically() {
+        let contact = Contact {
+            time: 10.208722561547212,
+            ego_speed: 10.373719168297404,
+            location: 0.7541607766845563,
+            zone: Zone::C,
+            ego_center: Point { x: 0.0, y: -3.2 },
+            opp_center: Point { x: 1.17, y: 0.0 },
+        };
+        for r in [record(Some(contact)), record(None)] {
+            let text = serde_json::to_string_pretty(&r).unwrap();
+            let back: RunRecord = serde_json::from_str(&text).unwrap();
+            assert_eq!(back, r);
+            assert_eq!(back.crashed(), r.outcome.contact.is_some());
+        }
+    }
+
+    #[test]
+    fn names_are_those_of_the_files_and_the_command_line() {
+        let v = serde_json::to_value(record(None)).unwrap();
+        assert_eq!(v["case"]["scenario"]["use_case"], "scp_ld_one_way");
+        assert_eq!(v["case"]["scenario"]["opponent"], "car");
+        assert_eq!(v["configuration"]["sensor_set"], "min");
+        assert_eq!(v["configuration"]["system"], "two_stage");
+        assert_eq!(v["configuration"]["ttc_threshold_s"], 1.25);
+        assert!(v["outcome"]["contact"].is_null());
+        assert_eq!(v["params"]["ego_length"].as_f64(), Some(f64::from(4.6_f32)));
+        let text = serde_json::to_string(&record(None)).unwrap();
+        assert!(
+            text.contains(r#""ego_length":4.6,"#),
+            "f32 written short: {text}"
+        );
+        let aeb = SystemConfig {
+            sensor_set: SensorSet::Prem,
+            system: System::Aeb,
+            ttc_threshold_s: None,
+        };
+        let text = serde_json::to_string(&aeb).unwrap();
+        assert_eq!(text, r#"{"sensor_set":"prem","system":"aeb"}"#);
+        assert_eq!(aeb.label(), "prem - AEB");
+    }
+}

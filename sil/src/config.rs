@@ -1,5 +1,7 @@
-//! The one configuration of the SIL: every default of SPEC §2-§3 lives in
-//! `config/default.toml`, which is compiled in and which `--config` files override key by key.
+//! The one configuration of the SIL: every default of the world (slots, vehicles, brake
+//! actuator, delays, obstructions, sensors, scenarios, variations) and of the severity models
+//! lives in `config/default.toml`, which is compiled in and which `--config` files override
+//! key by key.
 
 use serde::{Deserialize, Serialize};
 pub use sil_schema::{ObstructionKind, OpponentKind, SensorSet, System, SystemConfig, UseCase};
@@ -411,7 +413,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn defaults_are_the_specs() {
+    fn defaults_are_those_of_the_specification() {
         let c = Config::default();
         assert_eq!(c.world.slot_s, 0.01);
         assert_eq!(c.vehicles.car.length_m, 4.6);

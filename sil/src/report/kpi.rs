@@ -1,4 +1,6 @@
-//! KPIs and crash severity (SPEC §3): per-case severities and both aggregations.
+//! KPIs and crash severity: per-case severities from logistic models of the impact speed
+//! (an avoided crash counts 0), and both aggregations: avoided crashes pooled over all cases,
+//! severities as the mean of scenario means (as the paper does) and pooled.
 
 use crate::config::{Logistic, OpponentKind, SeverityConfig};
 use crate::world::{Contact, Zone};

@@ -1,8 +1,12 @@
-//! The one configuration of the SIL: every default of SPEC §2-§3 lives in
-//! `config/default.toml`, which is compiled in and which `--config` files override key by key.
+//! The one configuration of the SIL: every default of the world (slots, vehicles, brake
+//! actuator, delays, obstructions, sensors, scenarios, variations) and of the severity models
+//! lives in `config/default.toml`, which is compiled in and which `--config` files override
+//! key by key.
 
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+pub use sil_schema::{ObstructionKind, OpponentKind, SensorSet, System, SystemConfig, UseCase};
+use std::fmt;
+use std::path::{Path, PathBuf};
 
 /// The shipped defaults, as text (also what `sil reproduce` prints the values of).
 pub const DEFAULT_TOML: &str = include_str!("../config/default.toml");
@@ -150,29 +154,6 @@ pub struct Sensors {
     pub prem: SensorSpec,
 }
 
-/// Onboard sensor set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SensorSet {
-    /// Minimal.
-    Min,
-    /// Medium class.
-    Mid,
-    /// Premium class.
-    Prem,
-}
-
-impl SensorSet {
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            SensorSet::Min => "min",
-            SensorSet::Mid => "mid",
-            SensorSet::Prem => "prem",
-        }
-    }
-}
-
 impl Sensors {
     /// The sector of an onboard set.
     pub fn onboard(&self, set: SensorSet) -> &SensorSpec {
@@ -204,40 +185,6 @@ pub struct VariationsConfig {
     pub car: VariationLists,
     /// Bicycle opponents.
     pub bicycle: VariationLists,
-}
-
-/// Use case: from which side the opponent comes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum UseCase {
-    /// Straight crossing path, opponent from the right.
-    ScpRd,
-    /// Straight crossing path, opponent from the left.
-    ScpLd,
-    /// From the left, the ego's road a one-way street (only the distances differ).
-    ScpLdOneWay,
-}
-
-/// Opponent kind.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum OpponentKind {
-    /// Passenger car.
-    Car,
-    /// Bicycle.
-    Bicycle,
-}
-
-/// Obstruction kind.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ObstructionKind {
-    /// A building filling the quadrant beyond its corner.
-    Building,
-    /// A row of parked cars along each path.
-    ParkedCars,
-    /// Only the row along the ego's path (scenario 35).
-    ParkedCarsEgoRow,
 }
 
 /// A block of scenarios: every (d_ego, d_opp) combination, numbered from `first`.
@@ -292,47 +239,16 @@ pub struct TimingConfig {
     pub enabled: bool,
 }
 
-/// Braking system under test.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum System {
-    /// Stage 2 alone.
-    Aeb,
-    /// Stage 1 (V2X + sensors) and stage 2.
-    TwoStage,
-}
-
-impl System {
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            System::Aeb => "aeb",
-            System::TwoStage => "two_stage",
-        }
-    }
-}
-
-/// One configuration of Table V.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SystemConfig {
-    /// Onboard sensor set.
-    pub sensor_set: SensorSet,
-    /// System.
-    pub system: System,
-    /// Stage 1's TTC threshold (s), two_stage only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ttc_threshold_s: Option<f64>,
-}
-
-impl SystemConfig {
-    /// A short label such as `mid - 1.5 s` or `min - AEB`.
-    pub fn label(&self) -> String {
-        match (self.system, self.ttc_threshold_s) {
-            (System::TwoStage, Some(t)) => format!("{} - {} s", self.sensor_set.name(), t),
-            (System::TwoStage, None) => format!("{} - 2-stage", self.sensor_set.name()),
-            (System::Aeb, _) => format!("{} - AEB", self.sensor_set.name()),
-        }
+/// A configuration from the command line's words: the threshold is dropped for `aeb` and
+/// defaults to 1.5 s for `two_stage`.
+pub fn system_config(sensor: SensorSet, system: System, ttc: Option<f64>) -> SystemConfig {
+    SystemConfig {
+        sensor_set: sensor,
+        system,
+        ttc_threshold_s: match system {
+            System::Aeb => None,
+            System::TwoStage => Some(ttc.unwrap_or(1.5)),
+        },
     }
 }
 
@@ -360,15 +276,51 @@ pub struct SweepConfig {
 
 /// Why a configuration could not be used.
 #[derive(Debug)]
-pub struct ConfigError(pub String);
+pub enum ConfigError {
+    /// The shipped defaults do not parse (a bug of this crate).
+    Defaults(toml::de::Error),
+    /// The text is not TOML, or its keys and values do not fit the configuration.
+    Toml(toml::de::Error),
+    /// A value breaks a rule of the world (the message says which).
+    Rule(&'static str),
+    /// A configuration file could not be read.
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A configuration file is not a valid configuration.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: Box<ConfigError>,
+    },
+}
 
-impl std::fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::Defaults(_) => f.write_str("the shipped default configuration is invalid"),
+            ConfigError::Toml(_) => f.write_str("invalid configuration"),
+            ConfigError::Rule(rule) => write!(f, "invalid configuration: {rule}"),
+            ConfigError::Read { path, .. } => write!(f, "cannot read {}", path.display()),
+            ConfigError::File { path, .. } => write!(f, "{}", path.display()),
+        }
     }
 }
 
-impl std::error::Error for ConfigError {}
+impl std::error::Error for ConfigError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ConfigError::Defaults(e) | ConfigError::Toml(e) => Some(e),
+            ConfigError::Rule(_) => None,
+            ConfigError::Read { source, .. } => Some(source),
+            ConfigError::File { source, .. } => Some(source.as_ref()),
+        }
+    }
+}
 
 impl Default for Config {
     fn default() -> Self {
@@ -379,25 +331,26 @@ impl Default for Config {
 impl Config {
     /// The defaults overridden by `text` (a TOML document; tables merge, arrays replace).
     pub fn from_toml(text: &str) -> Result<Config, ConfigError> {
-        let mut base: toml::Table = DEFAULT_TOML
-            .parse()
-            .map_err(|e| ConfigError(format!("default configuration: {e}")))?;
-        let over: toml::Table = text
-            .parse()
-            .map_err(|e| ConfigError(format!("configuration: {e}")))?;
+        let mut base: toml::Table = DEFAULT_TOML.parse().map_err(ConfigError::Defaults)?;
+        let over: toml::Table = text.parse().map_err(ConfigError::Toml)?;
         merge(&mut base, over);
         let cfg: Config = toml::Value::Table(base)
             .try_into()
-            .map_err(|e| ConfigError(format!("configuration: {e}")))?;
+            .map_err(ConfigError::Toml)?;
         cfg.check()?;
         Ok(cfg)
     }
 
     /// Reads a configuration file on top of the defaults.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError(format!("{}: {e}", path.display())))?;
-        Config::from_toml(&text)
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Config::from_toml(&text).map_err(|e| ConfigError::File {
+            path: path.to_owned(),
+            source: Box::new(e),
+        })
     }
 
     /// The configuration as TOML (what the report shows as the values in force).
@@ -437,7 +390,7 @@ impl Config {
             ),
         ];
         match checks.iter().find(|(ok, _)| !ok) {
-            Some((_, msg)) => Err(ConfigError((*msg).to_string())),
+            Some((_, rule)) => Err(ConfigError::Rule(rule)),
             None => Ok(()),
         }
     }
@@ -460,7 +413,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn defaults_are_the_specs() {
+    fn defaults_are_those_of_the_specification() {
         let c = Config::default();
         assert_eq!(c.world.slot_s, 0.01);
         assert_eq!(c.vehicles.car.length_m, 4.6);
@@ -490,5 +443,28 @@ mod tests {
     fn unknown_keys_and_fractional_delays_are_refused() {
         assert!(Config::from_toml("[world]\nslot = 1.0\n").is_err());
         assert!(Config::from_toml("[delays]\nv2x_s = 0.305\n").is_err());
+    }
+
+    #[test]
+    fn errors_say_what_is_wrong_and_keep_their_cause() {
+        use std::error::Error as _;
+        let e = Config::from_toml("[delays]\nv2x_s = 0.305\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid configuration: delays must be whole numbers of slots"
+        );
+        assert!(e.source().is_none());
+        let e = Config::from_toml("[world]\nslot = 1.0\n").unwrap_err();
+        assert_eq!(e.to_string(), "invalid configuration");
+        let toml = e.source().expect("the TOML error").to_string();
+        assert!(toml.contains("unknown field `slot`"), "{toml}");
+        let path = Path::new("no/such/sil.toml");
+        let e = Config::load(path).unwrap_err();
+        assert_eq!(e.to_string(), "cannot read no/such/sil.toml");
+        assert!(e
+            .source()
+            .unwrap()
+            .downcast_ref::<std::io::Error>()
+            .is_some());
     }
 }

@@ -3,8 +3,8 @@
 
 use sil::config::Config;
 use sil::report::Report;
-use sil::runner::run_all;
-use sil::scenarios::cases;
+use sil::run::run_all;
+use sil::world::scenarios::cases;
 
 fn report_json(threads: usize) -> String {
     let mut cfg = Config::default();
@@ -21,7 +21,7 @@ fn report_json(threads: usize) -> String {
         .expect("thread pool");
     pool.install(|| {
         let runs = run_all(&cfg, &cfg.configurations, &subset, &|_| {}).expect("harness");
-        Report::new(&cfg, &runs, 0.0).without_timing().to_json()
+        Report::new(&cfg, &runs, 0.0).golden_json()
     })
 }
 

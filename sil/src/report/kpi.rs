@@ -1,4 +1,6 @@
-//! KPIs and crash severity (SPEC §3): per-case severities and both aggregations.
+//! KPIs and crash severity: per-case severities from logistic models of the impact speed
+//! (an avoided crash counts 0), and both aggregations: avoided crashes pooled over all cases,
+//! severities as the mean of scenario means (as the paper does) and pooled.
 
 use crate::config::{Logistic, OpponentKind, SeverityConfig};
 use crate::world::{Contact, Zone};
@@ -9,7 +11,7 @@ use serde::Serialize;
 /// ```
 /// use sil::config::Logistic;
 /// let bike = Logistic { a: -0.066, b: 2.64 };
-/// assert!((sil::kpi::probability(&bike, 20.0) - 0.21082).abs() < 1e-4);
+/// assert!((sil::report::kpi::probability(&bike, 20.0) - 0.21082).abs() < 1e-4);
 /// ```
 pub fn probability(m: &Logistic, v_kph: f64) -> f64 {
     1.0 / (1.0 + (m.a * v_kph + m.b).exp())
@@ -143,8 +145,8 @@ mod tests {
             ego_speed: kph / 3.6,
             location,
             zone: Zone::of(location),
-            ego_center: crate::geometry::V2::default(),
-            opp_center: crate::geometry::V2::default(),
+            ego_center: crate::world::geometry::V2::default(),
+            opp_center: crate::world::geometry::V2::default(),
         }
     }
 

@@ -1,10 +1,18 @@
-//! The world of one case: placement, motion over a slot, contact and settling.
+//! The simulated world: geometry, vehicles, the brake actuator, sensors, the scenarios and
+//! their variations, and the two vehicles of one case at the crossing (placement, motion over
+//! a slot, contact and settling).
 
-use crate::actuator::SlotMotion;
+pub mod actuator;
+pub mod geometry;
+pub mod scenarios;
+pub mod sensors;
+pub mod vehicle;
+
 use crate::config::{Config, OpponentKind, VehicleShape};
-use crate::geometry::{overlaps, Rect, V2};
-use crate::scenarios::Case;
-use crate::vehicle::Vehicle;
+use crate::world::actuator::SlotMotion;
+use crate::world::geometry::{overlaps, Rect, V2};
+use crate::world::scenarios::Case;
+use crate::world::vehicle::Vehicle;
 use serde::Serialize;
 
 /// Bisection steps of the contact refinement (a slot of 10 ms resolved to < 1e-14 s).
@@ -49,6 +57,24 @@ pub struct Contact {
     pub ego_center: V2,
     /// Opponent centre at contact.
     pub opp_center: V2,
+}
+
+impl Contact {
+    /// The contact as a recording holds it.
+    pub fn record(&self) -> sil_schema::Contact {
+        sil_schema::Contact {
+            time: self.time,
+            ego_speed: self.ego_speed,
+            location: self.location,
+            zone: match self.zone {
+                Zone::A => sil_schema::Zone::A,
+                Zone::B => sil_schema::Zone::B,
+                Zone::C => sil_schema::Zone::C,
+            },
+            ego_center: self.ego_center.into(),
+            opp_center: self.opp_center.into(),
+        }
+    }
 }
 
 /// The two vehicles (the obstructions stay with the scenario: they never move).
@@ -164,8 +190,8 @@ fn passed(mover: &Rect, other: &Rect) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::Piece;
-    use crate::scenarios::{cases, Case};
+    use crate::world::actuator::Piece;
+    use crate::world::scenarios::{cases, Case};
 
     fn coast(v: f64) -> SlotMotion {
         SlotMotion {

@@ -13,7 +13,7 @@ python3 -c 'import cantools' 2>/dev/null || python3 -m pip install --quiet canto
 
 target_dir="${CARGO_TARGET_DIR:-target}"
 # Release, as `cargo test --release` in ci/test.sh has already built it.
-cargo build --quiet --release -p can_dbc --example crossing
+cargo build --quiet --release -p brake-can-bridge --example crossing
 decoder="$target_dir/release/examples/crossing"
 
 work="$(mktemp -d)"

@@ -20,7 +20,7 @@ step "controller for thumbv7em-none-eabihf (release, no std)"
 # The target has no std at all: these builds link only if nothing in the tree needs it.
 cargo build -p controller --release --target thumbv7em-none-eabihf
 cargo build -p controller --release --target thumbv7em-none-eabihf --features fixed,defmt
-cargo build -p can_dbc --release --target thumbv7em-none-eabihf --no-default-features
+cargo build -p brake-can-codec -p brake-can-bridge --release --target thumbv7em-none-eabihf --no-default-features
 
 step "cargo test"
 cargo test --workspace --release

@@ -8,7 +8,7 @@ use crate::runner::{
 };
 use crate::scenarios::{self, lists, Case, Variation};
 use crate::world::World;
-use can_dbc::{candump, CanFrame};
+use brake_can_bridge::{candump, CanFrame};
 use controller::io::BrakeLevel;
 use controller::time::Instant;
 use serde::Serialize;

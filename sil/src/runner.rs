@@ -10,7 +10,7 @@ use crate::scenarios::Case;
 use crate::sensors::{to_body, Sensor};
 use crate::timing::Histogram;
 use crate::world::{Contact, World};
-use can_dbc::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
+use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
 use controller::geometry::Vec2;
 use controller::io::{
     BrakeRequest, EgoState, Inputs, ObjectClass, Outputs, SensorObject, V2xObject,

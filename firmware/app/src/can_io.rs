@@ -7,8 +7,8 @@
 //! [`Meter`] around each phase, so a board can count what decoding, `step` and encoding cost.
 
 use crate::{LineError, Task};
-use can_dbc::adapter::{Adapter, AdapterConfig, RejectCounters};
-use can_dbc::encode::OutputEncoder;
+use brake_can_bridge::adapter::{Adapter, AdapterConfig, RejectCounters};
+use brake_can_bridge::encode::OutputEncoder;
 use controller::io::{Inputs, Outputs};
 use controller::time::Instant;
 use embedded_can::nb::Can;

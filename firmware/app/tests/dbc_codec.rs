@@ -1,7 +1,7 @@
 //! `DbcCodec` through `can_cycle` on a fake bus: the frames the firmware sends must be the
-//! SIL's (`can_dbc::CanLink`), bit for bit, for the same world.
+//! SIL's (`brake_can_bridge::CanLink`), bit for bit, for the same world.
 
-use can_dbc::{actuator, AdapterConfig, CanFrame, CanLink};
+use brake_can_bridge::{actuator, AdapterConfig, CanFrame, CanLink};
 use controller::geometry::Vec2;
 use controller::io::{BrakeLevel, BrakeRequest, Diagnostics, EgoState, Inputs, ObjectClass};
 use controller::io::{Outputs, V2xObject};

@@ -1,7 +1,7 @@
 //! The CAN controller of the PIL: an embedded-can `nb::Can` whose receive queue is one cycle
 //! of the trace and whose transmit queue is kept for the host.
 
-use can_dbc::CanFrame;
+use brake_can_bridge::CanFrame;
 use embedded_can::Frame;
 use pil_trace::{RawFrame, MAX_TX_FRAMES};
 

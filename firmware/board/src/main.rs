@@ -18,7 +18,7 @@ mod replay;
 mod stack;
 
 use bus::TraceBus;
-use can_dbc::AdapterConfig;
+use brake_can_bridge::AdapterConfig;
 use controller::params::Params;
 use cortex_m_rt::entry;
 use defmt_semihosting as _;

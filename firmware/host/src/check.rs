@@ -3,7 +3,7 @@
 
 use crate::elf::Sizes;
 use crate::sil::OUTPUT_IDS;
-use can_dbc::{AdapterConfig, CanFrame};
+use brake_can_bridge::{AdapterConfig, CanFrame};
 use controller::io::Outputs;
 use controller::Controller;
 use embedded_can::Frame as _;
@@ -465,7 +465,7 @@ mod tests {
 #[cfg(test)]
 mod compare_tests {
     use super::*;
-    use can_dbc::CanLink;
+    use brake_can_bridge::CanLink;
     use controller::geometry::Vec2;
     use controller::io::{EgoState, Inputs, ObjectClass, V2xObject};
     use controller::params::Params;

@@ -16,7 +16,7 @@ mod check;
 mod elf;
 mod sil;
 
-use can_dbc::encode::VehicleEncoder;
+use brake_can_bridge::encode::VehicleEncoder;
 use check::{Reference, FULL_LOAD_CASES};
 use controller::params::Params;
 use controller::time::Instant;

@@ -2,7 +2,7 @@
 //! case list, turned into trace cases (input frames per slot) and the reference (the SIL
 //! controller's output frames per slot).
 
-use can_dbc::candump;
+use brake_can_bridge::candump;
 use controller::params::Params;
 use controller::time::Instant;
 use embedded_can::{Frame, Id};
@@ -178,7 +178,7 @@ pub fn slots(log: &str) -> Result<Vec<Slot>, String> {
     Ok(out)
 }
 
-fn raw(f: &can_dbc::CanFrame) -> Option<RawFrame> {
+fn raw(f: &brake_can_bridge::CanFrame) -> Option<RawFrame> {
     match (f.id(), f.is_remote_frame()) {
         (Id::Standard(id), false) => RawFrame::new(id.as_raw(), f.data()),
         _ => None,

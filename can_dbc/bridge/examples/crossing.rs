@@ -12,12 +12,12 @@
 //! reports it 300 ms late, the sensors (50 m, ±60°) 200 ms late. The controller sees only
 //! what the adapter decodes, and the ego brakes only as the decoded `BrakeRequest` says.
 
-use can_dbc::adapter::AdapterConfig;
-use can_dbc::candump::{self, Writer};
-use can_dbc::link::CanLink;
-use can_dbc::messages::{meta_by_id, MESSAGES};
-use can_dbc::signal::MessageMeta;
-use can_dbc::CanFrame;
+use brake_can_bridge::adapter::AdapterConfig;
+use brake_can_bridge::candump::{self, Writer};
+use brake_can_bridge::link::CanLink;
+use brake_can_bridge::messages::{meta_by_id, MESSAGES};
+use brake_can_bridge::signal::MessageMeta;
+use brake_can_bridge::CanFrame;
 use controller::geometry::Vec2;
 use controller::io::{BrakeLevel, EgoState, Inputs, ObjectClass, Outputs, SensorObject, V2xObject};
 use controller::time::Instant;
@@ -229,7 +229,7 @@ fn decode_frame(frame: &CanFrame) -> Value {
             "name": meta.name,
             "data": hex(&data[..meta.dlc as usize]),
             "reencoded": reencode(meta, &data).map(|d| hex(&d[..meta.dlc as usize])).unwrap_or_else(|e| e),
-            "crc_ok": !meta.e2e || can_dbc::e2e::crc_ok(meta.id, &data),
+            "crc_ok": !meta.e2e || brake_can_bridge::e2e::crc_ok(meta.id, &data),
             "signals": signals(meta, &data),
         }),
     }

@@ -22,8 +22,8 @@ pub enum LinkError {
 /// Vehicle encoders, the controller's adapter and output encoder, and the brake receiver.
 ///
 /// ```
-/// use can_dbc::link::CanLink;
-/// use can_dbc::AdapterConfig;
+/// use brake_can_bridge::link::CanLink;
+/// use brake_can_bridge::AdapterConfig;
 /// use controller::{Controller, io::Inputs, params::Params, time::Instant};
 ///
 /// let mut link = CanLink::new(AdapterConfig::default());

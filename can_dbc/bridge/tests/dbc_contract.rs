@@ -1,9 +1,9 @@
 //! What the database promises, checked on the generated description: the required
 //! messages and signals, invalid values, E2E protection, capacity and bus load.
 
-use can_dbc::adapter::LIST_CAPACITY;
-use can_dbc::messages::{BrakeRequest, EgoPose, BAUDRATE, MESSAGES};
-use can_dbc::signal::MessageMeta;
+use brake_can_bridge::adapter::LIST_CAPACITY;
+use brake_can_bridge::messages::{BrakeRequest, EgoPose, BAUDRATE, MESSAGES};
+use brake_can_bridge::signal::MessageMeta;
 
 /// Frames of a message per cycle: object parts go once per object.
 fn frames_per_cycle(m: &MessageMeta) -> u32 {

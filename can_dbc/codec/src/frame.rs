@@ -6,7 +6,7 @@ use embedded_can::{ExtendedId, Frame, Id, StandardId};
 /// A classic CAN frame: standard or extended id, 0..=8 data bytes, data or remote.
 ///
 /// ```
-/// use can_dbc::frame::CanFrame;
+/// use brake_can_codec::frame::CanFrame;
 /// use embedded_can::{Frame, StandardId};
 /// let f = CanFrame::new(StandardId::new(0x1A0).unwrap(), &[1, 2, 3]).unwrap();
 /// assert_eq!((f.raw_id(), f.dlc(), f.data()), (0x1A0, 3, &[1u8, 2, 3][..]));

@@ -51,7 +51,7 @@ pub enum RejectReason {
 /// Rejections since the adapter was made, by reason (saturating).
 ///
 /// ```
-/// let c = can_dbc::adapter::RejectCounters::default();
+/// let c = brake_can_bridge::adapter::RejectCounters::default();
 /// assert_eq!(c.rejected_frames(), 0);
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -121,7 +121,7 @@ pub enum FaultState {
 /// Adapter settings.
 ///
 /// ```
-/// let cfg = can_dbc::adapter::AdapterConfig::default();
+/// let cfg = brake_can_bridge::adapter::AdapterConfig::default();
 /// assert_eq!((cfg.timeout_cycles, cfg.max_counter_jump), (3, 1));
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -448,8 +448,8 @@ struct Ctx {
 /// The controller's receive side: feed it every frame, then take one [`Inputs`] per cycle.
 ///
 /// ```
-/// use can_dbc::adapter::{Adapter, AdapterConfig};
-/// use can_dbc::encode::VehicleEncoder;
+/// use brake_can_bridge::adapter::{Adapter, AdapterConfig};
+/// use brake_can_bridge::encode::VehicleEncoder;
 /// use controller::{io::Inputs, time::Instant};
 ///
 /// let mut world = Inputs::default();

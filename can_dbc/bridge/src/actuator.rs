@@ -24,7 +24,7 @@ pub struct Command {
 /// back to its own safe state rather than guess.
 ///
 /// ```
-/// use can_dbc::{actuator::decode, adapter::FaultState, encode::encode_outputs};
+/// use brake_can_bridge::{actuator::decode, adapter::FaultState, encode::encode_outputs};
 /// use controller::io::{BrakeLevel, BrakeRequest, Diagnostics, Outputs};
 /// let req = BrakeRequest { level: BrakeLevel::Partial, target_decel: 4.0, jerk: 45.0 };
 /// let out = Outputs { request: req, diagnostics: Diagnostics::default() };
@@ -73,7 +73,7 @@ fn e2e_ok(data: &[u8]) -> bool {
 /// The brake system's receiver: [`decode`] plus alive counter and timeout.
 ///
 /// ```
-/// use can_dbc::{actuator::Receiver, adapter::FaultState, encode::OutputEncoder};
+/// use brake_can_bridge::{actuator::Receiver, adapter::FaultState, encode::OutputEncoder};
 /// use controller::{io::{BrakeRequest, Diagnostics, Outputs}, time::Instant};
 /// let out = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
 /// let frame = OutputEncoder::new().encode(&out, FaultState::Ok).unwrap().brake_request;

@@ -1,14 +1,14 @@
-//! Host timing of frame decoding: `cargo bench -p can_dbc --bench decode`.
+//! Host timing of frame decoding: `cargo bench -p brake-can-bridge --bench decode`.
 //!
 //! The frames are a full-capacity cycle (8 V2X + 8 sensor objects: 37 input frames) as the
 //! vehicle's encoders send them. "adapter receive" is the controller's whole receive path per
 //! frame (id, length, CRC, ranges, alive counter, list assembly); "decode" is the
 //! database part alone (validate + `Message::decode`).
 
-use can_dbc::adapter::{Adapter, AdapterConfig};
-use can_dbc::encode::VehicleEncoder;
-use can_dbc::messages::{meta_by_id, Message};
-use can_dbc::CanFrame;
+use brake_can_bridge::adapter::{Adapter, AdapterConfig};
+use brake_can_bridge::encode::VehicleEncoder;
+use brake_can_bridge::messages::{meta_by_id, Message};
+use brake_can_bridge::CanFrame;
 use controller::geometry::Vec2;
 use controller::io::{EgoState, Inputs, ObjectClass, SensorObject, V2xObject};
 use controller::time::Instant;

@@ -2,10 +2,10 @@
 //! for all in-range values — per signal through the database's codec, and end to end from
 //! the controller's `Inputs`/`Outputs` through frames and back.
 
-use can_dbc::actuator;
-use can_dbc::adapter::{Adapter, AdapterConfig, FaultState};
-use can_dbc::encode::{encode_inputs, encode_outputs};
-use can_dbc::messages::{Message, MESSAGES};
+use brake_can_bridge::actuator;
+use brake_can_bridge::adapter::{Adapter, AdapterConfig, FaultState};
+use brake_can_bridge::encode::{encode_inputs, encode_outputs};
+use brake_can_bridge::messages::{Message, MESSAGES};
 use controller::geometry::Vec2;
 use controller::io::*;
 use controller::time::Instant;

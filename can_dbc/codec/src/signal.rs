@@ -38,7 +38,7 @@ pub enum DecodeError {
 /// One signal, as the DBC describes it.
 ///
 /// ```
-/// use can_dbc::messages::EgoMotion;
+/// use brake_can_codec::messages::EgoMotion;
 /// let speed = EgoMotion::META.signal("Speed").unwrap();
 /// assert_eq!((speed.start, speed.len, speed.factor), (12, 14, 0.01_f64));
 /// assert_eq!(speed.invalid, Some(16383));
@@ -151,8 +151,8 @@ impl SignalMeta {
 /// A signal's scaling in single precision: the ECU's FPU has no double precision.
 ///
 /// ```
-/// use can_dbc::messages::EgoMotion;
-/// use can_dbc::signal::ScaleKind;
+/// use brake_can_codec::messages::EgoMotion;
+/// use brake_can_codec::signal::ScaleKind;
 /// let speed = EgoMotion::META.signal("Speed").unwrap();
 /// assert_eq!(speed.scale.kind, ScaleKind::StepsPerUnit(100.0));
 /// assert_eq!(speed.to_phys(1234), 12.34_f32);
@@ -178,7 +178,7 @@ pub enum ScaleKind {
 /// One message, as the DBC describes it.
 ///
 /// ```
-/// use can_dbc::messages::{BrakeRequest, MESSAGES};
+/// use brake_can_codec::messages::{BrakeRequest, MESSAGES};
 /// assert_eq!(BrakeRequest::META.id, 0x100);
 /// assert!(MESSAGES.iter().all(|m| m.dlc == 8 && m.cycle_ms == 10));
 /// ```
@@ -211,15 +211,14 @@ impl MessageMeta {
     /// A payload with every signal at its invalid value (0 where there is none).
     pub const fn initial_data(&self) -> [u8; 8] {
         let mut bits = 0u64;
-        let mut i = 0;
-        while i < self.signals.len() {
-            let s = &self.signals[i];
+        let mut rest = self.signals;
+        while let [s, tail @ ..] = rest {
             let raw = match s.invalid {
                 Some(v) => v,
                 None => 0,
             };
             bits |= ((raw as u64) & ((1u64 << s.len) - 1)) << s.start;
-            i += 1;
+            rest = tail;
         }
         bits.to_le_bytes()
     }

@@ -3,11 +3,11 @@
 //! silent bus. Each test checks the adapter's output and counters, and that the controller
 //! requests no braking because of it — against a threat that would brake if it got through.
 
-use can_dbc::adapter::{Adapter, AdapterConfig, FaultState, RejectCounters, RejectReason};
-use can_dbc::e2e;
-use can_dbc::encode::encode_inputs;
-use can_dbc::messages::{EgoMotion, V2xListHeader, V2xObjA, V2xObjB};
-use can_dbc::CanFrame;
+use brake_can_bridge::adapter::{Adapter, AdapterConfig, FaultState, RejectCounters, RejectReason};
+use brake_can_bridge::e2e;
+use brake_can_bridge::encode::encode_inputs;
+use brake_can_bridge::messages::{EgoMotion, V2xListHeader, V2xObjA, V2xObjB};
+use brake_can_bridge::CanFrame;
 use controller::geometry::Vec2;
 use controller::io::*;
 use controller::time::Instant;
@@ -308,7 +308,7 @@ fn unknown_ids_are_rejected_and_change_nothing() {
     fs.push(CanFrame::new(ExtendedId::new(0x110).unwrap(), &data).unwrap());
     fs.push(CanFrame::new_remote(StandardId::new(EgoMotion::ID).unwrap(), 8).unwrap());
     fs.push(CanFrame::from_parts(
-        can_dbc::messages::BrakeRequest::ID,
+        brake_can_bridge::messages::BrakeRequest::ID,
         &data,
         8,
     ));

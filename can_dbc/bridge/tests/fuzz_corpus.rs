@@ -1,16 +1,16 @@
-//! Replays the fuzz corpus (`fuzz/corpus/frames`) through the fuzz target's body, and keeps
-//! the generated seeds current (`CAN_DBC_BLESS=1 cargo test -p can_dbc --test fuzz_corpus`
+//! Replays the fuzz corpus (`can_dbc/fuzz/corpus/frames`) through the fuzz target's body, and keeps
+//! the generated seeds current (`CAN_DBC_BLESS=1 cargo test -p brake-can-bridge --test fuzz_corpus`
 //! rewrites them after a database change).
 
-use can_dbc::encode::VehicleEncoder;
-use can_dbc::fuzzing::{record, run};
+use brake_can_bridge::encode::VehicleEncoder;
+use brake_can_bridge::fuzzing::{record, run};
 use controller::geometry::Vec2;
 use controller::io::*;
 use controller::time::Instant;
 use std::path::PathBuf;
 
 fn corpus_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/frames")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/frames")
 }
 
 /// Three cycles of a crossing with one V2X and one sensor object: 9 frames each.

@@ -14,8 +14,8 @@ use embedded_can::{ExtendedId, Frame, Id, StandardId};
 /// (extended) id bytes little-endian, then the data. Returns the number of frames accepted.
 ///
 /// ```
-/// assert_eq!(can_dbc::fuzzing::run(&[]), 0);
-/// assert_eq!(can_dbc::fuzzing::run(&[0xFF; 64]), 0);
+/// assert_eq!(brake_can_bridge::fuzzing::run(&[]), 0);
+/// assert_eq!(brake_can_bridge::fuzzing::run(&[0xFF; 64]), 0);
 /// ```
 pub fn run(mut data: &[u8]) -> u32 {
     let mut adapter = Adapter::new(AdapterConfig::default());
@@ -40,7 +40,7 @@ pub fn run(mut data: &[u8]) -> u32 {
 /// One frame as a record of the format [`run`] reads, for writing corpus seeds.
 ///
 /// ```
-/// use can_dbc::{fuzzing, CanFrame};
+/// use brake_can_bridge::{fuzzing, CanFrame};
 /// let rec = fuzzing::record(10, &CanFrame::from_parts(0x110, &[0; 8], 8));
 /// assert_eq!(&rec[..4], &[10, 0x80, 0x10, 0x01]);
 /// assert_eq!(rec.len(), 12);

@@ -31,7 +31,7 @@ pub struct ParseError {
 /// Formats one frame as a log line (without newline).
 ///
 /// ```
-/// use can_dbc::{candump::format_line, frame::CanFrame};
+/// use brake_can_bridge::{candump::format_line, frame::CanFrame};
 /// let f = CanFrame::from_parts(0x1A0, &[0, 0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77], 8);
 /// assert_eq!(format_line(1_700_000_000_010_000, "can0", &f),
 ///            "(1700000000.010000) can0 1A0#0011223344556677");
@@ -58,10 +58,10 @@ pub fn format_line(unix_us: i64, iface: &str, frame: &CanFrame) -> String {
 /// Parses one log line.
 ///
 /// ```
-/// let r = can_dbc::candump::parse_line("(1700000000.010000) can0 1A0#0011").unwrap();
+/// let r = brake_can_bridge::candump::parse_line("(1700000000.010000) can0 1A0#0011").unwrap();
 /// assert_eq!((r.unix_us, r.iface.as_str(), r.frame.raw_id()), (1_700_000_000_010_000, "can0", 0x1A0));
 /// assert_eq!(embedded_can::Frame::data(&r.frame), &[0x00, 0x11]);
-/// assert!(can_dbc::candump::parse_line("garbage").is_err());
+/// assert!(brake_can_bridge::candump::parse_line("garbage").is_err());
 /// ```
 pub fn parse_line(line: &str) -> Result<Record, ParseError> {
     let err = |what| ParseError { what };
@@ -118,7 +118,7 @@ fn hex_bytes(s: &str) -> Option<heapless::Vec<u8, 8>> {
 /// Writes a case's bus traffic, one line per frame, with SIL time mapped onto Unix time.
 ///
 /// ```
-/// use can_dbc::{candump::Writer, frame::CanFrame};
+/// use brake_can_bridge::{candump::Writer, frame::CanFrame};
 /// use controller::time::Instant;
 /// let mut w = Writer::new(Vec::new(), "can0");
 /// w.write(Instant::from_millis(10), &CanFrame::from_parts(0x100, &[0; 8], 8)).unwrap();

@@ -8,9 +8,10 @@
 /// shifts (256 bytes of flash on the ECU; the SIL runs it for every frame of every slot).
 const TABLE: [u8; 256] = {
     let mut table = [0u8; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut crc = i as u8;
+    let mut rest: &mut [u8] = &mut table;
+    let mut byte = 0u8;
+    while let [entry, tail @ ..] = rest {
+        let mut crc = byte;
         let mut bit = 0;
         while bit < 8 {
             crc = if crc & 0x80 != 0 {
@@ -20,18 +21,27 @@ const TABLE: [u8; 256] = {
             };
             bit += 1;
         }
-        table[i] = crc;
-        i += 1;
+        *entry = crc;
+        byte = byte.wrapping_add(1);
+        rest = tail;
     }
     table
 };
 
+/// `TABLE[i]`, without an indexing panic path: every `u8` is an index of the 256 entries, so
+/// the fallback never happens (and compiles to nothing).
+const fn table(i: u8) -> u8 {
+    match TABLE.split_at_checked(i as usize) {
+        Some((_, [entry, ..])) => *entry,
+        _ => 0,
+    }
+}
+
 /// CRC-8/SAE-J1850 over `bytes`, continuing from `crc` (pass 0xFF to start).
-const fn crc8_update(mut crc: u8, bytes: &[u8]) -> u8 {
-    let mut i = 0;
-    while i < bytes.len() {
-        crc = TABLE[(crc ^ bytes[i]) as usize];
-        i += 1;
+const fn crc8_update(mut crc: u8, mut bytes: &[u8]) -> u8 {
+    while let [byte, rest @ ..] = bytes {
+        crc = table(crc ^ *byte);
+        bytes = rest;
     }
     crc
 }
@@ -40,7 +50,7 @@ const fn crc8_update(mut crc: u8, bytes: &[u8]) -> u8 {
 ///
 /// ```
 /// // The catalogued check value of CRC-8/SAE-J1850.
-/// assert_eq!(can_dbc::e2e::crc8(b"123456789"), 0x4B);
+/// assert_eq!(brake_can_codec::e2e::crc8(b"123456789"), 0x4B);
 /// ```
 pub const fn crc8(bytes: &[u8]) -> u8 {
     crc8_update(0xFF, bytes) ^ 0xFF
@@ -50,8 +60,8 @@ pub const fn crc8(bytes: &[u8]) -> u8 {
 ///
 /// ```
 /// let data = [0u8, 0x03, 0, 0, 0, 0, 0, 0];
-/// let crc = can_dbc::e2e::compute(0x100, &data);
-/// assert_eq!(crc, can_dbc::e2e::crc8(&[0x00, 0x01, 0x03, 0, 0, 0, 0, 0, 0]));
+/// let crc = brake_can_codec::e2e::compute(0x100, &data);
+/// assert_eq!(crc, brake_can_codec::e2e::crc8(&[0x00, 0x01, 0x03, 0, 0, 0, 0, 0, 0]));
 /// ```
 pub fn compute(data_id: u16, data: &[u8; 8]) -> u8 {
     let [lo, hi] = data_id.to_le_bytes();
@@ -64,23 +74,28 @@ pub fn compute(data_id: u16, data: &[u8; 8]) -> u8 {
 ///
 /// ```
 /// let mut data = [0u8; 8];
-/// can_dbc::e2e::seal(0x110, &mut data, 17);
+/// brake_can_codec::e2e::seal(0x110, &mut data, 17);
 /// assert_eq!(data[1] & 0x0F, 1);
-/// assert!(can_dbc::e2e::crc_ok(0x110, &data));
+/// assert!(brake_can_codec::e2e::crc_ok(0x110, &data));
 /// ```
 pub fn seal(data_id: u16, data: &mut [u8; 8], counter: u8) {
-    data[1] = (data[1] & 0xF0) | (counter & 0x0F);
-    data[0] = compute(data_id, data);
+    let [_, status, ..] = data;
+    *status = (*status & 0xF0) | (counter & 0x0F);
+    let crc = compute(data_id, data);
+    let [crc_byte, ..] = data;
+    *crc_byte = crc;
 }
 
 /// Whether byte 0 is the CRC of the rest.
 pub fn crc_ok(data_id: u16, data: &[u8; 8]) -> bool {
-    data[0] == compute(data_id, data)
+    let [crc, ..] = data;
+    *crc == compute(data_id, data)
 }
 
 /// The alive counter of a protected payload.
 pub fn counter(data: &[u8; 8]) -> u8 {
-    data[1] & 0x0F
+    let [_, status, ..] = data;
+    status & 0x0F
 }
 
 /// How a received counter relates to the last accepted one.
@@ -99,7 +114,7 @@ pub enum CounterCheck {
 /// Checks counter `new` against the last accepted `last`, allowing a step of up to `max_jump`.
 ///
 /// ```
-/// use can_dbc::e2e::{check_counter, CounterCheck};
+/// use brake_can_codec::e2e::{check_counter, CounterCheck};
 /// assert_eq!(check_counter(Some(15), 0, 1), CounterCheck::Ok);
 /// assert_eq!(check_counter(Some(3), 3, 1), CounterCheck::Repeated);
 /// assert_eq!(check_counter(Some(3), 5, 1), CounterCheck::Skipped);

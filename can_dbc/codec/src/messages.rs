@@ -7,8 +7,8 @@
 //! every signal once, and setters refuse out-of-range values.
 //!
 //! ```
-//! use can_dbc::messages::{EgoMotion, Message};
-//! use can_dbc::RangeError;
+//! use brake_can_codec::messages::{EgoMotion, Message};
+//! use brake_can_codec::RangeError;
 //! let mut m = EgoMotion::new();
 //! assert_eq!(m.speed(), None);
 //! m.set_speed(13.89).unwrap().seal(5);
@@ -24,13 +24,15 @@
 use crate::frame::CanFrame;
 use crate::signal::{DecodeError, MessageMeta, RangeError, Scale, ScaleKind, SignalMeta};
 
-include!(concat!(env!("OUT_DIR"), "/messages.rs"));
+// Committed, generated from the DBC by `brake-dbc-codegen`; the `generated` test checks it is
+// current (bless: `BLESS=1 cargo test -p brake-can-codec --test generated`).
+include!("generated.rs");
 
 /// The description of the message with this id.
 ///
 /// ```
-/// assert_eq!(can_dbc::messages::meta_by_id(0x100).unwrap().name, "BrakeRequest");
-/// assert!(can_dbc::messages::meta_by_id(0x7FF).is_none());
+/// assert_eq!(brake_can_codec::messages::meta_by_id(0x100).unwrap().name, "BrakeRequest");
+/// assert!(brake_can_codec::messages::meta_by_id(0x7FF).is_none());
 /// ```
 pub fn meta_by_id(id: u16) -> Option<&'static MessageMeta> {
     MESSAGES.iter().copied().find(|m| m.id == id)

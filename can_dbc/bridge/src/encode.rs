@@ -50,7 +50,7 @@ fn heading_angle(h: Vec2<f32>) -> Option<f32> {
 /// `EgoMotion` and `EgoPose` of one cycle.
 ///
 /// ```
-/// use can_dbc::{encode::encode_ego, messages::EgoMotion};
+/// use brake_can_bridge::{encode::encode_ego, messages::EgoMotion};
 /// use controller::io::EgoState;
 /// let ego = EgoState { speed: 12.5, ..EgoState::default() };
 /// let [motion, _pose] = encode_ego(&ego, 3).unwrap();
@@ -84,7 +84,7 @@ pub fn encode_ego(ego: &EgoState, counter: u8) -> Result<[CanFrame; 2], RangeErr
 /// `DriverInputs` of one cycle (pedals 0…1 become 0…100 %).
 ///
 /// ```
-/// use can_dbc::{encode::encode_driver, messages::DriverInputs};
+/// use brake_can_bridge::{encode::encode_driver, messages::DriverInputs};
 /// use controller::io::DriverInputs as Driver;
 /// let f = encode_driver(&Driver { accelerator: 0.25, ..Driver::default() }, 0).unwrap();
 /// let d = DriverInputs::from_bytes(embedded_can::Frame::data(&f)).unwrap();
@@ -163,7 +163,7 @@ encode_list!(
     /// ids must be ≤ 254 and ages 0…1000 ms.
     ///
     /// ```
-    /// use can_dbc::encode::encode_sensor_list;
+    /// use brake_can_bridge::encode::encode_sensor_list;
     /// use controller::time::Instant;
     /// let frames = encode_sensor_list(Instant::from_millis(10), &[], 0).unwrap();
     /// assert_eq!(frames.len(), 1);
@@ -174,7 +174,7 @@ encode_list!(
     /// The V2X unit's list for the cycle at `now`, laid out like [`encode_sensor_list`].
     ///
     /// ```
-    /// use can_dbc::encode::encode_v2x_list;
+    /// use brake_can_bridge::encode::encode_v2x_list;
     /// use controller::time::Instant;
     /// let frames = encode_v2x_list(Instant::from_millis(10), &[], 0).unwrap();
     /// assert_eq!(frames.len(), 1);
@@ -185,7 +185,7 @@ encode_list!(
 /// Every input frame of one cycle, in transmission order.
 ///
 /// ```
-/// use can_dbc::encode::encode_inputs;
+/// use brake_can_bridge::encode::encode_inputs;
 /// use controller::{io::Inputs, time::Instant};
 /// let frames = encode_inputs(Instant::from_millis(0), &Inputs::default(), 0).unwrap();
 /// assert_eq!(frames.len(), 5);
@@ -209,7 +209,7 @@ pub fn encode_inputs(
 /// The world side of the bus: [`encode_inputs`] with an alive counter that advances per cycle.
 ///
 /// ```
-/// use can_dbc::encode::VehicleEncoder;
+/// use brake_can_bridge::encode::VehicleEncoder;
 /// use controller::{io::Inputs, time::Instant};
 /// let mut enc = VehicleEncoder::new();
 /// let a = enc.encode_cycle(Instant::from_millis(0), &Inputs::default()).unwrap();
@@ -300,7 +300,7 @@ fn encode_status(out: &Outputs, counter: u8) -> Result<ControllerStatus, RangeEr
 /// error: the caller must not send a request other than the one decided.
 ///
 /// ```
-/// use can_dbc::{adapter::FaultState, encode::encode_outputs, messages::BrakeRequest};
+/// use brake_can_bridge::{adapter::FaultState, encode::encode_outputs, messages::BrakeRequest};
 /// use controller::io::{BrakeLevel, BrakeRequest as Req, Diagnostics, Outputs};
 /// let out = Outputs {
 ///     request: Req { level: BrakeLevel::Emergency, target_decel: 9.0, jerk: 45.0 },
@@ -336,7 +336,7 @@ pub fn encode_outputs(
 /// The controller's transmit side: [`encode_outputs`] with a counter that advances per cycle.
 ///
 /// ```
-/// use can_dbc::{adapter::FaultState, encode::OutputEncoder};
+/// use brake_can_bridge::{adapter::FaultState, encode::OutputEncoder};
 /// use controller::io::{BrakeRequest, Diagnostics, Outputs};
 /// let out = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
 /// let mut enc = OutputEncoder::new();

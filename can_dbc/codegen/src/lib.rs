@@ -1,0 +1,1181 @@
+//! The code generator of the brake controller's CAN codec: reads `brake_controller.dbc` and
+//! writes one Rust type per message, so the codec can never drift from the database (the DBC
+//! is the single source of truth).
+//!
+//! The parser reads the subset of the DBC format this project uses (classic CAN, Intel byte
+//! order, no multiplexing) and rejects anything else with a [`CodegenError`], rather than
+//! generating code for a database it does not understand. The codec's build script
+//! (`brake-can-codec`) calls [`generate`]; its output is committed in the codec's source tree
+//! and a test there fails when regeneration differs.
+//!
+//! ```
+//! let dbc = "BO_ 256 Ping: 8 Node\n SG_ Level : 0|8@1+ (1,0) [0|200] \"\" Peer\n\
+//!            BA_ \"GenMsgCycleTime\" BO_ 256 10;\nBA_ \"GenSigInvalidValue\" SG_ 256 Level 255;\n";
+//! let code = brake_dbc_codegen::generate(dbc).unwrap();
+//! assert!(code.contains("pub struct Ping"));
+//! let motorola = dbc.replace("@1+", "@0+");
+//! assert_eq!(
+//!     brake_dbc_codegen::generate(&motorola).unwrap_err(),
+//!     brake_dbc_codegen::CodegenError::MotorolaByteOrder { signal: "Level".into() }
+//! );
+//! ```
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+use std::collections::BTreeMap;
+use std::fmt::{self, Write as _};
+
+/// Why a database was rejected: something the parser or the generator does not support, or
+/// a database that breaks one of the rules the codec relies on.
+///
+/// `signal` fields are `Message.Signal` once the message is known, else the signal name;
+/// `message` fields are message names.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum CodegenError {
+    /// A quoted string is not closed before the end of the file.
+    UnterminatedString,
+    /// A number did not parse.
+    BadNumber {
+        /// What the number is (e.g. "start bit").
+        what: &'static str,
+        /// The text found.
+        text: String,
+    },
+    /// A statement keyword the parser does not know.
+    UnsupportedStatement(String),
+    /// A statement with missing or extra parts.
+    Malformed {
+        /// The statement keyword (`BO_`, `SG_`, `CM_`, `BA_`, `VAL_`).
+        statement: &'static str,
+        /// The statement as written.
+        text: String,
+    },
+    /// An `SG_` line before any `BO_`.
+    SignalBeforeMessage,
+    /// A multiplexed signal (`SG_ Name M : …` or `m0`).
+    Multiplexed {
+        /// The signal.
+        signal: String,
+    },
+    /// A Motorola (big-endian, `@0`) signal: the codec reads Intel byte order only.
+    MotorolaByteOrder {
+        /// The signal.
+        signal: String,
+    },
+    /// A comment, attribute or value table names a message id that is not defined.
+    UnknownMessage(u32),
+    /// A comment, attribute or value table names a signal its message does not have.
+    UnknownSignal {
+        /// The message id.
+        message: u32,
+        /// The signal name.
+        signal: String,
+    },
+    /// An attribute the generator does not know.
+    UnsupportedAttribute(String),
+    /// Two messages with one id, or an id above 0x7FF (extended ids are not supported).
+    DuplicateOrExtendedId {
+        /// The message.
+        message: String,
+        /// Its id.
+        id: u32,
+    },
+    /// A DLC outside 1..=8 (classic CAN only).
+    BadDlc {
+        /// The message.
+        message: String,
+    },
+    /// A message without `GenMsgCycleTime`.
+    NoCycleTime {
+        /// The message.
+        message: String,
+    },
+    /// A message with `Crc` and `AliveCounter` but no data signal.
+    E2eWithoutData {
+        /// The message.
+        message: String,
+    },
+    /// A signal of length 0, wider than 32 bits, or reaching beyond the message's DLC.
+    DoesNotFit {
+        /// The signal.
+        signal: String,
+    },
+    /// A scaled signal wider than 24 bits: its raw values are not all exact in `f32`.
+    TooWideForF32 {
+        /// The signal.
+        signal: String,
+    },
+    /// A signal sharing bits with an earlier one of the same message.
+    Overlap {
+        /// The signal.
+        signal: String,
+    },
+    /// A `[min, max]` range that is empty or needs raw values the field cannot hold.
+    RangeExceedsField {
+        /// The signal.
+        signal: String,
+        /// The DBC minimum.
+        min: String,
+        /// The DBC maximum.
+        max: String,
+    },
+    /// A `GenSigInvalidValue` inside the valid range or outside the field.
+    BadInvalidValue {
+        /// The signal.
+        signal: String,
+        /// The invalid raw value.
+        value: i64,
+    },
+    /// A value signal without `GenSigInvalidValue` (only `Crc`, `AliveCounter` and
+    /// `ObjIndex`, which use every code, may go without).
+    NoInvalidValue {
+        /// The signal.
+        signal: String,
+    },
+}
+
+impl fmt::Display for CodegenError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use CodegenError as E;
+        match self {
+            E::UnterminatedString => write!(f, "unterminated string"),
+            E::BadNumber { what, text } => write!(f, "bad {what}: {text:?}"),
+            E::UnsupportedStatement(s) => write!(f, "unsupported statement {s}"),
+            E::Malformed { statement, text } => write!(f, "bad {statement} line {text:?}"),
+            E::SignalBeforeMessage => write!(f, "SG_ before any BO_"),
+            E::Multiplexed { signal } => {
+                write!(f, "{signal}: multiplexed signals are not supported")
+            }
+            E::MotorolaByteOrder { signal } => {
+                write!(f, "{signal}: only Intel byte order (@1) is supported")
+            }
+            E::UnknownMessage(id) => write!(f, "reference to unknown message {id}"),
+            E::UnknownSignal { message, signal } => {
+                write!(
+                    f,
+                    "reference to unknown signal {signal} of message {message}"
+                )
+            }
+            E::UnsupportedAttribute(a) => write!(f, "unsupported attribute {a}"),
+            E::DuplicateOrExtendedId { message, id } => {
+                write!(f, "{message}: duplicate or extended id {id}")
+            }
+            E::BadDlc { message } => write!(f, "{message}: classic CAN needs DLC 1..8"),
+            E::NoCycleTime { message } => write!(f, "{message}: no GenMsgCycleTime"),
+            E::E2eWithoutData { message } => write!(f, "{message}: E2E message without data"),
+            E::DoesNotFit { signal } => write!(f, "{signal}: does not fit the frame"),
+            E::TooWideForF32 { signal } => write!(
+                f,
+                "{signal}: a scaled signal wider than 24 bits is not exact in f32"
+            ),
+            E::Overlap { signal } => write!(f, "{signal}: overlaps another signal"),
+            E::RangeExceedsField { signal, min, max } => {
+                write!(f, "{signal}: range [{min}, {max}] exceeds the field")
+            }
+            E::BadInvalidValue { signal, value } => write!(
+                f,
+                "{signal}: invalid value {value} is in range or outside the field"
+            ),
+            E::NoInvalidValue { signal } => write!(f, "{signal}: no GenSigInvalidValue"),
+        }
+    }
+}
+
+impl std::error::Error for CodegenError {}
+
+type Result<T> = core::result::Result<T, CodegenError>;
+
+/// Parses and checks `dbc` (the text of a DBC file) and returns the Rust code of its
+/// message types, to be `include!`d by the codec next to its `signal` module.
+pub fn generate(dbc: &str) -> Result<String> {
+    let db = parse(dbc)?;
+    validate(&db)?;
+    Ok(generate_code(&db))
+}
+
+#[derive(Debug, Default)]
+struct Db {
+    messages: Vec<Message>,
+    baudrate: Option<u64>,
+}
+
+#[derive(Debug)]
+struct Message {
+    id: u32,
+    name: String,
+    dlc: u8,
+    sender: String,
+    signals: Vec<Signal>,
+    comment: String,
+    cycle_ms: Option<u32>,
+}
+
+#[derive(Debug)]
+struct Signal {
+    name: String,
+    start: u32,
+    len: u32,
+    signed: bool,
+    factor: f64,
+    offset: f64,
+    min: f64,
+    max: f64,
+    unit: String,
+    comment: String,
+    invalid: Option<i64>,
+    choices: Vec<(i64, String)>,
+}
+
+/// Splits a statement into words, keeping quoted strings (without quotes) as one token.
+fn tokens(s: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    for c in s.chars() {
+        match c {
+            '"' if quoted => {
+                out.push(std::mem::take(&mut cur));
+                quoted = false;
+            }
+            '"' => quoted = true,
+            c if quoted => cur.push(c),
+            c if c.is_whitespace() || c == ';' || c == ':' => {
+                if !cur.is_empty() {
+                    out.push(std::mem::take(&mut cur));
+                }
+            }
+            c => cur.push(c),
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+/// Joins the file into statements: one per line, except that a quoted string may span lines.
+fn statements(text: &str) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    for line in text.lines() {
+        if !cur.is_empty() {
+            cur.push('\n');
+        }
+        cur.push_str(line);
+        if cur.matches('"').count() % 2 == 0 {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.trim().is_empty() {
+        return Err(CodegenError::UnterminatedString);
+    }
+    Ok(out)
+}
+
+fn num<T: std::str::FromStr>(s: &str, what: &'static str) -> Result<T> {
+    s.parse().map_err(|_| CodegenError::BadNumber {
+        what,
+        text: s.to_string(),
+    })
+}
+
+/// Token `i` of statement `t`, or a [`CodegenError::Malformed`] for `statement`.
+fn arg<'a>(t: &'a [String], i: usize, statement: &'static str) -> Result<&'a str> {
+    t.get(i)
+        .map(String::as_str)
+        .ok_or_else(|| CodegenError::Malformed {
+            statement,
+            text: t.join(" "),
+        })
+}
+
+fn parse(text: &str) -> Result<Db> {
+    let mut db = Db::default();
+    let mut in_ns = false;
+    for st in statements(text)? {
+        let trimmed = st.trim();
+        if trimmed.is_empty() {
+            continue;
+        }
+        let indented = st.starts_with(' ') || st.starts_with('\t');
+        if in_ns && indented && !trimmed.starts_with("SG_") {
+            continue; // the NS_ block lists symbol names
+        }
+        in_ns = false;
+        let t = tokens(trimmed);
+        match t.first().map(String::as_str).unwrap_or_default() {
+            "" => {} // only separators
+            "VERSION" | "BS_" | "BU_" | "BA_DEF_" | "BA_DEF_DEF_" => {}
+            "NS_" => in_ns = true,
+            "BO_" => db.messages.push(parse_message(&t)?),
+            "SG_" => {
+                let msg = db
+                    .messages
+                    .last_mut()
+                    .ok_or(CodegenError::SignalBeforeMessage)?;
+                msg.signals.push(parse_signal(trimmed)?);
+            }
+            "CM_" => parse_comment(&mut db, &t)?,
+            "BA_" => parse_attribute(&mut db, &t)?,
+            "VAL_" => parse_choices(&mut db, &t)?,
+            other => return Err(CodegenError::UnsupportedStatement(other.to_string())),
+        }
+    }
+    Ok(db)
+}
+
+fn parse_message(t: &[String]) -> Result<Message> {
+    if t.len() != 5 {
+        return Err(CodegenError::Malformed {
+            statement: "BO_",
+            text: t.join(" "),
+        });
+    }
+    Ok(Message {
+        id: num(arg(t, 1, "BO_")?, "message id")?,
+        name: arg(t, 2, "BO_")?.to_string(),
+        dlc: num(arg(t, 3, "BO_")?, "DLC")?,
+        sender: arg(t, 4, "BO_")?.to_string(),
+        signals: Vec::new(),
+        comment: String::new(),
+        cycle_ms: None,
+    })
+}
+
+/// `SG_ Name : start|len@1+ (factor,offset) [min|max] "unit" Receivers`
+fn parse_signal(line: &str) -> Result<Signal> {
+    let t = tokens(line);
+    let malformed = || CodegenError::Malformed {
+        statement: "SG_",
+        text: line.to_string(),
+    };
+    if t.len() < 6 {
+        return Err(malformed());
+    }
+    let (name, layout) = (arg(&t, 1, "SG_")?, arg(&t, 2, "SG_")?);
+    if !layout.contains('|') {
+        return Err(CodegenError::Multiplexed {
+            signal: name.to_string(),
+        });
+    }
+    let (pos, order) = layout.split_once('@').ok_or_else(malformed)?;
+    let (start, len) = pos.split_once('|').ok_or_else(malformed)?;
+    let signed = match order {
+        "1+" => false,
+        "1-" => true,
+        _ if order.starts_with('0') => {
+            return Err(CodegenError::MotorolaByteOrder {
+                signal: name.to_string(),
+            })
+        }
+        _ => return Err(malformed()),
+    };
+    let scale = arg(&t, 3, "SG_")?.trim_matches(|c| c == '(' || c == ')');
+    let (factor, offset) = scale.split_once(',').ok_or_else(malformed)?;
+    let range = arg(&t, 4, "SG_")?.trim_matches(|c| c == '[' || c == ']');
+    let (min, max) = range.split_once('|').ok_or_else(malformed)?;
+    Ok(Signal {
+        name: name.to_string(),
+        start: num(start, "start bit")?,
+        len: num(len, "length")?,
+        signed,
+        factor: num(factor, "factor")?,
+        offset: num(offset, "offset")?,
+        min: num(min, "minimum")?,
+        max: num(max, "maximum")?,
+        unit: arg(&t, 5, "SG_")?.to_string(),
+        comment: String::new(),
+        invalid: None,
+        choices: Vec::new(),
+    })
+}
+
+fn message_mut<'a>(db: &'a mut Db, id: &str) -> Result<&'a mut Message> {
+    let id: u32 = num(id, "message id")?;
+    db.messages
+        .iter_mut()
+        .find(|m| m.id == id)
+        .ok_or(CodegenError::UnknownMessage(id))
+}
+
+fn signal_mut<'a>(db: &'a mut Db, id: &str, name: &str) -> Result<&'a mut Signal> {
+    let msg = message_mut(db, id)?;
+    let message = msg.id;
+    msg.signals
+        .iter_mut()
+        .find(|s| s.name == name)
+        .ok_or_else(|| CodegenError::UnknownSignal {
+            message,
+            signal: name.to_string(),
+        })
+}
+
+fn parse_comment(db: &mut Db, t: &[String]) -> Result<()> {
+    const CM: &str = "CM_";
+    match t.get(1).map(String::as_str) {
+        Some("BO_") => message_mut(db, arg(t, 2, CM)?)?.comment = arg(t, 3, CM)?.to_string(),
+        Some("SG_") => {
+            signal_mut(db, arg(t, 2, CM)?, arg(t, 3, CM)?)?.comment = arg(t, 4, CM)?.to_string()
+        }
+        _ => {} // the database comment
+    }
+    Ok(())
+}
+
+fn parse_attribute(db: &mut Db, t: &[String]) -> Result<()> {
+    const BA: &str = "BA_";
+    match (arg(t, 1, BA)?, t.get(2).map(String::as_str)) {
+        ("Baudrate", _) => db.baudrate = Some(num(arg(t, 2, BA)?, "Baudrate")?),
+        ("BusType", _) => {}
+        ("GenMsgCycleTime", Some("BO_")) => {
+            message_mut(db, arg(t, 3, BA)?)?.cycle_ms = Some(num(arg(t, 4, BA)?, "cycle time")?)
+        }
+        ("GenSigInvalidValue", Some("SG_")) => {
+            signal_mut(db, arg(t, 3, BA)?, arg(t, 4, BA)?)?.invalid =
+                Some(num(arg(t, 5, BA)?, "invalid value")?)
+        }
+        (name, _) => return Err(CodegenError::UnsupportedAttribute(name.to_string())),
+    }
+    Ok(())
+}
+
+fn parse_choices(db: &mut Db, t: &[String]) -> Result<()> {
+    let sig = signal_mut(db, arg(t, 1, "VAL_")?, arg(t, 2, "VAL_")?)?;
+    for pair in t.get(3..).unwrap_or_default().chunks(2) {
+        let [value, name] = pair else {
+            return Err(CodegenError::Malformed {
+                statement: "VAL_",
+                text: t.join(" "),
+            });
+        };
+        sig.choices.push((num(value, "value")?, name.clone()));
+    }
+    Ok(())
+}
+
+impl Signal {
+    /// Smallest and largest raw value the field can hold.
+    fn field_bounds(&self) -> (i64, i64) {
+        if self.signed {
+            (-(1i64 << (self.len - 1)), (1i64 << (self.len - 1)) - 1)
+        } else {
+            (0, (1i64 << self.len) - 1)
+        }
+    }
+
+    /// Raw values of `[min, max]`, the signal's valid range.
+    fn raw_range(&self) -> (i64, i64) {
+        let lo = ((self.min - self.offset) / self.factor - 1e-9).ceil() as i64;
+        let hi = ((self.max - self.offset) / self.factor + 1e-9).floor() as i64;
+        (lo, hi)
+    }
+
+    /// The `f32` scaling the codec computes with: a division by an integer step count where the
+    /// factor is one (`0.01` → `/ 100`, correctly rounded, so raw 18 at 0.1 is exactly `1.8_f32`),
+    /// else a multiplication. The Cortex-M4F has single-precision hardware only.
+    fn scale_lit(&self) -> String {
+        let steps = 1.0 / self.factor;
+        let kind = if (steps - steps.round()).abs() < 1e-9 * steps {
+            format!("ScaleKind::StepsPerUnit({})", f32_lit(steps.round()))
+        } else {
+            format!("ScaleKind::Factor({})", f32_lit(self.factor))
+        };
+        format!("Scale {{ kind: {kind}, offset: {} }}", f32_lit(self.offset))
+    }
+
+    /// Integer signals (factor 1, offset 0) get integer accessors; the rest `f32`.
+    fn is_integer(&self) -> bool {
+        self.factor == 1.0 && self.offset == 0.0
+    }
+
+    fn int_type(&self) -> &'static str {
+        let (lo, hi) = self.raw_range();
+        match (lo < 0, hi) {
+            (false, h) if h <= u8::MAX as i64 => "u8",
+            (false, h) if h <= u16::MAX as i64 => "u16",
+            (false, _) => "u32",
+            (true, _) => "i32",
+        }
+    }
+}
+
+fn validate(db: &Db) -> Result<()> {
+    let mut ids = BTreeMap::new();
+    for m in &db.messages {
+        if ids.insert(m.id, &m.name).is_some() || m.id > 0x7FF {
+            return Err(CodegenError::DuplicateOrExtendedId {
+                message: m.name.clone(),
+                id: m.id,
+            });
+        }
+        if m.dlc == 0 || m.dlc > 8 {
+            return Err(CodegenError::BadDlc {
+                message: m.name.clone(),
+            });
+        }
+        if m.cycle_ms.is_none() {
+            return Err(CodegenError::NoCycleTime {
+                message: m.name.clone(),
+            });
+        }
+        let mut used = 0u64;
+        for s in &m.signals {
+            validate_signal(m, s, &mut used)?;
+        }
+        if e2e(m) && m.signals.len() < 2 {
+            return Err(CodegenError::E2eWithoutData {
+                message: m.name.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn validate_signal(m: &Message, s: &Signal, used: &mut u64) -> Result<()> {
+    let signal = format!("{}.{}", m.name, s.name);
+    if s.len == 0 || s.len > 32 || s.start + s.len > 8 * u32::from(m.dlc) {
+        return Err(CodegenError::DoesNotFit { signal });
+    }
+    if s.len > 24 && !s.is_integer() {
+        return Err(CodegenError::TooWideForF32 { signal });
+    }
+    let mask = ((1u64 << s.len) - 1) << s.start;
+    if *used & mask != 0 {
+        return Err(CodegenError::Overlap { signal });
+    }
+    *used |= mask;
+    let (flo, fhi) = s.field_bounds();
+    let (lo, hi) = s.raw_range();
+    if lo < flo || hi > fhi || lo > hi {
+        return Err(CodegenError::RangeExceedsField {
+            signal,
+            min: s.min.to_string(),
+            max: s.max.to_string(),
+        });
+    }
+    let exempt = matches!(s.name.as_str(), "Crc" | "AliveCounter" | "ObjIndex");
+    match s.invalid {
+        Some(value) if value < flo || value > fhi || (lo..=hi).contains(&value) => {
+            Err(CodegenError::BadInvalidValue { signal, value })
+        }
+        None if !exempt => Err(CodegenError::NoInvalidValue { signal }),
+        _ => Ok(()),
+    }
+}
+
+/// A message is protected when it has `Crc` at bits 0..8 and `AliveCounter` at bits 8..12.
+fn e2e(m: &Message) -> bool {
+    let at = |n: &str, start, len| {
+        m.signals
+            .iter()
+            .any(|s| s.name == n && s.start == start && s.len == len)
+    };
+    at("Crc", 0, 8) && at("AliveCounter", 8, 4)
+}
+
+/// `PosX` → `pos_x`, `XStopPartial` → `x_stop_partial`, `V2xObjA` → `v2x_obj_a`.
+fn snake(name: &str) -> String {
+    let chars: Vec<char> = name.chars().collect();
+    let mut out = String::new();
+    for (i, &c) in chars.iter().enumerate() {
+        if c.is_ascii_uppercase() && i > 0 {
+            let prev = chars[i - 1];
+            let next_lower = chars.get(i + 1).is_some_and(|n| n.is_ascii_lowercase());
+            if prev.is_ascii_lowercase() || prev.is_ascii_digit() || next_lower {
+                out.push('_');
+            }
+        }
+        out.push(c.to_ascii_lowercase());
+    }
+    out
+}
+
+fn f32_lit(v: f64) -> String {
+    let s = format!("{:?}", v as f32);
+    if s.contains('.') || s.contains('e') {
+        format!("{s}_f32")
+    } else {
+        format!("{s}.0_f32")
+    }
+}
+
+fn f64_lit(v: f64) -> String {
+    let s = format!("{v:?}");
+    if s.contains('.') || s.contains('e') {
+        format!("{s}_f64")
+    } else {
+        format!("{s}.0_f64")
+    }
+}
+
+fn generate_code(db: &Db) -> String {
+    let mut o = String::new();
+    o.push_str("// Generated by brake-dbc-codegen from brake_controller.dbc. Do not edit: change the\n// DBC and bless (see the codec's README).\n\n");
+    let baud = db.baudrate.unwrap_or(500_000);
+    let _ = writeln!(o, "/// Bus bit rate (bit/s), from the DBC's `Baudrate`.");
+    let _ = writeln!(o, "pub const BAUDRATE: u32 = {baud};\n");
+    for m in &db.messages {
+        gen_message(&mut o, m);
+    }
+    gen_enum(&mut o, db);
+    o
+}
+
+/// `PosX` → `SIG_POS_X`: the private constant holding a signal's description.
+fn sig_const(s: &Signal) -> String {
+    format!("SIG_{}", snake(&s.name).to_ascii_uppercase())
+}
+
+fn gen_meta(o: &mut String, m: &Message) {
+    for s in &m.signals {
+        let (lo, hi) = s.raw_range();
+        let choices: Vec<String> = s
+            .choices
+            .iter()
+            .map(|(v, n)| format!("({v}, {n:?})"))
+            .collect();
+        let _ = writeln!(
+            o,
+            "    const {}: SignalMeta = SignalMeta {{ name: {:?}, start: {}, len: {}, signed: {}, factor: {}, offset: {}, scale: {}, min: {}, max: {}, raw_min: {lo}, raw_max: {hi}, invalid: {:?}, unit: {:?}, choices: &[{}] }};",
+            sig_const(s),
+            s.name,
+            s.start,
+            s.len,
+            s.signed,
+            f64_lit(s.factor),
+            f64_lit(s.offset),
+            s.scale_lit(),
+            f32_lit(s.min),
+            f32_lit(s.max),
+            s.invalid,
+            s.unit,
+            choices.join(", ")
+        );
+    }
+    let _ = writeln!(
+        o,
+        "    /// The DBC's description of this message.\n    pub const META: &'static MessageMeta = &MessageMeta {{\n        name: {:?}, id: {}, dlc: {}, cycle_ms: {}, e2e: {}, sender: {:?}, comment: {:?},\n        signals: &[",
+        m.name,
+        m.id,
+        m.dlc,
+        m.cycle_ms.unwrap_or(0),
+        e2e(m),
+        m.sender,
+        m.comment
+    );
+    for s in &m.signals {
+        let _ = writeln!(o, "            Self::{},", sig_const(s));
+    }
+    o.push_str("        ],\n    };\n");
+}
+
+fn gen_message(o: &mut String, m: &Message) {
+    let doc = if m.comment.is_empty() {
+        &m.name
+    } else {
+        &m.comment
+    };
+    let _ = writeln!(
+        o,
+        "/// {doc}\n///\n/// `{}` (0x{:03X}), {} bytes, every {} ms{}. Used as in the [module example](self).",
+        m.name,
+        m.id,
+        m.dlc,
+        m.cycle_ms.unwrap_or(0),
+        if e2e(m) { ", E2E protected" } else { "" },
+    );
+    let _ = writeln!(
+        o,
+        "#[derive(Clone, Copy, Debug, PartialEq, Eq)]\npub struct {} {{\n    data: [u8; 8],\n}}\n",
+        m.name
+    );
+    let _ = writeln!(o, "impl {} {{", m.name);
+    let _ = writeln!(
+        o,
+        "    /// CAN id (standard, 11 bit).\n    pub const ID: u16 = 0x{:03X};",
+        m.id
+    );
+    let _ = writeln!(
+        o,
+        "    /// Data length.\n    pub const DLC: usize = {};",
+        m.dlc
+    );
+    let _ = writeln!(
+        o,
+        "    /// Cycle time (ms), from `GenMsgCycleTime`.\n    pub const CYCLE_TIME_MS: u32 = {};",
+        m.cycle_ms.unwrap_or(0)
+    );
+    gen_meta(o, m);
+    let _ = writeln!(
+        o,
+        "    /// A message with every signal at its invalid value (counters and CRC at 0).\n    pub fn new() -> Self {{\n        {}{{ data: Self::META.initial_data() }}\n    }}\n",
+        m.name
+    );
+    let _ = writeln!(
+        o,
+        "    /// Checks the length and that every signal is in range or at its invalid value.\n    pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {{\n        Self::META.validate(data).map(|data| {} {{ data }})\n    }}\n",
+        m.name
+    );
+    o.push_str("    /// The payload (all 8 bytes; only `DLC` go on the bus).\n    pub fn data(&self) -> &[u8; 8] {\n        &self.data\n    }\n\n");
+    o.push_str("    /// The frame that carries this message.\n    pub fn to_frame(&self) -> CanFrame {\n        CanFrame::from_parts(Self::ID, &self.data, Self::DLC)\n    }\n\n");
+    if e2e(m) {
+        o.push_str("    /// Sets `AliveCounter` (mod 16) and then `Crc` over the data id and payload.\n    pub fn seal(&mut self, counter: u8) -> &mut Self {\n        crate::e2e::seal(Self::ID, &mut self.data, counter);\n        self\n    }\n\n");
+        o.push_str("    /// Whether `Crc` matches the data id and payload.\n    pub fn crc_ok(&self) -> bool {\n        crate::e2e::crc_ok(Self::ID, &self.data)\n    }\n\n");
+    }
+    for s in &m.signals {
+        gen_accessors(o, s);
+    }
+    o.push_str("}\n\n");
+    let _ = writeln!(
+        o,
+        "impl Default for {} {{\n    fn default() -> Self {{\n        Self::new()\n    }}\n}}\n",
+        m.name
+    );
+}
+
+fn signal_doc(s: &Signal) -> String {
+    let mut d = if s.comment.is_empty() {
+        s.name.clone()
+    } else {
+        s.comment.clone()
+    };
+    let unit = if s.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", s.unit)
+    };
+    let _ = write!(
+        d,
+        " `{}`: [{}, {}]{unit}, LSB {}",
+        s.name, s.min, s.max, s.factor
+    );
+    if let Some(v) = s.invalid {
+        let _ = write!(d, ", invalid raw {v}");
+    }
+    for (v, n) in &s.choices {
+        let _ = write!(d, "; {v} = {n}");
+    }
+    d
+}
+
+fn gen_accessors(o: &mut String, s: &Signal) {
+    let name = snake(&s.name);
+    let doc = signal_doc(s);
+    let (ty, from_raw, to_raw) = if s.is_integer() {
+        let t = s.int_type();
+        (t, format!("raw as {t}"), "v as i64".to_string())
+    } else {
+        ("f32", "sig.to_phys(raw)".to_string(), String::new())
+    };
+    let sig = format!("Self::{}", sig_const(s));
+    let ret = if s.invalid.is_some() {
+        format!("Option<{ty}>")
+    } else {
+        ty.to_string()
+    };
+    let body = if s.invalid.is_some() {
+        format!("let sig = &{sig};\n        let raw = sig.read_raw(&self.data);\n        if sig.is_invalid(raw) {{ None }} else {{ Some({from_raw}) }}")
+    } else {
+        format!(
+            "let sig = &{sig};\n        let raw = sig.read_raw(&self.data);\n        {from_raw}"
+        )
+    };
+    let none = if s.invalid.is_some() {
+        "; `None` when invalid"
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        o,
+        "    /// {doc}{none}.\n    #[allow(clippy::let_and_return, unused_variables)]\n    pub fn {name}(&self) -> {ret} {{\n        {body}\n    }}\n"
+    );
+    let _ = writeln!(
+        o,
+        "    /// Raw value of `{}`.\n    pub fn {name}_raw(&self) -> i64 {{\n        {sig}.read_raw(&self.data)\n    }}\n",
+        s.name
+    );
+    let set_body = if s.is_integer() {
+        format!("{sig}.write_raw(&mut self.data, {to_raw})?;")
+    } else {
+        format!("let sig = &{sig};\n        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;")
+    };
+    let _ = writeln!(
+        o,
+        "    /// Sets `{}`; an error, and no change, when `v` is outside [{}, {}] or not finite.\n    pub fn set_{name}(&mut self, v: {ty}) -> Result<&mut Self, RangeError> {{\n        {set_body}\n        Ok(self)\n    }}\n",
+        s.name, s.min, s.max
+    );
+    if s.invalid.is_some() {
+        let _ = writeln!(
+            o,
+            "    /// Marks `{}` as not available.\n    pub fn set_{name}_invalid(&mut self) -> &mut Self {{\n        {sig}.write_invalid(&mut self.data);\n        self\n    }}\n",
+            s.name
+        );
+    }
+}
+
+fn gen_enum(o: &mut String, db: &Db) {
+    o.push_str("/// Any message of the database, decoded and range-checked.\n#[derive(Clone, Copy, Debug, PartialEq, Eq)]\npub enum Message {\n");
+    for m in &db.messages {
+        let _ = writeln!(o, "    /// `{}`.\n    {}({}),", m.name, m.name, m.name);
+    }
+    o.push_str("}\n\n");
+    let _ = writeln!(
+        o,
+        "/// Every message of the database, in DBC order.\npub static MESSAGES: [&MessageMeta; {}] = [",
+        db.messages.len()
+    );
+    for m in &db.messages {
+        let _ = writeln!(o, "    {}::META,", m.name);
+    }
+    o.push_str("];\n\n");
+    o.push_str("impl Message {\n    /// Decodes a payload by CAN id: unknown id, wrong length or a signal out of range are errors.\n    pub fn decode(id: u16, data: &[u8]) -> Result<Self, DecodeError> {\n        match id {\n");
+    for m in &db.messages {
+        let _ = writeln!(
+            o,
+            "            {}::ID => {}::from_bytes(data).map(Message::{}),",
+            m.name, m.name, m.name
+        );
+    }
+    o.push_str("            _ => Err(DecodeError::UnknownId),\n        }\n    }\n\n");
+    o.push_str("    /// The message's description.\n    pub fn meta(&self) -> &'static MessageMeta {\n        match self {\n");
+    for m in &db.messages {
+        let _ = writeln!(o, "            Message::{}(_) => {}::META,", m.name, m.name);
+    }
+    o.push_str("        }\n    }\n\n    /// The payload.\n    pub fn data(&self) -> &[u8; 8] {\n        match self {\n");
+    for m in &db.messages {
+        let _ = writeln!(o, "            Message::{}(m) => m.data(),", m.name);
+    }
+    o.push_str("        }\n    }\n}\n");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The smallest database the generator accepts: one E2E-protected message with one value
+    /// signal. Each rejection test changes one thing in it.
+    const OK: &str = r#"VERSION "1.0"
+BU_: Node Peer
+BO_ 256 Ping: 8 Node
+ SG_ Crc : 0|8@1+ (1,0) [0|255] "" Peer
+ SG_ AliveCounter : 8|4@1+ (1,0) [0|15] "" Peer
+ SG_ Level : 12|10@1+ (0.1,0) [0|100] "%" Peer
+CM_ BO_ 256 "A test message.";
+BA_ "GenMsgCycleTime" BO_ 256 10;
+BA_ "GenSigInvalidValue" SG_ 256 Level 1023;
+"#;
+
+    fn sig(name: &str) -> String {
+        format!("Ping.{name}")
+    }
+
+    fn reject(dbc: &str) -> CodegenError {
+        match generate(dbc) {
+            Ok(_) => panic!("accepted:\n{dbc}"),
+            Err(e) => e,
+        }
+    }
+
+    fn with(from: &str, to: &str) -> String {
+        assert!(OK.contains(from), "{from:?} not in the base database");
+        OK.replacen(from, to, 1)
+    }
+
+    #[test]
+    fn accepts_the_base_database() {
+        let code = generate(OK).unwrap();
+        assert!(code.contains("pub struct Ping"));
+        assert!(code.contains("pub fn level(&self) -> Option<f32>"));
+        assert!(code.contains("pub fn seal(&mut self, counter: u8)"));
+        assert!(code.contains("/// A test message."));
+    }
+
+    #[test]
+    fn accepts_the_project_database() {
+        let code = generate(include_str!("../../brake_controller.dbc")).unwrap();
+        assert!(code.contains("pub const BAUDRATE: u32 = 1000000;"));
+        assert!(code.contains("pub struct ControllerStatus"));
+    }
+
+    #[test]
+    fn rejects_motorola_byte_order() {
+        for order in ["@0+", "@0-"] {
+            assert_eq!(
+                reject(&with("12|10@1+", &format!("12|10{order}"))),
+                CodegenError::MotorolaByteOrder {
+                    signal: "Level".into()
+                }
+            );
+        }
+    }
+
+    #[test]
+    fn rejects_an_unknown_byte_order_as_malformed() {
+        assert!(matches!(
+            reject(&with("12|10@1+", "12|10@2+")),
+            CodegenError::Malformed {
+                statement: "SG_",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn rejects_multiplexing() {
+        // A multiplexor and a multiplexed signal.
+        for mux in ["M", "m0"] {
+            assert_eq!(
+                reject(&with("SG_ Level :", &format!("SG_ Level {mux} :"))),
+                CodegenError::Multiplexed {
+                    signal: "Level".into()
+                }
+            );
+        }
+    }
+
+    #[test]
+    fn rejects_overlapping_signals() {
+        assert_eq!(
+            reject(&with("12|10@1+", "11|10@1+")),
+            CodegenError::Overlap {
+                signal: sig("Level")
+            }
+        );
+    }
+
+    #[test]
+    fn rejects_signals_wider_than_32_bits_or_outside_the_frame() {
+        for layout in ["12|33@1+", "12|0@1+", "60|10@1+"] {
+            assert_eq!(
+                reject(&with("12|10@1+", layout)),
+                CodegenError::DoesNotFit {
+                    signal: sig("Level")
+                },
+                "{layout}"
+            );
+        }
+        // Beyond a shorter DLC.
+        assert_eq!(
+            reject(&with("Ping: 8", "Ping: 2")),
+            CodegenError::DoesNotFit {
+                signal: sig("Level")
+            }
+        );
+    }
+
+    #[test]
+    fn rejects_scaled_signals_wider_than_24_bits() {
+        let dbc = with("12|10@1+ (0.1,0) [0|100]", "12|25@1+ (0.1,0) [0|100]");
+        assert_eq!(
+            reject(&dbc),
+            CodegenError::TooWideForF32 {
+                signal: sig("Level")
+            }
+        );
+        // An integer signal may be that wide.
+        let dbc = with("12|10@1+ (0.1,0) [0|100]", "12|25@1+ (1,0) [0|100]");
+        assert!(generate(&dbc).is_ok());
+    }
+
+    #[test]
+    fn rejects_a_range_the_field_cannot_hold() {
+        for range in ["[0|103]", "[-1|100]", "[100|0]"] {
+            assert_eq!(
+                reject(&with("[0|100]", range)),
+                CodegenError::RangeExceedsField {
+                    signal: sig("Level"),
+                    min: range[1..range.len() - 1].split('|').next().unwrap().into(),
+                    max: range[1..range.len() - 1].split('|').nth(1).unwrap().into(),
+                },
+                "{range}"
+            );
+        }
+    }
+
+    #[test]
+    fn rejects_invalid_values_in_range_or_outside_the_field() {
+        for value in [0, 1000, 1024, -1] {
+            assert_eq!(
+                reject(&with("Level 1023;", &format!("Level {value};"))),
+                CodegenError::BadInvalidValue {
+                    signal: sig("Level"),
+                    value
+                }
+            );
+        }
+    }
+
+    #[test]
+    fn rejects_a_value_signal_without_invalid_value() {
+        assert_eq!(
+            reject(&with(
+                "BA_ \"GenSigInvalidValue\" SG_ 256 Level 1023;\n",
+                ""
+            )),
+            CodegenError::NoInvalidValue {
+                signal: sig("Level")
+            }
+        );
+    }
+
+    #[test]
+    fn rejects_extended_duplicate_ids_and_bad_dlc() {
+        assert_eq!(
+            reject(&with("BO_ 256", "BO_ 2048")),
+            CodegenError::UnknownMessage(256),
+            "the attributes then name a message that does not exist"
+        );
+        let extended = OK.replace(" 256", " 2048");
+        assert_eq!(
+            reject(&extended),
+            CodegenError::DuplicateOrExtendedId {
+                message: "Ping".into(),
+                id: 2048
+            }
+        );
+        let twice = format!("{OK}BO_ 256 Pong: 8 Node\n");
+        assert_eq!(
+            reject(&twice),
+            CodegenError::DuplicateOrExtendedId {
+                message: "Pong".into(),
+                id: 256
+            }
+        );
+        for dlc in ["0", "9"] {
+            assert_eq!(
+                reject(&with("Ping: 8", &format!("Ping: {dlc}"))),
+                CodegenError::BadDlc {
+                    message: "Ping".into()
+                }
+            );
+        }
+    }
+
+    #[test]
+    fn rejects_a_message_without_cycle_time() {
+        assert_eq!(
+            reject(&with("BA_ \"GenMsgCycleTime\" BO_ 256 10;\n", "")),
+            CodegenError::NoCycleTime {
+                message: "Ping".into()
+            }
+        );
+    }
+
+    #[test]
+    fn rejects_an_e2e_message_without_data() {
+        let dbc = with(" SG_ Level : 12|10@1+ (0.1,0) [0|100] \"%\" Peer\n", "")
+            .replace("BA_ \"GenSigInvalidValue\" SG_ 256 Level 1023;\n", "");
+        assert_eq!(
+            reject(&dbc),
+            CodegenError::E2eWithoutData {
+                message: "Ping".into()
+            }
+        );
+    }
+
+    #[test]
+    fn rejects_what_the_parser_does_not_know() {
+        assert_eq!(
+            reject(&format!("{OK}SIG_GROUP_ 256 G 1 : Level;\n")),
+            CodegenError::UnsupportedStatement("SIG_GROUP_".into())
+        );
+        assert_eq!(
+            reject(&format!("{OK}BA_ \"GenMsgSendType\" BO_ 256 0;\n")),
+            CodegenError::UnsupportedAttribute("GenMsgSendType".into())
+        );
+        assert_eq!(
+            reject(&format!("{OK}CM_ SG_ 256 Nope \"x\";\n")),
+            CodegenError::UnknownSignal {
+                message: 256,
+                signal: "Nope".into()
+            }
+        );
+        assert_eq!(
+            reject(&format!("{OK}CM_ BO_ 257 \"x\";\n")),
+            CodegenError::UnknownMessage(257)
+        );
+        assert_eq!(
+            reject(&format!("{OK}CM_ \"never closed;\n")),
+            CodegenError::UnterminatedString
+        );
+        assert_eq!(
+            reject(&OK.replacen("BO_ 256 Ping: 8 Node\n", "", 1)),
+            CodegenError::SignalBeforeMessage
+        );
+        assert_eq!(
+            reject(&with("Ping: 8 Node", "Ping: 8")),
+            CodegenError::Malformed {
+                statement: "BO_",
+                text: "BO_ 256 Ping 8".into()
+            }
+        );
+        assert_eq!(
+            reject(&with("(0.1,0)", "(zero,0)")),
+            CodegenError::BadNumber {
+                what: "factor",
+                text: "zero".into()
+            }
+        );
+        assert!(matches!(
+            reject(&format!("{OK}VAL_ 256 Level 0 \"zero\" 1 ;\n")),
+            CodegenError::Malformed {
+                statement: "VAL_",
+                ..
+            }
+        ));
+        assert!(matches!(
+            reject(&format!("{OK}BA_ \"GenMsgCycleTime\" BO_;\n")),
+            CodegenError::Malformed {
+                statement: "BA_",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn errors_display_what_is_wrong() {
+        let cases = [
+            (
+                CodegenError::MotorolaByteOrder {
+                    signal: "Level".into(),
+                },
+                "Level: only Intel byte order (@1) is supported",
+            ),
+            (
+                CodegenError::Overlap {
+                    signal: sig("Level"),
+                },
+                "Ping.Level: overlaps another signal",
+            ),
+            (
+                CodegenError::RangeExceedsField {
+                    signal: sig("Level"),
+                    min: "0".into(),
+                    max: "103".into(),
+                },
+                "Ping.Level: range [0, 103] exceeds the field",
+            ),
+            (
+                CodegenError::BadNumber {
+                    what: "factor",
+                    text: "zero".into(),
+                },
+                "bad factor: \"zero\"",
+            ),
+            (CodegenError::UnterminatedString, "unterminated string"),
+        ];
+        for (e, text) in cases {
+            assert_eq!(e.to_string(), text);
+            let dynamic: &dyn std::error::Error = &e;
+            assert!(dynamic.source().is_none());
+        }
+    }
+
+    #[test]
+    fn names_are_snake_cased() {
+        assert_eq!(snake("PosX"), "pos_x");
+        assert_eq!(snake("XStopPartial"), "x_stop_partial");
+        assert_eq!(snake("V2xObjA"), "v2x_obj_a");
+    }
+}

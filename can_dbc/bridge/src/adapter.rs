@@ -48,6 +48,24 @@ pub enum RejectReason {
     Timeout,
 }
 
+impl core::fmt::Display for RejectReason {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            RejectReason::UnknownId => {
+                "not a standard data frame of a message the controller receives"
+            }
+            RejectReason::WrongLength => "length differs from the message's DLC",
+            RejectReason::Crc => "CRC does not match data id and payload",
+            RejectReason::Counter => "alive counter repeated, skipped or not the open list's",
+            RejectReason::Range => "a signal is outside its range and not its invalid value",
+            RejectReason::Inconsistent => "object frame belongs to no open list",
+            RejectReason::Timeout => "message not received for longer than the timeout",
+        })
+    }
+}
+
+impl core::error::Error for RejectReason {}
+
 /// Rejections since the adapter was made, by reason (saturating).
 ///
 /// ```

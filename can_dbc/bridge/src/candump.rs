@@ -28,6 +28,14 @@ pub struct ParseError {
     pub what: &'static str,
 }
 
+impl core::fmt::Display for ParseError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "not a candump log line: {}", self.what)
+    }
+}
+
+impl core::error::Error for ParseError {}
+
 /// Formats one frame as a log line (without newline).
 ///
 /// ```

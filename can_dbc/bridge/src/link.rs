@@ -19,6 +19,24 @@ pub enum LinkError {
     Rejected(RejectReason),
 }
 
+impl core::fmt::Display for LinkError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LinkError::Encode(_) => write!(f, "a value the CAN database cannot carry"),
+            LinkError::Rejected(_) => write!(f, "a frame of the link was rejected by its receiver"),
+        }
+    }
+}
+
+impl core::error::Error for LinkError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            LinkError::Encode(e) => Some(e),
+            LinkError::Rejected(e) => Some(e),
+        }
+    }
+}
+
 /// Vehicle encoders, the controller's adapter and output encoder, and the brake receiver.
 ///
 /// ```

@@ -1,5 +1,7 @@
-//! What the database promises, checked on the generated description: the required
-//! messages and signals, invalid values, E2E protection, capacity and bus load.
+//! What the database promises, checked on the generated description: the brake request
+//! carries stage, target deceleration, jerk, fault state, alive counter and CRC; every message
+//! is cyclic and E2E protected and every value signal has an invalid value; the object lists
+//! carry the controller's capacity; and the worst-case bus load.
 
 use brake_can_bridge::adapter::LIST_CAPACITY;
 use brake_can_bridge::messages::{BrakeRequest, EgoPose, BAUDRATE, MESSAGES};

@@ -21,6 +21,17 @@ pub enum RangeError {
     },
 }
 
+impl core::fmt::Display for RangeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RangeError::NotFinite { signal } => write!(f, "{signal}: value is not finite"),
+            RangeError::OutOfRange { signal } => write!(f, "{signal}: value is out of range"),
+        }
+    }
+}
+
+impl core::error::Error for RangeError {}
+
 /// Why a payload is not a valid message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DecodeError {
@@ -34,6 +45,23 @@ pub enum DecodeError {
         signal: &'static str,
     },
 }
+
+impl core::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            DecodeError::UnknownId => write!(f, "no message of the database has this id"),
+            DecodeError::WrongLength => write!(f, "payload length is not the message's DLC"),
+            DecodeError::Range { signal } => {
+                write!(
+                    f,
+                    "{signal}: raw value is neither in range nor the invalid value"
+                )
+            }
+        }
+    }
+}
+
+impl core::error::Error for DecodeError {}
 
 /// One signal, as the DBC describes it.
 ///

@@ -128,7 +128,7 @@ fn generated_seal_and_crc_ok_use_the_message_id() {
     assert!(e2e::crc_ok(BrakeRequest::ID, m.data()));
     assert!(!e2e::crc_ok(BrakeRequest::ID + 1, m.data()));
     let mut data = *m.data();
-    data[3] ^= 0x10;
+    data[0] ^= 0x01;
     let tampered = BrakeRequest::from_bytes(&data).unwrap();
     assert!(!tampered.crc_ok());
 }

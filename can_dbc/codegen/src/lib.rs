@@ -523,7 +523,8 @@ fn validate(db: &Db) -> Result<()> {
         for s in &m.signals {
             validate_signal(m, s, &mut used)?;
         }
-        if e2e(m) && m.signals.len() < 2 {
+        // Crc and AliveCounter are two signals: a protected message needs a third.
+        if e2e(m) && m.signals.len() <= 2 {
             return Err(CodegenError::E2eWithoutData {
                 message: m.name.clone(),
             });

@@ -17,8 +17,8 @@ mod leds;
 mod replay;
 mod stack;
 
-use bus::TraceBus;
 use brake_can_bridge::AdapterConfig;
+use bus::TraceBus;
 use controller::params::Params;
 use cortex_m_rt::entry;
 use defmt_semihosting as _;

@@ -3,7 +3,7 @@
 
 use brake_can_codec::e2e::{self, check_counter, CounterCheck};
 use brake_can_codec::messages::{BrakeRequest, EgoMotion, EgoPose, SensorListHeader, MESSAGES};
-use brake_can_codec::signal::{MessageMeta, SignalMeta};
+use brake_can_codec::signal::{MessageMeta, Scale, ScaleKind, SignalMeta};
 use brake_can_codec::{DecodeError, RangeError};
 
 /// CRC-8/SAE-J1850 bit by bit: the definition the table-driven code must match.
@@ -338,4 +338,52 @@ fn initial_data_holds_every_invalid_value() {
         }
         assert_eq!(meta.validate(&data), Ok(data), "{}", meta.name);
     }
+}
+
+/// A signal with an offset, as another database could describe it: the codec is generic
+/// even though every signal of this DBC has offset 0.
+const TEMPERATURE: SignalMeta = SignalMeta {
+    name: "Temperature",
+    start: 16,
+    len: 8,
+    signed: false,
+    factor: 0.5,
+    offset: -40.0,
+    scale: Scale {
+        kind: ScaleKind::StepsPerUnit(2.0),
+        offset: -40.0,
+    },
+    min: -40.0,
+    max: 80.0,
+    raw_min: 0,
+    raw_max: 240,
+    invalid: Some(255),
+    unit: "degC",
+    choices: &[],
+};
+
+#[test]
+fn offsets_are_added_on_decode_and_subtracted_on_encode() {
+    let t = TEMPERATURE;
+    assert_eq!(t.to_phys(0), -40.0);
+    assert_eq!(t.to_phys(100), 10.0);
+    assert_eq!(t.to_phys(240), 80.0);
+    assert_eq!(t.to_raw(-40.0), Ok(0));
+    assert_eq!(t.to_raw(10.0), Ok(100));
+    assert_eq!(t.to_raw(80.0), Ok(240));
+    assert_eq!(
+        t.to_raw(81.0),
+        Err(RangeError::OutOfRange {
+            signal: "Temperature"
+        })
+    );
+    let factor = SignalMeta {
+        scale: Scale {
+            kind: ScaleKind::Factor(0.5),
+            offset: -40.0,
+        },
+        ..TEMPERATURE
+    };
+    assert_eq!(factor.to_phys(100), 10.0);
+    assert_eq!(factor.to_raw(10.0), Ok(100));
 }

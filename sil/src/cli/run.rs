@@ -2,7 +2,7 @@
 //! its drawing.
 
 use crate::cli::{load_config, CliError, CliResult, RunArgs};
-use can_dbc::{candump, CanFrame};
+use brake_can_bridge::{candump, CanFrame};
 use controller::time::Instant;
 use sil::config::{system_config, Config, SystemConfig};
 use sil::report::plot;

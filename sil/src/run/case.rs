@@ -11,7 +11,7 @@ use crate::world::actuator::{Actuator, Command};
 use crate::world::geometry::Aabb;
 use crate::world::scenarios::Case;
 use crate::world::{Contact, World};
-use can_dbc::{CanFrame, LinkError};
+use brake_can_bridge::{CanFrame, LinkError};
 use controller::io::{Inputs, ObjectClass, Outputs};
 use controller::time::Instant;
 use serde::Serialize;

@@ -4,7 +4,7 @@
 use crate::run::case::Observer;
 use crate::run::harness::Harness;
 use crate::run::timing::Histogram;
-use can_dbc::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
+use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
 use controller::io::{BrakeRequest, Inputs, Outputs};
 use controller::time::Instant;
 use controller::Controller;

@@ -1,6 +1,6 @@
 //! Why a harness could not be made or a case not be run.
 
-use can_dbc::LinkError;
+use brake_can_bridge::LinkError;
 use controller::params::ParamError;
 use std::error::Error;
 use std::fmt;

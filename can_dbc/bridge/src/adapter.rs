@@ -48,10 +48,28 @@ pub enum RejectReason {
     Timeout,
 }
 
+impl core::fmt::Display for RejectReason {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            RejectReason::UnknownId => {
+                "not a standard data frame of a message the controller receives"
+            }
+            RejectReason::WrongLength => "length differs from the message's DLC",
+            RejectReason::Crc => "CRC does not match data id and payload",
+            RejectReason::Counter => "alive counter repeated, skipped or not the open list's",
+            RejectReason::Range => "a signal is outside its range and not its invalid value",
+            RejectReason::Inconsistent => "object frame belongs to no open list",
+            RejectReason::Timeout => "message not received for longer than the timeout",
+        })
+    }
+}
+
+impl core::error::Error for RejectReason {}
+
 /// Rejections since the adapter was made, by reason (saturating).
 ///
 /// ```
-/// let c = can_dbc::adapter::RejectCounters::default();
+/// let c = brake_can_bridge::adapter::RejectCounters::default();
 /// assert_eq!(c.rejected_frames(), 0);
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -121,7 +139,7 @@ pub enum FaultState {
 /// Adapter settings.
 ///
 /// ```
-/// let cfg = can_dbc::adapter::AdapterConfig::default();
+/// let cfg = brake_can_bridge::adapter::AdapterConfig::default();
 /// assert_eq!((cfg.timeout_cycles, cfg.max_counter_jump), (3, 1));
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -448,8 +466,8 @@ struct Ctx {
 /// The controller's receive side: feed it every frame, then take one [`Inputs`] per cycle.
 ///
 /// ```
-/// use can_dbc::adapter::{Adapter, AdapterConfig};
-/// use can_dbc::encode::VehicleEncoder;
+/// use brake_can_bridge::adapter::{Adapter, AdapterConfig};
+/// use brake_can_bridge::encode::VehicleEncoder;
 /// use controller::{io::Inputs, time::Instant};
 ///
 /// let mut world = Inputs::default();

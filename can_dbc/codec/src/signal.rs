@@ -21,6 +21,17 @@ pub enum RangeError {
     },
 }
 
+impl core::fmt::Display for RangeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RangeError::NotFinite { signal } => write!(f, "{signal}: value is not finite"),
+            RangeError::OutOfRange { signal } => write!(f, "{signal}: value is out of range"),
+        }
+    }
+}
+
+impl core::error::Error for RangeError {}
+
 /// Why a payload is not a valid message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DecodeError {
@@ -35,10 +46,27 @@ pub enum DecodeError {
     },
 }
 
+impl core::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            DecodeError::UnknownId => write!(f, "no message of the database has this id"),
+            DecodeError::WrongLength => write!(f, "payload length is not the message's DLC"),
+            DecodeError::Range { signal } => {
+                write!(
+                    f,
+                    "{signal}: raw value is neither in range nor the invalid value"
+                )
+            }
+        }
+    }
+}
+
+impl core::error::Error for DecodeError {}
+
 /// One signal, as the DBC describes it.
 ///
 /// ```
-/// use can_dbc::messages::EgoMotion;
+/// use brake_can_codec::messages::EgoMotion;
 /// let speed = EgoMotion::META.signal("Speed").unwrap();
 /// assert_eq!((speed.start, speed.len, speed.factor), (12, 14, 0.01_f64));
 /// assert_eq!(speed.invalid, Some(16383));
@@ -151,8 +179,8 @@ impl SignalMeta {
 /// A signal's scaling in single precision: the ECU's FPU has no double precision.
 ///
 /// ```
-/// use can_dbc::messages::EgoMotion;
-/// use can_dbc::signal::ScaleKind;
+/// use brake_can_codec::messages::EgoMotion;
+/// use brake_can_codec::signal::ScaleKind;
 /// let speed = EgoMotion::META.signal("Speed").unwrap();
 /// assert_eq!(speed.scale.kind, ScaleKind::StepsPerUnit(100.0));
 /// assert_eq!(speed.to_phys(1234), 12.34_f32);
@@ -178,7 +206,7 @@ pub enum ScaleKind {
 /// One message, as the DBC describes it.
 ///
 /// ```
-/// use can_dbc::messages::{BrakeRequest, MESSAGES};
+/// use brake_can_codec::messages::{BrakeRequest, MESSAGES};
 /// assert_eq!(BrakeRequest::META.id, 0x100);
 /// assert!(MESSAGES.iter().all(|m| m.dlc == 8 && m.cycle_ms == 10));
 /// ```
@@ -211,15 +239,14 @@ impl MessageMeta {
     /// A payload with every signal at its invalid value (0 where there is none).
     pub const fn initial_data(&self) -> [u8; 8] {
         let mut bits = 0u64;
-        let mut i = 0;
-        while i < self.signals.len() {
-            let s = &self.signals[i];
+        let mut rest = self.signals;
+        while let [s, tail @ ..] = rest {
             let raw = match s.invalid {
                 Some(v) => v,
                 None => 0,
             };
             bits |= ((raw as u64) & ((1u64 << s.len) - 1)) << s.start;
-            i += 1;
+            rest = tail;
         }
         bits.to_le_bytes()
     }

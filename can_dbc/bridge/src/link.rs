@@ -19,11 +19,29 @@ pub enum LinkError {
     Rejected(RejectReason),
 }
 
+impl core::fmt::Display for LinkError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LinkError::Encode(_) => write!(f, "a value the CAN database cannot carry"),
+            LinkError::Rejected(_) => write!(f, "a frame of the link was rejected by its receiver"),
+        }
+    }
+}
+
+impl core::error::Error for LinkError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            LinkError::Encode(e) => Some(e),
+            LinkError::Rejected(e) => Some(e),
+        }
+    }
+}
+
 /// Vehicle encoders, the controller's adapter and output encoder, and the brake receiver.
 ///
 /// ```
-/// use can_dbc::link::CanLink;
-/// use can_dbc::AdapterConfig;
+/// use brake_can_bridge::link::CanLink;
+/// use brake_can_bridge::AdapterConfig;
 /// use controller::{Controller, io::Inputs, params::Params, time::Instant};
 ///
 /// let mut link = CanLink::new(AdapterConfig::default());

@@ -1,6 +1,7 @@
 //! What one step reads and what it writes.
 
 use crate::geometry::Vec2;
+use crate::scalar::Real;
 use crate::time::Instant;
 use crate::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
 use heapless::Vec;
@@ -64,7 +65,7 @@ impl Default for EgoState<f32> {
     }
 }
 
-impl<S: crate::scalar::Real> EgoState<S> {
+impl<S: Real> EgoState<S> {
     /// Velocity vector over ground.
     pub fn velocity(&self) -> Vec2<S> {
         self.heading * self.speed
@@ -201,7 +202,7 @@ pub struct BrakeRequest<S = f32> {
     pub jerk: S,
 }
 
-impl<S: crate::scalar::Real> BrakeRequest<S> {
+impl<S: Real> BrakeRequest<S> {
     /// No request.
     pub fn none() -> Self {
         BrakeRequest {
@@ -235,7 +236,7 @@ impl Sources {
     }
 }
 
-/// What one stage decided in this cycle, for its most critical object.
+/// What one stage found in this cycle, over all of its objects.
 ///
 /// ```
 /// use controller::io::StageDiagnostics;
@@ -299,7 +300,7 @@ pub struct Counters {
     pub future: u32,
     /// Objects whose id was already in their list this cycle.
     pub duplicate_id: u32,
-    /// Valid objects dropped because the track list was full (the least critical go).
+    /// Valid objects dropped because the track list was full (the farthest go).
     pub dropped_at_capacity: u32,
 }
 
@@ -318,7 +319,7 @@ impl Counters {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Diagnostics<S = f32> {
-    /// The earliest predicted crash among all tracks, if any.
+    /// The earliest predicted crash among both stages' objects, if any.
     pub critical: Option<CriticalObject<S>>,
     /// Stage 1 (partial brake).
     pub partial: StageDiagnostics<S>,
@@ -342,4 +343,134 @@ pub struct Outputs<S = f32> {
     pub request: BrakeRequest<S>,
     /// Diagnostics.
     pub diagnostics: Diagnostics<S>,
+}
+
+/// Which inputs carried a NaN or an infinity before they were converted to the step's scalar.
+///
+/// A fixed-point scalar has no NaN: once converted, a NaN is a plain zero that the step would
+/// take at face value. [`CheckedInputs::from_f32`] therefore looks at the `f32` values first and
+/// records here what it found, and [`crate::Controller::step_checked`] rejects and counts those
+/// inputs exactly where and how it rejects a non-finite `f32`: an ego state makes the cycle
+/// unusable, driver inputs are taken as no override, an object counts as non-finite.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct NonFinite {
+    /// Some field of the ego state.
+    pub ego: bool,
+    /// Some field of the driver inputs.
+    pub driver: bool,
+    /// Some position, velocity or size field of V2X object `i` (the list's order).
+    pub v2x: [bool; MAX_V2X_OBJECTS],
+    /// Some position, velocity or size field of sensor object `i` (the list's order).
+    pub sensor: [bool; MAX_SENSOR_OBJECTS],
+}
+
+/// Inputs converted from `f32` (wire) data to the step's scalar: the boundary where a NaN or an
+/// infinity is still visible.
+///
+/// Only [`CheckedInputs::from_f32`] makes one, so the record always matches the inputs.
+///
+/// ```
+/// use controller::io::{CheckedInputs, Inputs};
+/// let mut wire = Inputs::default();
+/// wire.driver.accelerator = f32::NAN;
+/// let checked = CheckedInputs::<f32>::from_f32(&wire);
+/// assert!(checked.non_finite().driver && !checked.non_finite().ego);
+/// assert!(checked.inputs().driver.accelerator.is_nan());
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckedInputs<S = f32> {
+    pub(crate) inputs: Inputs<S>,
+    pub(crate) non_finite: NonFinite,
+}
+
+impl<S: Real> CheckedInputs<S> {
+    /// Converts every value with [`Real::from_f32`] (total: NaN becomes zero in fixed point,
+    /// infinities saturate) and records which inputs were not finite before.
+    pub fn from_f32(wire: &Inputs<f32>) -> Self {
+        let mut non_finite = NonFinite::default();
+        let e = &wire.ego;
+        non_finite.ego = !all_finite(&[
+            e.position.x,
+            e.position.y,
+            e.heading.x,
+            e.heading.y,
+            e.speed,
+            e.accel,
+            e.yaw_rate,
+            e.steering_angle,
+        ]);
+        let d = &wire.driver;
+        non_finite.driver = !all_finite(&[d.accelerator, d.brake_pedal, d.steering_wheel_rate]);
+        for (flag, o) in non_finite.v2x.iter_mut().zip(wire.v2x.iter()) {
+            *flag = !object_finite(o.position, o.velocity, o.length, o.width);
+        }
+        for (flag, o) in non_finite.sensor.iter_mut().zip(wire.sensor.iter()) {
+            *flag = !object_finite(o.position, o.velocity, o.length, o.width);
+        }
+        let f = S::from_f32;
+        let inputs = Inputs {
+            ego: EgoState {
+                position: Vec2::from_f32(e.position),
+                heading: Vec2::from_f32(e.heading),
+                speed: f(e.speed),
+                accel: f(e.accel),
+                yaw_rate: f(e.yaw_rate),
+                steering_angle: f(e.steering_angle),
+            },
+            driver: DriverInputs {
+                accelerator: f(d.accelerator),
+                brake_pedal: f(d.brake_pedal),
+                steering_wheel_rate: f(d.steering_wheel_rate),
+            },
+            v2x: wire
+                .v2x
+                .iter()
+                .map(|o| V2xObject {
+                    id: o.id,
+                    timestamp: o.timestamp,
+                    position: Vec2::from_f32(o.position),
+                    velocity: Vec2::from_f32(o.velocity),
+                    length: f(o.length),
+                    width: f(o.width),
+                    class: o.class,
+                })
+                .collect(),
+            sensor: wire
+                .sensor
+                .iter()
+                .map(|o| SensorObject {
+                    id: o.id,
+                    timestamp: o.timestamp,
+                    position: Vec2::from_f32(o.position),
+                    velocity: Vec2::from_f32(o.velocity),
+                    length: f(o.length),
+                    width: f(o.width),
+                    class: o.class,
+                })
+                .collect(),
+        };
+        CheckedInputs { inputs, non_finite }
+    }
+
+    /// The converted inputs.
+    pub fn inputs(&self) -> &Inputs<S> {
+        &self.inputs
+    }
+
+    /// Which inputs were not finite before conversion.
+    pub fn non_finite(&self) -> &NonFinite {
+        &self.non_finite
+    }
+}
+
+fn all_finite(values: &[f32]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+/// The fields scene understanding checks for finiteness.
+fn object_finite(position: Vec2<f32>, velocity: Vec2<f32>, length: f32, width: f32) -> bool {
+    all_finite(&[
+        position.x, position.y, velocity.x, velocity.y, length, width,
+    ])
 }

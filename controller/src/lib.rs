@@ -28,6 +28,15 @@
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
 
 pub mod decision;
 pub mod driver_override;
@@ -45,7 +54,8 @@ mod step_tests;
 
 use geometry::MovingRect;
 use io::{
-    Counters, CriticalObject, Diagnostics, EgoState, Inputs, Outputs, Sources, StageDiagnostics,
+    CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Inputs, NonFinite, Outputs,
+    Sources, StageDiagnostics,
 };
 use manager::{HoldRules, Phase, StageInput};
 use params::ValidParams;
@@ -144,16 +154,53 @@ impl<S: Real> Controller<S> {
     }
 
     /// One 10 ms cycle at time `now`.
+    ///
+    /// Inputs are checked with [`Real::is_finite`], which is always `true` for fixed point: a
+    /// NaN converted to fixed point is a zero here. Inputs that come as `f32` data should
+    /// enter through [`Controller::step_f32`] or [`Controller::step_checked`] instead.
     pub fn step(&mut self, now: Instant, inputs: &Inputs<S>) -> Outputs<S> {
+        self.run(now, inputs, &NonFinite::default())
+    }
+
+    /// One cycle on inputs converted from `f32`: those that were NaN or infinite before the
+    /// conversion are rejected and counted exactly as [`Controller::step`] rejects and counts
+    /// non-finite `f32` inputs, whatever the scalar.
+    ///
+    /// ```
+    /// use controller::{Controller, io::{CheckedInputs, Inputs}, params::Params, time::Instant};
+    /// let mut ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// let mut wire = Inputs::default();
+    /// wire.ego.speed = f32::NAN;
+    /// let out = ctl.step_checked(Instant::from_millis(0), &CheckedInputs::from_f32(&wire));
+    /// assert_eq!(out.diagnostics.counters.ego_invalid, 1);
+    /// ```
+    pub fn step_checked(&mut self, now: Instant, inputs: &CheckedInputs<S>) -> Outputs<S> {
+        self.run(now, inputs.inputs(), inputs.non_finite())
+    }
+
+    /// One cycle on `f32` (wire) inputs, converted to the scalar at this boundary: the same
+    /// as [`Controller::step_checked`] on [`CheckedInputs::from_f32`]. For `f32` it gives
+    /// what [`Controller::step`] gives.
+    pub fn step_f32(&mut self, now: Instant, inputs: &Inputs<f32>) -> Outputs<S> {
+        self.step_checked(now, &CheckedInputs::from_f32(inputs))
+    }
+
+    /// The step, with `non_finite` marking inputs already known to be unusable.
+    fn run(&mut self, now: Instant, inputs: &Inputs<S>, non_finite: &NonFinite) -> Outputs<S> {
         let p = &self.params;
-        let ego = valid_ego(&inputs.ego);
+        let ego = if non_finite.ego {
+            None
+        } else {
+            valid_ego(&inputs.ego)
+        };
         if ego.is_none() {
             self.counters.ego_invalid = self.counters.ego_invalid.saturating_add(1);
         }
-        if !driver_override::is_plausible(&inputs.driver) {
+        let driver_finite = !non_finite.driver;
+        if !(driver_finite && driver_override::is_plausible(&inputs.driver)) {
             self.counters.driver_invalid = self.counters.driver_invalid.saturating_add(1);
         }
-        let overridden = driver_override::overrides(&inputs.driver, &p.raw);
+        let overridden = driver_finite && driver_override::overrides(&inputs.driver, &p.raw);
 
         let mut diagnostics = Diagnostics {
             driver_override: overridden,
@@ -173,11 +220,11 @@ impl<S: Real> Controller<S> {
 
         if let Some(ego) = ego {
             standstill = ego.speed <= S::from_f32(p.raw.standstill_speed);
-            let scene = scene::understand(
+            let scene = scene::understand_checked(
                 now,
                 &ego,
-                &inputs.v2x,
-                &inputs.sensor,
+                (&inputs.v2x, &non_finite.v2x),
+                (&inputs.sensor, &non_finite.sensor),
                 p,
                 &mut self.counters,
             );

@@ -5,8 +5,26 @@
 //! `fixed` feature) without rewriting. The trait asks only for what fixed point can do
 //! exactly: the four operations, comparisons, `sqrt` and `abs`. No trigonometry, no `exp`.
 
-use core::fmt::Debug;
+use core::fmt::{self, Debug, Display};
 use core::ops::{Add, Div, Mul, Neg, Sub};
+
+/// A NaN or an infinity met where a checked conversion needs a finite number.
+///
+/// ```
+/// use controller::scalar::NotFinite;
+/// assert_eq!(NotFinite.to_string(), "not a finite number (NaN or infinite)");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct NotFinite;
+
+impl Display for NotFinite {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("not a finite number (NaN or infinite)")
+    }
+}
+
+impl core::error::Error for NotFinite {}
 
 /// A real number as the controller needs it.
 ///
@@ -30,7 +48,11 @@ pub trait Real:
     + Div<Output = Self>
     + Neg<Output = Self>
 {
-    /// Converts from `f32`, saturating at the type's range.
+    /// Converts from `f32`, saturating at the type's range; total, never panics.
+    ///
+    /// A type without NaN maps NaN to zero, so after this conversion [`Real::is_finite`] can
+    /// no longer see that the value was not a number. Inputs from `f32` data enter the step
+    /// through [`crate::io::CheckedInputs`], which records that before converting.
     fn from_f32(v: f32) -> Self;
     /// Converts to `f32`.
     fn to_f32(self) -> f32;
@@ -38,7 +60,8 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// Absolute value.
     fn abs(self) -> Self;
-    /// `false` for NaN and infinities; always `true` for fixed point.
+    /// `false` for NaN and infinities; always `true` for fixed point, which has neither (a
+    /// non-finite `f32` has to be caught before conversion: see [`Real::from_f32`]).
     fn is_finite(self) -> bool;
 
     /// Zero.
@@ -99,21 +122,60 @@ pub use fixed_impl::Fixed;
 
 #[cfg(feature = "fixed")]
 mod fixed_impl {
-    use super::Real;
+    use super::{NotFinite, Real};
     use core::ops::{Add, Div, Mul, Neg, Sub};
     use fixed::types::I32F32;
 
     /// Q32.32 fixed point with saturating arithmetic: range ±2³¹, resolution 2⁻³².
     ///
+    /// There is no NaN and no infinity. [`Real::from_f32`] is total (NaN becomes zero, ±∞ and
+    /// out-of-range values saturate) and so forgets that an input was not a number;
+    /// [`Fixed::try_from_f32`] (or `Fixed::try_from`) refuses NaN and ±∞ instead.
+    ///
     /// ```
-    /// use controller::scalar::{Fixed, Real};
+    /// use controller::scalar::{Fixed, NotFinite, Real};
     /// let x = Fixed::from_f32(2.25);
     /// assert_eq!(x.sqrt().to_f32(), 1.5);
     /// // Division by zero saturates instead of panicking.
     /// assert!((Fixed::from_f32(1.0) / Fixed::zero()).to_f32() > 1.0e9);
+    /// // NaN converts to zero, or is refused by the checked conversion.
+    /// assert_eq!(Fixed::from_f32(f32::NAN), Fixed::zero());
+    /// assert_eq!(Fixed::try_from_f32(f32::NAN), Err(NotFinite));
     /// ```
     #[derive(Clone, Copy, Debug, Default, PartialEq, PartialOrd)]
     pub struct Fixed(pub I32F32);
+
+    impl Fixed {
+        /// The largest value, where positive overflow and `+∞` saturate.
+        pub const MAX: Fixed = Fixed(I32F32::MAX);
+        /// The smallest value, where negative overflow and `−∞` saturate.
+        pub const MIN: Fixed = Fixed(I32F32::MIN);
+
+        /// The nearest value to a finite `v` (saturating beyond ±2³¹), or [`NotFinite`] for
+        /// NaN and ±∞.
+        ///
+        /// ```
+        /// use controller::scalar::{Fixed, NotFinite, Real};
+        /// assert_eq!(Fixed::try_from_f32(0.5).map(Real::to_f32), Ok(0.5));
+        /// assert_eq!(Fixed::try_from_f32(f32::MAX), Ok(Fixed::MAX));
+        /// assert_eq!(Fixed::try_from_f32(f32::NEG_INFINITY), Err(NotFinite));
+        /// ```
+        pub fn try_from_f32(v: f32) -> Result<Self, NotFinite> {
+            if v.is_finite() {
+                Ok(Fixed(I32F32::saturating_from_num(v)))
+            } else {
+                Err(NotFinite)
+            }
+        }
+    }
+
+    impl TryFrom<f32> for Fixed {
+        type Error = NotFinite;
+        #[inline]
+        fn try_from(v: f32) -> Result<Self, NotFinite> {
+            Fixed::try_from_f32(v)
+        }
+    }
 
     impl Add for Fixed {
         type Output = Self;
@@ -158,7 +220,13 @@ mod fixed_impl {
     impl Real for Fixed {
         #[inline]
         fn from_f32(v: f32) -> Self {
-            Fixed(I32F32::saturating_from_num(v))
+            match Fixed::try_from_f32(v) {
+                Ok(x) => x,
+                // `saturating_from_num` panics on NaN: give every non-finite input a value.
+                Err(NotFinite) if v > 0.0 => Fixed::MAX,
+                Err(NotFinite) if v < 0.0 => Fixed::MIN,
+                Err(NotFinite) => Fixed(I32F32::ZERO),
+            }
         }
         #[inline]
         fn to_f32(self) -> f32 {
@@ -203,5 +271,47 @@ mod tests {
         assert!((big * big).to_f32() > 2.0e9);
         assert!((-big - big).to_f32() < -2.0e9);
         assert_eq!(Fixed::from_f32(-1.0).sqrt().to_f32(), 0.0);
+    }
+
+    #[cfg(feature = "fixed")]
+    #[test]
+    fn fixed_conversion_is_total_and_the_checked_one_refuses_non_finite() {
+        use fixed::types::I32F32;
+        // NaN (of either sign) becomes zero, infinities saturate; none of them panics.
+        assert_eq!(Fixed::from_f32(f32::NAN), Fixed::zero());
+        assert_eq!(Fixed::from_f32(-f32::NAN), Fixed::zero());
+        assert_eq!(Fixed::from_f32(f32::INFINITY), Fixed::MAX);
+        assert_eq!(Fixed::from_f32(f32::NEG_INFINITY), Fixed::MIN);
+        for v in [f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(Fixed::try_from_f32(v), Err(NotFinite), "{v}");
+            assert_eq!(Fixed::try_from(v), Err(NotFinite), "{v}");
+        }
+        // Finite values beyond the range saturate and are accepted.
+        assert_eq!(Fixed::from_f32(f32::MAX), Fixed::MAX);
+        assert_eq!(Fixed::from_f32(f32::MIN), Fixed::MIN);
+        assert_eq!(Fixed::try_from_f32(f32::MAX), Ok(Fixed::MAX));
+        assert_eq!(Fixed::try_from_f32(-f32::MAX), Ok(Fixed::MIN));
+        assert_eq!(Fixed::MAX.0, I32F32::MAX);
+        assert_eq!(Fixed::MIN.0, I32F32::MIN);
+        // Subnormals are finite and below the resolution: they round to zero.
+        let tiny = f32::from_bits(1);
+        assert!(tiny.is_subnormal() && (-tiny).is_subnormal());
+        for v in [tiny, -tiny, f32::MIN_POSITIVE / 2.0] {
+            assert_eq!(Fixed::try_from_f32(v), Ok(Fixed::zero()), "{v:e}");
+            assert_eq!(Fixed::from_f32(v), Fixed::zero(), "{v:e}");
+        }
+        // In range, both conversions agree to the resolution.
+        for v in [0.0_f32, -0.0, 1.0, -2.5, 0.12, 1.0e9, -1.0e9] {
+            let x = Fixed::try_from_f32(v).unwrap();
+            assert_eq!(x, Fixed::from_f32(v));
+            assert!((x.to_f32() - v).abs() <= v.abs() * 1.0e-7, "{v}");
+        }
+    }
+
+    #[test]
+    fn not_finite_is_an_error_with_a_message() {
+        let e: &dyn core::error::Error = &NotFinite;
+        assert_eq!(e.to_string(), "not a finite number (NaN or infinite)");
+        assert!(e.source().is_none());
     }
 }

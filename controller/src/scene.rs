@@ -1,16 +1,11 @@
 //! Scene understanding: validate every object, compensate its age, associate V2X and sensor
-//! objects that are the same road user, and keep the most critical ones at capacity.
+//! objects that are the same road user, and keep the nearest ones at capacity.
 //!
 //! Two lists leave this block. [`Track`]s feed stage 1 and may come from V2X. The AEB gets
 //! [`SensorConfirmed`] objects, which can only be made from a [`SensorObject`]: no V2X data
-//! can reach stage 2, by construction.
-//!
-//! ```compile_fail
-//! // A V2X object cannot become a sensor-confirmed one.
-//! use controller::io::V2xObject;
-//! use controller::scene::SensorConfirmed;
-//! fn to_aeb(o: V2xObject) -> SensorConfirmed { SensorConfirmed::from(o) }
-//! ```
+//! can reach stage 2, by construction. The compile-fail tests in `tests/ui/` hold the code
+//! that must not compile (a V2X object converted to, or passed as, a sensor-confirmed one; a
+//! sensor-confirmed one assembled from parts) with the compiler error each must give.
 
 use crate::geometry::{unit_or_none, MovingRect, Vec2};
 use crate::io::{Counters, EgoState, ObjectClass, SensorObject, Sources, V2xObject};
@@ -35,6 +30,20 @@ pub enum Rejection {
     /// Its id appears more than once in its list.
     DuplicateId,
 }
+
+impl core::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Rejection::NonFinite => "a position, velocity or size is NaN or infinite",
+            Rejection::OutOfRange => "a position, velocity or size is outside its physical range",
+            Rejection::Stale => "older than max_object_age",
+            Rejection::Future => "stamped later than now by more than max_future_skew",
+            Rejection::DuplicateId => "its id appears more than once in its list",
+        })
+    }
+}
+
+impl core::error::Error for Rejection {}
 
 impl Rejection {
     fn count(self, c: &mut Counters) {
@@ -112,9 +121,22 @@ impl<S: Real> SensorConfirmed<S> {
         now: Instant,
         params: &ValidParams<S>,
     ) -> Result<Self, Rejection> {
+        Self::from_sensor_checked(obj, ego, now, params, false)
+    }
+
+    /// [`SensorConfirmed::from_sensor`] for an object already known to have been non-finite
+    /// before conversion (`non_finite`), which it rejects as such at the same point.
+    fn from_sensor_checked(
+        obj: &SensorObject<S>,
+        ego: &EgoState<S>,
+        now: Instant,
+        params: &ValidParams<S>,
+        non_finite: bool,
+    ) -> Result<Self, Rejection> {
         let age = check_age(obj.timestamp, now, params)?;
         let reach = (MAX_SENSOR_RANGE, 2.0 * MAX_SPEED);
-        check_fields(obj.position, obj.velocity, obj.length, obj.width, reach)?;
+        let fields = (obj.position, obj.velocity, obj.length, obj.width);
+        check_fields(fields, non_finite, reach)?;
         // Relative motion over the age, with the ego's own acceleration taken as constant.
         let ego_dv = S::from_f32(0.5) * ego.accel * age * age;
         let rel_pos = obj.position + obj.velocity * age - Vec2::new(ego_dv, S::zero());
@@ -170,9 +192,20 @@ pub fn v2x_rect<S: Real>(
     now: Instant,
     params: &ValidParams<S>,
 ) -> Result<MovingRect<S>, Rejection> {
+    v2x_rect_checked(obj, now, params, false)
+}
+
+/// [`v2x_rect`] for an object already known to have been non-finite before conversion.
+fn v2x_rect_checked<S: Real>(
+    obj: &V2xObject<S>,
+    now: Instant,
+    params: &ValidParams<S>,
+    non_finite: bool,
+) -> Result<MovingRect<S>, Rejection> {
     let age = check_age(obj.timestamp, now, params)?;
     let reach = (MAX_LOCAL_COORD, MAX_SPEED);
-    check_fields(obj.position, obj.velocity, obj.length, obj.width, reach)?;
+    let fields = (obj.position, obj.velocity, obj.length, obj.width);
+    check_fields(fields, non_finite, reach)?;
     let center = obj.position + obj.velocity * age;
     let heading = unit_or_none(obj.velocity, S::from_f32(MIN_HEADING_SPEED))
         .unwrap_or(Vec2::new(S::from_f32(1.0), S::zero()));
@@ -212,14 +245,16 @@ fn check_age<S: Real>(
     }
 }
 
-/// Every field finite, position and velocity within `(position, speed)` limits, size plausible.
+/// Every field finite (and not `non_finite` before conversion), position and velocity within
+/// `(position, speed)` limits, size plausible.
 fn check_fields<S: Real>(
-    position: Vec2<S>,
-    velocity: Vec2<S>,
-    length: S,
-    width: S,
+    (position, velocity, length, width): (Vec2<S>, Vec2<S>, S, S),
+    non_finite: bool,
     (max_position, max_speed): (f32, f32),
 ) -> Result<(), Rejection> {
+    if non_finite {
+        return Err(Rejection::NonFinite);
+    }
     check_finite(&[
         position.x, position.y, velocity.x, velocity.y, length, width,
     ])?;
@@ -306,17 +341,39 @@ pub fn understand<S: Real>(
     params: &ValidParams<S>,
     counters: &mut Counters,
 ) -> Scene<S> {
+    let none = ([false; MAX_V2X_OBJECTS], [false; MAX_SENSOR_OBJECTS]);
+    understand_checked(
+        now,
+        ego,
+        (v2x, &none.0),
+        (sensor, &none.1),
+        params,
+        counters,
+    )
+}
+
+/// [`understand`], each list paired with the flags of the objects that were non-finite before
+/// conversion to the scalar (in list order).
+pub(crate) fn understand_checked<S: Real>(
+    now: Instant,
+    ego: &EgoState<S>,
+    (v2x, v2x_non_finite): (&[V2xObject<S>], &[bool]),
+    (sensor, sensor_non_finite): (&[SensorObject<S>], &[bool]),
+    params: &ValidParams<S>,
+    counters: &mut Counters,
+) -> Scene<S> {
     let mut scene = Scene {
         tracks: Vec::new(),
         confirmed: Vec::new(),
     };
-    let v2x_states = validate_v2x(now, v2x, params, counters);
+    let v2x_states = validate_v2x(now, v2x, v2x_non_finite, params, counters);
     let sensor_ids = sensor.iter().map(|o| o.id);
     for (i, obj) in sensor.iter().take(MAX_SENSOR_OBJECTS).enumerate() {
         let confirmed = if is_duplicate(sensor_ids.clone(), i, obj.id) {
             Err(Rejection::DuplicateId)
         } else {
-            SensorConfirmed::from_sensor(obj, ego, now, params)
+            let non_finite = sensor_non_finite.get(i).copied().unwrap_or(false);
+            SensorConfirmed::from_sensor_checked(obj, ego, now, params, non_finite)
         };
         match confirmed {
             Ok(c) => {
@@ -376,6 +433,7 @@ type V2xState<S> = (u16, ObjectClass, MovingRect<S>);
 fn validate_v2x<S: Real>(
     now: Instant,
     v2x: &[V2xObject<S>],
+    non_finite: &[bool],
     params: &ValidParams<S>,
     counters: &mut Counters,
 ) -> Vec<V2xState<S>, MAX_V2X_OBJECTS> {
@@ -385,7 +443,8 @@ fn validate_v2x<S: Real>(
         let r = if is_duplicate(ids.clone(), i, obj.id) {
             Err(Rejection::DuplicateId)
         } else {
-            v2x_rect(obj, now, params)
+            let bad = non_finite.get(i).copied().unwrap_or(false);
+            v2x_rect_checked(obj, now, params, bad)
         };
         match r {
             Ok(rect) => {

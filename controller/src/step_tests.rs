@@ -581,67 +581,206 @@ proptest! {
     }
 }
 
+// --- the f32 boundary -------------------------------------------------------------------------
+
+/// Values as they may come off the wire: a quarter-metre grid (exact in both scalars, so the
+/// range checks agree to the bit), out-of-range magnitudes, and every kind of non-finite.
+/// Subnormals are left out: below the fixed-point resolution a size becomes zero and is out
+/// of range there, which is a matter of resolution, not of NaN handling.
+fn wire_f32() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        8 => (-480i32..480).prop_map(|k| k as f32 * 0.25),
+        1 => prop_oneof![Just(150.0f32), Just(-400.0), Just(2.0e4), Just(-1.0e12)],
+        1 => prop_oneof![Just(f32::MAX), Just(-f32::MAX)],
+        1 => Just(f32::NAN),
+        1 => Just(-f32::NAN),
+        1 => Just(f32::INFINITY),
+        1 => Just(f32::NEG_INFINITY),
+    ]
+}
+
+/// A size: mostly plausible, sometimes anything `wire_f32` gives.
+fn wire_size() -> impl Strategy<Value = f32> {
+    prop_oneof![4 => (1i32..24).prop_map(|k| k as f32 * 0.25), 1 => wire_f32()]
+}
+
+prop_compose! {
+    fn wire_v2x()(id in 0u16..6, age_ms in -5i64..1200, px in wire_f32(), py in wire_f32(),
+                  vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
+                  -> (V2xObject, i64) {
+        (V2xObject { id, timestamp: ms(0), position: Vec2::new(px, py),
+                     velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
+         age_ms)
+    }
+}
+
+prop_compose! {
+    fn wire_sensor()(id in 0u16..6, age_ms in -5i64..1200, px in wire_f32(), py in wire_f32(),
+                     vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
+                     -> (SensorObject, i64) {
+        (SensorObject { id, timestamp: ms(0), position: Vec2::new(px, py),
+                        velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
+         age_ms)
+    }
+}
+
+prop_compose! {
+    /// Headings whose normalisation is exact; the rest of the ego state from the wire.
+    fn wire_ego()(heading in prop_oneof![
+                      4 => prop_oneof![Just((0.0f32, 1.0f32)), Just((1.0, 0.0)), Just((0.0, -1.0))],
+                      1 => (wire_f32(), wire_f32())],
+                  speed in prop_oneof![4 => (0i32..120).prop_map(|k| k as f32 * 0.25), 1 => wire_f32()],
+                  accel in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
+                  yaw_rate in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
+                  steering in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
+                  py in wire_f32()) -> EgoState {
+        EgoState { position: Vec2::new(0.0, py), heading: Vec2::new(heading.0, heading.1), speed,
+                   accel, yaw_rate, steering_angle: steering }
+    }
+}
+
+prop_compose! {
+    fn wire_driver()(accelerator in prop_oneof![3 => Just(0.0f32), 1 => Just(0.5), 1 => wire_f32()],
+                     brake_pedal in prop_oneof![3 => Just(0.0f32), 1 => wire_f32()],
+                     rate in prop_oneof![3 => Just(0.0f32), 1 => Just(4.0), 1 => wire_f32()])
+                     -> DriverInputs {
+        DriverInputs { accelerator, brake_pedal, steering_wheel_rate: rate }
+    }
+}
+
+/// The wire inputs of cycle `k` (timestamps relative to its time `now`).
+fn wire_inputs(
+    now: Instant,
+    ego: EgoState,
+    driver: DriverInputs,
+    v2x: &[(V2xObject, i64)],
+    sensor: &[(SensorObject, i64)],
+) -> Inputs {
+    let mut i = Inputs {
+        ego,
+        driver,
+        ..Inputs::default()
+    };
+    let at = |age: i64| Instant::from_micros(now.micros() - age * 1000);
+    for (o, age) in v2x {
+        let _ = i.v2x.push(V2xObject {
+            timestamp: at(*age),
+            ..*o
+        });
+    }
+    for (o, age) in sensor {
+        let _ = i.sensor.push(SensorObject {
+            timestamp: at(*age),
+            ..*o
+        });
+    }
+    i
+}
+
+#[test]
+fn checked_f32_inputs_give_exactly_what_the_plain_step_gives() {
+    let mut plain = controller_with(|_| {});
+    let mut checked = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let pos = standing_car_ahead(&ego, 5.0);
+    let mut bad = v2x_at(2, ms(0), Vec2::new(f32::NAN, 3.0), Vec2::zero());
+    bad.width = f32::INFINITY;
+    let mut i = inputs(
+        ego,
+        &[v2x_at(1, ms(0), pos, Vec2::zero()), bad],
+        &[sensor_at(3, ms(0), &ego, pos, Vec2::zero())],
+    );
+    i.driver.brake_pedal = f32::NAN;
+    let a = plain.step(ms(0), &i);
+    let b = checked.step_f32(ms(0), &i);
+    assert_eq!(a, b);
+    assert_eq!(a.request.level, BrakeLevel::Emergency);
+    assert_eq!(
+        (
+            a.diagnostics.counters.non_finite,
+            a.diagnostics.counters.driver_invalid
+        ),
+        (1, 1)
+    );
+    let record = *CheckedInputs::<f32>::from_f32(&i).non_finite();
+    let mut expected = NonFinite {
+        driver: true,
+        ..NonFinite::default()
+    };
+    expected.v2x[1] = true;
+    assert_eq!(record, expected);
+}
+
+#[test]
+fn a_recorded_non_finite_input_is_rejected_even_when_its_value_looks_fine() {
+    // What a fixed-point conversion does to a NaN: the value is usable, only the record says no.
+    let ego = ego_north(0.0, 10.0);
+    let pos = standing_car_ahead(&ego, 5.0);
+    let clean = inputs(
+        ego,
+        &[v2x_at(1, ms(0), pos, Vec2::zero())],
+        &[sensor_at(3, ms(0), &ego, pos, Vec2::zero())],
+    );
+    let run = |mark: fn(&mut NonFinite)| {
+        let mut ctl = controller_with(|_| {});
+        let mut checked = CheckedInputs::<f32>::from_f32(&clean);
+        mark(&mut checked.non_finite);
+        ctl.step_checked(ms(0), &checked)
+    };
+    let out = run(|_| {});
+    assert_eq!(out.request.level, BrakeLevel::Emergency);
+    assert_eq!(out.diagnostics.counters, Counters::default());
+
+    let out = run(|n| n.ego = true);
+    assert_eq!(out.request.level, BrakeLevel::None);
+    assert_eq!(out.diagnostics.counters.ego_invalid, 1);
+    assert_eq!(
+        out.diagnostics.counters.total_rejected(),
+        0,
+        "nothing evaluated"
+    );
+
+    let out = run(|n| n.sensor[0] = true);
+    assert_eq!(
+        out.request.level,
+        BrakeLevel::Partial,
+        "the V2X copy still brakes"
+    );
+    assert_eq!(out.diagnostics.counters.non_finite, 1);
+    assert_eq!(out.diagnostics.sensor_objects, 0);
+
+    let out = run(|n| n.v2x[0] = true);
+    assert_eq!(out.request.level, BrakeLevel::Emergency);
+    assert_eq!(out.diagnostics.counters.non_finite, 1);
+    assert_eq!(out.diagnostics.tracks, 1);
+}
+
+#[test]
+fn a_recorded_non_finite_driver_input_never_overrides() {
+    let ego = ego_north(0.0, 10.0);
+    let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    let mut i = inputs(ego, &[car], &[]);
+    i.driver.accelerator = 0.5;
+    let mut ctl = controller_with(|_| {});
+    let out = ctl.step(ms(0), &i);
+    assert!(out.diagnostics.driver_override);
+    assert_eq!(out.request.level, BrakeLevel::None);
+
+    let mut checked = CheckedInputs::<f32>::from_f32(&i);
+    checked.non_finite.driver = true;
+    let mut ctl = controller_with(|_| {});
+    let out = ctl.step_checked(ms(0), &checked);
+    assert!(!out.diagnostics.driver_override);
+    assert_eq!(out.diagnostics.counters.driver_invalid, 1);
+    assert_eq!(out.request.level, BrakeLevel::Partial);
+}
+
 // --- fixed point ------------------------------------------------------------------------------
 
 #[cfg(feature = "fixed")]
 mod fixed_point {
     use super::*;
     use crate::scalar::{Fixed, Real};
-
-    fn fx(v: Vec2<f32>) -> Vec2<Fixed> {
-        Vec2::from_f32(v)
-    }
-
-    fn to_fixed(i: &Inputs) -> Inputs<Fixed> {
-        let f = Fixed::from_f32;
-        let e = &i.ego;
-        let ego = EgoState {
-            position: fx(e.position),
-            heading: fx(e.heading),
-            speed: f(e.speed),
-            accel: f(e.accel),
-            yaw_rate: f(e.yaw_rate),
-            steering_angle: f(e.steering_angle),
-        };
-        let d = &i.driver;
-        let driver = DriverInputs {
-            accelerator: f(d.accelerator),
-            brake_pedal: f(d.brake_pedal),
-            steering_wheel_rate: f(d.steering_wheel_rate),
-        };
-        let v2x = i
-            .v2x
-            .iter()
-            .map(|o| V2xObject {
-                id: o.id,
-                timestamp: o.timestamp,
-                position: fx(o.position),
-                velocity: fx(o.velocity),
-                length: f(o.length),
-                width: f(o.width),
-                class: o.class,
-            })
-            .collect();
-        let sensor = i
-            .sensor
-            .iter()
-            .map(|o| SensorObject {
-                id: o.id,
-                timestamp: o.timestamp,
-                position: fx(o.position),
-                velocity: fx(o.velocity),
-                length: f(o.length),
-                width: f(o.width),
-                class: o.class,
-            })
-            .collect();
-        Inputs {
-            ego,
-            driver,
-            v2x,
-            sensor,
-        }
-    }
 
     /// A crossing car seen over V2X from the start and by the sensors late: both scalars give
     /// the same request in every cycle.
@@ -666,7 +805,7 @@ mod fixed_point {
             };
             let i = inputs(ego, &[v2x_at(9, now, opp, vel)], &sensor);
             let a = c32.step(now, &i);
-            let b = cfx.step(now, &to_fixed(&i));
+            let b = cfx.step_f32(now, &i);
             assert_eq!(a.request.level, b.request.level, "cycle {k}");
             levels[a.request.level as usize] += 1;
         }
@@ -674,5 +813,62 @@ mod fixed_point {
             levels[1] > 0 && levels[2] > 0,
             "both stages exercised: {levels:?}"
         );
+    }
+
+    #[test]
+    fn a_nan_object_is_counted_as_non_finite_in_fixed_point_too() {
+        let ego = ego_north(0.0, 10.0);
+        let mut obj = sensor_at(1, ms(0), &ego, standing_car_ahead(&ego, 5.0), Vec2::zero());
+        obj.position.x = f32::NAN;
+        let i = inputs(ego, &[], &[obj]);
+        let mut cfx: Controller<Fixed> = Controller::new(Params::default().validate().unwrap());
+        let out = cfx.step_f32(ms(0), &i);
+        assert_eq!(out.diagnostics.counters.non_finite, 1);
+        assert_eq!(out.request.level, BrakeLevel::None);
+        // Converted by hand, the NaN is a zero and the object is taken as real: the boundary
+        // matters.
+        let lossy = CheckedInputs::<Fixed>::from_f32(&i);
+        let mut cfx: Controller<Fixed> = Controller::new(Params::default().validate().unwrap());
+        let out = cfx.step(ms(0), lossy.inputs());
+        assert_eq!(out.diagnostics.counters.non_finite, 0);
+        assert_eq!(lossy.inputs().sensor[0].position.x, Fixed::zero());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// On the same wire inputs, NaN and infinities included, the fixed-point controller
+        /// does not panic, rejects and counts exactly what the f32 one does, and never lets
+        /// the AEB act without a sensor object.
+        #[test]
+        fn fixed_point_rejects_exactly_what_f32_rejects(
+            egos in proptest::collection::vec(wire_ego(), 1..6),
+            driver in wire_driver(),
+            v2x in proptest::collection::vec(wire_v2x(), 0..=MAX_V2X_OBJECTS),
+            sensor in proptest::collection::vec(wire_sensor(), 0..=MAX_SENSOR_OBJECTS),
+            with_sensor in any::<bool>(),
+        ) {
+            let p = Params::default();
+            let mut c32: Controller = Controller::new(p.validate().unwrap());
+            let mut cfx: Controller<Fixed> = Controller::new(p.validate().unwrap());
+            let sensor = if with_sensor { &sensor[..] } else { &[] };
+            for (k, ego) in egos.iter().enumerate() {
+                let now = ms(1000 + k as i64 * CYCLE_MS);
+                let i = wire_inputs(now, *ego, driver, &v2x, sensor);
+                let a = c32.step(now, &i);
+                let b = cfx.step_f32(now, &i);
+                prop_assert_eq!(a.diagnostics.counters, b.diagnostics.counters, "cycle {}", k);
+                prop_assert_eq!(a.diagnostics.tracks, b.diagnostics.tracks);
+                prop_assert_eq!(a.diagnostics.sensor_objects, b.diagnostics.sensor_objects);
+                prop_assert_eq!(a.diagnostics.driver_override, b.diagnostics.driver_override);
+                if sensor.is_empty() {
+                    let (e32, efx) = (a.diagnostics.emergency, b.diagnostics.emergency);
+                    prop_assert!(!e32.threat && !e32.triggered && !e32.active);
+                    prop_assert!(!efx.threat && !efx.triggered && !efx.active);
+                    prop_assert_ne!(a.request.level, BrakeLevel::Emergency);
+                    prop_assert_ne!(b.request.level, BrakeLevel::Emergency);
+                }
+            }
+        }
     }
 }

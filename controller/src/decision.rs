@@ -76,7 +76,7 @@ mod tests {
     }
 
     #[test]
-    fn hand_values_of_the_issue() {
+    fn hand_computed_stopping_distances() {
         let cases = [
             (60.0, 4.0, 37.462),
             (60.0, 9.0, 19.084),

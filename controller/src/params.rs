@@ -1,6 +1,7 @@
-//! Calibration parameters, validated once at the boundary (paper Table IV, SPEC §1).
+//! Calibration parameters (the paper's Table IV), validated once at the boundary.
 
 use crate::scalar::Real;
+use core::fmt;
 use serde::{Deserialize, Serialize};
 
 /// Parameters of one braking stage.
@@ -65,7 +66,8 @@ pub struct Params {
     pub partial: StageParams,
     /// Stage 2: AEB, fed by onboard sensors only.
     pub emergency: StageParams,
-    /// Cycle time of the step (s); the decision anticipates one cycle of travel (SPEC §1).
+    /// Cycle time of the step (s). The decision anticipates one cycle of travel: sampled once a
+    /// cycle, the distance condition would otherwise first hold up to a cycle too late.
     pub cycle_time: f32,
     /// Collision prediction horizon (s).
     pub horizon: f32,
@@ -147,15 +149,54 @@ pub enum ParamError {
     TtcTolerance,
     /// Ego dimensions outside (0, 20] m × (0, 5] m.
     EgoSize,
-    /// Object age limits not positive and at most 5 s.
+    /// Object age limit or future skew outside (0, 5] s.
     ObjectAge,
-    /// Association gates not positive and finite.
+    /// Association gates outside (0, 100] m and (0, 100] m/s.
     AssociationGate,
     /// Override thresholds outside (0, 1] and (0, 50] rad/s.
     Override,
     /// Release and hold times outside [0, 10] s, standstill speed outside [0, 1] m/s.
     Hold,
 }
+
+impl fmt::Display for ParamError {
+    /// Names the parameter (as in [`Params`]) and the range it must lie in.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ParamError::TtcThreshold => {
+                "partial.ttc_threshold or emergency.ttc_threshold outside (0, horizon] s"
+            }
+            ParamError::Decel => "partial.decel or emergency.decel outside (0, 15] m/s²",
+            ParamError::Jerk => "partial.jerk or emergency.jerk outside (0, 500] m/s³",
+            ParamError::ApplicationDelay => {
+                "partial.application_delay or emergency.application_delay outside [0, 2] s"
+            }
+            ParamError::StageOrder => {
+                "partial.decel greater than emergency.decel: the partial brake must not be \
+                 stronger than the AEB"
+            }
+            ParamError::CycleTime => "cycle_time outside (0, 0.1] s",
+            ParamError::Horizon => "horizon outside (0, 10] s",
+            ParamError::TtcTolerance => "ttc_tolerance outside [0, 0.01] s",
+            ParamError::EgoSize => "ego_length outside (0, 20] m or ego_width outside (0, 5] m",
+            ParamError::ObjectAge => "max_object_age or max_future_skew outside (0, 5] s",
+            ParamError::AssociationGate => {
+                "association_gate_position outside (0, 100] m or association_gate_velocity \
+                 outside (0, 100] m/s"
+            }
+            ParamError::Override => {
+                "override_accelerator outside (0, 1] or override_steering_rate outside \
+                 (0, 50] rad/s"
+            }
+            ParamError::Hold => {
+                "release_after_threat_absent or standstill_hold outside [0, 10] s, or \
+                 standstill_speed outside [0, 1] m/s"
+            }
+        })
+    }
+}
+
+impl core::error::Error for ParamError {}
 
 /// Parameters that passed [`Params::validate`], converted to the step's scalar.
 ///
@@ -337,6 +378,67 @@ mod tests {
             let mut p = Params::default();
             mutate(&mut p);
             assert_eq!(p.validate::<f32>().err(), Some(expected));
+        }
+    }
+
+    #[test]
+    fn every_error_message_names_its_parameter_and_range() {
+        let cases = [
+            (
+                ParamError::TtcThreshold,
+                "partial.ttc_threshold or emergency.ttc_threshold outside (0, horizon] s",
+            ),
+            (
+                ParamError::Decel,
+                "partial.decel or emergency.decel outside (0, 15] m/s²",
+            ),
+            (
+                ParamError::Jerk,
+                "partial.jerk or emergency.jerk outside (0, 500] m/s³",
+            ),
+            (
+                ParamError::ApplicationDelay,
+                "partial.application_delay or emergency.application_delay outside [0, 2] s",
+            ),
+            (
+                ParamError::StageOrder,
+                "partial.decel greater than emergency.decel: the partial brake must not be \
+                 stronger than the AEB",
+            ),
+            (ParamError::CycleTime, "cycle_time outside (0, 0.1] s"),
+            (ParamError::Horizon, "horizon outside (0, 10] s"),
+            (
+                ParamError::TtcTolerance,
+                "ttc_tolerance outside [0, 0.01] s",
+            ),
+            (
+                ParamError::EgoSize,
+                "ego_length outside (0, 20] m or ego_width outside (0, 5] m",
+            ),
+            (
+                ParamError::ObjectAge,
+                "max_object_age or max_future_skew outside (0, 5] s",
+            ),
+            (
+                ParamError::AssociationGate,
+                "association_gate_position outside (0, 100] m or association_gate_velocity \
+                 outside (0, 100] m/s",
+            ),
+            (
+                ParamError::Override,
+                "override_accelerator outside (0, 1] or override_steering_rate outside \
+                 (0, 50] rad/s",
+            ),
+            (
+                ParamError::Hold,
+                "release_after_threat_absent or standstill_hold outside [0, 10] s, or \
+                 standstill_speed outside [0, 1] m/s",
+            ),
+        ];
+        for (e, message) in cases {
+            assert_eq!(e.to_string(), message);
+            let as_error: &dyn core::error::Error = &e;
+            assert!(as_error.source().is_none());
         }
     }
 

@@ -497,3 +497,36 @@ fn insert_nearest<S: Real>(
         *f = track;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_rejection_says_what_was_wrong() {
+        let cases = [
+            (
+                Rejection::NonFinite,
+                "a position, velocity or size is NaN or infinite",
+            ),
+            (
+                Rejection::OutOfRange,
+                "a position, velocity or size is outside its physical range",
+            ),
+            (Rejection::Stale, "older than max_object_age"),
+            (
+                Rejection::Future,
+                "stamped later than now by more than max_future_skew",
+            ),
+            (
+                Rejection::DuplicateId,
+                "its id appears more than once in its list",
+            ),
+        ];
+        for (r, message) in cases {
+            assert_eq!(r.to_string(), message);
+            let as_error: &dyn core::error::Error = &r;
+            assert!(as_error.source().is_none());
+        }
+    }
+}

@@ -35,3 +35,53 @@ pub fn overrides<S: Real>(d: &DriverInputs<S>, params: &Params) -> bool {
         && (d.accelerator >= S::from_f32(params.override_accelerator)
             || d.steering_wheel_rate.abs() >= S::from_f32(params.override_steering_rate))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn driver(accelerator: f32, brake_pedal: f32, steering_wheel_rate: f32) -> DriverInputs {
+        DriverInputs {
+            accelerator,
+            brake_pedal,
+            steering_wheel_rate,
+        }
+    }
+
+    #[test]
+    fn each_input_is_checked_on_its_own_with_inclusive_bounds() {
+        for ok in [
+            driver(0.0, 0.0, 0.0),
+            driver(1.0, 1.0, 50.0),
+            driver(0.5, 0.2, -50.0),
+        ] {
+            assert!(is_plausible(&ok), "{ok:?}");
+        }
+        for bad in [
+            driver(-0.01, 0.0, 0.0),
+            driver(1.01, 0.0, 0.0),
+            driver(0.0, -0.01, 0.0),
+            driver(0.0, 1.01, 0.0),
+            driver(0.0, 0.0, 50.01),
+            driver(0.0, 0.0, -50.01),
+            driver(0.0, f32::NAN, 0.0),
+            driver(0.0, 0.0, f32::INFINITY),
+        ] {
+            assert!(!is_plausible(&bad), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn override_thresholds_are_inclusive_and_either_suffices() {
+        let p = Params::default();
+        assert!(overrides(&driver(0.1, 0.0, 0.0), &p));
+        assert!(!overrides(&driver(0.09, 0.0, 0.0), &p));
+        assert!(overrides(&driver(0.0, 0.0, 3.5), &p));
+        assert!(overrides(&driver(0.0, 0.0, -3.5), &p));
+        assert!(!overrides(&driver(0.0, 0.0, 3.49), &p));
+        assert!(!overrides(&driver(0.0, 0.0, 0.0), &p));
+        // Implausible input never overrides, however hard the pedal.
+        assert!(!overrides(&driver(1.0, 2.0, 0.0), &p));
+        assert!(!overrides(&driver(0.0, 0.0, 60.0), &p));
+    }
+}

@@ -227,4 +227,72 @@ mod tests {
             "no trigger while overridden"
         );
     }
+
+    #[test]
+    fn an_overridden_stage_counts_the_release_time_from_the_last_threat() {
+        let p = Phase::Overridden {
+            threat_seen: ms(100),
+        };
+        let p = advance(p, THREAT, false, ms(300), &RULES);
+        assert_eq!(
+            p,
+            Phase::Overridden {
+                threat_seen: ms(300)
+            }
+        );
+        let p = advance(p, QUIET, false, ms(700), &RULES);
+        assert_eq!(
+            p,
+            Phase::Overridden {
+                threat_seen: ms(300)
+            },
+            "only 400 ms without threat"
+        );
+        assert_eq!(advance(p, QUIET, false, ms(800), &RULES), Phase::Idle);
+    }
+
+    #[test]
+    fn standstill_at_the_trigger_holds_at_once_and_an_override_cancels_the_hold() {
+        let p = advance(Phase::Idle, FIRE, true, ms(0), &RULES);
+        assert_eq!(p, Phase::StandstillHold { since: ms(0) });
+        assert_eq!(
+            advance(p, VETO, true, ms(10), &RULES),
+            Phase::Overridden {
+                threat_seen: ms(10)
+            }
+        );
+        assert_eq!(
+            advance(Phase::Idle, QUIET, false, ms(0), &RULES),
+            Phase::Idle
+        );
+    }
+
+    #[test]
+    fn the_aeb_has_priority_and_the_request_carries_the_stage_parameters() {
+        let p = crate::params::Params::default().validate::<f32>().unwrap();
+        let braking = Phase::Braking { threat_seen: ms(0) };
+        let hold = Phase::StandstillHold { since: ms(0) };
+        let partial = arbitrate(braking, Phase::Idle, &p);
+        assert_eq!(
+            (partial.level, partial.target_decel, partial.jerk),
+            (BrakeLevel::Partial, 4.0, 45.0)
+        );
+        let aeb = arbitrate(Phase::Parked, hold, &p);
+        assert_eq!(
+            (aeb.level, aeb.target_decel, aeb.jerk),
+            (BrakeLevel::Emergency, 9.0, 45.0)
+        );
+        assert_eq!(
+            arbitrate(Phase::Parked, Phase::Idle, &p),
+            BrakeRequest::none()
+        );
+        for idle in [
+            Phase::Idle,
+            Phase::Parked,
+            Phase::Overridden { threat_seen: ms(0) },
+        ] {
+            assert!(!idle.is_braking());
+        }
+        assert!(braking.is_braking() && hold.is_braking());
+    }
 }

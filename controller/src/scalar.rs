@@ -261,6 +261,52 @@ mod tests {
     fn min_max_follow_ordering() {
         assert_eq!(Real::min(1.0_f32, 2.0), 1.0);
         assert_eq!(Real::max(1.0_f32, 2.0), 2.0);
+        assert_eq!(Real::min(2.0_f32, 1.0), 1.0);
+        assert_eq!(Real::max(2.0_f32, 1.0), 2.0);
+        assert_eq!(Real::min(-3.0_f32, -3.0), -3.0);
+    }
+
+    #[test]
+    fn f32_is_its_own_scalar() {
+        assert_eq!(<f32 as Real>::from_f32(2.5), 2.5);
+        assert_eq!(Real::to_f32(-2.5_f32), -2.5);
+        assert_eq!(Real::abs(-2.5_f32), 2.5);
+        assert_eq!(Real::abs(2.5_f32), 2.5);
+        assert_eq!(<f32 as Real>::zero(), 0.0);
+        assert!(Real::is_finite(1.0e30_f32));
+        for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert!(!Real::is_finite(v));
+        }
+    }
+
+    #[cfg(feature = "fixed")]
+    #[test]
+    fn fixed_division_by_zero_saturates_with_the_sign_of_the_quotient() {
+        let f = Fixed::from_f32;
+        assert_eq!(f(1.0) / Fixed::zero(), Fixed::MAX);
+        assert_eq!(f(-1.0) / Fixed::zero(), Fixed::MIN);
+        // Zero over zero has no sign: it takes the positive end.
+        assert_eq!(Fixed::zero() / Fixed::zero(), Fixed::MAX);
+        // The one overflowing quotient: −2³¹ / −1.
+        assert_eq!(Fixed::MIN / f(-1.0), Fixed::MAX);
+        assert_eq!(Fixed::MIN / f(1.0), Fixed::MIN);
+        assert_eq!((f(3.0) / f(-2.0)).to_f32(), -1.5);
+    }
+
+    #[cfg(feature = "fixed")]
+    #[test]
+    fn fixed_arithmetic_is_exact_in_range() {
+        let f = Fixed::from_f32;
+        assert_eq!((f(1.5) + f(2.25)).to_f32(), 3.75);
+        assert_eq!((f(1.5) - f(2.25)).to_f32(), -0.75);
+        assert_eq!((f(1.5) * f(-2.0)).to_f32(), -3.0);
+        assert_eq!((-f(1.5)).to_f32(), -1.5);
+        assert_eq!(f(-1.5).abs().to_f32(), 1.5);
+        assert_eq!(f(2.25).sqrt().to_f32(), 1.5);
+        assert_eq!(Real::min(f(1.0), f(2.0)), f(1.0));
+        assert_eq!(Real::max(f(2.0), f(1.0)), f(2.0));
+        assert!(Fixed::MAX.is_finite() && Fixed::MIN.is_finite());
+        assert_eq!((-Fixed::MIN), Fixed::MAX);
     }
 
     #[cfg(feature = "fixed")]

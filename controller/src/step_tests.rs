@@ -517,6 +517,182 @@ fn full_lists_keep_the_nearest_objects_and_count_the_rest() {
     assert_eq!(out.request.level, BrakeLevel::Partial);
 }
 
+#[test]
+fn every_ego_bound_is_inclusive_and_checked_on_its_own() {
+    let base = ego_north(0.0, 10.0);
+    type Edit = fn(&mut EgoState);
+    let accepted: [Edit; 12] = [
+        |e| e.speed = 0.0,
+        |e| e.speed = 100.0,
+        |e| e.accel = 30.0,
+        |e| e.accel = -30.0,
+        |e| e.yaw_rate = 5.0,
+        |e| e.yaw_rate = -5.0,
+        |e| e.steering_angle = 1.5,
+        |e| e.steering_angle = -1.5,
+        |e| e.position = Vec2::new(10_000.0, -10_000.0),
+        |e| e.position = Vec2::new(-10_000.0, 10_000.0),
+        |e| e.heading = Vec2::new(0.0, 0.95),
+        |e| e.heading = Vec2::new(0.0, 1.05),
+    ];
+    for (k, edit) in accepted.iter().enumerate() {
+        let mut e = base;
+        edit(&mut e);
+        let valid = crate::valid_ego(&e).unwrap_or_else(|| panic!("case {k} rejected"));
+        assert!(
+            (valid.heading.y - 1.0).abs() < 1e-6,
+            "case {k}: heading normalised"
+        );
+        assert_eq!(valid.heading.x, 0.0);
+        assert_eq!((valid.speed, valid.position), (e.speed, e.position));
+    }
+    let rejected: [Edit; 22] = [
+        |e| e.speed = 100.01,
+        |e| e.speed = -0.01,
+        |e| e.accel = 30.01,
+        |e| e.accel = -30.01,
+        |e| e.yaw_rate = 5.01,
+        |e| e.yaw_rate = -5.01,
+        |e| e.steering_angle = 1.51,
+        |e| e.steering_angle = -1.51,
+        |e| e.position.x = 10_000.5,
+        |e| e.position.x = -10_000.5,
+        |e| e.position.y = 10_000.5,
+        |e| e.position.y = -10_000.5,
+        |e| e.heading = Vec2::new(0.0, 0.85),
+        |e| e.heading = Vec2::new(0.0, 1.15),
+        |e| e.position.x = f32::NAN,
+        |e| e.position.y = f32::INFINITY,
+        |e| e.heading.x = f32::NAN,
+        |e| e.heading.y = f32::NEG_INFINITY,
+        |e| e.speed = f32::INFINITY,
+        |e| e.accel = f32::NAN,
+        |e| e.yaw_rate = f32::NAN,
+        |e| e.steering_angle = f32::NAN,
+    ];
+    for (k, edit) in rejected.iter().enumerate() {
+        let mut e = base;
+        edit(&mut e);
+        assert_eq!(crate::valid_ego(&e), None, "case {k} accepted: {e:?}");
+    }
+}
+
+#[test]
+fn a_heading_of_near_unit_length_is_normalised_before_prediction() {
+    let run = |heading: Vec2<f32>| {
+        let mut ctl = controller_with(|_| {});
+        let ego = EgoState {
+            heading,
+            ..ego_north(0.0, 10.0)
+        };
+        let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+        ctl.step(ms(0), &inputs(ego, &[car], &[]))
+            .diagnostics
+            .critical
+            .unwrap()
+    };
+    let unit = run(Vec2::new(0.0, 1.0));
+    let long = run(Vec2::new(0.0, 1.05));
+    assert!((unit.ttc - 1.2).abs() < 1e-5);
+    assert!(
+        (long.ttc - unit.ttc).abs() < 1e-5,
+        "{} vs {}",
+        long.ttc,
+        unit.ttc
+    );
+}
+
+#[test]
+fn reset_returns_to_the_initial_state_and_clears_the_counters() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    let mut bad = car;
+    bad.id = 2;
+    bad.length = f32::NAN;
+    let out = ctl.step(ms(0), &inputs(ego, &[car, bad], &[]));
+    assert_eq!(out.request.level, BrakeLevel::Partial);
+    assert_eq!(out.diagnostics.counters.non_finite, 1);
+    ctl.reset();
+    assert_eq!(ctl.phases(), (Phase::Idle, Phase::Idle));
+    let out = ctl.step(ms(10), &inputs(ego, &[], &[]));
+    assert_eq!(out.request.level, BrakeLevel::None, "no hold after a reset");
+    assert_eq!(out.diagnostics.counters, Counters::default());
+}
+
+#[test]
+fn the_critical_object_is_the_earliest_crash_of_either_stage() {
+    // A V2X-only car 12 m ahead (TTC 1.2 s) and a sensor object farther ahead (TTC 2.2 s): the
+    // V2X one is critical.
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let near = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    let far = sensor_at(
+        7,
+        ms(0),
+        &ego,
+        Vec2::new(0.0, 2.3 + 22.0 + 2.3),
+        Vec2::zero(),
+    );
+    let out = ctl.step(ms(0), &inputs(ego, &[near], &[far]));
+    let crit = out.diagnostics.critical.unwrap();
+    assert_eq!(crit.id, 1);
+    assert!((crit.ttc - 1.2).abs() < 1e-5);
+    assert!(out.diagnostics.emergency.threat);
+}
+
+#[test]
+fn a_sensor_object_dropped_from_a_full_track_list_can_still_be_critical() {
+    // Eight V2X cars nearer than a sensor object fill the track list, so the sensor object's
+    // track is the farthest and is dropped; it is still stage 2's and crashes first.
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let mut v2x: heapless::Vec<V2xObject, MAX_V2X_OBJECTS> = (0..MAX_V2X_OBJECTS as u16 - 1)
+        .map(|k| {
+            v2x_at(
+                100 + k,
+                ms(0),
+                Vec2::new(12.0, 5.0 + 4.0 * f32::from(k)),
+                Vec2::zero(),
+            )
+        })
+        .collect();
+    // On the path 40 m ahead: a crash, but later than the sensor object's.
+    v2x.push(v2x_at(200, ms(0), Vec2::new(0.0, 40.0), Vec2::zero()))
+        .unwrap();
+    // 60 m ahead, oncoming at 40 m/s: closing at 50 m/s over a 55.4 m gap.
+    let oncoming = sensor_at(9, ms(0), &ego, Vec2::new(0.0, 60.0), Vec2::new(0.0, -40.0));
+    let out = ctl.step(
+        ms(0),
+        &Inputs {
+            ego,
+            driver: DriverInputs::default(),
+            v2x,
+            sensor: heapless::Vec::from_slice(&[oncoming]).unwrap(),
+        },
+    );
+    assert_eq!(out.diagnostics.counters.dropped_at_capacity, 1);
+    assert_eq!(out.diagnostics.tracks as usize, MAX_TRACKS);
+    assert_eq!(out.diagnostics.sensor_objects, 1);
+    let crit = out.diagnostics.critical.unwrap();
+    assert_eq!(
+        (crit.id, crit.sources),
+        (
+            9,
+            Sources {
+                v2x: false,
+                sensor: true
+            }
+        )
+    );
+    assert!((crit.ttc - 55.4 / 50.0).abs() < 1e-4, "{}", crit.ttc);
+    assert!(
+        (crit.x_crash - 10.0 * 55.4 / 50.0).abs() < 1e-3,
+        "{}",
+        crit.x_crash
+    );
+}
+
 // --- properties -------------------------------------------------------------------------------
 
 fn any_f32() -> impl Strategy<Value = f32> {

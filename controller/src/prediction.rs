@@ -182,6 +182,49 @@ mod tests {
         assert_eq!(first_overlap(&a, &b, 5.0), None);
     }
 
+    fn square(center: Vec2<f32>, velocity: Vec2<f32>) -> MovingRect<f32> {
+        MovingRect {
+            center,
+            heading: Vec2::new(1.0, 0.0),
+            half_length: 1.0,
+            half_width: 1.0,
+            velocity,
+        }
+    }
+
+    #[test]
+    fn corners_touching_for_an_instant_count_as_a_crash() {
+        // Along x the squares overlap for t in [2, 6], along y for t in [6, 10]: only at t = 6,
+        // when their corners meet at (−1, 1).
+        let a = square(Vec2::new(0.0, 0.0), Vec2::zero());
+        let b = square(Vec2::new(4.0, 8.0), Vec2::new(-1.0, -1.0));
+        assert_eq!(first_overlap(&a, &b, 10.0), Some(6.0));
+        assert_eq!(first_overlap(&a, &b, 5.9), None);
+        let c = square(Vec2::new(4.0, 8.01), Vec2::new(-1.0, -1.0));
+        assert_eq!(first_overlap(&a, &c, 10.0), None);
+    }
+
+    #[test]
+    fn sides_touching_in_parallel_motion_count_as_a_crash_now() {
+        let v = Vec2::new(5.0, 0.0);
+        let a = square(Vec2::new(0.0, 0.0), v);
+        assert_eq!(
+            first_overlap(&a, &square(Vec2::new(1.0, 2.0), v), 5.0),
+            Some(0.0)
+        );
+        assert_eq!(
+            first_overlap(&a, &square(Vec2::new(1.0, -2.0), v), 5.0),
+            Some(0.0)
+        );
+        assert_eq!(
+            first_overlap(&a, &square(Vec2::new(1.0, 2.01), v), 5.0),
+            None
+        );
+        // Closing at 1 m/s from 3 m apart along x: contact after 1 s, not before.
+        let b = square(Vec2::new(3.0, 0.5), Vec2::new(4.0, 0.0));
+        assert_eq!(first_overlap(&a, &b, 5.0), Some(1.0));
+    }
+
     #[test]
     fn crossing_at_right_angles_hand_value() {
         // Ego north at 10 m/s, front 10 m before the crossing; opponent west at 10 m/s whose

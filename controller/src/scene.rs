@@ -501,6 +501,215 @@ fn insert_nearest<S: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::Params;
+
+    fn params() -> ValidParams {
+        Params::default().validate().unwrap()
+    }
+
+    fn ms(v: i64) -> Instant {
+        Instant::from_millis(v)
+    }
+
+    fn v2x(id: u16, position: Vec2, velocity: Vec2) -> V2xObject {
+        V2xObject {
+            id,
+            timestamp: ms(0),
+            position,
+            velocity,
+            length: 4.6,
+            width: 1.8,
+            class: ObjectClass::Car,
+        }
+    }
+
+    /// A sensor object of an ego at the origin heading north (ego frame: x north, y west).
+    fn sensor(id: u16, north: f32, west: f32, velocity: Vec2) -> SensorObject {
+        SensorObject {
+            id,
+            timestamp: ms(0),
+            position: Vec2::new(north, west),
+            velocity,
+            length: 4.6,
+            width: 1.8,
+            class: ObjectClass::Car,
+        }
+    }
+
+    fn ego_at(position: Vec2, speed: f32) -> EgoState {
+        EgoState {
+            position,
+            heading: Vec2::new(0.0, 1.0),
+            speed,
+            ..EgoState::default()
+        }
+    }
+
+    fn close(a: Vec2, b: Vec2) -> bool {
+        (a - b).norm() < 1e-4
+    }
+
+    #[test]
+    fn a_sensor_object_is_brought_to_the_cycle_time_with_the_egos_acceleration() {
+        let ego = EgoState {
+            accel: -4.0,
+            ..ego_at(Vec2::new(5.0, 10.0), 10.0)
+        };
+        let mut obj = sensor(3, 20.0, 1.0, Vec2::new(-10.0, 2.0));
+        obj.class = ObjectClass::Bicycle;
+        obj.length = 1.8;
+        obj.width = 0.6;
+        let c = SensorConfirmed::from_sensor(&obj, &ego, ms(200), &params()).unwrap();
+        // Relative position 0.2 s later: (20, 1) + 0.2·(−10, 2) − (½·(−4)·0.2², 0) = (18.08, 1.4);
+        // relative velocity (−10, 2) − (−4·0.2, 0) = (−9.2, 2). Rotated north and placed:
+        let r = c.rect();
+        assert!(close(r.center, Vec2::new(3.6, 28.08)), "{:?}", r.center);
+        assert!(close(r.velocity, Vec2::new(-2.0, 0.8)), "{:?}", r.velocity);
+        let n = Vec2::new(-2.0_f32, 0.8).norm();
+        assert!(close(r.heading, Vec2::new(-2.0 / n, 0.8 / n)));
+        assert!((r.half_length - 0.9).abs() < 1e-6 && (r.half_width - 0.3).abs() < 1e-6);
+        assert_eq!((c.id(), c.class()), (3, ObjectClass::Bicycle));
+    }
+
+    #[test]
+    fn a_sensor_object_too_fast_over_ground_is_out_of_range() {
+        // Closing at 160 m/s on an ego at 50 m/s: 110 m/s over ground.
+        let ego = ego_at(Vec2::zero(), 50.0);
+        let fast = sensor(1, 30.0, 0.0, Vec2::new(-160.0, 0.0));
+        let p = params();
+        assert_eq!(
+            SensorConfirmed::from_sensor(&fast, &ego, ms(0), &p),
+            Err(Rejection::OutOfRange)
+        );
+        let ok = sensor(1, 30.0, 0.0, Vec2::new(-150.0, 0.0));
+        assert!(SensorConfirmed::from_sensor(&ok, &ego, ms(0), &p).is_ok());
+    }
+
+    #[test]
+    fn a_v2x_object_moves_at_constant_velocity_over_its_age() {
+        let obj = v2x(1, Vec2::new(30.0, 4.0), Vec2::new(-10.0, 0.0));
+        let r = v2x_rect(&obj, ms(300), &params()).unwrap();
+        assert!(close(r.center, Vec2::new(27.0, 4.0)), "{:?}", r.center);
+        assert!(close(r.heading, Vec2::new(-1.0, 0.0)));
+        assert_eq!(r.velocity, obj.velocity);
+        assert!((r.half_length - 2.3).abs() < 1e-6 && (r.half_width - 0.9).abs() < 1e-6);
+        // Too slow to have a heading of its own: east.
+        let slow = v2x(1, Vec2::new(30.0, 4.0), Vec2::new(0.0, 0.2));
+        let r = v2x_rect(&slow, ms(0), &params()).unwrap();
+        assert_eq!(r.heading, Vec2::new(1.0, 0.0));
+    }
+
+    #[test]
+    fn the_age_limits_are_inclusive() {
+        let p = params();
+        let at = |stamp: Instant| check_age(stamp, ms(10_000), &p).map(|_| ());
+        assert_eq!(at(ms(9_000)), Ok(()), "exactly max_object_age old");
+        assert_eq!(at(Instant::from_micros(8_999_999)), Err(Rejection::Stale));
+        assert_eq!(
+            at(Instant::from_micros(10_001_000)),
+            Ok(()),
+            "exactly the skew"
+        );
+        assert_eq!(at(Instant::from_micros(10_001_001)), Err(Rejection::Future));
+        // A future stamp within the skew counts as age zero, not negative.
+        assert_eq!(
+            check_age(Instant::from_micros(10_000_500), ms(10_000), &p),
+            Ok(0.0)
+        );
+        assert!((check_age(ms(9_700), ms(10_000), &p).unwrap() - 0.3).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bounds_and_sizes_reject_each_value_on_its_own() {
+        let l = 100.0;
+        assert_eq!(check_bound(Vec2::new(100.0, 0.0), l), Ok(()));
+        assert_eq!(check_bound(Vec2::new(0.0, -100.0), l), Ok(()));
+        assert_eq!(check_bound(Vec2::new(60.0, 80.0), l), Ok(()));
+        for bad in [
+            Vec2::new(100.5, 0.0),
+            Vec2::new(0.0, -100.5),
+            Vec2::new(80.0, 80.0),
+        ] {
+            assert_eq!(check_bound(bad, l), Err(Rejection::OutOfRange), "{bad:?}");
+        }
+        assert_eq!(check_size(30.0_f32, 5.0), Ok(()));
+        for (length, width) in [(0.0, 1.0), (1.0, 0.0), (30.5, 1.0), (1.0, 5.5), (-1.0, 1.0)] {
+            assert_eq!(
+                check_size(length, width),
+                Err(Rejection::OutOfRange),
+                "{length} × {width}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_sensor_object_is_fused_with_the_nearest_v2x_state_within_both_gates() {
+        let p = params();
+        let ego = ego_at(Vec2::zero(), 0.0);
+        // Ego frame: 20 m north, moving west (its left) at 5 m/s.
+        let seen = sensor(7, 20.0, 0.0, Vec2::new(0.0, 5.0));
+        let fused = |v2x_list: &[V2xObject]| {
+            let mut c = Counters::default();
+            let scene = understand(ms(0), &ego, v2x_list, &[seen], &p, &mut c);
+            assert_eq!(c.total_rejected(), 0);
+            let mut ids: heapless::Vec<(u16, bool), MAX_TRACKS> =
+                scene.tracks.iter().map(|t| (t.id, t.sources.v2x)).collect();
+            ids.sort_unstable();
+            ids
+        };
+        // The sensor object is at (0, 20) moving west at 5 m/s over ground.
+        let near = v2x(1, Vec2::new(1.0, 20.0), Vec2::new(-5.0, 0.0));
+        let nearer = v2x(2, Vec2::new(0.5, 20.0), Vec2::new(-5.0, 0.0));
+        let far = v2x(3, Vec2::new(2.6, 20.0), Vec2::new(-5.0, 0.0));
+        let too_fast = v2x(4, Vec2::new(0.0, 20.0), Vec2::new(-8.1, 0.0));
+        assert_eq!(&fused(&[near])[..], &[(7, true)][..]);
+        assert_eq!(&fused(&[near, nearer])[..], &[(1, true), (7, true)][..]);
+        assert_eq!(&fused(&[nearer, near])[..], &[(1, true), (7, true)][..]);
+        assert_eq!(&fused(&[far])[..], &[(3, true), (7, false)][..]);
+        assert_eq!(&fused(&[too_fast])[..], &[(4, true), (7, false)][..]);
+        // Equally near: the first in the list is taken.
+        let mirror = v2x(5, Vec2::new(-1.0, 20.0), Vec2::new(-5.0, 0.0));
+        assert_eq!(&fused(&[near, mirror])[..], &[(5, true), (7, true)][..]);
+        assert_eq!(&fused(&[mirror, near])[..], &[(1, true), (7, true)][..]);
+    }
+
+    #[test]
+    fn a_v2x_state_is_fused_with_one_sensor_object_at_most() {
+        let p = params();
+        let ego = ego_at(Vec2::zero(), 0.0);
+        let a = sensor(7, 20.0, 0.0, Vec2::zero());
+        let b = sensor(8, 20.0, -1.0, Vec2::zero());
+        let shared = v2x(1, Vec2::new(0.5, 20.0), Vec2::zero());
+        let mut c = Counters::default();
+        let scene = understand(ms(0), &ego, &[shared], &[a, b], &p, &mut c);
+        let sources: heapless::Vec<(u16, bool), MAX_TRACKS> =
+            scene.tracks.iter().map(|t| (t.id, t.sources.v2x)).collect();
+        assert_eq!(&sources[..], &[(7, true), (8, false)][..]);
+    }
+
+    #[test]
+    fn a_full_track_list_drops_the_farthest_from_the_ego() {
+        let p = params();
+        // Away from the origin, so that distances are measured from the ego.
+        let ego = ego_at(Vec2::new(500.0, -300.0), 0.0);
+        let at = |k: u16, d: f32| v2x(k, Vec2::new(500.0 + d, -300.0), Vec2::zero());
+        let mut list: heapless::Vec<V2xObject, MAX_V2X_OBJECTS> = heapless::Vec::new();
+        for k in 0..MAX_V2X_OBJECTS as u16 {
+            list.push(at(k, 10.0 + 10.0 * f32::from(k))).unwrap();
+        }
+        // Sensor objects come first in the track list; this one is the farthest of all.
+        let far = sensor(50, 0.0, -95.0, Vec2::zero());
+        let near = sensor(51, 0.0, -5.0, Vec2::zero());
+        let mut c = Counters::default();
+        let scene = understand(ms(0), &ego, &list, &[far, near], &p, &mut c);
+        assert_eq!(c.dropped_at_capacity, 2);
+        let mut ids: heapless::Vec<u16, MAX_TRACKS> = scene.tracks.iter().map(|t| t.id).collect();
+        ids.sort_unstable();
+        // Kept: the near sensor object and the seven nearest V2X (10 … 70 m); dropped: the
+        // sensor object at 95 m and the V2X at 80 m.
+        assert_eq!(&ids[..], &[0, 1, 2, 3, 4, 5, 6, 51][..]);
+        assert_eq!(scene.confirmed.len(), 2, "the AEB keeps both");
+    }
 
     #[test]
     fn every_rejection_says_what_was_wrong() {

@@ -112,7 +112,10 @@ fn partial_brake_fires_from_a_v2x_only_object() {
     );
     assert!((crit.ttc - 1.2).abs() < 1e-5);
     assert!((crit.x_crash - 12.0).abs() < 1e-4);
-    assert!(out.diagnostics.partial.triggered);
+    let partial = out.diagnostics.partial;
+    assert!(partial.triggered && partial.threat && partial.active);
+    assert!(partial.ttc_condition && partial.distance_condition);
+    assert!((partial.x_stop - 14.1431).abs() < 1e-3, "{}", partial.x_stop);
     assert!(!out.diagnostics.emergency.threat && !out.diagnostics.emergency.triggered);
 }
 

@@ -125,6 +125,52 @@ mod tests {
         assert_eq!(stopping_distance(-1.0_f32, 9.0, 45.0, 0.12), 0.0);
     }
 
+    #[test]
+    fn no_deceleration_or_no_jerk_gives_no_stopping_distance() {
+        // Not reachable with validated parameters, but the function is public and total.
+        assert_eq!(stopping_distance(10.0_f32, 0.0, 45.0, 0.12), 0.0);
+        assert_eq!(stopping_distance(10.0_f32, 9.0, 0.0, 0.12), 0.0);
+        assert_eq!(stopping_distance(10.0_f32, -9.0, -45.0, 0.12), 0.0);
+    }
+
+    #[test]
+    fn just_above_the_ramp_speed_eq_1_applies() {
+        // a = 9, j = 45: the ramp speed is 0.9 m/s. At 1.6 m/s, Eq. 1:
+        // 9·1.6/90 − 729/48600 + 1.6²/18 + 1.6·0.12 = 0.479222…
+        let x = stopping_distance(1.6_f32, 9.0, 45.0, 0.12);
+        assert!((x - 0.479_222).abs() < 1e-5, "{x}");
+    }
+
+    #[test]
+    fn of_equally_early_crashes_the_first_object_is_the_earliest() {
+        let p = crate::params::Params::default().validate::<f32>().unwrap();
+        let ego = MovingRect {
+            center: crate::geometry::Vec2::new(0.0, -20.0),
+            heading: crate::geometry::Vec2::new(0.0, 1.0),
+            half_length: 2.3,
+            half_width: 0.9,
+            velocity: crate::geometry::Vec2::new(0.0, 15.0),
+        };
+        let standing = MovingRect {
+            center: crate::geometry::Vec2::new(0.0, 0.0),
+            velocity: crate::geometry::Vec2::new(0.0, 0.0),
+            ..ego
+        };
+        let track = |id| Track {
+            id,
+            sources: crate::io::Sources {
+                v2x: true,
+                sensor: false,
+            },
+            class: crate::io::ObjectClass::Car,
+            rect: standing,
+        };
+        let e = partial_brake(&ego, 15.0, &[track(1), track(2)], &p);
+        let (index, ttc) = e.earliest.unwrap();
+        assert_eq!(index, 0);
+        assert!((ttc - 15.4 / 15.0).abs() < 1e-5, "{ttc}");
+    }
+
     #[cfg(feature = "fixed")]
     #[test]
     fn fixed_point_agrees_with_f32() {

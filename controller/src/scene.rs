@@ -475,7 +475,9 @@ fn associate<S: Real>(
     best.map(|(k, _)| k)
 }
 
-/// Inserts a track; when the list is full the farthest of the list and the new one is dropped.
+/// Inserts a track; when the list is full the farthest of the list and the new one is dropped
+/// (from the ego). On a tie the track already listed stays, and of equally far listed tracks
+/// the first goes.
 fn insert_nearest<S: Real>(
     tracks: &mut Vec<Track<S>, MAX_TRACKS>,
     track: Track<S>,
@@ -697,11 +699,12 @@ mod tests {
         for k in 0..MAX_V2X_OBJECTS as u16 {
             list.push(at(k, 10.0 + 10.0 * f32::from(k))).unwrap();
         }
-        // Sensor objects come first in the track list; this one is the farthest of all.
-        let far = sensor(50, 0.0, -95.0, Vec2::zero());
+        // Sensor objects come first in the track list. The farthest of all is west of the ego,
+        // the others east: only distances from the ego give the right order.
         let near = sensor(51, 0.0, -5.0, Vec2::zero());
+        let far = sensor(50, 0.0, 95.0, Vec2::zero());
         let mut c = Counters::default();
-        let scene = understand(ms(0), &ego, &list, &[far, near], &p, &mut c);
+        let scene = understand(ms(0), &ego, &list, &[near, far], &p, &mut c);
         assert_eq!(c.dropped_at_capacity, 2);
         let mut ids: heapless::Vec<u16, MAX_TRACKS> = scene.tracks.iter().map(|t| t.id).collect();
         ids.sort_unstable();
@@ -709,6 +712,33 @@ mod tests {
         // sensor object at 95 m and the V2X at 80 m.
         assert_eq!(&ids[..], &[0, 1, 2, 3, 4, 5, 6, 51][..]);
         assert_eq!(scene.confirmed.len(), 2, "the AEB keeps both");
+    }
+
+    #[test]
+    fn at_equal_distance_the_track_already_listed_stays() {
+        let p = params();
+        let ego = ego_at(Vec2::new(500.0, -300.0), 0.0);
+        let east = |k: u16, d: f32| v2x(k, Vec2::new(500.0 + d, -300.0), Vec2::zero());
+        // Tracks: 51 (5 m), 52 (70 m south), 0…4 (10 … 50 m east), 5 (70 m east): full.
+        let mut list: heapless::Vec<V2xObject, MAX_V2X_OBJECTS> = (0..5u16)
+            .map(|k| east(k, 10.0 + 10.0 * f32::from(k)))
+            .collect();
+        list.push(east(5, 70.0)).unwrap();
+        // 6 at 35 m replaces the first of the two farthest (52); 7, 70 m north, ties with the
+        // farthest left (5) and is dropped.
+        list.push(east(6, 35.0)).unwrap();
+        list.push(v2x(7, Vec2::new(500.0, -230.0), Vec2::zero()))
+            .unwrap();
+        let sensors = [
+            sensor(51, 0.0, -5.0, Vec2::zero()),
+            sensor(52, -70.0, 0.0, Vec2::zero()),
+        ];
+        let mut c = Counters::default();
+        let scene = understand(ms(0), &ego, &list, &sensors, &p, &mut c);
+        assert_eq!(c.dropped_at_capacity, 2);
+        let mut ids: heapless::Vec<u16, MAX_TRACKS> = scene.tracks.iter().map(|t| t.id).collect();
+        ids.sort_unstable();
+        assert_eq!(&ids[..], &[0, 1, 2, 3, 4, 5, 6, 51][..]);
     }
 
     #[test]

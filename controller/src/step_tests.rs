@@ -115,7 +115,11 @@ fn partial_brake_fires_from_a_v2x_only_object() {
     let partial = out.diagnostics.partial;
     assert!(partial.triggered && partial.threat && partial.active);
     assert!(partial.ttc_condition && partial.distance_condition);
-    assert!((partial.x_stop - 14.1431).abs() < 1e-3, "{}", partial.x_stop);
+    assert!(
+        (partial.x_stop - 14.1431).abs() < 1e-3,
+        "{}",
+        partial.x_stop
+    );
     assert!(!out.diagnostics.emergency.threat && !out.diagnostics.emergency.triggered);
 }
 

@@ -18,8 +18,9 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use sil::config::Config;
+use sil::report::{reproduce, Reproduction};
 use sil::report::{CanComparison, Report};
-use sil::run::{reproduce, run_all_over, Reproduction, Transport};
+use sil::run::{run_all_over, Transport};
 use sil::world::scenarios::cases;
 
 /// The largest KPI difference over CAN that still counts as "not material" (points).

@@ -4,7 +4,10 @@
 
 pub mod kpi;
 pub mod plot;
+pub mod reproduce;
 pub mod timeline;
+
+pub use reproduce::{reproduce, Reproduction};
 
 use crate::config::{Config, SensorSet, System, SystemConfig};
 use crate::report::kpi::{aggregate, ScenarioKpi};
@@ -301,7 +304,7 @@ fn can_row(direct: &Row, direct_run: &ConfigRun, can_run: &ConfigRun) -> CanRow 
 }
 
 fn row_of(run: &ConfigRun, timed: bool) -> Row {
-    let kpis: Vec<_> = run.results.iter().map(|r| r.kpi()).collect();
+    let kpis: Vec<_> = run.results.iter().map(kpi::CaseKpi::from).collect();
     let a = aggregate(&kpis);
     Row {
         sensor_set: run.sys.sensor_set.name(),

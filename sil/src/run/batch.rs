@@ -1,16 +1,13 @@
 //! Whole configurations: every case of every configuration in parallel, results combined
-//! in a fixed order so they are the same for any thread count, and the reproduction of
-//! Table V that `sil reproduce` prints.
+//! in a fixed order so they are the same for any thread count.
 
 use crate::config::{Config, SystemConfig};
-use crate::report::kpi::CaseKpi;
-use crate::report::{CanComparison, Report};
 use crate::run::case::{run_case, NoObserver, Outcome};
 use crate::run::ecu::{BusStats, Transport};
 use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::run::timing::Histogram;
-use crate::world::scenarios::{cases, Case};
+use crate::world::scenarios::Case;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -21,18 +18,6 @@ pub struct CaseResult {
     pub case: Case,
     /// Its outcome.
     pub outcome: Outcome,
-}
-
-impl CaseResult {
-    /// What aggregation needs.
-    pub fn kpi(&self) -> CaseKpi {
-        CaseKpi {
-            scenario: self.case.scenario.id,
-            crashed: self.outcome.crashed(),
-            sev_ego: self.outcome.sev_ego,
-            sev_opp: self.outcome.sev_opp,
-        }
-    }
 }
 
 /// The results of one configuration, in case order, and its step timing.
@@ -144,54 +129,4 @@ fn combine(
         runs[i].timing.merge(&hist);
     }
     runs
-}
-
-/// The runs of [`reproduce`] and the report built from them.
-#[derive(Clone, Debug)]
-pub struct Reproduction {
-    /// What `sil reproduce` prints and writes (`can` set when run over CAN too).
-    pub report: Report,
-    /// The direct runs, one per configuration.
-    pub direct: Vec<ConfigRun>,
-    /// The runs over CAN (`can` only).
-    pub can: Option<Vec<ConfigRun>>,
-}
-
-/// Runs every configuration of `cfg` over every case and builds the report, as
-/// `sil reproduce` does; with `can`, runs them over CAN as well and adds the comparison.
-/// `progress` is called with the number of cases of each finished unit of work.
-pub fn reproduce(
-    cfg: &Config,
-    can: bool,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Reproduction, HarnessError> {
-    let all = cases(cfg);
-    let (direct, wall) = timed_run(cfg, &all, Transport::Direct, progress)?;
-    let mut report = Report::new(cfg, &direct, wall);
-    let mut can_runs = None;
-    if can {
-        // The CAN pass only compares KPIs: timing its steps would cost ~10 % and show nothing.
-        let mut untimed = cfg.clone();
-        untimed.timing.enabled = false;
-        let (runs, can_wall) = timed_run(&untimed, &all, Transport::Can, progress)?;
-        report.can = Some(CanComparison::new(&report, &direct, &runs, can_wall));
-        can_runs = Some(runs);
-    }
-    Ok(Reproduction {
-        report,
-        direct,
-        can: can_runs,
-    })
-}
-
-/// All configurations of the config over `transport`, and the wall time (s).
-fn timed_run(
-    cfg: &Config,
-    all: &[Case],
-    transport: Transport,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<(Vec<ConfigRun>, f64), HarnessError> {
-    let start = std::time::Instant::now();
-    let runs = run_all_over(cfg, &cfg.configurations, all, transport, progress)?;
-    Ok((runs, start.elapsed().as_secs_f64()))
 }

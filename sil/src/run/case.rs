@@ -1,14 +1,14 @@
 //! One case, slot by slot: advance the world, detect contact, see, report to the
 //! controller, step it, and hand its request to the brake actuator.
 
-use crate::report::kpi;
 use crate::run::ecu::{BusStats, Ecu};
-use crate::run::error::{BusFailure, HarnessError};
+use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::run::inputs::{class_of, sensor_message, v2x_message, Reports};
 use crate::run::timing::Histogram;
 use crate::world::actuator::{Actuator, Command};
 use crate::world::geometry::Aabb;
+use crate::world::injury;
 use crate::world::scenarios::Case;
 use crate::world::{Contact, World};
 use brake_can_bridge::{CanFrame, LinkError};
@@ -247,7 +247,7 @@ impl<'h> CaseRun<'h> {
         let cfg = self.h.cfg();
         self.out.end_speed = self.world.ego.speed;
         self.out.bus = self.ecu.bus();
-        let (e, o) = kpi::severities(
+        let (e, o) = injury::severities(
             self.out.contact.as_ref(),
             self.case.scenario.opponent,
             &cfg.severity,
@@ -286,7 +286,7 @@ fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
         opp_kph: v.opp_kph,
         impact_pct: v.impact_pct,
         time_s: t,
-        source: BusFailure(e),
+        source: e,
     }
 }
 

@@ -13,7 +13,7 @@ pub enum HarnessError {
         /// The configuration's label, e.g. `mid - 1.5 s`.
         configuration: String,
         /// The controller's reason.
-        source: InvalidParams,
+        source: ParamError,
     },
     /// Over CAN, a slot's values did not fit the database.
     Bus {
@@ -28,7 +28,7 @@ pub enum HarnessError {
         /// The slot's time (s).
         time_s: f64,
         /// What the link refused.
-        source: BusFailure,
+        source: LinkError,
     },
 }
 
@@ -62,47 +62,3 @@ impl Error for HarnessError {
         }
     }
 }
-
-/// The controller's [`ParamError`] as an error with a message (the controller is `no_std`
-/// and gives it neither).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct InvalidParams(pub ParamError);
-
-impl fmt::Display for InvalidParams {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self.0 {
-            ParamError::TtcThreshold => "a stage's TTC threshold is outside (0, horizon]",
-            ParamError::Decel => "a deceleration is outside (0, 15] m/s²",
-            ParamError::Jerk => "a jerk is outside (0, 500] m/s³",
-            ParamError::ApplicationDelay => "an application delay is outside [0, 2] s",
-            ParamError::StageOrder => "the partial brake is not gentler than the AEB",
-            ParamError::CycleTime => "cycle time outside (0, 0.1] s",
-            ParamError::Horizon => "horizon outside (0, 10] s",
-            ParamError::TtcTolerance => "TTC tolerance outside [0, 0.01] s",
-            ParamError::EgoSize => "ego dimensions outside (0, 20] m × (0, 5] m",
-            ParamError::ObjectAge => "object age limits not positive and at most 5 s",
-            ParamError::AssociationGate => "association gates not positive and finite",
-            ParamError::Override => "override thresholds outside (0, 1] and (0, 50] rad/s",
-            ParamError::Hold => {
-                "release and hold times outside [0, 10] s, or standstill speed outside [0, 1] m/s"
-            }
-        })
-    }
-}
-
-impl Error for InvalidParams {}
-
-/// The CAN link's [`LinkError`] as an error with a message.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct BusFailure(pub LinkError);
-
-impl fmt::Display for BusFailure {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.0 {
-            LinkError::Encode(e) => write!(f, "a value the database cannot carry ({e:?})"),
-            LinkError::Rejected(r) => write!(f, "the receiver refused a frame ({r:?})"),
-        }
-    }
-}
-
-impl Error for BusFailure {}

@@ -3,7 +3,7 @@
 
 use crate::config::{Config, System, SystemConfig, VehicleShape};
 use crate::run::ecu::Transport;
-use crate::run::error::{HarnessError, InvalidParams};
+use crate::run::error::HarnessError;
 use crate::world::sensors::Sensor;
 use controller::params::{Params, ValidParams};
 
@@ -68,7 +68,7 @@ impl Harness {
             .validate::<f32>()
             .map_err(|e| HarnessError::Params {
                 configuration: sys.label(),
-                source: InvalidParams(e),
+                source: e,
             })?;
         Ok(Harness {
             cfg: cfg.clone(),

@@ -11,8 +11,8 @@ pub mod harness;
 pub mod inputs;
 pub mod timing;
 
-pub use batch::{reproduce, run_all, run_all_over, CaseResult, ConfigRun, Reproduction};
+pub use batch::{run_all, run_all_over, CaseResult, ConfigRun};
 pub use case::{run_case, NoObserver, Observer, Outcome, SlotView};
 pub use ecu::{BusStats, Transport};
-pub use error::{BusFailure, HarnessError, InvalidParams};
+pub use error::HarnessError;
 pub use harness::{controller_params, with_ego_shape, Harness};

@@ -4,6 +4,7 @@
 
 pub mod actuator;
 pub mod geometry;
+pub mod injury;
 pub mod scenarios;
 pub mod sensors;
 pub mod vehicle;

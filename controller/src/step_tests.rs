@@ -766,100 +766,6 @@ proptest! {
 
 // --- the f32 boundary -------------------------------------------------------------------------
 
-/// Values as they may come off the wire: a quarter-metre grid (exact in both scalars, so the
-/// range checks agree to the bit), out-of-range magnitudes, and every kind of non-finite.
-/// Subnormals are left out: below the fixed-point resolution a size becomes zero and is out
-/// of range there, which is a matter of resolution, not of NaN handling.
-fn wire_f32() -> impl Strategy<Value = f32> {
-    prop_oneof![
-        8 => (-480i32..480).prop_map(|k| k as f32 * 0.25),
-        1 => prop_oneof![Just(150.0f32), Just(-400.0), Just(2.0e4), Just(-1.0e12)],
-        1 => prop_oneof![Just(f32::MAX), Just(-f32::MAX)],
-        1 => Just(f32::NAN),
-        1 => Just(-f32::NAN),
-        1 => Just(f32::INFINITY),
-        1 => Just(f32::NEG_INFINITY),
-    ]
-}
-
-/// A size: mostly plausible, sometimes anything `wire_f32` gives.
-fn wire_size() -> impl Strategy<Value = f32> {
-    prop_oneof![4 => (1i32..24).prop_map(|k| k as f32 * 0.25), 1 => wire_f32()]
-}
-
-prop_compose! {
-    fn wire_v2x()(id in 0u16..6, age_ms in -5i64..1200, px in wire_f32(), py in wire_f32(),
-                  vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
-                  -> (V2xObject, i64) {
-        (V2xObject { id, timestamp: ms(0), position: Vec2::new(px, py),
-                     velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
-         age_ms)
-    }
-}
-
-prop_compose! {
-    fn wire_sensor()(id in 0u16..6, age_ms in -5i64..1200, px in wire_f32(), py in wire_f32(),
-                     vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
-                     -> (SensorObject, i64) {
-        (SensorObject { id, timestamp: ms(0), position: Vec2::new(px, py),
-                        velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
-         age_ms)
-    }
-}
-
-prop_compose! {
-    /// Headings whose normalisation is exact; the rest of the ego state from the wire.
-    fn wire_ego()(heading in prop_oneof![
-                      4 => prop_oneof![Just((0.0f32, 1.0f32)), Just((1.0, 0.0)), Just((0.0, -1.0))],
-                      1 => (wire_f32(), wire_f32())],
-                  speed in prop_oneof![4 => (0i32..120).prop_map(|k| k as f32 * 0.25), 1 => wire_f32()],
-                  accel in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
-                  yaw_rate in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
-                  steering in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
-                  py in wire_f32()) -> EgoState {
-        EgoState { position: Vec2::new(0.0, py), heading: Vec2::new(heading.0, heading.1), speed,
-                   accel, yaw_rate, steering_angle: steering }
-    }
-}
-
-prop_compose! {
-    fn wire_driver()(accelerator in prop_oneof![3 => Just(0.0f32), 1 => Just(0.5), 1 => wire_f32()],
-                     brake_pedal in prop_oneof![3 => Just(0.0f32), 1 => wire_f32()],
-                     rate in prop_oneof![3 => Just(0.0f32), 1 => Just(4.0), 1 => wire_f32()])
-                     -> DriverInputs {
-        DriverInputs { accelerator, brake_pedal, steering_wheel_rate: rate }
-    }
-}
-
-/// The wire inputs of cycle `k` (timestamps relative to its time `now`).
-fn wire_inputs(
-    now: Instant,
-    ego: EgoState,
-    driver: DriverInputs,
-    v2x: &[(V2xObject, i64)],
-    sensor: &[(SensorObject, i64)],
-) -> Inputs {
-    let mut i = Inputs {
-        ego,
-        driver,
-        ..Inputs::default()
-    };
-    let at = |age: i64| Instant::from_micros(now.micros() - age * 1000);
-    for (o, age) in v2x {
-        let _ = i.v2x.push(V2xObject {
-            timestamp: at(*age),
-            ..*o
-        });
-    }
-    for (o, age) in sensor {
-        let _ = i.sensor.push(SensorObject {
-            timestamp: at(*age),
-            ..*o
-        });
-    }
-    i
-}
-
 #[test]
 fn checked_f32_inputs_give_exactly_what_the_plain_step_gives() {
     let mut plain = controller_with(|_| {});
@@ -964,6 +870,100 @@ fn a_recorded_non_finite_driver_input_never_overrides() {
 mod fixed_point {
     use super::*;
     use crate::scalar::{Fixed, Real};
+
+    /// Values as they may come off the wire: a quarter-metre grid (exact in both scalars, so the
+    /// range checks agree to the bit), out-of-range magnitudes, and every kind of non-finite.
+    /// Subnormals are left out: below the fixed-point resolution a size becomes zero and is out
+    /// of range there, which is a matter of resolution, not of NaN handling.
+    fn wire_f32() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            8 => (-480i32..480).prop_map(|k| k as f32 * 0.25),
+            1 => prop_oneof![Just(150.0f32), Just(-400.0), Just(2.0e4), Just(-1.0e12)],
+            1 => prop_oneof![Just(f32::MAX), Just(-f32::MAX)],
+            1 => Just(f32::NAN),
+            1 => Just(-f32::NAN),
+            1 => Just(f32::INFINITY),
+            1 => Just(f32::NEG_INFINITY),
+        ]
+    }
+
+    /// A size: mostly plausible, sometimes anything `wire_f32` gives.
+    fn wire_size() -> impl Strategy<Value = f32> {
+        prop_oneof![4 => (1i32..24).prop_map(|k| k as f32 * 0.25), 1 => wire_f32()]
+    }
+
+    prop_compose! {
+        fn wire_v2x()(id in 0u16..6, age_ms in -5i64..1200, px in wire_f32(), py in wire_f32(),
+                      vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
+                      -> (V2xObject, i64) {
+            (V2xObject { id, timestamp: ms(0), position: Vec2::new(px, py),
+                         velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
+             age_ms)
+        }
+    }
+
+    prop_compose! {
+        fn wire_sensor()(id in 0u16..6, age_ms in -5i64..1200, px in wire_f32(), py in wire_f32(),
+                         vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
+                         -> (SensorObject, i64) {
+            (SensorObject { id, timestamp: ms(0), position: Vec2::new(px, py),
+                            velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
+             age_ms)
+        }
+    }
+
+    prop_compose! {
+        /// Headings whose normalisation is exact; the rest of the ego state from the wire.
+        fn wire_ego()(heading in prop_oneof![
+                          4 => prop_oneof![Just((0.0f32, 1.0f32)), Just((1.0, 0.0)), Just((0.0, -1.0))],
+                          1 => (wire_f32(), wire_f32())],
+                      speed in prop_oneof![4 => (0i32..120).prop_map(|k| k as f32 * 0.25), 1 => wire_f32()],
+                      accel in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
+                      yaw_rate in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
+                      steering in prop_oneof![4 => Just(0.0f32), 1 => wire_f32()],
+                      py in wire_f32()) -> EgoState {
+            EgoState { position: Vec2::new(0.0, py), heading: Vec2::new(heading.0, heading.1), speed,
+                       accel, yaw_rate, steering_angle: steering }
+        }
+    }
+
+    prop_compose! {
+        fn wire_driver()(accelerator in prop_oneof![3 => Just(0.0f32), 1 => Just(0.5), 1 => wire_f32()],
+                         brake_pedal in prop_oneof![3 => Just(0.0f32), 1 => wire_f32()],
+                         rate in prop_oneof![3 => Just(0.0f32), 1 => Just(4.0), 1 => wire_f32()])
+                         -> DriverInputs {
+            DriverInputs { accelerator, brake_pedal, steering_wheel_rate: rate }
+        }
+    }
+
+    /// The wire inputs of one cycle (object timestamps relative to its time `now`).
+    fn wire_inputs(
+        now: Instant,
+        ego: EgoState,
+        driver: DriverInputs,
+        v2x: &[(V2xObject, i64)],
+        sensor: &[(SensorObject, i64)],
+    ) -> Inputs {
+        let mut i = Inputs {
+            ego,
+            driver,
+            ..Inputs::default()
+        };
+        let at = |age: i64| Instant::from_micros(now.micros() - age * 1000);
+        for (o, age) in v2x {
+            let _ = i.v2x.push(V2xObject {
+                timestamp: at(*age),
+                ..*o
+            });
+        }
+        for (o, age) in sensor {
+            let _ = i.sensor.push(SensorObject {
+                timestamp: at(*age),
+                ..*o
+            });
+        }
+        i
+    }
 
     /// A crossing car seen over V2X from the start and by the sensors late: both scalars give
     /// the same request in every cycle.

@@ -6,7 +6,7 @@
 //! `OutputEncoder`). [`can_cycle`] is the whole cycle; [`can_cycle_metered`] the same with a
 //! [`Meter`] around each phase, so a board can count what decoding, `step` and encoding cost.
 
-use crate::{LineError, Task};
+use crate::{LineError, Scalar, Task};
 use brake_can_bridge::adapter::{Adapter, AdapterConfig, RejectCounters};
 use brake_can_bridge::encode::OutputEncoder;
 use controller::io::{Inputs, Outputs};
@@ -139,8 +139,8 @@ impl Meter for Unmetered {
 
 /// One cycle of the task on a CAN bus: take up to [`MAX_FRAMES_PER_CYCLE`] frames into the
 /// codec, step on its inputs, transmit what it encodes, drive the lines.
-pub fn can_cycle<C, K, B, L>(
-    task: &mut Task<B, L>,
+pub fn can_cycle<C, K, B, L, S>(
+    task: &mut Task<B, L, S>,
     can: &mut C,
     codec: &mut K,
     now: Instant,
@@ -150,14 +150,15 @@ where
     K: Codec<C::Frame>,
     B: OutputPin,
     L: OutputPin,
+    S: Scalar,
 {
     can_cycle_metered(task, can, codec, now, &mut Unmetered)
 }
 
 /// [`can_cycle`] with `meter` around each [`Phase`]. The frames go out before the lines are
 /// driven, and whatever the lines do: a failed lamp must not hold back the brake request.
-pub fn can_cycle_metered<C, K, B, L, M>(
-    task: &mut Task<B, L>,
+pub fn can_cycle_metered<C, K, B, L, S, M>(
+    task: &mut Task<B, L, S>,
     can: &mut C,
     codec: &mut K,
     now: Instant,
@@ -168,6 +169,7 @@ where
     K: Codec<C::Frame>,
     B: OutputPin,
     L: OutputPin,
+    S: Scalar,
     M: Meter,
 {
     let (mut stats, inputs) = meter.measure(Phase::Receive, || {

@@ -2,7 +2,9 @@
 //! the host, and the board binary only wires it to real peripherals.
 //!
 //! - [`Task`] owns the [`Controller`] and the two output lines (embedded-hal `OutputPin`s):
-//!   the brake-request-active line and the warning lamp. One [`Task::cycle`] per 10 ms.
+//!   the brake-request-active line and the warning lamp. One [`Task::cycle`] per 10 ms. The
+//!   controller computes in `f32` or, with the `fixed` feature, in `controller::scalar::Fixed`
+//!   ([`Scalar`]); the task's boundary (inputs, outputs, frames) is `f32` either way.
 //! - [`can_io`] is the frame boundary: receive the cycle's frames through an embedded-can
 //!   [`nb::Can`](embedded_can::nb::Can), decode them into `Inputs` with `can_dbc`
 //!   ([`can_io::DbcCodec`]), step, encode and transmit the outputs ([`can_io::can_cycle`]).
@@ -32,8 +34,11 @@ pub mod load;
 pub mod schedule;
 pub mod summary;
 
-use controller::io::{BrakeLevel, Inputs, Outputs};
+use controller::io::{
+    BrakeLevel, BrakeRequest, CriticalObject, Diagnostics, Inputs, Outputs, StageDiagnostics,
+};
 use controller::params::ValidParams;
+use controller::scalar::Real;
 use controller::time::Instant;
 use controller::Controller;
 use embedded_hal::digital::{Error as _, ErrorKind, OutputPin, PinState};
@@ -88,16 +93,91 @@ impl LineLevels {
     }
 }
 
-/// The 10 ms task: the controller and the lines it drives.
-pub struct Task<B, L> {
-    controller: Controller,
+/// The scalar the task's controller computes with, and its boundary to the `f32` values of
+/// the wire: inputs come decoded as `f32`, outputs leave as `f32` for the encoder.
+pub trait Scalar: Real {
+    /// One step on `f32` inputs, its outputs in `f32`.
+    fn step_wire(controller: &mut Controller<Self>, now: Instant, inputs: &Inputs) -> Outputs;
+}
+
+impl Scalar for f32 {
+    /// `Controller::step` itself: no conversion either way.
+    #[inline(always)]
+    fn step_wire(controller: &mut Controller<f32>, now: Instant, inputs: &Inputs) -> Outputs {
+        controller.step(now, inputs)
+    }
+}
+
+/// Fixed point: the inputs enter through the controller's NaN-safe boundary
+/// (`Controller::step_f32`: a NaN or an infinity is rejected and counted as in `f32`, not
+/// taken as a zero), the outputs go back to `f32` with [`wire_outputs`].
+#[cfg(feature = "fixed")]
+impl Scalar for controller::scalar::Fixed {
+    #[inline]
+    fn step_wire(controller: &mut Controller<Self>, now: Instant, inputs: &Inputs) -> Outputs {
+        wire_outputs(&controller.step_f32(now, inputs))
+    }
+}
+
+/// `outputs` with every number converted to `f32` ([`Real::to_f32`]), for the encoder.
+///
+/// ```
+/// use controller::io::{BrakeRequest, Diagnostics, Outputs};
+/// let out: Outputs = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
+/// assert_eq!(fw_app::wire_outputs(&out), out);
+/// ```
+pub fn wire_outputs<S: Real>(outputs: &Outputs<S>) -> Outputs {
+    let stage = |d: &StageDiagnostics<S>| StageDiagnostics {
+        x_stop: d.x_stop.to_f32(),
+        distance_condition: d.distance_condition,
+        ttc_condition: d.ttc_condition,
+        triggered: d.triggered,
+        active: d.active,
+        threat: d.threat,
+    };
+    let (r, d) = (&outputs.request, &outputs.diagnostics);
+    Outputs {
+        request: BrakeRequest {
+            level: r.level,
+            target_decel: r.target_decel.to_f32(),
+            jerk: r.jerk.to_f32(),
+        },
+        diagnostics: Diagnostics {
+            critical: d.critical.map(|c| CriticalObject {
+                id: c.id,
+                sources: c.sources,
+                class: c.class,
+                ttc: c.ttc.to_f32(),
+                x_crash: c.x_crash.to_f32(),
+            }),
+            partial: stage(&d.partial),
+            emergency: stage(&d.emergency),
+            driver_override: d.driver_override,
+            tracks: d.tracks,
+            sensor_objects: d.sensor_objects,
+            counters: d.counters,
+        },
+    }
+}
+
+/// The 10 ms task: the controller (scalar `S`, `f32` unless chosen) and the lines it drives.
+pub struct Task<B, L, S: Scalar = f32> {
+    controller: Controller<S>,
     brake_active: B,
     warning_lamp: L,
 }
 
 impl<B: OutputPin, L: OutputPin> Task<B, L> {
-    /// A task in its initial state driving the given lines.
+    /// A task in its initial state driving the given lines, computing in `f32`.
     pub fn new(params: ValidParams, brake_active: B, warning_lamp: L) -> Self {
+        Task::with_scalar(params, brake_active, warning_lamp)
+    }
+}
+
+impl<B: OutputPin, L: OutputPin, S: Scalar> Task<B, L, S> {
+    /// A task in its initial state driving the given lines, computing in `S` (the parameters
+    /// validated for it: `Params::validate::<S>()`).
+    pub fn with_scalar(params: ValidParams<S>, brake_active: B, warning_lamp: L) -> Self {
         Task {
             controller: Controller::new(params),
             brake_active,
@@ -118,11 +198,11 @@ impl<B: OutputPin, L: OutputPin> Task<B, L> {
     /// Only the step, lines untouched: [`Task::cycle`] in two halves, so a board can measure
     /// what `step` alone costs.
     pub fn step(&mut self, now: Instant, inputs: &Inputs) -> Outputs {
-        self.controller.step(now, inputs)
+        S::step_wire(&mut self.controller, now, inputs)
     }
 
     /// The controller back to its initial state with new parameters (a new PIL case).
-    pub fn restart(&mut self, params: ValidParams) {
+    pub fn restart(&mut self, params: ValidParams<S>) {
         self.controller = Controller::new(params);
     }
 

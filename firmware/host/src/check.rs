@@ -2,6 +2,7 @@
 //! against the host's run of the same trace, the budgets, and the summary the PIL writes.
 
 use crate::elf::Sizes;
+use crate::error::Error;
 use crate::sil::OUTPUT_IDS;
 use brake_can_bridge::{AdapterConfig, CanFrame};
 use controller::io::Outputs;
@@ -116,7 +117,7 @@ pub struct Comparison {
 
 /// Compares the target's results with the SIL's frames (`reference`) and with the host's run
 /// of the same codec and controller over the trace.
-pub fn compare(trace: &[u8], reference: &[u8], target: &[u8]) -> Result<Comparison, String> {
+pub fn compare(trace: &[u8], reference: &[u8], target: &[u8]) -> Result<Comparison, Error> {
     let host = host_run(trace)?;
     let results: Vec<CycleResult> = frames_of(target, "outputs.bin")?;
     let sil: Vec<Reference> = frames_of(reference, "reference.bin")?;
@@ -170,11 +171,19 @@ fn frame_mismatches(sil: &[RawFrame], target: &[RawFrame]) -> (bool, bool) {
     )
 }
 
-fn frames_of<T: serde::de::DeserializeOwned>(bytes: &[u8], what: &str) -> Result<Vec<T>, String> {
+/// Every frame of `bytes` (the PIL file `file`) as a `T`.
+pub fn frames_of<T: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+    file: &'static str,
+) -> Result<Vec<T>, Error> {
     pil_trace::Frames::new(bytes)
-        .map(|b| b.and_then(pil_trace::decode::<T>))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("{what}: {e:?}"))
+        .map(|body| decode(body.map_err(|source| Error::Frame { file, source })?, file))
+        .collect()
+}
+
+/// One frame body as a `T` (postcard, as `pil_trace::decode`, keeping postcard's error).
+fn decode<T: serde::de::DeserializeOwned>(body: &[u8], file: &'static str) -> Result<T, Error> {
+    postcard::from_bytes(body).map_err(|source| Error::Postcard { file, source })
 }
 
 /// The host's result of one cycle.
@@ -191,26 +200,27 @@ struct HostRun {
     cycles: Vec<HostCycle>,
 }
 
-fn host_run(trace: &[u8]) -> Result<HostRun, String> {
+fn host_run(trace: &[u8]) -> Result<HostRun, Error> {
     let mut run = HostRun {
         cases: 0,
         cycles: Vec::new(),
     };
     let mut current: Option<(u32, u32, Controller, DbcCodec)> = None;
-    for body in pil_trace::after_magic(trace).map_err(|e| format!("traces.bin: {e:?}"))? {
-        let body = body.map_err(|e| format!("traces.bin: {e:?}"))?;
-        match pil_trace::decode::<Record>(body).map_err(|e| format!("traces.bin: {e:?}"))? {
+    const FILE: &str = "traces.bin";
+    let framing = |source| Error::Frame { file: FILE, source };
+    for body in pil_trace::after_magic(trace).map_err(framing)? {
+        match decode::<Record>(body.map_err(framing)?, FILE)? {
             Record::Case(h) => {
-                let params = h
-                    .params
-                    .validate()
-                    .map_err(|e| format!("case {}: {e:?}", h.id))?;
+                let params = h.params.validate().map_err(|source| Error::Params {
+                    case: h.id,
+                    source,
+                })?;
                 let codec = DbcCodec::new(AdapterConfig::default());
                 current = Some((h.id, 0, Controller::new(params), codec));
                 run.cases += 1;
             }
             Record::Cycle(cy) => {
-                let (case, k, ctl, codec) = current.as_mut().ok_or("a cycle before any case")?;
+                let (case, k, ctl, codec) = current.as_mut().ok_or(Error::CycleBeforeCase)?;
                 let (outputs, frames) = host_cycle(ctl, codec, &cy);
                 run.cycles.push(HostCycle {
                     case: *case,
@@ -574,7 +584,9 @@ mod compare_tests {
         assert_eq!(bad, (0, 0, 0, 0));
         assert_eq!(c.max_replayed, (100 + 1299 + 50, 1299));
         assert!(
-            results.iter().any(|r| r.frames[0].data[1] >> 4 & 3 == 1),
+            results
+                .iter()
+                .any(|r| crate::sil::stage(&r.frames[0]) == Some(1)),
             "stage 1 braked"
         );
     }

@@ -1,6 +1,8 @@
 //! Memory use from the firmware's ELF section headers (ELF32, little-endian, as the Arm
 //! toolchain writes it): no binutils needed.
 
+use crate::error::ElfError;
+
 /// Section flag: occupies memory at run time.
 const SHF_ALLOC: u32 = 0x2;
 /// Section flag: writable at run time.
@@ -19,9 +21,9 @@ pub struct Sizes {
 }
 
 /// Sizes of the ELF image `bytes`, or why it is not one this reads.
-pub fn sizes(bytes: &[u8]) -> Result<Sizes, String> {
+pub fn sizes(bytes: &[u8]) -> Result<Sizes, ElfError> {
     if bytes.len() < 52 || &bytes[..4] != b"\x7fELF" || bytes[4] != 1 || bytes[5] != 1 {
-        return Err("not a little-endian ELF32 file".into());
+        return Err(ElfError::NotElf32Le);
     }
     let shoff = u32_at(bytes, 0x20)? as usize;
     let shentsize = u16_at(bytes, 0x2e)? as usize;
@@ -53,16 +55,16 @@ fn add_section(s: &mut Sizes, kind: u32, flags: u32, size: u64) {
     }
 }
 
-fn u32_at(b: &[u8], at: usize) -> Result<u32, String> {
+fn u32_at(b: &[u8], at: usize) -> Result<u32, ElfError> {
     b.get(at..at + 4)
         .map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]))
-        .ok_or_else(|| "ELF truncated".into())
+        .ok_or(ElfError::Truncated)
 }
 
-fn u16_at(b: &[u8], at: usize) -> Result<u16, String> {
+fn u16_at(b: &[u8], at: usize) -> Result<u16, ElfError> {
     b.get(at..at + 2)
         .map(|x| u16::from_le_bytes([x[0], x[1]]))
-        .ok_or_else(|| "ELF truncated".into())
+        .ok_or(ElfError::Truncated)
 }
 
 #[cfg(test)]
@@ -88,6 +90,9 @@ mod tests {
 
     #[test]
     fn a_non_elf_file_is_an_error() {
-        assert!(sizes(b"not an elf file at all, just some bytes padding it out to 52+").is_err());
+        assert_eq!(
+            sizes(b"not an elf file at all, just some bytes padding it out to 52+"),
+            Err(ElfError::NotElf32Le)
+        );
     }
 }

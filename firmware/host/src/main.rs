@@ -8,18 +8,22 @@
 //!                                              DIR/cases.json; check the case mix
 //! pil-host check DIR --elf ELF --budgets TOML  compare DIR/outputs.bin with the SIL's frames and
 //!                                              the host run, check budgets, write summary.json
+//! pil-host sizes ELF                           print an image's flash and static RAM
 //! ```
-//! `ci/pil.sh` runs both around the QEMU run. Exit status 1 when a check fails.
+//! `ci/pil.sh` runs the first two around the QEMU run, `ci/panic_never.sh` the third on the
+//! ECU images. Exit status 1 when a check fails; the error is printed with its causes.
 #![deny(missing_docs)]
 
 mod check;
 mod elf;
+mod error;
 mod sil;
 
 use brake_can_bridge::encode::VehicleEncoder;
 use check::{Reference, FULL_LOAD_CASES};
 use controller::params::Params;
 use controller::time::Instant;
+use error::Error;
 use fw_app::load::{full_load, MIXES, NOW};
 use pil_trace::{CaseHeader, Cycle, Record, TargetReport, MAGIC};
 use std::fs;
@@ -30,6 +34,9 @@ use std::process::ExitCode;
 /// Cycles of each full-load case: the first triggers, the next ones hold.
 const FULL_LOAD_CYCLES: i64 = 3;
 
+/// The commands, for a usage error.
+const USAGE: &str = "pil-host record DIR --cases LIST | pil-host check DIR --elf ELF --budgets TOML | pil-host sizes ELF";
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.as_slice() {
@@ -39,23 +46,38 @@ fn main() -> ExitCode {
         [cmd, rest @ ..] if cmd == "check" => {
             parse_check(rest).and_then(|(d, e, b)| check(&d, &e, &b))
         }
-        _ => Err(
-            "usage: pil-host record DIR --cases LIST | pil-host check DIR --elf ELF --budgets TOML"
-                .into(),
-        ),
+        [cmd, elf] if cmd == "sizes" => sizes(Path::new(elf)),
+        _ => Err(Error::Usage(USAGE)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("pil-host: {e}");
+            let mut cause = std::error::Error::source(&e);
+            while let Some(c) = cause {
+                eprintln!("  caused by: {c}");
+                cause = c.source();
+            }
             ExitCode::FAILURE
         }
     }
 }
 
+/// An image's flash and static RAM, as `check` counts them.
+fn sizes(elf: &Path) -> Result<(), Error> {
+    let s = elf::sizes(&fs::read(elf).map_err(Error::io(elf))?).map_err(Error::Elf)?;
+    println!(
+        "{}: flash {} B, static RAM {} B",
+        elf.display(),
+        s.flash,
+        s.static_ram
+    );
+    Ok(())
+}
+
 /// The SIL's cases of `list`, as recorded under `dir/sil`, into the trace and the reference.
-fn record(dir: &Path, list: &Path) -> Result<(), String> {
-    let text = fs::read_to_string(list).map_err(|e| format!("{}: {e}", list.display()))?;
+fn record(dir: &Path, list: &Path) -> Result<(), Error> {
+    let text = fs::read_to_string(list).map_err(Error::io(list))?;
     let cases = sil::case_lines(&text)
         .iter()
         .enumerate()
@@ -68,14 +90,14 @@ fn record(dir: &Path, list: &Path) -> Result<(), String> {
     let manifest: Vec<_> = cases
         .iter()
         .map(|c| {
-            serde_json::json!({"case": c.id, "sil_run": c.args, "scenario": c.meta.case.scenario.id,
-                "use_case": c.meta.case.scenario.use_case, "opponent": c.meta.case.scenario.opponent,
-                "sensor_set": c.meta.configuration.sensor_set, "system": c.meta.system_label(),
-                "crash": c.meta.crashed(), "cycles": c.slots.len()})
+            let r = &c.record;
+            serde_json::json!({"case": c.id, "sil_run": c.args, "scenario": r.case.scenario.id,
+                "use_case": r.case.scenario.use_case, "opponent": r.case.scenario.opponent,
+                "sensor_set": r.configuration.sensor_set, "system": sil::system_label(r),
+                "crash": r.crashed(), "cycles": c.slots.len()})
         })
         .collect();
-    let json = serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?;
-    fs::write(dir.join("cases.json"), json + "\n").map_err(|e| e.to_string())?;
+    write_json(&dir.join("cases.json"), &manifest)?;
     let cycles: usize = cases.iter().map(|c| c.slots.len()).sum();
     println!(
         "recorded {} SIL cases ({} crashes, {} avoided; {} with a partial, {} with an emergency request), {} cycles; use cases {:?}, opponents {:?}, sensor sets {:?}, systems {:?}; + {} full-load cases",
@@ -86,13 +108,22 @@ fn record(dir: &Path, list: &Path) -> Result<(), String> {
     if failures.is_empty() {
         Ok(())
     } else {
-        Err(format!("case mix: {}", failures.join("; ")))
+        Err(Error::CaseMix(failures))
     }
+}
+
+/// `value` as pretty JSON and a newline.
+fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), Error> {
+    let json = serde_json::to_string_pretty(value).map_err(|source| Error::Json {
+        path: path.into(),
+        source,
+    })?;
+    fs::write(path, json + "\n").map_err(Error::io(path))
 }
 
 /// The full-capacity cycles of `fw_app::load` (both mixes) as frames, as the vehicle's
 /// encoders would send them: the frame path's cost at full load.
-fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, String> {
+fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, Error> {
     let mut out = Vec::new();
     for (i, mix) in MIXES.iter().enumerate() {
         let inputs = full_load(*mix);
@@ -102,7 +133,7 @@ fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, String> {
             let now = Instant::from_micros(NOW.micros() + k * 10_000);
             let frames = enc
                 .encode_cycle(now, &inputs)
-                .map_err(|e| format!("full load {mix:?}: {e:?}"))?;
+                .map_err(Error::FullLoad)?;
             let frames = frames.iter().filter_map(check::raw_of).collect();
             cycles.push(Cycle { now, frames });
         }
@@ -119,12 +150,12 @@ fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, String> {
 fn write_file(
     path: &Path,
     f: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
-) -> Result<(), String> {
-    let file = fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+) -> Result<(), Error> {
+    let file = fs::File::create(path).map_err(Error::io(path))?;
     let mut out = BufWriter::new(file);
     f(&mut out)
         .and_then(|()| out.flush())
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(Error::io(path))
 }
 
 fn write_trace(
@@ -136,7 +167,7 @@ fn write_trace(
     for c in cases {
         let header = CaseHeader {
             id: c.id,
-            params: c.params,
+            params: c.record.params,
             cycles: c.slots.len() as u32,
         };
         pil_trace::write_frame(out, &Record::Case(header))?;
@@ -167,18 +198,18 @@ fn write_reference(out: &mut impl Write, cases: &[sil::SilCase]) -> std::io::Res
     Ok(())
 }
 
-fn parse_check(args: &[String]) -> Result<(PathBuf, PathBuf, PathBuf), String> {
+fn parse_check(args: &[String]) -> Result<(PathBuf, PathBuf, PathBuf), Error> {
     match args {
         [dir, e, elf, b, budgets] if e == "--elf" && b == "--budgets" => {
             Ok((dir.into(), elf.into(), budgets.into()))
         }
-        _ => Err("usage: pil-host check DIR --elf ELF --budgets TOML".into()),
+        _ => Err(Error::Usage("pil-host check DIR --elf ELF --budgets TOML")),
     }
 }
 
 /// The back-to-back comparison, the budgets and `summary.json`.
-fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), String> {
-    let read = |p: &Path| fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
+fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), Error> {
+    let read = |p: &Path| fs::read(p).map_err(Error::io(p));
     let comparison = check::compare(
         &read(&dir.join("traces.bin"))?,
         &read(&dir.join("reference.bin"))?,
@@ -186,25 +217,24 @@ fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), String> {
     )?;
     let sil_cases = comparison.cases.saturating_sub(MIXES.len() as u64);
     let report_bytes = read(&dir.join("report.bin"))?;
-    let report: TargetReport = pil_trace::Frames::new(&report_bytes)
+    let report: TargetReport = check::frames_of(&report_bytes, "report.bin")?
+        .into_iter()
         .next()
-        .ok_or("report.bin is empty")?
-        .and_then(pil_trace::decode)
-        .map_err(|e| format!("report.bin: {e:?}"))?;
-    let sizes = elf::sizes(&read(elf)?)?;
-    let budgets: check::Budgets = toml::from_str(
-        &fs::read_to_string(budgets).map_err(|e| format!("{}: {e}", budgets.display()))?,
-    )
-    .map_err(|e| format!("{}: {e}", budgets.display()))?;
+        .ok_or(Error::EmptyReport)?;
+    let sizes = elf::sizes(&read(elf)?).map_err(Error::Elf)?;
+    let text = fs::read_to_string(budgets).map_err(Error::io(budgets))?;
+    let budgets: check::Budgets = toml::from_str(&text).map_err(|source| Error::Toml {
+        path: budgets.into(),
+        source,
+    })?;
     let summary = check::summary(&comparison, &report, sizes, sil_cases);
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    fs::write(dir.join("summary.json"), json + "\n").map_err(|e| e.to_string())?;
+    write_json(&dir.join("summary.json"), &summary)?;
     print_table(&summary, &comparison, &report, &budgets.limits);
     let failures = check::failures(&summary, &comparison, &report, &budgets);
     if failures.is_empty() {
         Ok(())
     } else {
-        Err(failures.join("\n  "))
+        Err(Error::Checks(failures))
     }
 }
 

@@ -2,18 +2,20 @@
 //! case list, turned into trace cases (input frames per slot) and the reference (the SIL
 //! controller's output frames per slot).
 
+use crate::error::{Error, LogError};
 use brake_can_bridge::candump;
-use controller::params::Params;
+use brake_can_bridge::codec::messages::{BrakeRequest, ControllerStatus};
 use controller::time::Instant;
 use embedded_can::{Frame, Id};
 use pil_trace::{Cycle, RawFrame};
-use serde::Deserialize;
+use serde::Serialize;
+use sil_schema::RunRecord;
 use std::collections::BTreeSet;
 use std::fs;
 use std::path::Path;
 
-/// Ids of the controller's own frames (`BrakeRequest`, `ControllerStatus`).
-pub const OUTPUT_IDS: [u16; 2] = [0x100, 0x400];
+/// Ids of the controller's own frames (`BrakeRequest`, `ControllerStatus`), from the database.
+pub const OUTPUT_IDS: [u16; 2] = [BrakeRequest::ID, ControllerStatus::ID];
 
 /// One slot of a recording.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,87 +33,28 @@ pub struct SilCase {
     pub id: u32,
     /// The `sil run` arguments.
     pub args: String,
-    /// Controller parameters of its configuration.
-    pub params: Params,
-    /// What the SIL's JSON says about it.
-    pub meta: Meta,
+    /// What the SIL recorded about it (`sil run --json`), the controller parameters in force
+    /// (`record.params`) included.
+    pub record: RunRecord,
     /// Its slots in order.
     pub slots: Vec<Slot>,
 }
 
-/// The parts of `sil run --json` the PIL uses.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct Meta {
-    /// Scenario and variation.
-    pub case: MetaCase,
-    /// Sensor set, system, threshold.
-    pub configuration: MetaConfig,
-    /// How it ended.
-    pub outcome: MetaOutcome,
-}
-
-/// `case` of the SIL's JSON.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct MetaCase {
-    /// The scenario.
-    pub scenario: MetaScenario,
-}
-
-/// `case.scenario` of the SIL's JSON.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct MetaScenario {
-    /// Number (1…35).
-    pub id: u32,
-    /// `scp_rd`, `scp_ld`, `scp_ld_one_way`.
-    pub use_case: String,
-    /// `car`, `bicycle`.
-    pub opponent: String,
-}
-
-/// `configuration` of the SIL's JSON.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct MetaConfig {
-    /// `min`, `mid`, `prem`.
-    pub sensor_set: String,
-    /// `aeb`, `two_stage`.
-    pub system: String,
-    /// Stage 1's threshold (two_stage only).
-    pub ttc_threshold_s: Option<f64>,
-}
-
-/// `outcome` of the SIL's JSON.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct MetaOutcome {
-    /// First contact, `null` when avoided.
-    pub contact: Option<serde_json::Value>,
-}
-
-impl Meta {
-    /// Whether the case ended in a crash.
-    pub fn crashed(&self) -> bool {
-        self.outcome.contact.is_some()
-    }
-
-    /// `aeb` or `two_stage@T`.
-    pub fn system_label(&self) -> String {
-        let c = &self.configuration;
-        match c.ttc_threshold_s {
-            Some(t) => format!("{}@{t}", c.system),
-            None => c.system.clone(),
-        }
+/// A configuration enum's name as the SIL writes it (its serde name: `scp_rd`, `car`, `min`…).
+pub fn name<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        other => format!("{other:?}"),
     }
 }
 
-/// The controller parameters the SIL derives from a configuration (`runner::controller_params`):
-/// the defaults, stage 1 off for `aeb`, stage 1's threshold for `two_stage`.
-pub fn params(c: &MetaConfig) -> Result<Params, String> {
-    let mut p = Params::default();
-    match (c.system.as_str(), c.ttc_threshold_s) {
-        ("aeb", None) => p.partial.enabled = false,
-        ("two_stage", Some(t)) => p.partial.ttc_threshold = t as f32,
-        (s, t) => return Err(format!("unknown configuration {s} / {t:?}")),
+/// `aeb` or `two_stage@T`.
+pub fn system_label(r: &RunRecord) -> String {
+    let c = &r.configuration;
+    match c.ttc_threshold_s {
+        Some(t) => format!("{}@{t}", c.system.name()),
+        None => c.system.name().to_owned(),
     }
-    Ok(p)
 }
 
 /// The `sil run` argument lines of a case list (`#` comments and blank lines skipped).
@@ -124,37 +67,40 @@ pub fn case_lines(list: &str) -> Vec<String> {
 }
 
 /// Loads case `id` (`DIR/case-NNN.log` and `.json`).
-pub fn load(dir: &Path, id: u32, args: &str) -> Result<SilCase, String> {
+pub fn load(dir: &Path, id: u32, args: &str) -> Result<SilCase, Error> {
     let read = |ext: &str| {
         let p = dir.join(format!("case-{id:03}.{ext}"));
-        fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+        fs::read_to_string(&p).map(|text| (text, p.clone())).map_err(Error::io(p))
     };
-    let meta: Meta =
-        serde_json::from_str(&read("json")?).map_err(|e| format!("case {id} json: {e}"))?;
-    let slots = slots(&read("log")?).map_err(|e| format!("case {id} log: {e}"))?;
+    let (json, path) = read("json")?;
+    let record: RunRecord =
+        serde_json::from_str(&json).map_err(|source| Error::Json { path, source })?;
+    let (log, path) = read("log")?;
+    let slots = slots(&log).map_err(|(line, kind)| Error::Log { path, line, kind })?;
     Ok(SilCase {
         id,
         args: args.into(),
-        params: params(&meta.configuration)?,
-        meta,
+        record,
         slots,
     })
 }
 
-/// Groups a candump log into slots by timestamp: every frame of a slot carries its time.
-pub fn slots(log: &str) -> Result<Vec<Slot>, String> {
+/// Groups a candump log into slots by timestamp: every frame of a slot carries its time. An
+/// error names the line (from 1).
+pub fn slots(log: &str) -> Result<Vec<Slot>, (usize, LogError)> {
     let mut out: Vec<Slot> = Vec::new();
     for (n, line) in log
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
     {
-        let rec = candump::parse_line(line).map_err(|e| format!("line {}: {}", n + 1, e.what))?;
+        let at = |kind| (n + 1, kind);
+        let rec = candump::parse_line(line).map_err(|e| at(LogError::Parse(e)))?;
         let now = Instant::from_micros(rec.unix_us - candump::DEFAULT_EPOCH_S * 1_000_000);
-        let frame = raw(&rec.frame).ok_or(format!("line {}: not a standard data frame", n + 1))?;
+        let frame = raw(&rec.frame).ok_or(at(LogError::NotStandardData))?;
         if out.last().is_none_or(|s| s.cycle.now != now) {
             if out.last().is_some_and(|s| s.cycle.now > now) {
-                return Err(format!("line {}: time goes backwards", n + 1));
+                return Err(at(LogError::TimeBackwards));
             }
             out.push(Slot {
                 cycle: Cycle {
@@ -164,15 +110,13 @@ pub fn slots(log: &str) -> Result<Vec<Slot>, String> {
                 outputs: Vec::new(),
             });
         }
-        let slot = out.last_mut().ok_or("no slot")?;
+        let Some(slot) = out.last_mut() else {
+            continue; // there is one: pushed above
+        };
         if OUTPUT_IDS.contains(&frame.id) {
             slot.outputs.push(frame);
         } else if slot.cycle.frames.push(frame).is_err() {
-            return Err(format!(
-                "line {}: more than {} frames in a slot",
-                n + 1,
-                pil_trace::MAX_RX_FRAMES
-            ));
+            return Err(at(LogError::TooManyFrames));
         }
     }
     Ok(out)
@@ -206,9 +150,9 @@ pub struct Mix {
     pub emergency_cases: usize,
 }
 
-/// Stage (bits 12..14 of the frame, see the DBC) of a `BrakeRequest` frame.
-fn stage(f: &RawFrame) -> u8 {
-    (f.data[1] >> 4) & 0x3
+/// The `Stage` signal of a `BrakeRequest` frame (`None` when invalid or not decodable).
+pub fn stage(f: &RawFrame) -> Option<u8> {
+    BrakeRequest::from_bytes(f.bytes()).ok()?.stage()
 }
 
 /// The mix of `cases`.
@@ -218,21 +162,21 @@ pub fn mix(cases: &[SilCase]) -> Mix {
         ..Mix::default()
     };
     for c in cases {
-        let s = &c.meta.case.scenario;
-        m.crashes += usize::from(c.meta.crashed());
-        m.use_cases.insert(s.use_case.clone());
-        m.opponents.insert(s.opponent.clone());
+        let s = &c.record.case.scenario;
+        m.crashes += usize::from(c.record.crashed());
+        m.use_cases.insert(name(&s.use_case));
+        m.opponents.insert(name(&s.opponent));
         m.sensor_sets
-            .insert(c.meta.configuration.sensor_set.clone());
-        m.systems.insert(c.meta.system_label());
+            .insert(c.record.configuration.sensor_set.name().to_owned());
+        m.systems.insert(system_label(&c.record));
         let stages: BTreeSet<u8> = c
             .slots
             .iter()
             .flat_map(|s| {
                 s.outputs
                     .iter()
-                    .filter(|f| f.id == OUTPUT_IDS[0])
-                    .map(stage)
+                    .filter(|f| f.id == BrakeRequest::ID)
+                    .filter_map(stage)
             })
             .collect();
         m.partial_cases += usize::from(stages.contains(&1));
@@ -296,27 +240,24 @@ mod tests {
             (Instant::from_millis(0), Instant::from_millis(10))
         );
         assert_eq!(s[0].cycle.frames[0].id, 0x110);
-        assert_eq!((s[0].outputs[0].id, stage(&s[0].outputs[0])), (0x100, 1));
+        assert_eq!(s[0].outputs[0].id, BrakeRequest::ID);
+        assert_eq!(stage(&s[0].outputs[0]), Some(1));
         assert!(s[1].outputs.is_empty());
         assert!(slots("(1700000000.010000) can0 110#00\n(1700000000.000000) can0 110#00").is_err());
     }
 
     #[test]
-    fn parameters_follow_the_configuration() {
-        let c = |s: &str, t| MetaConfig {
-            sensor_set: "min".into(),
-            system: s.into(),
-            ttc_threshold_s: t,
-        };
-        assert!(!params(&c("aeb", None)).unwrap().partial.enabled);
-        assert_eq!(
-            params(&c("two_stage", Some(1.25)))
-                .unwrap()
-                .partial
-                .ttc_threshold,
-            1.25
-        );
-        assert!(params(&c("two_stage", None)).is_err());
+    fn a_bad_line_is_named() {
+        let (line, kind) = slots("(1700000000.000000) can0 110#00\nnot a frame\n").unwrap_err();
+        assert_eq!(line, 2);
+        assert!(matches!(kind, LogError::Parse(_)), "{kind:?}");
+    }
+
+    #[test]
+    fn names_are_the_sils() {
+        use sil_schema::{OpponentKind, UseCase};
+        assert_eq!(name(&UseCase::ScpLdOneWay), "scp_ld_one_way");
+        assert_eq!(name(&OpponentKind::Bicycle), "bicycle");
     }
 
     #[test]

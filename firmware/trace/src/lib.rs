@@ -93,7 +93,8 @@ pub const LEN_BYTES: usize = 2;
 pub struct CaseHeader {
     /// Case number, unique in the file.
     pub id: u32,
-    /// Parameters of the case (system and threshold: stage 1 disabled for `aeb`).
+    /// The controller parameters in force: for a SIL case, those its recording names
+    /// (`sil run --json`'s `params`).
     pub params: Params,
     /// Number of [`Record::Cycle`] records that follow.
     pub cycles: u32,
@@ -192,6 +193,19 @@ pub enum Error {
     /// The file does not start with [`MAGIC`].
     BadMagic,
 }
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Error::TooLong => "frame longer than the format allows",
+            Error::Truncated => "the bytes end inside a frame",
+            Error::Malformed => "frame body is not a postcard value of the expected type",
+            Error::BadMagic => "not a PIL trace (bad magic)",
+        })
+    }
+}
+
+impl core::error::Error for Error {}
 
 /// Serializes `value` as one frame (length prefix and body) into `buf`; returns the frame.
 pub fn frame<'b, T: Serialize>(value: &T, buf: &'b mut [u8]) -> Result<&'b [u8], Error> {

@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# No panics, proven by the linker: the ECU image (firmware/ecu: the 10 ms CAN task, controller
+# + can_dbc decoding and encoding, no semihosting, no replay, no logging) has a panic handler
+# that calls a function that does not exist, so a release build (fat LTO) links only when no
+# panic is reachable. Built twice: f32 and fixed point (Q32.32, `--features fixed`).
+#
+#   ci/panic_never.sh    clippy, both builds, the panic sites of a variant that does not link,
+#                        flash and static RAM of both images (target/ecu/ecu-{f32,fixed}.elf)
+#
+# A variant that does not link fails the script, unless every panic site left is one of its
+# known exceptions below (found in crates outside firmware/, each with its fix in
+# firmware/README.md); a new site fails. Installs the thumbv7em target if missing; safe to rerun.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# shellcheck source=ci/lib.sh
+source ci/lib.sh
+root=$(pwd)
+start=$(date +%s)
+export CARGO_TARGET_DIR="$root/firmware/target"
+out="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/ecu"
+images="$root/target/ecu"
+missing=the_ecu_image_has_a_reachable_panic_path
+
+# Known panic sites per variant: the innermost function of the project that keeps a panic
+# path (hash stripped), one per line. f32 has none.
+known_f32=""
+known_fixed="controller::io::CheckedInputs\$LT\$S\$GT\$::from_f32
+controller::scalar::fixed_impl::Fixed::try_from_f32"
+
+ci_step "tools: thumbv7em-none-eabihf"
+ci_rust_target thumbv7em-none-eabihf
+
+ci_step "ecu: clippy (f32, fixed)"
+(cd firmware/ecu && cargo clippy -q --release -- -D warnings)
+(cd firmware/ecu && cargo clippy -q --release --features fixed -- -D warnings)
+
+# panic_sites ELF: the project function that holds each call into the panic machinery.
+panic_sites() {
+    local elf="$1" addrs
+    addrs=$(llvm-objdump -d -C --no-show-raw-insn "$elf" | awk '
+        /^[0-9a-f]+ <.*>:$/ { fn = $0; sub(/^[0-9a-f]+ </, "", fn); sub(/>:$/, "", fn); next }
+        /\tbl?(\.w)?\t/ && /<(core::panicking::|core::option::(expect|unwrap)_failed|core::result::unwrap_failed|core::slice::index::|core::str::slice_error_fail|core::cell::panic|__rustc::rust_begin_unwind)/ {
+            if (fn ~ /^(core::panicking::|core::option::(expect|unwrap)_failed|core::result::unwrap_failed|core::slice::index::|core::str::|core::cell::panic|__rustc::rust_begin_unwind)/) next
+            a = $1; sub(/:$/, "", a); print "0x" a
+        }')
+    [ -n "$addrs" ] || return 0
+    local a
+    for a in $addrs; do
+        llvm-addr2line -f -i -C -e "$elf" "$a" |
+            awk 'NR % 2 == 1 { sub(/::h[0-9a-f]+$/, ""); if ($0 ~ /^(controller|brake_can_codec|brake_can_bridge|fw_app|ecu)::/) { print; exit } }'
+    done | sort -u
+}
+
+# build VARIANT [CARGO ARGS…]: the strict build; on a link failure over the missing handler,
+# the same image with the symbol defined, to find and check the panic sites.
+build() {
+    local variant="$1" known
+    shift
+    [ "$variant" = f32 ] && known="$known_f32" || known="$known_fixed"
+    mkdir -p "$images"
+    if (cd firmware/ecu && cargo build -q --release "$@" 2>"$images/link-$variant.log"); then
+        cp "$out" "$images/ecu-$variant.elf"
+        echo "ecu ($variant): links with the panic-never handler: no reachable panic"
+        [ -z "$known" ] || echo "ecu ($variant): the known exceptions of ci/panic_never.sh are gone: remove them"
+        return 0
+    fi
+    if ! grep -q "undefined symbol: $missing" "$images/link-$variant.log"; then
+        cat "$images/link-$variant.log" >&2
+        return 1
+    fi
+    (cd firmware/ecu && cargo rustc -q --release "$@" -- -C "link-arg=--defsym=$missing=0")
+    cp "$out" "$images/ecu-$variant.elf"
+    local sites unknown
+    sites=$(panic_sites "$images/ecu-$variant.elf")
+    echo "ecu ($variant): does not link with the panic-never handler; panic paths kept by:"
+    printf '  %s\n' $sites
+    unknown=$(comm -23 <(printf '%s\n' "$sites" | sort -u) <(printf '%s\n' "$known" | sed '/^$/d' | sort -u))
+    if [ -n "$unknown" ] || [ -z "$sites" ]; then
+        echo "ecu ($variant): new panic paths (or none found): fix them, see firmware/README.md" >&2
+        printf '  %s\n' $unknown >&2
+        return 1
+    fi
+    echo "ecu ($variant): only the known exceptions (outside firmware/; see firmware/README.md)"
+}
+
+ci_step "ecu f32: build (release, fat LTO), panic-never link"
+build f32
+
+ci_step "ecu fixed: build (release, fat LTO, --features fixed), panic-never link"
+build fixed --features fixed
+
+ci_step "ecu images: flash and static RAM"
+(cd firmware && cargo run -q --release -p pil-host -- sizes "$images/ecu-f32.elf")
+(cd firmware && cargo run -q --release -p pil-host -- sizes "$images/ecu-fixed.elf")
+
+ci_summary
+echo "panic-never passed in $(( $(date +%s) - start )) s"

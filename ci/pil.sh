@@ -7,6 +7,9 @@
 #   ci/pil.sh           the whole PIL; writes target/pil/summary.json
 #   ci/pil.sh --bless   the same, but rewrites the golden summary from this run
 #
+# Also runs ci/panic_never.sh: the ECU image (firmware/ecu, f32 and fixed point) must link with
+# a panic handler that cannot exist.
+#
 # Installs what it needs (qemu-system-arm, the thumbv7em target, defmt-print); safe to rerun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -42,6 +45,9 @@ ci_step "firmware: fmt, clippy, host tests"
 
 ci_step "build the firmware (release, thumbv7em-none-eabihf)"
 (cd firmware/board && cargo build --release)
+
+ci_step "panic-never: the ECU images, f32 and fixed (ci/panic_never.sh)"
+ci/panic_never.sh
 
 ci_step "record the cases with the SIL (sil run --candump --json)"
 rm -rf "$pil" && mkdir -p "$pil/sil"

@@ -211,10 +211,10 @@ fn host_run(trace: &[u8]) -> Result<HostRun, Error> {
     for body in pil_trace::after_magic(trace).map_err(framing)? {
         match decode::<Record>(body.map_err(framing)?, FILE)? {
             Record::Case(h) => {
-                let params = h.params.validate().map_err(|source| Error::Params {
-                    case: h.id,
-                    source,
-                })?;
+                let params = h
+                    .params
+                    .validate()
+                    .map_err(|source| Error::Params { case: h.id, source })?;
                 let codec = DbcCodec::new(AdapterConfig::default());
                 current = Some((h.id, 0, Controller::new(params), codec));
                 run.cases += 1;

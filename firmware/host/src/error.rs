@@ -144,11 +144,9 @@ impl fmt::Display for LogError {
             LogError::Parse(e) => write!(f, "{e}"),
             LogError::NotStandardData => f.write_str("not a standard data frame"),
             LogError::TimeBackwards => f.write_str("time goes backwards"),
-            LogError::TooManyFrames => write!(
-                f,
-                "more than {} frames in a slot",
-                pil_trace::MAX_RX_FRAMES
-            ),
+            LogError::TooManyFrames => {
+                write!(f, "more than {} frames in a slot", pil_trace::MAX_RX_FRAMES)
+            }
         }
     }
 }

@@ -11,7 +11,7 @@
 //! pil-host sizes ELF                           print an image's flash and static RAM
 //! ```
 //! `ci/pil.sh` runs the first two around the QEMU run, `ci/panic_never.sh` the third on the
-//! ECU images. Exit status 1 when a check fails; the error is printed with its causes.
+//! ECU images. Exit status 1 when a check fails, with the error's `Display`.
 #![deny(missing_docs)]
 
 mod check;
@@ -52,12 +52,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // The message already holds the wrapped error's (`source()` is for callers that
+            // want it apart): one line, or one per failed check.
             eprintln!("pil-host: {e}");
-            let mut cause = std::error::Error::source(&e);
-            while let Some(c) = cause {
-                eprintln!("  caused by: {c}");
-                cause = c.source();
-            }
             ExitCode::FAILURE
         }
     }
@@ -131,9 +128,7 @@ fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, Error> {
         let mut cycles = Vec::new();
         for k in 0..FULL_LOAD_CYCLES {
             let now = Instant::from_micros(NOW.micros() + k * 10_000);
-            let frames = enc
-                .encode_cycle(now, &inputs)
-                .map_err(Error::FullLoad)?;
+            let frames = enc.encode_cycle(now, &inputs).map_err(Error::FullLoad)?;
             let frames = frames.iter().filter_map(check::raw_of).collect();
             cycles.push(Cycle { now, frames });
         }

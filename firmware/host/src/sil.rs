@@ -70,7 +70,9 @@ pub fn case_lines(list: &str) -> Vec<String> {
 pub fn load(dir: &Path, id: u32, args: &str) -> Result<SilCase, Error> {
     let read = |ext: &str| {
         let p = dir.join(format!("case-{id:03}.{ext}"));
-        fs::read_to_string(&p).map(|text| (text, p.clone())).map_err(Error::io(p))
+        fs::read_to_string(&p)
+            .map(|text| (text, p.clone()))
+            .map_err(Error::io(p))
     };
     let (json, path) = read("json")?;
     let record: RunRecord =

@@ -9,7 +9,8 @@
 #
 # A variant that does not link fails the script, unless every panic site left is one of its
 # known exceptions below (found in crates outside firmware/, each with its fix in
-# firmware/README.md); a new site fails. Installs the thumbv7em target if missing; safe to rerun.
+# firmware/README.md); a new site fails. Installs what it lacks (the thumbv7em target, Debian's
+# llvm for llvm-objdump and llvm-addr2line); safe to rerun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=ci/lib.sh
@@ -27,8 +28,11 @@ known_f32=""
 known_fixed="controller::io::CheckedInputs\$LT\$S\$GT\$::from_f32
 controller::scalar::fixed_impl::Fixed::try_from_f32"
 
-ci_step "tools: thumbv7em-none-eabihf"
+ci_step "tools: thumbv7em-none-eabihf, llvm-objdump, llvm-addr2line"
 ci_rust_target thumbv7em-none-eabihf
+# To name the panic sites of a variant that does not link (Debian's llvm).
+ci_apt llvm-objdump llvm
+ci_apt llvm-addr2line llvm
 
 ci_step "ecu: clippy (f32, fixed)"
 (cd firmware/ecu && cargo clippy -q --release -- -D warnings)

@@ -44,7 +44,7 @@ ci_step "firmware: fmt, clippy, host tests"
 (cd firmware && cargo test --release)
 # The task in fixed point (the ECU image's second variant) on the host.
 (cd firmware && cargo clippy -p fw-app --features fixed --all-targets -- -D warnings)
-(cd firmware && cargo test --release -p fw-app --features fixed)
+(cd firmware && cargo test --release -p fw-app --features fixed --tests) # doc tests: run above
 
 ci_step "build the firmware (release, thumbv7em-none-eabihf)"
 (cd firmware/board && cargo build --release)

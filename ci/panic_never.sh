@@ -7,10 +7,9 @@
 #   ci/panic_never.sh    clippy, both builds, the panic sites of a variant that does not link,
 #                        flash and static RAM of both images (target/ecu/ecu-{f32,fixed}.elf)
 #
-# A variant that does not link fails the script, unless every panic site left is one of its
-# known exceptions below (found in crates outside firmware/, each with its fix in
-# firmware/README.md); a new site fails. Installs what it lacks (the thumbv7em target, Debian's
-# llvm for llvm-objdump and llvm-addr2line); safe to rerun.
+# A variant that does not link fails the script, which then names the project functions that
+# keep a panic path. Installs what it lacks (the thumbv7em target; Debian's llvm for
+# llvm-objdump and llvm-addr2line, only to name panic sites); safe to rerun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=ci/lib.sh
@@ -22,17 +21,8 @@ out="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/ecu"
 images="$root/target/ecu"
 missing=the_ecu_image_has_a_reachable_panic_path
 
-# Known panic sites per variant: the innermost function of the project that keeps a panic
-# path (hash stripped), one per line. f32 has none.
-known_f32=""
-known_fixed="controller::io::CheckedInputs\$LT\$S\$GT\$::from_f32
-controller::scalar::fixed_impl::Fixed::try_from_f32"
-
-ci_step "tools: thumbv7em-none-eabihf, llvm-objdump, llvm-addr2line"
+ci_step "tools: thumbv7em-none-eabihf"
 ci_rust_target thumbv7em-none-eabihf
-# To name the panic sites of a variant that does not link (Debian's llvm).
-ci_apt llvm-objdump llvm
-ci_apt llvm-addr2line llvm
 
 ci_step "ecu: clippy (f32, fixed)"
 (cd firmware/ecu && cargo clippy -q --release -- -D warnings)
@@ -56,35 +46,25 @@ panic_sites() {
 }
 
 # build VARIANT [CARGO ARGS…]: the strict build; on a link failure over the missing handler,
-# the same image with the symbol defined, to find and check the panic sites.
+# the same image with the symbol defined, to name the panic sites, and a failure.
 build() {
-    local variant="$1" known
+    local variant="$1"
     shift
-    [ "$variant" = f32 ] && known="$known_f32" || known="$known_fixed"
     mkdir -p "$images"
     if (cd firmware/ecu && cargo build -q --release "$@" 2>"$images/link-$variant.log"); then
         cp "$out" "$images/ecu-$variant.elf"
         echo "ecu ($variant): links with the panic-never handler: no reachable panic"
-        [ -z "$known" ] || echo "ecu ($variant): the known exceptions of ci/panic_never.sh are gone: remove them"
         return 0
     fi
-    if ! grep -q "undefined symbol: $missing" "$images/link-$variant.log"; then
-        cat "$images/link-$variant.log" >&2
-        return 1
-    fi
+    cat "$images/link-$variant.log" >&2
+    grep -q "undefined symbol: $missing" "$images/link-$variant.log" || return 1
+    ci_apt llvm-objdump llvm
+    ci_apt llvm-addr2line llvm
     (cd firmware/ecu && cargo rustc -q --release "$@" -- -C "link-arg=--defsym=$missing=0")
     cp "$out" "$images/ecu-$variant.elf"
-    local sites unknown
-    sites=$(panic_sites "$images/ecu-$variant.elf")
-    echo "ecu ($variant): does not link with the panic-never handler; panic paths kept by:"
-    printf '  %s\n' $sites
-    unknown=$(comm -23 <(printf '%s\n' "$sites" | sort -u) <(printf '%s\n' "$known" | sed '/^$/d' | sort -u))
-    if [ -n "$unknown" ] || [ -z "$sites" ]; then
-        echo "ecu ($variant): new panic paths (or none found): fix them, see firmware/README.md" >&2
-        printf '  %s\n' $unknown >&2
-        return 1
-    fi
-    echo "ecu ($variant): only the known exceptions (outside firmware/; see firmware/README.md)"
+    echo "ecu ($variant): does not link with the panic-never handler; panic paths kept by:" >&2
+    printf '  %s\n' $(panic_sites "$images/ecu-$variant.elf") >&2
+    return 1
 }
 
 ci_step "ecu f32: build (release, fat LTO), panic-never link"

@@ -409,7 +409,7 @@ impl<S: Real> CheckedInputs<S> {
             *flag = !object_finite(o.position, o.velocity, o.length, o.width);
         }
         let f = S::from_f32;
-        let inputs = Inputs {
+        let mut inputs = Inputs {
             ego: EgoState {
                 position: Vec2::from_f32(e.position),
                 heading: Vec2::from_f32(e.heading),
@@ -423,33 +423,33 @@ impl<S: Real> CheckedInputs<S> {
                 brake_pedal: f(d.brake_pedal),
                 steering_wheel_rate: f(d.steering_wheel_rate),
             },
-            v2x: wire
-                .v2x
-                .iter()
-                .map(|o| V2xObject {
-                    id: o.id,
-                    timestamp: o.timestamp,
-                    position: Vec2::from_f32(o.position),
-                    velocity: Vec2::from_f32(o.velocity),
-                    length: f(o.length),
-                    width: f(o.width),
-                    class: o.class,
-                })
-                .collect(),
-            sensor: wire
-                .sensor
-                .iter()
-                .map(|o| SensorObject {
-                    id: o.id,
-                    timestamp: o.timestamp,
-                    position: Vec2::from_f32(o.position),
-                    velocity: Vec2::from_f32(o.velocity),
-                    length: f(o.length),
-                    width: f(o.width),
-                    class: o.class,
-                })
-                .collect(),
+            v2x: heapless::Vec::new(),
+            sensor: heapless::Vec::new(),
         };
+        // A loop of pushes, not `collect`: heapless's `FromIterator` keeps a panic path for
+        // overflow. The capacities are the wire's, so no push can fail.
+        for o in &wire.v2x {
+            let _ = inputs.v2x.push(V2xObject {
+                id: o.id,
+                timestamp: o.timestamp,
+                position: Vec2::from_f32(o.position),
+                velocity: Vec2::from_f32(o.velocity),
+                length: f(o.length),
+                width: f(o.width),
+                class: o.class,
+            });
+        }
+        for o in &wire.sensor {
+            let _ = inputs.sensor.push(SensorObject {
+                id: o.id,
+                timestamp: o.timestamp,
+                position: Vec2::from_f32(o.position),
+                velocity: Vec2::from_f32(o.velocity),
+                length: f(o.length),
+                width: f(o.width),
+                class: o.class,
+            });
+        }
         CheckedInputs { inputs, non_finite }
     }
 

@@ -161,11 +161,16 @@ mod fixed_impl {
         /// assert_eq!(Fixed::try_from_f32(f32::NEG_INFINITY), Err(NotFinite));
         /// ```
         pub fn try_from_f32(v: f32) -> Result<Self, NotFinite> {
-            if v.is_finite() {
-                Ok(Fixed(I32F32::saturating_from_num(v)))
-            } else {
-                Err(NotFinite)
+            if !v.is_finite() {
+                return Err(NotFinite);
             }
+            // Not `saturating_from_num`: it keeps a panic path for NaN even behind the check
+            // above, and the ECU image must link without any (ci/panic_never.sh).
+            Ok(Fixed(I32F32::checked_from_num(v).unwrap_or(if v < 0.0 {
+                I32F32::MIN
+            } else {
+                I32F32::MAX
+            })))
         }
     }
 

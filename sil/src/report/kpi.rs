@@ -145,8 +145,8 @@ mod tests {
             ego_speed: kph / 3.6,
             location,
             zone: Zone::of(location),
-            ego_center: crate::world::geometry::V2::default(),
-            opp_center: crate::world::geometry::V2::default(),
+            ego_center: crate::world::geometry::Point2::origin(),
+            opp_center: crate::world::geometry::Point2::origin(),
         }
     }
 

@@ -4,7 +4,7 @@ use crate::config::{Config, SensorSet, SensorSpec, System};
 use crate::report::timeline::Snapshot;
 use crate::report::{Report, Row};
 use crate::run::Harness;
-use crate::world::geometry::{Aabb, V2};
+use crate::world::geometry::{Aabb, Point2};
 use crate::world::scenarios::Case;
 use crate::world::vehicle::Vehicle;
 use crate::world::{opponent_shape, World};
@@ -153,7 +153,7 @@ pub fn scenario_bars(report: &Report, path: &Path) -> PlotResult {
 /// The polygon of a sensor sector on the ego (arc in 2° steps).
 fn sector_polygon(spec: &SensorSpec, ego: &Vehicle) -> Vec<(f64, f64)> {
     let apex = ego.behind_front(spec.mount_m);
-    let base = ego.heading.y.atan2(ego.heading.x);
+    let base = ego.heading.angle();
     let half = (spec.angle_deg * 0.5).to_radians();
     let steps = (spec.angle_deg / 2.0).ceil().max(2.0) as usize;
     let mut pts = vec![(apex.x, apex.y)];
@@ -173,12 +173,12 @@ fn corners(v: &Vehicle) -> Vec<(f64, f64)> {
 
 /// The view: every snapshot with a margin, clipped to a neighbourhood of the crossing.
 fn view(snaps: &[Snapshot]) -> (Range<f64>, Range<f64>) {
-    let mut lo = V2::new(-15.0, -25.0);
-    let mut hi = V2::new(15.0, 10.0);
+    let mut lo = Point2::<f64>::new(-15.0, -25.0);
+    let mut hi = Point2::<f64>::new(15.0, 10.0);
     for snap in snaps {
         for p in [snap.ego, snap.opp] {
-            lo = V2::new(lo.x.min(p.x - 6.0), lo.y.min(p.y - 6.0));
-            hi = V2::new(hi.x.max(p.x + 6.0), hi.y.max(p.y + 6.0));
+            lo = Point2::new(lo.x.min(p.x - 6.0), lo.y.min(p.y - 6.0));
+            hi = Point2::new(hi.x.max(p.x + 6.0), hi.y.max(p.y + 6.0));
         }
     }
     let clip = 80.0;

@@ -3,7 +3,7 @@
 //! with snapshots of both vehicles at the moments worth drawing.
 
 use crate::run::{Harness, Observer, Outcome, SlotView};
-use crate::world::geometry::V2;
+use crate::world::geometry::{point, serialize_point, Point2};
 use crate::world::scenarios::Case;
 use crate::world::World;
 use controller::io::BrakeLevel;
@@ -19,9 +19,11 @@ pub struct Snapshot {
     /// Label on the drawing.
     pub label: &'static str,
     /// Ego centre.
-    pub ego: V2,
+    #[serde(serialize_with = "serialize_point")]
+    pub ego: Point2<f64>,
     /// Opponent centre.
-    pub opp: V2,
+    #[serde(serialize_with = "serialize_point")]
+    pub opp: Point2<f64>,
     /// Ego speed (m/s).
     pub ego_speed: f64,
 }
@@ -32,8 +34,8 @@ impl Snapshot {
         sil_schema::Snapshot {
             time_s: self.time_s,
             label: self.label.to_owned(),
-            ego: self.ego.into(),
-            opp: self.opp.into(),
+            ego: point(&self.ego),
+            opp: point(&self.opp),
             ego_speed: self.ego_speed,
         }
     }
@@ -42,8 +44,8 @@ impl Snapshot {
     const EMPTY: Snapshot = Snapshot {
         time_s: 0.0,
         label: "",
-        ego: V2 { x: 0.0, y: 0.0 },
-        opp: V2 { x: 0.0, y: 0.0 },
+        ego: Point2::new(0.0, 0.0),
+        opp: Point2::new(0.0, 0.0),
         ego_speed: 0.0,
     };
 }

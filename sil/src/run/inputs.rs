@@ -3,8 +3,7 @@
 
 use crate::config::OpponentKind;
 use crate::run::harness::Harness;
-use crate::world::geometry::V2;
-use crate::world::sensors::to_body;
+use crate::world::geometry::{direction, Vector2};
 use crate::world::World;
 use controller::geometry::Vec2;
 use controller::io::{EgoState, Inputs, ObjectClass, SensorObject, V2xObject};
@@ -70,7 +69,7 @@ impl Reports {
     }
 }
 
-fn v32(v: V2) -> Vec2<f32> {
+fn v32(v: &Vector2<f64>) -> Vec2<f32> {
     Vec2::new(v.x as f32, v.y as f32)
 }
 
@@ -87,8 +86,8 @@ pub fn v2x_message(w: &World, stamp: Instant, class: ObjectClass) -> V2xObject<f
     V2xObject {
         id: V2X_ID,
         timestamp: stamp,
-        position: v32(w.opp.center),
-        velocity: v32(w.opp.velocity()),
+        position: v32(&w.opp.center.coords),
+        velocity: v32(&w.opp.velocity()),
         length: w.opp.shape.length_m as f32,
         width: w.opp.shape.width_m as f32,
         class,
@@ -97,12 +96,12 @@ pub fn v2x_message(w: &World, stamp: Instant, class: ObjectClass) -> V2xObject<f
 
 /// The sensor message: the opponent relative to the ego's centre, in the ego's body frame.
 pub fn sensor_message(w: &World, stamp: Instant, class: ObjectClass) -> SensorObject<f32> {
-    let h = w.ego.heading;
+    let body = w.ego.pose();
     SensorObject {
         id: SENSOR_ID,
         timestamp: stamp,
-        position: v32(to_body(w.opp.center - w.ego.center, h)),
-        velocity: v32(to_body(w.opp.velocity() - w.ego.velocity(), h)),
+        position: v32(&body.inverse_transform_point(&w.opp.center).coords),
+        velocity: v32(&body.inverse_transform_vector(&(w.opp.velocity() - w.ego.velocity()))),
         length: w.opp.shape.length_m as f32,
         width: w.opp.shape.width_m as f32,
         class,
@@ -113,8 +112,8 @@ pub fn sensor_message(w: &World, stamp: Instant, class: ObjectClass) -> SensorOb
 pub fn ego_state(w: &World, decel: f64) -> EgoState<f32> {
     let accel = if w.ego.speed > 0.0 { -decel } else { 0.0 };
     EgoState {
-        position: v32(w.ego.center),
-        heading: v32(w.ego.heading),
+        position: v32(&w.ego.center.coords),
+        heading: v32(&direction(&w.ego.heading)),
         speed: w.ego.speed as f32,
         accel: accel as f32,
         yaw_rate: 0.0,
@@ -126,13 +125,14 @@ pub fn ego_state(w: &World, decel: f64) -> EgoState<f32> {
 mod tests {
     use super::*;
     use crate::config::Config;
+    use crate::world::geometry::{heading, Point2};
     use crate::world::vehicle::Vehicle;
 
     fn world() -> World {
         let car = Config::default().vehicles.car;
         World {
-            ego: Vehicle::new(car, V2::new(0.0, -20.0), V2::new(0.0, 1.0), 10.0),
-            opp: Vehicle::new(car, V2::new(20.0, 0.0), V2::new(-1.0, 0.0), 10.0),
+            ego: Vehicle::new(car, Point2::new(0.0, -20.0), heading(0.0, 1.0), 10.0),
+            opp: Vehicle::new(car, Point2::new(20.0, 0.0), heading(-1.0, 0.0), 10.0),
         }
     }
 

@@ -10,7 +10,7 @@ pub mod vehicle;
 
 use crate::config::{Config, OpponentKind, VehicleShape};
 use crate::world::actuator::SlotMotion;
-use crate::world::geometry::{overlaps, Rect, V2};
+use crate::world::geometry::{direction, heading, overlaps, point, serialize_point, Point2, Rect};
 use crate::world::scenarios::Case;
 use crate::world::vehicle::Vehicle;
 use serde::Serialize;
@@ -54,9 +54,11 @@ pub struct Contact {
     /// Zone of the location.
     pub zone: Zone,
     /// Ego centre at contact.
-    pub ego_center: V2,
+    #[serde(serialize_with = "serialize_point")]
+    pub ego_center: Point2<f64>,
     /// Opponent centre at contact.
-    pub opp_center: V2,
+    #[serde(serialize_with = "serialize_point")]
+    pub opp_center: Point2<f64>,
 }
 
 impl Contact {
@@ -71,8 +73,8 @@ impl Contact {
                 Zone::B => sil_schema::Zone::B,
                 Zone::C => sil_schema::Zone::C,
             },
-            ego_center: self.ego_center.into(),
-            opp_center: self.opp_center.into(),
+            ego_center: point(&self.ego_center),
+            opp_center: point(&self.opp_center),
         }
     }
 }
@@ -109,8 +111,8 @@ impl World {
         let ego_y = -(0.5 * opp_shape.width_m + 0.5 * ego_shape.length_m) - v_e * t_c;
         let opp_x = s * (opp_shape.length_m * (0.5 - p) + v_o * t_c);
         World {
-            ego: Vehicle::new(ego_shape, V2::new(0.0, ego_y), V2::new(0.0, 1.0), v_e),
-            opp: Vehicle::new(opp_shape, V2::new(opp_x, 0.0), V2::new(-s, 0.0), v_o),
+            ego: Vehicle::new(ego_shape, Point2::new(0.0, ego_y), heading(0.0, 1.0), v_e),
+            opp: Vehicle::new(opp_shape, Point2::new(opp_x, 0.0), heading(-s, 0.0), v_o),
         }
     }
 
@@ -141,7 +143,7 @@ impl World {
     /// The contact as it is in this state.
     pub fn contact_here(&self, time: f64) -> Contact {
         let opp_front = self.opp.front_center();
-        let along = (self.ego.front_center() - opp_front).dot(-self.opp.heading);
+        let along = (self.ego.front_center() - opp_front).dot(&-direction(&self.opp.heading));
         let location = (along / self.opp.shape.length_m).clamp(0.0, 1.0);
         Contact {
             time,
@@ -177,12 +179,12 @@ impl World {
 
 /// Whether `mover`'s rear lies beyond `other`'s far side along `mover`'s heading.
 fn passed(mover: &Rect, other: &Rect) -> bool {
-    let u = mover.heading;
-    let rear = mover.center.dot(u) - mover.half_length;
+    let u = direction(&mover.heading);
+    let rear = mover.center.coords.dot(&u) - mover.half_length;
     let far = other
         .corners()
         .iter()
-        .map(|c| c.dot(u))
+        .map(|c| c.coords.dot(&u))
         .fold(f64::MIN, f64::max);
     rear > far
 }

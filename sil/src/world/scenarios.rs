@@ -3,7 +3,7 @@
 use crate::config::{
     Config, ObstructionConfig, ObstructionKind, OpponentKind, UseCase, VariationLists,
 };
-use crate::world::geometry::{Aabb, V2};
+use crate::world::geometry::{Aabb, Point2};
 use serde::Serialize;
 pub use sil_schema::Variation;
 
@@ -53,8 +53,8 @@ impl Scenario {
         let ego_row = || {
             let near = dp + o.parked_row_gap_m;
             Aabb::from_corners(
-                V2::new(s * de, -near),
-                V2::new(
+                Point2::new(s * de, -near),
+                Point2::new(
                     s * (de + o.parked_row_width_m),
                     -(near + o.parked_row_length_m),
                 ),
@@ -63,8 +63,8 @@ impl Scenario {
         let opp_row = || {
             let near = de + o.parked_row_gap_m;
             Aabb::from_corners(
-                V2::new(s * near, -dp),
-                V2::new(
+                Point2::new(s * near, -dp),
+                Point2::new(
                     s * (near + o.parked_row_length_m),
                     -(dp + o.parked_row_width_m),
                 ),
@@ -72,8 +72,8 @@ impl Scenario {
         };
         match self.obstruction {
             ObstructionKind::Building => vec![Aabb::from_corners(
-                V2::new(s * de, -dp),
-                V2::new(s * (de + o.building_extent_m), -(dp + o.building_extent_m)),
+                Point2::new(s * de, -dp),
+                Point2::new(s * (de + o.building_extent_m), -(dp + o.building_extent_m)),
             )],
             ObstructionKind::ParkedCars => vec![ego_row(), opp_row()],
             ObstructionKind::ParkedCarsEgoRow => vec![ego_row()],

@@ -1,7 +1,7 @@
 //! Sensor sectors with line-of-sight occlusion, and the messages the controller receives.
 
 use crate::config::{Recognition, SensorSpec};
-use crate::world::geometry::{Aabb, Sector, V2};
+use crate::world::geometry::{heading, Aabb, Point2, Sector};
 use crate::world::vehicle::Vehicle;
 
 /// A sensor as the world evaluates it each slot (its angle's cosine computed once).
@@ -16,8 +16,8 @@ impl Sensor {
     /// From its specification.
     pub fn new(spec: SensorSpec) -> Sensor {
         let probe = Sector::new(
-            V2::default(),
-            V2::new(0.0, 1.0),
+            Point2::origin(),
+            heading(0.0, 1.0),
             spec.range_m,
             spec.angle_deg,
         );
@@ -41,23 +41,18 @@ impl Sensor {
     pub fn sees(&self, ego: &Vehicle, opp: &Vehicle, obstructions: &[Aabb]) -> bool {
         let sector = self.sector(ego);
         let p = recognition_point(opp, self.spec.point);
-        sector.contains(p)
-            && !(self.spec.occluded && obstructions.iter().any(|o| o.blocks(sector.apex, p)))
+        sector.contains(&p)
+            && !(self.spec.occluded && obstructions.iter().any(|o| o.blocks(&sector.apex, &p)))
     }
 }
 
 /// The opponent's point a sensor must see.
-pub fn recognition_point(opp: &Vehicle, point: Recognition) -> V2 {
+pub fn recognition_point(opp: &Vehicle, point: Recognition) -> Point2<f64> {
     match point {
         Recognition::Front => opp.front_center(),
         Recognition::Centre => opp.center,
         Recognition::Antenna => opp.behind_front(opp.shape.antenna_behind_front_m),
     }
-}
-
-/// `v` (local frame) in the body frame of a vehicle heading `h`: x forward, y left.
-pub fn to_body(v: V2, h: V2) -> V2 {
-    V2::new(v.dot(h), v.dot(h.perp()))
 }
 
 #[cfg(test)]
@@ -69,14 +64,14 @@ mod tests {
         let cfg = Config::default();
         let ego = Vehicle::new(
             cfg.vehicles.car,
-            V2::new(0.0, -20.0),
-            V2::new(0.0, 1.0),
+            Point2::new(0.0, -20.0),
+            heading(0.0, 1.0),
             10.0,
         );
         let opp = Vehicle::new(
             cfg.vehicles.car,
-            V2::new(20.0, 0.0),
-            V2::new(-1.0, 0.0),
+            Point2::new(20.0, 0.0),
+            heading(-1.0, 0.0),
             10.0,
         );
         (cfg, ego, opp)
@@ -87,11 +82,11 @@ mod tests {
         let (_, _, opp) = world();
         assert_eq!(
             recognition_point(&opp, Recognition::Front),
-            V2::new(17.7, 0.0)
+            Point2::new(17.7, 0.0)
         );
         assert_eq!(
             recognition_point(&opp, Recognition::Centre),
-            V2::new(20.0, 0.0)
+            Point2::new(20.0, 0.0)
         );
         assert!((recognition_point(&opp, Recognition::Antenna).x - 21.45).abs() < 1e-12);
     }
@@ -117,8 +112,8 @@ mod tests {
         let (cfg, ego, mut opp) = world();
         let s = Sensor::new(cfg.sensors.mid);
         let building = [Aabb::from_corners(
-            V2::new(3.25, -6.75),
-            V2::new(1000.0, -1000.0),
+            Point2::new(3.25, -6.75),
+            Point2::new(1000.0, -1000.0),
         )];
         let x_edge = 3.25 * 17.95 / (17.95 - 6.75);
         opp.center.x = x_edge + 2.3 - 1e-6;
@@ -140,13 +135,5 @@ mod tests {
         assert!(s.sees(&ego, &opp, &[]));
         opp.center.x = edge + 1e-6;
         assert!(!s.sees(&ego, &opp, &[]));
-    }
-
-    #[test]
-    fn body_frame_of_a_northbound_ego() {
-        // North is forward, west is left.
-        let h = V2::new(0.0, 1.0);
-        assert_eq!(to_body(V2::new(0.0, 5.0), h), V2::new(5.0, 0.0));
-        assert_eq!(to_body(V2::new(-3.0, 0.0), h), V2::new(0.0, 3.0));
     }
 }

@@ -11,10 +11,12 @@
 //! `UnitComplex` rotates `(x, y)` to `(re·x − im·y, im·x + re·y)`).
 //!
 //! `parry2d-f64` (0.31) was measured against [`overlaps`] and [`Aabb::blocks`] and not
-//! adopted: on 10⁶ world-like calls and on 2·10⁴ bisected contact and sight boundaries it
-//! gave the same outcomes, bit for bit, but was slower per call — its cuboid–cuboid test
-//! about 54 ns against our 19 ns, its AABB ray cast about 49 ns and its AABB–segment test
-//! 51 ns against our 32 ns — and it works in `glam` types, not nalgebra's.
+//! adopted. Outcomes were the same, bit for bit: on 10⁶ world-like calls of each, on 2·10⁴
+//! contact and sight boundaries found by bisection, and, swapped into the world, on every row
+//! of a sweep of all 50,100 cases. Speed was not: per call its cuboid–cuboid test took about
+//! 54 ns against our 19 ns, its AABB ray cast 49 ns and its AABB–segment test 51 ns against
+//! our 32 ns, and `sil reproduce` took 5.85 s against 4.56 s (medians of 5 alternated runs).
+//! It also works in `glam` types, not nalgebra's.
 
 pub use nalgebra::{Isometry2, Point2, UnitComplex, Vector2};
 use serde::{Serialize, Serializer};

@@ -168,3 +168,64 @@ pub fn unit_or_none<S: Real>(v: Vec2<S>, min_norm: S) -> Option<Vec2<S>> {
         None
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_is_the_origin() {
+        assert_eq!(Vec2::<f32>::zero(), Vec2::new(0.0, 0.0));
+    }
+
+    #[test]
+    fn is_finite_needs_both_components_finite() {
+        assert!(Vec2::new(1.0_f32, -2.0).is_finite());
+        assert!(!Vec2::new(f32::NAN, 0.0).is_finite());
+        assert!(!Vec2::new(0.0_f32, f32::NAN).is_finite());
+        assert!(!Vec2::new(f32::INFINITY, 0.0).is_finite());
+        assert!(!Vec2::new(0.0_f32, f32::NEG_INFINITY).is_finite());
+        assert!(!Vec2::new(f32::NAN, f32::INFINITY).is_finite());
+    }
+
+    #[test]
+    fn neg_negates_each_component() {
+        assert_eq!(-Vec2::new(3.0_f32, -4.5), Vec2::new(-3.0, 4.5));
+        assert_eq!(-Vec2::new(0.0_f32, 2.0), Vec2::new(0.0, -2.0));
+        assert_eq!(-Vec2::new(-1.0_f32, 0.0), Vec2::new(1.0, 0.0));
+    }
+
+    #[test]
+    fn front_center_is_half_a_length_ahead_along_the_heading() {
+        let rect = MovingRect {
+            center: Vec2::new(10.0_f32, -5.0),
+            heading: Vec2::new(0.0, 1.0),
+            half_length: 2.0,
+            half_width: 0.75,
+            velocity: Vec2::new(0.0, 3.0),
+        };
+        assert_eq!(rect.front_center(), Vec2::new(10.0, -3.0));
+        let east = MovingRect {
+            heading: Vec2::new(1.0, 0.0),
+            ..rect
+        };
+        assert_eq!(east.front_center(), Vec2::new(12.0, -5.0));
+    }
+
+    #[test]
+    fn unit_or_none_at_its_thresholds() {
+        // Exactly `min_norm` long: still normalised.
+        assert_eq!(
+            unit_or_none(Vec2::new(0.0_f32, 0.5), 0.5),
+            Some(Vec2::new(0.0, 1.0))
+        );
+        assert_eq!(unit_or_none(Vec2::new(0.0_f32, 0.5), 0.5001), None);
+        // A zero vector never normalises, even with no minimum length.
+        assert_eq!(unit_or_none(Vec2::<f32>::zero(), 0.0), None);
+        assert_eq!(unit_or_none(Vec2::<f32>::zero(), -1.0), None);
+        assert_eq!(
+            unit_or_none(Vec2::new(-3.0_f32, 4.0), 0.0),
+            Some(Vec2::new(-0.6, 0.8))
+        );
+    }
+}

@@ -474,3 +474,17 @@ fn object_finite(position: Vec2<f32>, velocity: Vec2<f32>, length: f32, width: f
         position.x, position.y, velocity.x, velocity.y, length, width,
     ])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sources_bits_for_every_combination() {
+        let bits = |v2x, sensor| Sources { v2x, sensor }.bits();
+        assert_eq!(bits(false, false), 0);
+        assert_eq!(bits(true, false), 1);
+        assert_eq!(bits(false, true), 2);
+        assert_eq!(bits(true, true), 3);
+    }
+}

@@ -443,6 +443,86 @@ mod tests {
     }
 
     #[test]
+    fn params_returns_the_validated_values() {
+        let p = Params {
+            horizon: 4.0,
+            cycle_time: 0.02,
+            ego_length: 5.0,
+            ..Params::default()
+        };
+        let v = p.validate::<f32>().unwrap();
+        assert_eq!(*v.params(), p);
+        assert_ne!(*v.params(), Params::default());
+    }
+
+    #[test]
+    fn each_side_of_every_combined_check_is_required() {
+        type Mutation = fn(&mut Params);
+        let cases: [(Mutation, ParamError); 12] = [
+            (|p| p.ego_length = 20.5, ParamError::EgoSize),
+            (|p| p.ego_width = 5.5, ParamError::EgoSize),
+            (|p| p.max_object_age = 0.0, ParamError::ObjectAge),
+            (|p| p.max_future_skew = 5.5, ParamError::ObjectAge),
+            (
+                |p| p.association_gate_position = 0.0,
+                ParamError::AssociationGate,
+            ),
+            (
+                |p| p.association_gate_velocity = 100.5,
+                ParamError::AssociationGate,
+            ),
+            (|p| p.override_accelerator = 1.5, ParamError::Override),
+            (|p| p.override_steering_rate = 0.0, ParamError::Override),
+            (|p| p.release_after_threat_absent = -0.5, ParamError::Hold),
+            (|p| p.standstill_hold = f32::NAN, ParamError::Hold),
+            (|p| p.standstill_speed = 1.5, ParamError::Hold),
+            (
+                |p| p.partial.application_delay = 2.5,
+                ParamError::ApplicationDelay,
+            ),
+        ];
+        for (mutate, expected) in cases {
+            let mut p = Params::default();
+            mutate(&mut p);
+            assert_eq!(p.validate::<f32>().err(), Some(expected));
+        }
+    }
+
+    #[test]
+    fn range_limits_are_inclusive_where_documented() {
+        type Mutation = fn(&mut Params);
+        let at_limits: [Mutation; 6] = [
+            |p| p.ego_length = 20.0,
+            |p| p.ego_width = 5.0,
+            |p| p.max_object_age = 5.0,
+            |p| p.association_gate_velocity = 100.0,
+            |p| p.override_accelerator = 1.0,
+            |p| p.standstill_speed = 0.0,
+        ];
+        for mutate in at_limits {
+            let mut p = Params::default();
+            mutate(&mut p);
+            assert!(p.validate::<f32>().is_ok(), "{p:?}");
+        }
+    }
+
+    #[test]
+    fn derived_scalars_are_halves_and_squares() {
+        let p = Params {
+            ego_length: 4.0,
+            ego_width: 2.0,
+            association_gate_position: 3.0,
+            association_gate_velocity: 4.0,
+            ..Params::default()
+        };
+        let v = p.validate::<f32>().unwrap();
+        assert_eq!(v.ego_half_length, 2.0);
+        assert_eq!(v.ego_half_width, 1.0);
+        assert_eq!(v.gate_position_sq, 9.0);
+        assert_eq!(v.gate_velocity_sq, 16.0);
+    }
+
+    #[test]
     fn params_round_trip_through_serde() {
         let p = Params::default();
         let json = serde_json::to_string(&p).unwrap();

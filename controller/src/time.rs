@@ -41,3 +41,23 @@ impl Instant {
         self.0.saturating_sub(earlier.0) as f32 * 1.0e-6
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conversions_and_differences() {
+        assert_eq!(Instant::from_micros(-7).micros(), -7);
+        assert_eq!(Instant::from_millis(3).micros(), 3_000);
+        assert_eq!(Instant::from_millis(i64::MAX).micros(), i64::MAX);
+        assert_eq!(Instant::from_millis(i64::MIN).micros(), i64::MIN);
+        let t = Instant::from_millis(10);
+        assert_eq!(Instant::from_micros(12_500).seconds_since(t), 0.0025);
+        assert_eq!(t.seconds_since(Instant::from_micros(12_500)), -0.0025);
+        assert_eq!(
+            Instant::from_micros(i64::MAX).seconds_since(Instant::from_micros(-1)),
+            i64::MAX as f32 * 1.0e-6
+        );
+    }
+}

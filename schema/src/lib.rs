@@ -246,6 +246,26 @@ pub struct BusStats {
     pub lost: u64,
 }
 
+impl BusStats {
+    /// Whether nothing was rejected or lost.
+    pub fn clean(&self) -> bool {
+        self.rejected_frames == 0 && self.lost == 0
+    }
+}
+
+/// Sums the figures of several cases.
+impl core::ops::Add for BusStats {
+    type Output = BusStats;
+
+    fn add(self, o: BusStats) -> BusStats {
+        BusStats {
+            frames: self.frames + o.frames,
+            rejected_frames: self.rejected_frames + o.rejected_frames,
+            lost: self.lost + o.lost,
+        }
+    }
+}
+
 /// How a case ended.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {

@@ -60,11 +60,7 @@ impl Outcome {
             steps: self.steps,
             capped: self.capped,
             end_speed: self.end_speed,
-            bus: self.bus.map(|b| sil_schema::BusStats {
-                frames: b.frames,
-                rejected_frames: b.rejected_frames,
-                lost: b.lost,
-            }),
+            bus: self.bus,
         }
     }
 

@@ -8,7 +8,6 @@ use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounte
 use controller::io::{BrakeRequest, Inputs, Outputs};
 use controller::time::Instant;
 use controller::Controller;
-use serde::Serialize;
 
 /// What connects the world and the controller.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -21,44 +20,18 @@ pub enum Transport {
     Can,
 }
 
-/// What the bus of one case (or of many, summed) carried and refused.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct BusStats {
-    /// Frames sent (world and controller).
-    pub frames: u64,
-    /// Frames the adapter rejected, all reasons.
-    pub rejected_frames: u64,
-    /// Message timeouts, incomplete lists and objects dropped at an invalid value.
-    pub lost: u64,
-}
+/// What the bus of one case (or of many, summed) carried and refused: the recording's type.
+pub use sil_schema::BusStats;
 
-impl std::ops::Add for BusStats {
-    type Output = BusStats;
-
-    fn add(self, o: BusStats) -> BusStats {
-        BusStats {
-            frames: self.frames + o.frames,
-            rejected_frames: self.rejected_frames + o.rejected_frames,
-            lost: self.lost + o.lost,
-        }
-    }
-}
-
-impl BusStats {
-    fn of(frames: u64, c: &RejectCounters) -> BusStats {
-        BusStats {
-            frames,
-            rejected_frames: u64::from(c.rejected_frames()),
-            lost: [c.timeout, c.incomplete_lists, c.invalid_objects]
-                .iter()
-                .map(|&n| u64::from(n))
-                .sum(),
-        }
-    }
-
-    /// Whether nothing was rejected or lost.
-    pub fn clean(&self) -> bool {
-        self.rejected_frames == 0 && self.lost == 0
+/// The bus figures of `frames` sent and the adapter's counters.
+fn bus_stats(frames: u64, c: &RejectCounters) -> BusStats {
+    BusStats {
+        frames,
+        rejected_frames: u64::from(c.rejected_frames()),
+        lost: [c.timeout, c.incomplete_lists, c.invalid_objects]
+            .iter()
+            .map(|&n| u64::from(n))
+            .sum(),
     }
 }
 
@@ -118,7 +91,7 @@ impl Ecu {
     pub(crate) fn bus(&self) -> Option<BusStats> {
         self.link
             .as_ref()
-            .map(|l| BusStats::of(self.frames, l.counters()))
+            .map(|l| bus_stats(self.frames, l.counters()))
     }
 }
 

@@ -54,8 +54,8 @@ mod step_tests;
 
 use geometry::MovingRect;
 use io::{
-    CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Inputs, NonFinite, Outputs,
-    Sources, StageDiagnostics,
+    BrakeRequest, CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Inputs,
+    NonFinite, Outputs, Sources, StageDiagnostics,
 };
 use manager::{HoldRules, Phase, StageInput};
 use params::ValidParams;
@@ -151,6 +151,44 @@ impl<S: Real> Controller<S> {
     /// ```
     pub fn phases(&self) -> (Phase, Phase) {
         (self.partial, self.emergency)
+    }
+
+    /// Whether a step on `inputs` is known to change nothing: both stages idle, no object in
+    /// either list, a usable ego state and plausible driver inputs.
+    ///
+    /// Such a step triggers neither stage, requests [`Controller::idle_request`] and leaves the
+    /// controller exactly as it was (phases and counters; only its diagnostics would describe
+    /// the empty scene), so a simulation may skip it and stay bit-identical to stepping. It
+    /// costs the ego and driver checks, none of the scene or prediction work.
+    ///
+    /// ```
+    /// use controller::{Controller, geometry::Vec2, io::*, params::Params, time::Instant};
+    /// let mut ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// let mut inputs = Inputs::default();
+    /// inputs.ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
+    /// assert!(ctl.would_idle(&inputs));
+    /// assert_eq!(ctl.step(Instant::from_millis(0), &inputs).request, ctl.idle_request());
+    /// inputs.ego.speed = -1.0; // unusable: the step would count it
+    /// assert!(!ctl.would_idle(&inputs));
+    /// ```
+    pub fn would_idle(&self, inputs: &Inputs<S>) -> bool {
+        self.partial == Phase::Idle
+            && self.emergency == Phase::Idle
+            && inputs.v2x.is_empty()
+            && inputs.sensor.is_empty()
+            && driver_override::is_plausible(&inputs.driver)
+            && valid_ego(&inputs.ego).is_some()
+    }
+
+    /// The request of a cycle in which both stages are idle: no brake.
+    ///
+    /// ```
+    /// use controller::{Controller, io::BrakeLevel, params::Params};
+    /// let ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// assert_eq!(ctl.idle_request().level, BrakeLevel::None);
+    /// ```
+    pub fn idle_request(&self) -> BrakeRequest<S> {
+        manager::arbitrate(Phase::Idle, Phase::Idle, &self.params)
     }
 
     /// One 10 ms cycle at time `now`.

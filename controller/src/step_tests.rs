@@ -124,6 +124,25 @@ fn partial_brake_fires_from_a_v2x_only_object() {
 }
 
 #[test]
+fn a_braking_stage_never_would_idle_even_on_an_empty_scene() {
+    for (sensor, level) in [(false, BrakeLevel::Partial), (true, BrakeLevel::Emergency)] {
+        // The AEB alone (stage 1 off) when the sensor sees it: each phase is checked.
+        let mut ctl = controller_with(|p| p.partial.enabled = !sensor);
+        let ego = ego_north(0.0, 10.0);
+        let pos = standing_car_ahead(&ego, 5.0);
+        let i = if sensor {
+            inputs(ego, &[], &[sensor_at(5, ms(0), &ego, pos, Vec2::zero())])
+        } else {
+            inputs(ego, &[v2x_at(1, ms(0), pos, Vec2::zero())], &[])
+        };
+        assert_eq!(ctl.step(ms(0), &i).request.level, level);
+        let empty = inputs(ego, &[], &[]);
+        assert!(!ctl.would_idle(&empty), "{level:?} is braking");
+        assert_eq!(ctl.step(ms(10), &empty).request.level, level, "held");
+    }
+}
+
+#[test]
 fn aeb_fires_from_a_sensor_object_and_overrides_a_running_partial_brake() {
     let mut ctl = controller_with(|p| p.partial.ttc_threshold = 2.0);
     // 10 m/s, car 14 m ahead: stage 1 (x_stop 14.1 m, TTC 1.4 s) fires, stage 2 (x_stop 7.7 m) not.
@@ -741,6 +760,66 @@ proptest! {
             prop_assert_ne!(out.request.level, BrakeLevel::Emergency);
             prop_assert!(!out.diagnostics.emergency.threat && !out.diagnostics.emergency.triggered);
         }
+    }
+
+    /// `would_idle` is the exact condition under which a step changes nothing: whenever it
+    /// holds, stepping leaves phases and counters as they were, triggers nothing and requests
+    /// `idle_request`. With an object in a list, or a stage braking, it never holds.
+    #[test]
+    fn a_step_that_would_idle_changes_nothing(
+        speed in any_f32(), px in any_f32(), accel in any_f32(), pedal in any_f32(),
+        rate in any_f32(),
+        (hx, hy) in prop_oneof![3 => Just((0.0f32, 1.0f32)), 1 => (any_f32(), any_f32())],
+        warmup in proptest::collection::vec((any_v2x(), any::<bool>()), 0..3),
+    ) {
+        let mut ctl = controller_with(|p| p.partial.ttc_threshold = 2.0);
+        // Some history first: objects may have left counters or a braking stage behind.
+        let ego0 = ego_north(0.0, 15.0);
+        for (k, ((o, age), by_sensor)) in warmup.iter().enumerate() {
+            let now = ms(1000 + k as i64 * CYCLE_MS);
+            let stamp = ms(1000 + k as i64 * CYCLE_MS - age);
+            let o = V2xObject { timestamp: stamp, ..*o };
+            let i = if *by_sensor {
+                inputs(ego0, &[], &[sensor_at(o.id, stamp, &ego0, o.position, o.velocity)])
+            } else {
+                inputs(ego0, &[o], &[])
+            };
+            ctl.step(now, &i);
+        }
+        let mut i = inputs(EgoState {
+            position: Vec2::new(px, 0.0),
+            heading: Vec2::new(hx, hy),
+            speed,
+            accel,
+            ..EgoState::default()
+        }, &[], &[]);
+        i.driver = DriverInputs { accelerator: pedal.abs().min(1.0), brake_pedal: 0.0, steering_wheel_rate: rate };
+        let before = format!("{ctl:?}");
+        let idle = ctl.would_idle(&i);
+        let request = ctl.idle_request();
+        let out = ctl.step(ms(2000), &i);
+        if idle {
+            prop_assert_eq!(format!("{ctl:?}"), before);
+            prop_assert_eq!(out.request, request);
+            prop_assert!(!out.diagnostics.partial.triggered && !out.diagnostics.emergency.triggered);
+        }
+        let car = v2x_at(7, ms(2000), Vec2::new(0.0, 20.0), Vec2::new(0.0, 0.0));
+        let seen = sensor_at(8, ms(2000), &ego0, Vec2::new(0.0, 20.0), Vec2::new(0.0, 0.0));
+        let (partial, emergency) = ctl.phases();
+        if partial == Phase::Idle && emergency == Phase::Idle {
+            prop_assert!(ctl.would_idle(&inputs(ego0, &[], &[])));
+            prop_assert!(!ctl.would_idle(&inputs(ego0, &[car], &[])));
+            prop_assert!(!ctl.would_idle(&inputs(ego0, &[], &[seen])));
+        } else {
+            prop_assert!(!ctl.would_idle(&inputs(ego0, &[], &[])));
+        }
+    }
+
+    /// With no objects, a usable ego and a still driver, an idle controller always would idle.
+    #[test]
+    fn an_empty_scene_would_idle(speed in 0.0f32..60.0, y in -1000.0f32..1000.0) {
+        let ctl = controller_with(|_| {});
+        prop_assert!(ctl.would_idle(&inputs(ego_north(y, speed), &[], &[])));
     }
 
     /// Arbitrary input never panics, and objects that are all invalid never cause a request.

@@ -35,6 +35,8 @@ pub struct Config {
     pub severity: SeverityConfig,
     /// Host timing of the controller step.
     pub timing: TimingConfig,
+    /// Which slots step the controller.
+    pub stepping: SteppingConfig,
     /// The configurations `reproduce` runs, in Table V order.
     pub configurations: Vec<SystemConfig>,
     /// What `sweep` runs (only read by `sweep`).
@@ -237,6 +239,18 @@ pub struct TimingConfig {
     pub budget_ns: u64,
     /// Whether steps are timed at all.
     pub enabled: bool,
+    /// Time one step in this many (1: every step); the others cost no clock read.
+    pub sample_every: u32,
+}
+
+/// Which slots step the controller.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SteppingConfig {
+    /// Step the controller in every slot. When `false`, a direct run skips the slots in which
+    /// a step provably changes nothing (`controller::Controller::would_idle`); the results
+    /// are bit-identical either way.
+    pub every_slot: bool,
 }
 
 /// A configuration from the command line's words: the threshold is dropped for `aeb` and
@@ -358,6 +372,14 @@ impl Config {
         toml::to_string(self).unwrap_or_default()
     }
 
+    /// The same configuration run slot by slot: the controller stepped in every slot and
+    /// every step timed (`--every-slot`; the results are the same, only the cost differs).
+    pub fn every_slot(mut self) -> Config {
+        self.stepping.every_slot = true;
+        self.timing.sample_every = 1;
+        self
+    }
+
     /// Slots of a delay, which must be a whole number of slots.
     pub fn slots(&self, seconds: f64) -> usize {
         (seconds / self.world.slot_s).round() as usize
@@ -368,6 +390,10 @@ impl Config {
             |s: f64| ((s / self.world.slot_s) - (s / self.world.slot_s).round()).abs() < 1e-9;
         let checks = [
             (self.world.slot_s > 0.0, "world.slot_s must be positive"),
+            (
+                self.timing.sample_every >= 1,
+                "timing.sample_every must be at least 1",
+            ),
             (
                 whole(self.world.contact_time_s),
                 "world.contact_time_s must be a whole number of slots",

@@ -138,10 +138,15 @@ pub struct OverallTiming {
     pub budget_ns: u64,
     /// Steps over the budget.
     pub budget_violations: u64,
-    /// Controller steps simulated, timed or not.
+    /// Slots simulated (each a controller cycle, stepped or skipped as idle).
     pub simulated_steps: u64,
-    /// Wall time per simulated step, the whole world included (ns).
+    /// Wall time per simulated slot, the whole world included (ns).
     pub wall_ns_per_step: f64,
+    /// Controller steps run: the simulated slots less those skipped as idle (counted while
+    /// steps are timed; 0 with timing off).
+    pub stepped: u64,
+    /// One step in this many was timed.
+    pub sample_every: u64,
     /// Worker threads.
     pub threads: usize,
 }
@@ -330,7 +335,7 @@ impl Report {
     /// Builds the report from the runs (in their order) and the wall time.
     pub fn new(cfg: &Config, runs: &[ConfigRun], wall_s: f64) -> Report {
         let timed = cfg.timing.enabled;
-        let mut all = Histogram::new(cfg.timing.budget_ns);
+        let mut all = Histogram::sampling(cfg.timing.budget_ns, cfg.timing.sample_every);
         for r in runs {
             all.merge(&r.timing);
         }
@@ -352,6 +357,8 @@ impl Report {
                 budget_ns: s.budget_ns,
                 budget_violations: s.budget_violations,
                 simulated_steps: simulated,
+                stepped: s.stepped,
+                sample_every: s.sample_every,
                 wall_ns_per_step: if simulated > 0 {
                     wall_s * 1e9 / simulated as f64
                 } else {
@@ -415,8 +422,9 @@ impl Report {
         if let Some(t) = &self.timing {
             let _ = writeln!(
                 s,
-                "\nwall {:.2} s on {} threads, {} simulated steps ({:.0} ns wall per step)",
-                t.wall_s, t.threads, t.simulated_steps, t.wall_ns_per_step
+                "\nwall {:.2} s on {} threads, {} simulated slots ({:.1} ns wall per slot), \
+                 {} controller steps",
+                t.wall_s, t.threads, t.simulated_steps, t.wall_ns_per_step, t.stepped
             );
         }
         s
@@ -430,8 +438,8 @@ impl Report {
         };
         let _ = writeln!(
             s,
-            "controller step on the host, budget {} ns:\n{:<13} | {:>10} | {:>8} | {:>8} | {:>9} | {:>10}",
-            t.budget_ns, "config", "steps", "p50 ns", "p99 ns", "max ns", "violations"
+            "controller step on the host, budget {} ns, one step in {} timed:\n{:<13} | {:>10} | {:>8} | {:>8} | {:>9} | {:>10}",
+            t.budget_ns, t.sample_every, "config", "steps", "p50 ns", "p99 ns", "max ns", "violations"
         );
         for r in &self.rows {
             if let Some(x) = &r.timing {

@@ -93,7 +93,7 @@ pub fn run_all_over(
 /// One unit of parallel work: some cases of one configuration, and their step timing.
 fn run_chunk(h: &Harness, chunk: &[Case]) -> Result<(Vec<CaseResult>, Histogram), HarnessError> {
     let timing = &h.cfg().timing;
-    let mut hist = Histogram::new(timing.budget_ns);
+    let mut hist = Histogram::sampling(timing.budget_ns, timing.sample_every);
     let results = chunk
         .iter()
         .map(|case| {
@@ -115,13 +115,13 @@ fn combine(
     cases: usize,
     done: Vec<(usize, Vec<CaseResult>, Histogram)>,
 ) -> Vec<ConfigRun> {
-    let budget = cfg.timing.budget_ns;
+    let (budget, every) = (cfg.timing.budget_ns, cfg.timing.sample_every);
     let mut runs: Vec<ConfigRun> = systems
         .iter()
         .map(|s| ConfigRun {
             sys: *s,
             results: Vec::with_capacity(cases),
-            timing: Histogram::new(budget),
+            timing: Histogram::sampling(budget, every),
         })
         .collect();
     for (i, results, hist) in done {

@@ -31,7 +31,8 @@ pub struct Outcome {
     pub emergency_trigger_s: Option<f64>,
     /// When the case ended (s).
     pub end_s: f64,
-    /// Slots (controller steps) run.
+    /// Slots (controller cycles) simulated, whether the controller was stepped in them or the
+    /// slot was skipped as idle.
     pub steps: u32,
     /// Ended by the time cap rather than by contact or settling.
     pub capped: bool,
@@ -128,6 +129,13 @@ pub trait Observer {
     /// One slot.
     fn slot(&mut self, view: &SlotView<'_>);
 
+    /// Whether it must see every slot (the default). An observer that does not lets the case
+    /// skip slots in which the controller idles ([`Ecu`] `would_idle`): they are then not
+    /// shown to it.
+    fn every_slot(&self) -> bool {
+        true
+    }
+
     /// One frame on the bus (over CAN only), in transmission order: the world's frames of
     /// slot `now`, then the controller's `BrakeRequest` and `ControllerStatus`.
     fn frame(&mut self, _now: Instant, _frame: &CanFrame) {}
@@ -138,6 +146,10 @@ pub struct NoObserver;
 
 impl Observer for NoObserver {
     fn slot(&mut self, _: &SlotView<'_>) {}
+
+    fn every_slot(&self) -> bool {
+        false
+    }
 }
 
 /// The state of one case between slots.
@@ -152,10 +164,12 @@ struct CaseRun<'h> {
     reports: Reports,
     inputs: Inputs<f32>,
     out: Outcome,
+    /// Skip the controller in slots where it provably idles.
+    fast_forward: bool,
 }
 
 impl<'h> CaseRun<'h> {
-    fn new(h: &'h Harness, case: &'h Case) -> CaseRun<'h> {
+    fn new(h: &'h Harness, case: &'h Case, fast_forward: bool) -> CaseRun<'h> {
         let cfg = h.cfg();
         CaseRun {
             h,
@@ -168,6 +182,7 @@ impl<'h> CaseRun<'h> {
             reports: Reports::new(h),
             inputs: Inputs::default(),
             out: Outcome::start(h.max_slots() as f64 * cfg.world.slot_s),
+            fast_forward,
         }
     }
 
@@ -215,11 +230,19 @@ impl<'h> CaseRun<'h> {
         let (seen_v2x, seen_sensor) = self.sense(k, stamp);
         self.reports
             .fill(&mut self.inputs, k, &self.world, self.act.decel());
+        self.out.steps += 1;
+        if self.fast_forward && self.ecu.would_idle(&self.inputs) {
+            // The step would trigger nothing, request `idle_request` and leave the controller
+            // as it is (Controller::would_idle's contract): the brake gets that request.
+            let idle = self.ecu.idle_request();
+            self.act
+                .request(f64::from(idle.target_decel), f64::from(idle.jerk));
+            return Ok(());
+        }
         let (outputs, request) = self
             .ecu
             .step(stamp, &self.inputs, timer, observer)
             .map_err(|e| link_failure(self.case, t, e))?;
-        self.out.steps += 1;
         self.out.note_triggers(&outputs, t);
         self.act
             .request(f64::from(request.target_decel), f64::from(request.jerk));
@@ -254,7 +277,9 @@ impl<'h> CaseRun<'h> {
     }
 }
 
-/// Runs one case to its end, timing every controller step into `timer` (when given).
+/// Runs one case to its end, timing the controller steps into `timer` (when given; one in
+/// its `sample_every`). Unless the configuration or the observer asks for every slot, slots
+/// in which the controller provably idles are not stepped (the outcome is the same).
 /// Fails only over CAN, when a slot's values do not fit the database.
 pub fn run_case<O: Observer>(
     h: &Harness,
@@ -263,7 +288,8 @@ pub fn run_case<O: Observer>(
     observer: &mut O,
 ) -> Result<Outcome, HarnessError> {
     let dt = h.cfg().world.slot_s;
-    let mut run = CaseRun::new(h, case);
+    let fast_forward = !h.cfg().stepping.every_slot && !observer.every_slot();
+    let mut run = CaseRun::new(h, case, fast_forward);
     for k in 0..=h.max_slots() {
         let t = k as f64 * dt;
         if k > 0 && run.advance(t, dt) {

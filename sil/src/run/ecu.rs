@@ -78,6 +78,17 @@ impl Ecu {
         Ok((out, request))
     }
 
+    /// Whether stepping on the world's `inputs` provably changes nothing
+    /// ([`Controller::would_idle`]); never over CAN, whose frames are counted.
+    pub(crate) fn would_idle(&self, inputs: &Inputs<f32>) -> bool {
+        self.link.is_none() && self.ctl.would_idle(inputs)
+    }
+
+    /// The request of a slot in which the controller idles.
+    pub(crate) fn idle_request(&self) -> BrakeRequest<f32> {
+        self.ctl.idle_request()
+    }
+
     /// What the controller read in the last slot, given what the world sent.
     pub(crate) fn read<'a>(&'a self, world: &'a Inputs<f32>) -> &'a Inputs<f32> {
         if self.link.is_some() {
@@ -95,7 +106,8 @@ impl Ecu {
     }
 }
 
-/// One controller step, timed on the host when a histogram is given.
+/// One controller step, timed on the host when a histogram is given and this step is one of
+/// its sample.
 fn timed_step(
     ctl: &mut Controller<f32>,
     now: Instant,
@@ -104,6 +116,9 @@ fn timed_step(
 ) -> Outputs<f32> {
     match timer {
         Some(hist) => {
+            if !hist.due() {
+                return ctl.step(now, inputs);
+            }
             let t0 = std::time::Instant::now();
             let out = ctl.step(now, inputs);
             hist.record(t0.elapsed().as_nanos() as u64);

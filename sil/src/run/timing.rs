@@ -19,6 +19,9 @@ pub struct Histogram {
     max: u64,
     over_budget: u64,
     budget: u64,
+    /// Time one step in `every`; `tick` counts the steps offered since this histogram was made.
+    every: u64,
+    tick: u64,
 }
 
 fn bucket(v: u64) -> usize {
@@ -41,15 +44,30 @@ fn bucket_floor(i: usize) -> u64 {
 }
 
 impl Histogram {
-    /// Empty, counting steps longer than `budget` ns as violations.
+    /// Empty, counting steps longer than `budget` ns as violations; every step is timed.
     pub fn new(budget: u64) -> Histogram {
+        Histogram::sampling(budget, 1)
+    }
+
+    /// Empty, timing one step in `every` (a systematic sample: the 1st, the `every`+1-th, …
+    /// step offered to [`Histogram::due`]); `every` = 0 is taken as 1.
+    pub fn sampling(budget: u64, every: u32) -> Histogram {
         Histogram {
             counts: vec![0; BUCKETS],
             total: 0,
             max: 0,
             over_budget: 0,
             budget,
+            every: u64::from(every.max(1)),
+            tick: 0,
         }
+    }
+
+    /// Whether the step now offered is one to time (counts the offer).
+    pub fn due(&mut self) -> bool {
+        let due = self.tick % self.every == 0;
+        self.tick += 1;
+        due
     }
 
     /// Counts one step.
@@ -66,6 +84,7 @@ impl Histogram {
             *a += b;
         }
         self.total += other.total;
+        self.tick += other.tick;
         self.max = self.max.max(other.max);
         self.over_budget += other.over_budget;
     }
@@ -95,6 +114,8 @@ impl Histogram {
             step_ns_max: self.max,
             budget_ns: self.budget,
             budget_violations: self.over_budget,
+            sample_every: self.every,
+            stepped: self.tick,
         }
     }
 }
@@ -114,6 +135,10 @@ pub struct TimingSummary {
     pub budget_ns: u64,
     /// Steps over the budget.
     pub budget_violations: u64,
+    /// One step in this many was timed: the figures are those of that sample.
+    pub sample_every: u64,
+    /// Controller steps run (timed or not; slots skipped as idle are not steps).
+    pub stepped: u64,
 }
 
 #[cfg(test)]
@@ -157,5 +182,20 @@ mod tests {
             (200, 100, 198, 200)
         );
         assert_eq!(s.budget_violations, 50);
+    }
+
+    #[test]
+    fn sampling_times_one_step_in_every_starting_with_the_first() {
+        let mut h = Histogram::sampling(100, 4);
+        let due: Vec<bool> = (0..9).map(|_| h.due()).collect();
+        assert_eq!(
+            due,
+            [true, false, false, false, true, false, false, false, true]
+        );
+        let mut all = Histogram::sampling(100, 0);
+        assert!((0..5).all(|_| all.due()), "0 is taken as every step");
+        assert_eq!(all.summary().sample_every, 1);
+        h.merge(&all);
+        assert_eq!(h.summary().stepped, 14, "steps offered, timed or not");
     }
 }

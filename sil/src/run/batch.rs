@@ -6,6 +6,7 @@ use crate::run::case::{run_case, NoObserver, Outcome};
 use crate::run::ecu::{BusStats, Transport};
 use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
+use crate::run::shared::Shared;
 use crate::run::timing::Histogram;
 use crate::world::scenarios::Case;
 use rayon::prelude::*;
@@ -76,6 +77,11 @@ pub fn run_all_over(
         .iter()
         .map(|s| Harness::new(cfg, *s).map(|h| h.over(transport)))
         .collect::<Result<_, _>>()?;
+    if transport == Transport::Direct && !cfg.stepping.every_slot {
+        if let Some(shared) = Shared::new(&harnesses) {
+            return run_shared(cfg, systems, cases, &shared, progress);
+        }
+    }
     let units: Vec<(usize, &[Case])> = (0..harnesses.len())
         .flat_map(|i| cases.chunks(CHUNK).map(move |c| (i, c)))
         .collect();
@@ -88,6 +94,50 @@ pub fn run_all_over(
         })
         .collect::<Result<_, HarnessError>>()?;
     Ok(combine(cfg, systems, cases.len(), done))
+}
+
+/// Every configuration over `cases`, each case run once for all of them
+/// ([`Shared`]); chunks of cases in parallel, combined in input order.
+fn run_shared(
+    cfg: &Config,
+    systems: &[SystemConfig],
+    cases: &[Case],
+    shared: &Shared<'_>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<ConfigRun>, HarnessError> {
+    let timing = &cfg.timing;
+    let done: Vec<Vec<(Vec<CaseResult>, Histogram)>> = cases
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut per: Vec<(Vec<CaseResult>, Histogram)> = systems
+                .iter()
+                .map(|_| {
+                    let hist = Histogram::sampling(timing.budget_ns, timing.sample_every);
+                    (Vec::with_capacity(chunk.len()), hist)
+                })
+                .collect();
+            for case in chunk {
+                let mut timers: Vec<Option<&mut Histogram>> = per
+                    .iter_mut()
+                    .map(|(_, h)| timing.enabled.then_some(h))
+                    .collect();
+                let outcomes = shared.run(case, &mut timers)?;
+                for ((results, _), outcome) in per.iter_mut().zip(outcomes) {
+                    results.push(CaseResult {
+                        case: *case,
+                        outcome,
+                    });
+                }
+            }
+            progress((chunk.len() * systems.len()) as u64);
+            Ok(per)
+        })
+        .collect::<Result<_, HarnessError>>()?;
+    let units = done
+        .into_iter()
+        .flat_map(|per| per.into_iter().enumerate())
+        .map(|(i, (results, hist))| (i, results, hist));
+    Ok(combine(cfg, systems, cases.len(), units.collect()))
 }
 
 /// One unit of parallel work: some cases of one configuration, and their step timing.

@@ -153,23 +153,23 @@ impl Observer for NoObserver {
 }
 
 /// The state of one case between slots.
-struct CaseRun<'h> {
-    h: &'h Harness,
-    case: &'h Case,
-    obstructions: Vec<Aabb>,
-    class: ObjectClass,
-    world: World,
-    act: Actuator,
-    ecu: Ecu,
-    reports: Reports,
-    inputs: Inputs<f32>,
-    out: Outcome,
+pub(super) struct CaseRun<'h> {
+    pub(super) h: &'h Harness,
+    pub(super) case: &'h Case,
+    pub(super) obstructions: Vec<Aabb>,
+    pub(super) class: ObjectClass,
+    pub(super) world: World,
+    pub(super) act: Actuator,
+    pub(super) ecu: Ecu,
+    pub(super) reports: Reports,
+    pub(super) inputs: Inputs<f32>,
+    pub(super) out: Outcome,
     /// Skip the controller in slots where it provably idles.
-    fast_forward: bool,
+    pub(super) fast_forward: bool,
 }
 
 impl<'h> CaseRun<'h> {
-    fn new(h: &'h Harness, case: &'h Case, fast_forward: bool) -> CaseRun<'h> {
+    pub(super) fn new(h: &'h Harness, case: &'h Case, fast_forward: bool) -> CaseRun<'h> {
         let cfg = h.cfg();
         CaseRun {
             h,
@@ -188,7 +188,7 @@ impl<'h> CaseRun<'h> {
 
     /// Moves the world over the slot that ends at `t`; whether the case ended there (contact
     /// or settled).
-    fn advance(&mut self, t: f64, dt: f64) -> bool {
+    pub(super) fn advance(&mut self, t: f64, dt: f64) -> bool {
         let motion = self.act.advance(self.world.ego.speed, dt);
         let start = self.world;
         self.world.advance(&motion, dt);
@@ -218,7 +218,7 @@ impl<'h> CaseRun<'h> {
     }
 
     /// Slot `k` at time `t` after the world moved: see, report, step, brake, show.
-    fn slot<O: Observer>(
+    pub(super) fn slot<O: Observer>(
         &mut self,
         k: usize,
         t: f64,
@@ -227,7 +227,22 @@ impl<'h> CaseRun<'h> {
         observer: &mut O,
     ) -> Result<(), HarnessError> {
         let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
-        let (seen_v2x, seen_sensor) = self.sense(k, stamp);
+        let seen = self.sense(k, stamp);
+        self.decide(k, t, dt, seen, timer, observer)
+    }
+
+    /// The rest of slot `k` once its sightings are recorded (`seen`: V2X, onboard): report,
+    /// step (unless the controller provably idles), brake, show.
+    pub(super) fn decide<O: Observer>(
+        &mut self,
+        k: usize,
+        t: f64,
+        dt: f64,
+        (seen_v2x, seen_sensor): (bool, bool),
+        timer: Option<&mut Histogram>,
+        observer: &mut O,
+    ) -> Result<(), HarnessError> {
+        let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
         self.reports
             .fill(&mut self.inputs, k, &self.world, self.act.decel());
         self.out.steps += 1;
@@ -262,7 +277,7 @@ impl<'h> CaseRun<'h> {
     }
 
     /// The outcome: end speed, bus counters and severities.
-    fn finish(mut self) -> Outcome {
+    pub(super) fn finish(mut self) -> Outcome {
         let cfg = self.h.cfg();
         self.out.end_speed = self.world.ego.speed;
         self.out.bus = self.ecu.bus();

@@ -9,6 +9,7 @@ pub mod ecu;
 pub mod error;
 pub mod harness;
 pub mod inputs;
+mod shared;
 pub mod timing;
 
 pub use batch::{run_all, run_all_over, CaseResult, ConfigRun};

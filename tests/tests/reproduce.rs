@@ -2,7 +2,8 @@
 //! × 4175 cases): the direct run lands within ±2 points on avoided crashes and ±0.5 point on
 //! each severity, and the three 2 s rows avoid every crash; the same run over CAN (the DBC's
 //! quantisation) stays within 0.2 points of it on every KPI, and no frame is rejected or
-//! lost. The direct run is shared by the tests. About 15 s (direct) + 60 s (CAN) of CPU;
+//! lost; the fast run equals the slot-by-slot one exactly. The direct run is shared by the
+//! tests. About 5 s (direct) + 15 s (slot by slot) + 60 s (CAN) of CPU;
 //! ~40 s wall on 2 cores.
 //!
 //! Golden results: the direct report without its host timing ([`Report::golden_json`]) must
@@ -145,4 +146,28 @@ fn assert_json_gains_only_can(report: &Report, cmp: &CanComparison) {
     assert_eq!(v["can"]["rows"][0]["bus"]["rejected_frames"], 0);
     v.as_object_mut().map(|o| o.remove("can"));
     assert_eq!(v, plain);
+}
+
+/// The fast run (one shared world per case while every controller idles, idle slots not
+/// stepped) is exactly the slot-by-slot run: every outcome of all 50,100 cases equal to the
+/// last bit (contact, trigger times, slots, end speed), and so every KPI.
+#[test]
+fn fast_forward_gives_exactly_the_slot_by_slot_results() {
+    let fast = &direct().direct;
+    let cfg = config().every_slot();
+    let all = cases(&cfg);
+    let slow = run_all_over(&cfg, &cfg.configurations, &all, Transport::Direct, &|_| {})
+        .expect("harness");
+    assert_eq!(fast.len(), slow.len());
+    for (f, s) in fast.iter().zip(&slow) {
+        assert_eq!(f.sys, s.sys);
+        assert_eq!(f.results.len(), 4175);
+        for (a, b) in f.results.iter().zip(&s.results) {
+            assert_eq!(a, b, "{:?}", f.sys);
+        }
+    }
+    assert_eq!(
+        Report::new(&cfg, &slow, 0.0).golden_json(),
+        direct().report.golden_json()
+    );
 }

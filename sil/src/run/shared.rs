@@ -7,7 +7,7 @@
 //! both stages idle), so its brake only ever received the idle request, which is the released
 //! brake the shared world coasts with. At the branch the configuration takes the shared world,
 //! brake and slot count, and the reports of its own sources over the delay line, and carries
-//! on exactly as a run of its own would from that slot (`tests/tests/fast_forward.rs` checks
+//! on exactly as a run of its own would from that slot (`tests/tests/reproduce.rs` checks
 //! every case against the slot-by-slot run).
 
 use crate::run::case::{CaseRun, NoObserver, Outcome};

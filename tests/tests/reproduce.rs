@@ -156,8 +156,8 @@ fn fast_forward_gives_exactly_the_slot_by_slot_results() {
     let fast = &direct().direct;
     let cfg = config().every_slot();
     let all = cases(&cfg);
-    let slow = run_all_over(&cfg, &cfg.configurations, &all, Transport::Direct, &|_| {})
-        .expect("harness");
+    let slow =
+        run_all_over(&cfg, &cfg.configurations, &all, Transport::Direct, &|_| {}).expect("harness");
     assert_eq!(fast.len(), slow.len());
     for (f, s) in fast.iter().zip(&slow) {
         assert_eq!(f.sys, s.sys);

@@ -41,8 +41,13 @@ pub enum Command {
         /// direct run (JSON: `can`).
         #[arg(long)]
         can: bool,
+        /// Step the controller in every slot and time every step (the slot-by-slot run;
+        /// same results, slower). Without it, slots in which the controller provably idles
+        /// are not stepped and one step in `timing.sample_every` is timed.
+        #[arg(long)]
+        every_slot: bool,
     },
-    /// One case, with its timeline.
+    /// One case, with its timeline (every slot stepped and shown).
     Run(RunArgs),
     /// Any set of cases from a file, one CSV row per case.
     Sweep {
@@ -52,6 +57,9 @@ pub enum Command {
         /// CSV output.
         #[arg(long)]
         out: PathBuf,
+        /// Step the controller in every slot (same rows, slower).
+        #[arg(long)]
+        every_slot: bool,
     },
 }
 
@@ -166,9 +174,20 @@ pub fn main_with(cli: Cli) -> CliResult {
             json,
             plot,
             can,
-        } => reproduce::reproduce(config.as_deref(), json.as_deref(), plot.as_deref(), can),
+            every_slot,
+        } => reproduce::reproduce(
+            config.as_deref(),
+            json.as_deref(),
+            plot.as_deref(),
+            can,
+            every_slot,
+        ),
         Command::Run(args) => run::run(&args),
-        Command::Sweep { config, out } => sweep::sweep(&config, &out),
+        Command::Sweep {
+            config,
+            out,
+            every_slot,
+        } => sweep::sweep(&config, &out, every_slot),
     }
 }
 

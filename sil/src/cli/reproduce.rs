@@ -13,8 +13,12 @@ pub fn reproduce(
     json: Option<&Path>,
     plot_to: Option<&Path>,
     can: bool,
+    every_slot: bool,
 ) -> CliResult {
-    let cfg = load_config(config)?;
+    let mut cfg = load_config(config)?;
+    if every_slot {
+        cfg = cfg.every_slot();
+    }
     let passes = if can { 2 } else { 1 };
     let total = (cases(&cfg).len() * cfg.configurations.len() * passes) as u64;
     let bar = progress_bar(total);

@@ -74,8 +74,11 @@ pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
 }
 
 /// `sil sweep`.
-pub fn sweep(config: &Path, out: &Path) -> CliResult {
-    let cfg = Config::load(config)?;
+pub fn sweep(config: &Path, out: &Path, every_slot: bool) -> CliResult {
+    let mut cfg = Config::load(config)?;
+    if every_slot {
+        cfg = cfg.every_slot();
+    }
     let systems = cfg
         .sweep
         .as_ref()

@@ -66,7 +66,7 @@ impl Outcome {
     }
 
     /// Nothing happened yet; the end is the time cap until contact or settling.
-    fn start(end_s: f64) -> Outcome {
+    pub(super) fn start(end_s: f64) -> Outcome {
         Outcome {
             contact: None,
             sev_ego: 0.0,
@@ -88,7 +88,7 @@ impl Outcome {
     }
 
     /// Notes the first trigger of each stage.
-    fn note_triggers(&mut self, outputs: &Outputs<f32>, t: f64) {
+    pub(super) fn note_triggers(&mut self, outputs: &Outputs<f32>, t: f64) {
         let d = &outputs.diagnostics;
         if d.partial.triggered && self.partial_trigger_s.is_none() {
             self.partial_trigger_s = Some(t);
@@ -189,19 +189,7 @@ impl<'h> CaseRun<'h> {
     /// Moves the world over the slot that ends at `t`; whether the case ended there (contact
     /// or settled).
     pub(super) fn advance(&mut self, t: f64, dt: f64) -> bool {
-        let motion = self.act.advance(self.world.ego.speed, dt);
-        let start = self.world;
-        self.world.advance(&motion, dt);
-        if self.world.in_contact() {
-            self.out.contact = Some(World::refine_contact(&start, &motion, t - dt, dt));
-            self.out.end_at(t);
-            return true;
-        }
-        if self.world.settled() {
-            self.out.end_at(t);
-            return true;
-        }
-        false
+        advance_world(&mut self.world, &mut self.act, &mut self.out, t, dt)
     }
 
     /// What each source sees of the opponent in slot `k`, kept for its delay.
@@ -278,18 +266,46 @@ impl<'h> CaseRun<'h> {
 
     /// The outcome: end speed, bus counters and severities.
     pub(super) fn finish(mut self) -> Outcome {
-        let cfg = self.h.cfg();
-        self.out.end_speed = self.world.ego.speed;
         self.out.bus = self.ecu.bus();
-        let (e, o) = injury::severities(
-            self.out.contact.as_ref(),
-            self.case.scenario.opponent,
-            &cfg.severity,
-        );
-        self.out.sev_ego = e;
-        self.out.sev_opp = o;
-        self.out
+        finish_outcome(self.out, &self.world, self.case, self.h)
     }
+}
+
+/// Moves `world` over the slot that ends at `t` under the brake `act`; whether the case
+/// ended there (contact, refined within the slot, or settled), noted in `out`.
+pub(super) fn advance_world(
+    world: &mut World,
+    act: &mut Actuator,
+    out: &mut Outcome,
+    t: f64,
+    dt: f64,
+) -> bool {
+    let motion = act.advance(world.ego.speed, dt);
+    let start = *world;
+    world.advance(&motion, dt);
+    if world.in_contact() {
+        out.contact = Some(World::refine_contact(&start, &motion, t - dt, dt));
+        out.end_at(t);
+        return true;
+    }
+    if world.settled() {
+        out.end_at(t);
+        return true;
+    }
+    false
+}
+
+/// `out` completed from the final `world`: end speed and severities.
+pub(super) fn finish_outcome(mut out: Outcome, world: &World, case: &Case, h: &Harness) -> Outcome {
+    out.end_speed = world.ego.speed;
+    let (e, o) = injury::severities(
+        out.contact.as_ref(),
+        case.scenario.opponent,
+        &h.cfg().severity,
+    );
+    out.sev_ego = e;
+    out.sev_opp = o;
+    out
 }
 
 /// Runs one case to its end, timing the controller steps into `timer` (when given; one in
@@ -315,7 +331,7 @@ pub fn run_case<O: Observer>(
     Ok(run.finish())
 }
 
-fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
+pub(super) fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
     let v = &case.variation;
     HarnessError::Bus {
         scenario: case.scenario.id,

@@ -84,6 +84,13 @@ impl Ecu {
         self.link.is_none() && self.ctl.would_idle(inputs)
     }
 
+    /// Whether both stages are idle (the controller's part of `would_idle` that does not
+    /// read the inputs); never over CAN.
+    pub(crate) fn is_idle(&self) -> bool {
+        use controller::manager::Phase;
+        self.link.is_none() && self.ctl.phases() == (Phase::Idle, Phase::Idle)
+    }
+
     /// The request of a slot in which the controller idles.
     pub(crate) fn idle_request(&self) -> BrakeRequest<f32> {
         self.ctl.idle_request()

@@ -50,11 +50,6 @@ impl Reports {
         self.ring[k % n] = Seen { v2x, sensor };
     }
 
-    /// The length of the ring: slots of history kept.
-    pub(crate) fn len(&self) -> usize {
-        self.ring.len()
-    }
-
     /// Slot `k`'s inputs: the ego now, and what was seen one delay ago.
     pub(crate) fn fill(&self, inputs: &mut Inputs<f32>, k: usize, w: &World, decel: f64) {
         let n = self.ring.len();

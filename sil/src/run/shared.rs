@@ -1,32 +1,29 @@
-//! One case for several configurations at once: while every controller idles, the world does
-//! not depend on the configuration, so it runs once; each configuration branches off at the
-//! first slot in which its controller has something to do and runs on alone from there.
+//! One case for several configurations at once. The world depends on a configuration only
+//! through the brake requests its controller makes, so configurations whose requests have
+//! been the same in every slot so far share one world: a *cohort*. It moves, checks contact
+//! and senses once per slot for all its members; each member's controller reads its own
+//! sources and is stepped (or skipped where it provably idles); when their requests differ,
+//! the cohort splits and each part goes on with a copy of the world.
 //!
-//! Exact by construction. Before a configuration branches, its controller would have been
-//! skipped in every slot (`Controller::would_idle`: no object delivered, a usable ego state,
-//! both stages idle), so its brake only ever received the idle request, which is the released
-//! brake the shared world coasts with. At the branch the configuration takes the shared world,
-//! brake and slot count, and the reports of its own sources over the delay line, and carries
-//! on exactly as a run of its own would from that slot (`tests/tests/reproduce.rs` checks
-//! every case against the slot-by-slot run).
+//! Exact by construction: a member sees exactly the world, the reports and the brake a run
+//! of its own would have (same operations on the same values, in the same order), so its
+//! outcome is the same to the last bit. `tests/tests/reproduce.rs` checks every case against
+//! the slot-by-slot run of each configuration alone.
 
-use crate::run::case::{CaseRun, NoObserver, Outcome};
+use crate::run::case::{advance_world, finish_outcome, link_failure, NoObserver, Outcome};
+use crate::run::ecu::Ecu;
 use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
-use crate::run::inputs::{ego_state, sensor_message, v2x_message};
+use crate::run::inputs::{class_of, ego_state, sensor_message, v2x_message};
 use crate::run::timing::Histogram;
+use crate::world::actuator::Actuator;
+use crate::world::geometry::Aabb;
 use crate::world::scenarios::Case;
 use crate::world::sensors::Sensor;
-use controller::io::{Inputs, SensorObject, V2xObject};
+use crate::world::World;
+use controller::io::{Inputs, ObjectClass, SensorObject, V2xObject};
 use controller::time::Instant;
 use controller::Controller;
-
-/// What the shared world saw in one slot: the V2X message and one per distinct onboard set.
-#[derive(Clone, Debug, Default)]
-struct Sighting {
-    v2x: Option<V2xObject<f32>>,
-    onboard: Vec<Option<SensorObject<f32>>>,
-}
 
 /// The configurations of one batch as the shared run needs them.
 pub(crate) struct Shared<'h> {
@@ -34,31 +31,35 @@ pub(crate) struct Shared<'h> {
     /// The distinct onboard sensors, and each configuration's index into them.
     sensors: Vec<Sensor>,
     sensor_of: Vec<usize>,
-    /// A controller that has never run: it tells whether a slot's ego state lets any
-    /// configuration's idle controller be skipped (that check does not use the parameters).
+    /// Slots of history kept (the longer delay, plus the slot itself).
+    ring: usize,
+    /// A controller that never runs: whether a slot's ego state lets an idle controller with
+    /// nothing delivered be skipped (`would_idle` does not read the parameters).
     probe: Controller<f32>,
 }
 
 impl<'h> Shared<'h> {
-    /// For `harnesses`, which must come from one world configuration and connect directly.
+    /// For `harnesses`, which must come from one world configuration and connect directly
+    /// (`None` when there are none).
     pub(crate) fn new(harnesses: &'h [Harness]) -> Option<Shared<'h>> {
         let first = harnesses.first()?;
         let mut sensors: Vec<Sensor> = Vec::new();
         let mut sensor_of = Vec::with_capacity(harnesses.len());
         for h in harnesses {
-            let i = match sensors.iter().position(|s| s == h.onboard()) {
-                Some(i) => i,
-                None => {
+            let i = sensors
+                .iter()
+                .position(|s| s == h.onboard())
+                .unwrap_or_else(|| {
                     sensors.push(*h.onboard());
                     sensors.len() - 1
-                }
-            };
+                });
             sensor_of.push(i);
         }
         Some(Shared {
             harnesses,
             sensors,
             sensor_of,
+            ring: first.v2x_delay().max(first.sensor_delay()) + 1,
             probe: Controller::new(*first.params()),
         })
     }
@@ -70,131 +71,272 @@ impl<'h> Shared<'h> {
         case: &Case,
         timers: &mut [Option<&mut Histogram>],
     ) -> Result<Vec<Outcome>, HarnessError> {
-        let mut coast = Coast::new(self, case);
-        let mut outcomes: Vec<Option<Outcome>> = vec![None; self.harnesses.len()];
         let h0 = &self.harnesses[0];
-        let dt = h0.cfg().world.slot_s;
-        for k in 0..=h0.max_slots() {
-            let t = k as f64 * dt;
-            if k > 0 && coast.run.advance(t, dt) {
-                break;
-            }
-            coast.sense(self, k);
-            let idle_ok = coast.ego_lets_idle(self);
-            for (c, h) in self.harnesses.iter().enumerate() {
-                if outcomes[c].is_some() || (idle_ok && !coast.delivers(self, c, k)) {
-                    continue;
-                }
-                let timer = timers.get_mut(c).and_then(|t| t.as_deref_mut());
-                outcomes[c] = Some(coast.branch(self, h, c, case, k, t, timer)?);
-            }
-            coast.run.out.steps += 1;
-            if outcomes.iter().all(Option::is_some) {
-                break;
-            }
-        }
-        let idle_end = coast.run.finish();
-        Ok(outcomes
-            .into_iter()
-            .map(|o| o.unwrap_or(idle_end))
-            .collect())
-    }
-}
-
-/// The shared world of one case: the brake released, no controller stepped, every source's
-/// sightings kept over the delay line.
-struct Coast<'h> {
-    run: CaseRun<'h>,
-    ring: Vec<Sighting>,
-}
-
-impl<'h> Coast<'h> {
-    fn new(shared: &Shared<'h>, case: &'h Case) -> Coast<'h> {
-        let h0 = &shared.harnesses[0];
-        let run = CaseRun::new(h0, case, true);
-        let len = run.reports.len();
-        let blank = Sighting {
-            v2x: None,
-            onboard: vec![None; shared.sensors.len()],
+        let cfg = h0.cfg();
+        let members = self
+            .harnesses
+            .iter()
+            .enumerate()
+            .map(|(c, h)| Member::new(c, h))
+            .collect();
+        let first = Cohort {
+            world: World::place(case, cfg),
+            act: Actuator::new(h0.dead_slots(), cfg.actuator.release_jerk_mps3),
+            out: Outcome::start(h0.max_slots() as f64 * cfg.world.slot_s),
+            sightings: Sightings::new(self.ring, self.sensors.len()),
+            members,
+            next: 0,
         };
-        Coast {
-            run,
-            ring: vec![blank; len],
+        let scene = Scene {
+            case,
+            obstructions: case.scenario.obstructions(&cfg.obstruction),
+            class: class_of(case.scenario.opponent),
+        };
+        let mut outcomes: Vec<Option<Outcome>> = vec![None; self.harnesses.len()];
+        let mut pending = vec![first];
+        while let Some(mut cohort) = pending.pop() {
+            cohort.run(self, &scene, timers, &mut pending)?;
+            for m in &cohort.members {
+                outcomes[m.c] = Some(m.outcome(&cohort, &scene, &self.harnesses[m.c]));
+            }
+        }
+        Ok(outcomes.into_iter().flatten().collect())
+    }
+}
+
+/// What does not change during a case.
+struct Scene<'h> {
+    case: &'h Case,
+    obstructions: Vec<Aabb>,
+    class: ObjectClass,
+}
+
+/// What every source saw over the delay line: V2X and each distinct onboard sensor.
+#[derive(Clone, Debug)]
+struct Sightings {
+    v2x: Vec<Option<V2xObject<f32>>>,
+    onboard: Vec<Option<SensorObject<f32>>>,
+    sensors: usize,
+}
+
+impl Sightings {
+    fn new(ring: usize, sensors: usize) -> Sightings {
+        Sightings {
+            v2x: vec![None; ring],
+            onboard: vec![None; ring * sensors],
+            sensors,
         }
     }
 
-    /// What every source sees in slot `k`.
-    fn sense(&mut self, shared: &Shared<'_>, k: usize) {
-        let h0 = self.run.h;
-        let stamp = Instant::from_micros(k as i64 * h0.slot_us());
-        let (w, obs, class) = (&self.run.world, &self.run.obstructions, self.run.class);
-        let n = self.ring.len();
-        let slot = &mut self.ring[k % n];
-        slot.v2x = h0
-            .v2x()
-            .sees(&w.ego, &w.opp, obs)
-            .then(|| v2x_message(w, stamp, class));
-        for (seen, sensor) in slot.onboard.iter_mut().zip(&shared.sensors) {
-            *seen = sensor
-                .sees(&w.ego, &w.opp, obs)
+    fn v2x(&self, k: usize) -> Option<V2xObject<f32>> {
+        self.v2x[k % self.v2x.len()]
+    }
+
+    fn onboard(&self, k: usize, s: usize) -> Option<SensorObject<f32>> {
+        self.onboard[(k % self.v2x.len()) * self.sensors + s]
+    }
+
+    /// What each source delivers in slot `k` (what [`fill`] would put in the lists; the
+    /// delays are the world's, the same for every configuration).
+    fn delivered(&self, h: &Harness, k: usize) -> Delivered {
+        let mut d = Delivered {
+            v2x: k >= h.v2x_delay() && self.v2x(k - h.v2x_delay()).is_some(),
+            onboard: [false; MAX_SENSORS],
+        };
+        if k >= h.sensor_delay() {
+            let row = ((k - h.sensor_delay()) % self.v2x.len()) * self.sensors;
+            for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
+                *seen = self.onboard[row + s].is_some();
+            }
+        }
+        d
+    }
+}
+
+/// One configuration in a cohort: its controller and its triggers so far.
+struct Member {
+    c: usize,
+    ecu: Ecu,
+    triggers: Outcome,
+}
+
+impl Member {
+    fn new(c: usize, h: &Harness) -> Member {
+        Member {
+            c,
+            ecu: Ecu::new(h),
+            triggers: Outcome::start(0.0),
+        }
+    }
+
+    /// Its outcome once its cohort has ended.
+    fn outcome(&self, cohort: &Cohort, scene: &Scene<'_>, h: &Harness) -> Outcome {
+        let mut out = cohort.out;
+        out.partial_trigger_s = self.triggers.partial_trigger_s;
+        out.emergency_trigger_s = self.triggers.emergency_trigger_s;
+        finish_outcome(out, &cohort.world, scene.case, h)
+    }
+}
+
+/// Configurations that share one world, from slot `next` on.
+struct Cohort {
+    world: World,
+    act: Actuator,
+    /// Contact, end and slot count, which the members share.
+    out: Outcome,
+    sightings: Sightings,
+    members: Vec<Member>,
+    next: usize,
+}
+
+impl Cohort {
+    /// Runs to the case's end, or to a slot whose requests differ: then the members that
+    /// asked for something else leave in new cohorts, pushed onto `pending`.
+    fn run(
+        &mut self,
+        shared: &Shared<'_>,
+        scene: &Scene<'_>,
+        timers: &mut [Option<&mut Histogram>],
+        pending: &mut Vec<Cohort>,
+    ) -> Result<(), HarnessError> {
+        let h0 = &shared.harnesses[0];
+        let dt = h0.cfg().world.slot_s;
+        let mut inputs = Inputs::<f32>::default();
+        let mut requests: Vec<(f64, f64)> = Vec::with_capacity(self.members.len());
+        for k in self.next..=h0.max_slots() {
+            let t = k as f64 * dt;
+            if k > 0 && advance_world(&mut self.world, &mut self.act, &mut self.out, t, dt) {
+                return Ok(());
+            }
+            let stamp = Instant::from_micros(k as i64 * h0.slot_us());
+            self.sense(shared, scene, k, stamp);
+            inputs.ego = ego_state(&self.world, self.act.decel());
+            // The part of `Controller::would_idle` that is the same for every member: the
+            // ego state and the (default) driver inputs.
+            let ego_lets_idle = shared.probe.would_idle(&Inputs {
+                ego: inputs.ego,
+                ..Inputs::default()
+            });
+            let delivered = self.sightings.delivered(h0, k);
+            requests.clear();
+            let mut all_same = true;
+            for m in &mut self.members {
+                let h = &shared.harnesses[m.c];
+                let sensor = shared.sensor_of[m.c];
+                // would_idle on this member's inputs, without building them: its stages idle,
+                // nothing delivered from its sources, and the shared ego check.
+                let idle = ego_lets_idle && m.ecu.is_idle() && !delivered.to(h, sensor);
+                let request = if idle {
+                    m.ecu.idle_request()
+                } else {
+                    fill(&mut inputs, &self.sightings, h, sensor, k);
+                    let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
+                    let (outputs, request) = m
+                        .ecu
+                        .step(stamp, &inputs, timer, &mut NoObserver)
+                        .map_err(|e| link_failure(scene.case, t, e))?;
+                    m.triggers.note_triggers(&outputs, t);
+                    request
+                };
+                let r = (f64::from(request.target_decel), f64::from(request.jerk));
+                all_same &= requests.first().is_none_or(|&first| same(first, r));
+                requests.push(r);
+            }
+            self.out.steps += 1;
+            if !all_same {
+                self.split_off(&requests, k, pending);
+            }
+            let (decel, jerk) = requests[0];
+            self.act.request(decel, jerk);
+        }
+        Ok(())
+    }
+
+    /// What every source of the members sees of the opponent in slot `k`.
+    fn sense(&mut self, shared: &Shared<'_>, scene: &Scene<'_>, k: usize, stamp: Instant) {
+        let (w, obs, class) = (&self.world, &scene.obstructions[..], scene.class);
+        let ring = self.sightings.v2x.len();
+        let h0 = &shared.harnesses[0];
+        let wants_v2x = self
+            .members
+            .iter()
+            .any(|m| shared.harnesses[m.c].uses_v2x());
+        self.sightings.v2x[k % ring] =
+            (wants_v2x && h0.v2x().sees(&w.ego, &w.opp, obs)).then(|| v2x_message(w, stamp, class));
+        let row = (k % ring) * self.sightings.sensors;
+        for (s, sensor) in shared.sensors.iter().enumerate() {
+            let wanted = self.members.iter().any(|m| shared.sensor_of[m.c] == s);
+            self.sightings.onboard[row + s] = (wanted && sensor.sees(&w.ego, &w.opp, obs))
                 .then(|| sensor_message(w, stamp, class));
         }
     }
 
-    /// Whether the ego state of this slot lets an idle controller with no objects be skipped.
-    fn ego_lets_idle(&self, shared: &Shared<'_>) -> bool {
-        let inputs = Inputs {
-            ego: ego_state(&self.run.world, self.run.act.decel()),
-            ..Inputs::default()
-        };
-        shared.probe.would_idle(&inputs)
-    }
-
-    /// Whether configuration `c` is delivered an object in slot `k`.
-    fn delivers(&self, shared: &Shared<'_>, c: usize, k: usize) -> bool {
-        let h = &shared.harnesses[c];
-        let n = self.ring.len();
-        let v2x =
-            h.uses_v2x() && k >= h.v2x_delay() && self.ring[(k - h.v2x_delay()) % n].v2x.is_some();
-        let sensor = k >= h.sensor_delay()
-            && self.ring[(k - h.sensor_delay()) % n].onboard[shared.sensor_of[c]].is_some();
-        v2x || sensor
-    }
-
-    /// Configuration `c` takes the shared state in slot `k` and runs the case to its end.
-    #[allow(clippy::too_many_arguments)]
-    fn branch(
-        &self,
-        shared: &Shared<'_>,
-        h: &'h Harness,
-        c: usize,
-        case: &'h Case,
-        k: usize,
-        t: f64,
-        mut timer: Option<&mut Histogram>,
-    ) -> Result<Outcome, HarnessError> {
-        let mut run = CaseRun::new(h, case, true);
-        run.world = self.run.world;
-        run.act = self.run.act.clone();
-        run.out = self.run.out;
-        let n = self.ring.len();
-        let s = shared.sensor_of[c];
-        for j in k.saturating_sub(n - 1)..=k {
-            let seen = &self.ring[j % n];
-            let v2x = if h.uses_v2x() { seen.v2x } else { None };
-            run.reports.record(j, v2x, seen.onboard[s]);
-        }
-        let now = &self.ring[k % n];
-        let seen = (h.uses_v2x() && now.v2x.is_some(), now.onboard[s].is_some());
-        let dt = h.cfg().world.slot_s;
-        run.decide(k, t, dt, seen, timer.as_deref_mut(), &mut NoObserver)?;
-        for j in k + 1..=h.max_slots() {
-            let tj = j as f64 * dt;
-            if run.advance(tj, dt) {
-                break;
+    /// Moves the members whose request in slot `k` differs from the first member's into new
+    /// cohorts (one per distinct request), which go on from slot `k + 1` with a copy of this
+    /// world, each with its own request handed to its brake.
+    fn split_off(&mut self, requests: &[(f64, f64)], k: usize, pending: &mut Vec<Cohort>) {
+        let members = std::mem::take(&mut self.members);
+        let mut groups: Vec<((f64, f64), Vec<Member>)> = Vec::new();
+        for (m, &r) in members.into_iter().zip(requests) {
+            match groups.iter_mut().find(|(g, _)| same(*g, r)) {
+                Some((_, ms)) => ms.push(m),
+                None => groups.push((r, vec![m])),
             }
-            run.slot(j, tj, dt, timer.as_deref_mut(), &mut NoObserver)?;
         }
-        Ok(run.finish())
+        let mut groups = groups.into_iter();
+        if let Some((_, ms)) = groups.next() {
+            self.members = ms;
+        }
+        for ((decel, jerk), ms) in groups {
+            let mut act = self.act.clone();
+            act.request(decel, jerk);
+            pending.push(Cohort {
+                world: self.world,
+                act,
+                out: self.out,
+                sightings: self.sightings.clone(),
+                members: ms,
+                next: k + 1,
+            });
+        }
+    }
+}
+
+/// Two brake requests are the same to the last bit.
+fn same(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
+}
+
+/// Which sources deliver an object in one slot: V2X, and each distinct onboard sensor (up to
+/// [`MAX_SENSORS`]; beyond, a sensor counts as delivering, which only costs a step).
+struct Delivered {
+    v2x: bool,
+    onboard: [bool; MAX_SENSORS],
+}
+
+/// Distinct onboard sensors whose deliveries are precomputed per slot (the paper has three).
+const MAX_SENSORS: usize = 8;
+
+impl Delivered {
+    /// Whether a configuration with onboard sensor `sensor` is delivered an object.
+    fn to(&self, h: &Harness, sensor: usize) -> bool {
+        (h.uses_v2x() && self.v2x) || self.onboard.get(sensor).is_none_or(|&d| d)
+    }
+}
+
+/// A member's inputs of slot `k`: the ego (already in `inputs`), and what its own sources saw
+/// one delay ago, exactly as `Reports::fill` delivers them to a run of its own.
+fn fill(inputs: &mut Inputs<f32>, seen: &Sightings, h: &Harness, sensor: usize, k: usize) {
+    inputs.v2x.clear();
+    inputs.sensor.clear();
+    if h.uses_v2x() && k >= h.v2x_delay() {
+        if let Some(m) = seen.v2x(k - h.v2x_delay()) {
+            let _ = inputs.v2x.push(m);
+        }
+    }
+    if k >= h.sensor_delay() {
+        if let Some(m) = seen.onboard(k - h.sensor_delay(), sensor) {
+            let _ = inputs.sensor.push(m);
+        }
     }
 }

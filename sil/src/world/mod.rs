@@ -138,7 +138,16 @@ impl World {
 
     /// Whether the rectangles overlap (touching counts).
     pub fn in_contact(&self) -> bool {
-        overlaps(&self.ego.rect(), &self.opp.rect())
+        let (a, b) = (self.ego.rect(), self.opp.rect());
+        // Overlapping rectangles have centres within the sum of their half lengths and half
+        // widths along each axis; rounding in `overlaps` is ~1e-12 m, far inside the margin,
+        // so this only skips pairs that `overlaps` would find apart.
+        let reach = a.half_length + a.half_width + b.half_length + b.half_width + APART_MARGIN_M;
+        let d = b.center - a.center;
+        if d.x.abs() > reach || d.y.abs() > reach {
+            return false;
+        }
+        overlaps(&a, &b)
     }
 
     /// The contact as it is in this state.
@@ -178,10 +187,19 @@ impl World {
     }
 }
 
+/// Margin of the quick "clearly apart" tests before the exact ones (m): a million times the
+/// rounding of the exact tests at the world's coordinates, far below any geometry.
+const APART_MARGIN_M: f64 = 1e-6;
+
 /// Whether `mover`'s rear lies beyond `other`'s far side along `mover`'s heading.
 fn passed(mover: &Rect, other: &Rect) -> bool {
     let u = direction(&mover.heading);
     let rear = mover.center.coords.dot(&u) - mover.half_length;
+    // The far side lies at least at the other's centre (the corners are symmetric about it,
+    // up to ~1e-12 m of rounding): short of that, the corners need not be computed.
+    if rear < other.center.coords.dot(&u) - APART_MARGIN_M {
+        return false;
+    }
     let far = other
         .corners()
         .iter()

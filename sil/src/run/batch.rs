@@ -50,8 +50,15 @@ impl ConfigRun {
     }
 }
 
-/// Cases per unit of parallel work: large enough that merging histograms is cheap.
+/// Cases per unit of parallel work at most: large enough that merging histograms is cheap.
 const CHUNK: usize = 25;
+
+/// Cases per unit of parallel work for `cases` cases: [`CHUNK`], or fewer when that would
+/// leave a core without work (a small sweep); at least 1. The results do not depend on it.
+fn chunk_len(cases: usize) -> usize {
+    let units_wanted = 8 * rayon::current_num_threads().max(1);
+    cases.div_ceil(units_wanted).clamp(1, CHUNK)
+}
 
 /// Runs every case of every configuration in parallel; results come back in input order,
 /// so they are the same for any thread count. `progress` is called once per finished chunk
@@ -83,7 +90,7 @@ pub fn run_all_over(
         }
     }
     let units: Vec<(usize, &[Case])> = (0..harnesses.len())
-        .flat_map(|i| cases.chunks(CHUNK).map(move |c| (i, c)))
+        .flat_map(|i| cases.chunks(chunk_len(cases.len())).map(move |c| (i, c)))
         .collect();
     let done: Vec<(usize, Vec<CaseResult>, Histogram)> = units
         .par_iter()
@@ -107,7 +114,7 @@ fn run_shared(
 ) -> Result<Vec<ConfigRun>, HarnessError> {
     let timing = &cfg.timing;
     let done: Vec<Vec<(Vec<CaseResult>, Histogram)>> = cases
-        .par_chunks(CHUNK)
+        .par_chunks(chunk_len(cases.len()))
         .map(|chunk| {
             let mut per: Vec<(Vec<CaseResult>, Histogram)> = systems
                 .iter()
@@ -179,4 +186,44 @@ fn combine(
         runs[i].timing.merge(&hist);
     }
     runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{system_config, SensorSet, System};
+    use crate::world::scenarios::cases;
+
+    #[test]
+    fn small_batches_are_cut_finer_and_large_ones_in_chunks_of_25() {
+        let threads = rayon::current_num_threads();
+        assert_eq!(chunk_len(0), 1);
+        assert_eq!(chunk_len(1), 1);
+        assert_eq!(chunk_len(50_100), CHUNK);
+        assert!(
+            chunk_len(8 * threads) <= 1,
+            "a unit per case when that is all there is"
+        );
+    }
+
+    #[test]
+    fn results_are_the_same_for_any_chunking_and_in_input_order() {
+        let cfg = Config::default();
+        let few: Vec<Case> = cases(&cfg).into_iter().step_by(997).collect();
+        let systems = [
+            system_config(SensorSet::Min, System::Aeb, None),
+            system_config(SensorSet::Mid, System::TwoStage, Some(1.25)),
+        ];
+        let runs = run_all(&cfg, &systems, &few, &|_| {}).unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let alone = one.install(|| run_all(&cfg, &systems, &few, &|_| {}).unwrap());
+        for (a, b) in runs.iter().zip(&alone) {
+            let order: Vec<Case> = a.results.iter().map(|r| r.case).collect();
+            assert_eq!(order, few);
+            assert_eq!(a.results, b.results);
+        }
+    }
 }

@@ -1,5 +1,10 @@
 //! Whole configurations: every case of every configuration in parallel, results combined
 //! in a fixed order so they are the same for any thread count.
+//!
+//! A direct run takes each case once for all configurations (the cohorts of [`crate::run`]'s
+//! `shared` module) and spreads chunks of cases over the threads (rayon's work stealing);
+//! over CAN, or with `stepping.every_slot`, each configuration runs each case on its own,
+//! slot by slot. Both give the same results to the last bit.
 
 use crate::config::{Config, SystemConfig};
 use crate::run::case::{run_case, NoObserver, Outcome};

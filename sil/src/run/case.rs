@@ -130,7 +130,7 @@ pub trait Observer {
     fn slot(&mut self, view: &SlotView<'_>);
 
     /// Whether it must see every slot (the default). An observer that does not lets the case
-    /// skip slots in which the controller idles ([`Ecu`] `would_idle`): they are then not
+    /// skip slots in which the controller idles (`Controller::would_idle`): they are then not
     /// shown to it.
     fn every_slot(&self) -> bool {
         true

@@ -1,7 +1,8 @@
 //! Running cases: a configuration prepared once ([`Harness`]), the controller behind its
 //! link ([`ecu`]), what it is told each slot ([`inputs`]), the slot loop of one case
-//! ([`case`]), the parallel run of whole configurations ([`batch`]) and the host timing of
-//! the controller step ([`timing`]).
+//! ([`case`]), one case for many configurations at once (`shared`: configurations whose
+//! brake requests agree share one world), the parallel run of whole configurations
+//! ([`batch`]) and the host timing of the controller step ([`timing`]).
 
 pub mod batch;
 pub mod case;

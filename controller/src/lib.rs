@@ -180,6 +180,30 @@ impl<S: Real> Controller<S> {
             && valid_ego(&inputs.ego).is_some()
     }
 
+    /// [`Controller::would_idle`] for inputs that enter through [`Controller::step_checked`]:
+    /// also `false` when the ego state or the driver inputs were non-finite before the
+    /// conversion (the step would count them).
+    pub fn would_idle_checked(&self, inputs: &CheckedInputs<S>) -> bool {
+        let nf = inputs.non_finite();
+        !nf.ego && !nf.driver && self.would_idle(inputs.inputs())
+    }
+
+    /// [`Controller::would_idle`] for `f32` (wire) inputs that enter through
+    /// [`Controller::step_f32`].
+    ///
+    /// ```
+    /// use controller::{Controller, geometry::Vec2, io::*, params::Params};
+    /// let ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// let mut wire = Inputs::default();
+    /// wire.ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
+    /// assert!(ctl.would_idle_f32(&wire));
+    /// wire.driver.accelerator = f32::NAN;
+    /// assert!(!ctl.would_idle_f32(&wire));
+    /// ```
+    pub fn would_idle_f32(&self, inputs: &Inputs<f32>) -> bool {
+        self.would_idle_checked(&CheckedInputs::from_f32(inputs))
+    }
+
     /// The request of a cycle in which both stages are idle: no brake.
     ///
     /// ```

@@ -1099,6 +1099,27 @@ mod fixed_point {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
 
+        /// `would_idle_f32` is exact for the fixed-point controller on wire inputs: whenever
+        /// it holds, `step_f32` changes nothing and requests `idle_request`.
+        #[test]
+        fn fixed_point_would_idle_f32_changes_nothing(
+            ego in wire_ego(),
+            driver in wire_driver(),
+        ) {
+            let mut cfx: Controller<Fixed> =
+                Controller::new(Params::default().validate().unwrap());
+            let now = ms(1000);
+            let i = wire_inputs(now, ego, driver, &[], &[]);
+            let before = format!("{cfx:?}");
+            let idle = cfx.would_idle_f32(&i);
+            let request = cfx.idle_request();
+            let out = cfx.step_f32(now, &i);
+            if idle {
+                prop_assert_eq!(format!("{cfx:?}"), before);
+                prop_assert_eq!(out.request, request);
+            }
+        }
+
         /// On the same wire inputs, NaN and infinities included, the fixed-point controller
         /// does not panic, rejects and counts exactly what the f32 one does, and never lets
         /// the AEB act without a sensor object.

@@ -45,6 +45,7 @@ pub mod io;
 pub mod manager;
 pub mod params;
 pub mod prediction;
+pub mod range;
 pub mod scalar;
 pub mod scene;
 pub mod time;

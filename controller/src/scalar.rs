@@ -4,6 +4,11 @@
 //! default, with the Cortex-M4F's FPU) and on a fixed-point number ([`Fixed`], behind the
 //! `fixed` feature) without rewriting. The trait asks only for what fixed point can do
 //! exactly: the four operations, comparisons, `sqrt` and `abs`. No trigonometry, no `exp`.
+//!
+//! How large every intermediate of the step can get for the inputs the controller accepts,
+//! and why Q32.32 neither overflows nor loses the resolution the decision needs (and why a
+//! 32-bit format would not do as the step is written), is [`crate::range`]. With the host-only
+//! feature `saturation-count`, every saturation of [`Fixed`] is counted ([`saturation`]).
 
 use core::fmt::{self, Debug, Display};
 use core::ops::{Add, Div, Mul, Neg, Sub};
@@ -166,10 +171,14 @@ mod fixed_impl {
             }
             // Not `saturating_from_num`: it keeps a panic path for NaN even behind the check
             // above, and the ECU image must link without any (ci/panic_never.sh).
-            Ok(Fixed(I32F32::checked_from_num(v).unwrap_or(if v < 0.0 {
-                I32F32::MIN
-            } else {
-                I32F32::MAX
+            Ok(Fixed(I32F32::checked_from_num(v).unwrap_or_else(|| {
+                #[cfg(feature = "saturation-count")]
+                super::saturation::note(super::saturation::Op::FromF32);
+                if v < 0.0 {
+                    I32F32::MIN
+                } else {
+                    I32F32::MAX
+                }
             })))
         }
     }
@@ -186,6 +195,10 @@ mod fixed_impl {
         type Output = Self;
         #[inline]
         fn add(self, rhs: Self) -> Self {
+            #[cfg(feature = "saturation-count")]
+            if self.0.checked_add(rhs.0).is_none() {
+                super::saturation::note(super::saturation::Op::Add);
+            }
             Fixed(self.0.saturating_add(rhs.0))
         }
     }
@@ -193,6 +206,10 @@ mod fixed_impl {
         type Output = Self;
         #[inline]
         fn sub(self, rhs: Self) -> Self {
+            #[cfg(feature = "saturation-count")]
+            if self.0.checked_sub(rhs.0).is_none() {
+                super::saturation::note(super::saturation::Op::Sub);
+            }
             Fixed(self.0.saturating_sub(rhs.0))
         }
     }
@@ -200,6 +217,10 @@ mod fixed_impl {
         type Output = Self;
         #[inline]
         fn mul(self, rhs: Self) -> Self {
+            #[cfg(feature = "saturation-count")]
+            if self.0.checked_mul(rhs.0).is_none() {
+                super::saturation::note(super::saturation::Op::Mul);
+            }
             Fixed(self.0.saturating_mul(rhs.0))
         }
     }
@@ -209,8 +230,15 @@ mod fixed_impl {
         fn div(self, rhs: Self) -> Self {
             match self.0.checked_div(rhs.0) {
                 Some(q) => Fixed(q),
-                None if (self.0 < 0) != (rhs.0 < 0) => Fixed(I32F32::MIN),
-                None => Fixed(I32F32::MAX),
+                None => {
+                    #[cfg(feature = "saturation-count")]
+                    super::saturation::note(super::saturation::Op::Div);
+                    if (self.0 < 0) != (rhs.0 < 0) {
+                        Fixed(I32F32::MIN)
+                    } else {
+                        Fixed(I32F32::MAX)
+                    }
+                }
             }
         }
     }
@@ -218,6 +246,10 @@ mod fixed_impl {
         type Output = Self;
         #[inline]
         fn neg(self) -> Self {
+            #[cfg(feature = "saturation-count")]
+            if self.0.checked_neg().is_none() {
+                super::saturation::note(super::saturation::Op::Neg);
+            }
             Fixed(self.0.saturating_neg())
         }
     }
@@ -228,8 +260,17 @@ mod fixed_impl {
             match Fixed::try_from_f32(v) {
                 Ok(x) => x,
                 // `saturating_from_num` panics on NaN: give every non-finite input a value.
-                Err(NotFinite) if v > 0.0 => Fixed::MAX,
-                Err(NotFinite) if v < 0.0 => Fixed::MIN,
+                // ±∞ saturates (and is counted as such); NaN is not a saturation.
+                Err(NotFinite) if v > 0.0 => {
+                    #[cfg(feature = "saturation-count")]
+                    super::saturation::note(super::saturation::Op::FromF32);
+                    Fixed::MAX
+                }
+                Err(NotFinite) if v < 0.0 => {
+                    #[cfg(feature = "saturation-count")]
+                    super::saturation::note(super::saturation::Op::FromF32);
+                    Fixed::MIN
+                }
                 Err(NotFinite) => Fixed(I32F32::ZERO),
             }
         }
@@ -243,12 +284,148 @@ mod fixed_impl {
         }
         #[inline]
         fn abs(self) -> Self {
+            #[cfg(feature = "saturation-count")]
+            if self.0.checked_abs().is_none() {
+                super::saturation::note(super::saturation::Op::Abs);
+            }
             Fixed(self.0.saturating_abs())
         }
         #[inline]
         fn is_finite(self) -> bool {
             true
         }
+    }
+}
+
+/// Saturations of [`Fixed`] arithmetic, counted per thread: the host-only feature
+/// `saturation-count` (it needs `std` for the thread-local counters, so it is for the SIL and
+/// tests, never for a firmware image; [`Fixed`] computes exactly the same values with it).
+///
+/// Every operation that saturates is counted by kind: an add, subtract, multiply, divide
+/// (overflowing quotient or division by zero), negation or absolute value beyond ±2³¹, and a
+/// conversion from `f32` beyond ±2³¹ or of ±∞ (NaN maps to zero and is not a saturation). The
+/// counters are per thread so that a case run on one thread reads its own count, whatever
+/// runs beside it; [`take`] reads and clears them.
+///
+/// ```
+/// use controller::scalar::{saturation, Fixed, Real};
+/// saturation::take();
+/// let big = Fixed::from_f32(2.0e9);
+/// let _ = big + big;
+/// let _ = big * Fixed::from_f32(0.5);
+/// let s = saturation::take();
+/// assert_eq!((s.add, s.mul, s.total()), (1, 0, 1));
+/// assert_eq!(saturation::get().total(), 0, "take clears");
+/// ```
+#[cfg(feature = "saturation-count")]
+pub mod saturation {
+    extern crate std;
+    use core::cell::Cell;
+    use core::ops::Add;
+
+    /// Saturations by the kind of operation.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+    pub struct Saturations {
+        /// Additions.
+        pub add: u64,
+        /// Subtractions.
+        pub sub: u64,
+        /// Multiplications.
+        pub mul: u64,
+        /// Divisions (overflowing quotient or division by zero).
+        pub div: u64,
+        /// Negations (of −2³¹).
+        pub neg: u64,
+        /// Absolute values (of −2³¹).
+        pub abs: u64,
+        /// Conversions from `f32` beyond ±2³¹ or of ±∞.
+        pub from_f32: u64,
+    }
+
+    impl Saturations {
+        /// No saturation.
+        pub const ZERO: Saturations = Saturations {
+            add: 0,
+            sub: 0,
+            mul: 0,
+            div: 0,
+            neg: 0,
+            abs: 0,
+            from_f32: 0,
+        };
+
+        /// All kinds together.
+        pub fn total(&self) -> u64 {
+            self.add
+                .saturating_add(self.sub)
+                .saturating_add(self.mul)
+                .saturating_add(self.div)
+                .saturating_add(self.neg)
+                .saturating_add(self.abs)
+                .saturating_add(self.from_f32)
+        }
+    }
+
+    impl Add for Saturations {
+        type Output = Saturations;
+        fn add(self, o: Saturations) -> Saturations {
+            Saturations {
+                add: self.add.saturating_add(o.add),
+                sub: self.sub.saturating_add(o.sub),
+                mul: self.mul.saturating_add(o.mul),
+                div: self.div.saturating_add(o.div),
+                neg: self.neg.saturating_add(o.neg),
+                abs: self.abs.saturating_add(o.abs),
+                from_f32: self.from_f32.saturating_add(o.from_f32),
+            }
+        }
+    }
+
+    /// The kind of a saturating operation.
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) enum Op {
+        Add,
+        Sub,
+        Mul,
+        Div,
+        Neg,
+        Abs,
+        FromF32,
+    }
+
+    std::thread_local! {
+        static COUNTS: Cell<Saturations> = const { Cell::new(Saturations::ZERO) };
+    }
+
+    /// Counts one saturation on this thread.
+    pub(crate) fn note(op: Op) {
+        // `try_with` fails only while the thread is being torn down: nothing to count then.
+        let _ = COUNTS.try_with(|c| {
+            let mut s = c.get();
+            let n = match op {
+                Op::Add => &mut s.add,
+                Op::Sub => &mut s.sub,
+                Op::Mul => &mut s.mul,
+                Op::Div => &mut s.div,
+                Op::Neg => &mut s.neg,
+                Op::Abs => &mut s.abs,
+                Op::FromF32 => &mut s.from_f32,
+            };
+            *n = n.saturating_add(1);
+            c.set(s);
+        });
+    }
+
+    /// This thread's saturations since the last [`take`].
+    pub fn get() -> Saturations {
+        COUNTS.try_with(Cell::get).unwrap_or_default()
+    }
+
+    /// This thread's saturations since the last [`take`], and the counters cleared.
+    pub fn take() -> Saturations {
+        COUNTS
+            .try_with(|c| c.replace(Saturations::ZERO))
+            .unwrap_or_default()
     }
 }
 
@@ -364,5 +541,60 @@ mod tests {
         let e: &dyn core::error::Error = &NotFinite;
         assert_eq!(e.to_string(), "not a finite number (NaN or infinite)");
         assert!(e.source().is_none());
+    }
+
+    #[cfg(feature = "saturation-count")]
+    #[test]
+    fn every_kind_of_saturation_is_counted_and_values_do_not_change() {
+        use super::saturation::{take, Saturations};
+        let f = Fixed::from_f32;
+        take();
+        // In range: nothing counted.
+        let _ = f(3.0) + f(4.0) - f(1.0) * f(2.0) / f(0.5);
+        let _ = (-f(1.0)).abs();
+        let _ = f(2.0e9);
+        assert_eq!(take(), Saturations::ZERO);
+        assert_eq!(f(2.0e9) + f(2.0e9), Fixed::MAX);
+        assert_eq!(f(-2.0e9) - f(2.0e9), Fixed::MIN);
+        assert_eq!(f(1.0e5) * f(1.0e5), Fixed::MAX);
+        assert_eq!(f(1.0) / Fixed::zero(), Fixed::MAX);
+        assert_eq!(f(1.0e9) / f(1.0e-3), Fixed::MAX);
+        assert_eq!(-Fixed::MIN, Fixed::MAX);
+        assert_eq!(Fixed::MIN.abs(), Fixed::MAX);
+        assert_eq!(f(3.0e9), Fixed::MAX);
+        assert_eq!(f(f32::NEG_INFINITY), Fixed::MIN);
+        assert_eq!(Fixed::try_from_f32(-3.0e9), Ok(Fixed::MIN));
+        // NaN becomes zero: not a saturation; a negative square root is zero by contract.
+        assert_eq!(f(f32::NAN), Fixed::zero());
+        assert_eq!(f(-1.0).sqrt(), Fixed::zero());
+        let s = take();
+        assert_eq!(
+            s,
+            Saturations {
+                add: 1,
+                sub: 1,
+                mul: 1,
+                div: 2,
+                neg: 1,
+                abs: 1,
+                from_f32: 3,
+            }
+        );
+        assert_eq!(s.total(), 10);
+        assert_eq!((s + s).total(), 20);
+        assert_eq!(take(), Saturations::ZERO, "take cleared the counters");
+    }
+
+    #[cfg(feature = "saturation-count")]
+    #[test]
+    fn saturations_are_counted_per_thread() {
+        use super::saturation::{get, take};
+        take();
+        let other = std::thread::spawn(|| {
+            let _ = Fixed::MAX + Fixed::MAX;
+            take().total()
+        });
+        assert_eq!(other.join().unwrap(), 1);
+        assert_eq!(get().total(), 0, "another thread's saturation is not this one's");
     }
 }

@@ -40,6 +40,33 @@ pub struct Config {
     /// What `sweep` runs (only read by `sweep`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sweep: Option<SweepConfig>,
+    /// The scalar the controller computes with: a choice of the command line (`--scalar`),
+    /// not a key of the file, and not part of the values in force it prints.
+    #[serde(skip)]
+    pub scalar: Scalar,
+}
+
+/// The controller's scalar in the SIL.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scalar {
+    /// `Controller<f32>`, stepped with `Inputs<f32>` as the world gives them (the default).
+    #[default]
+    F32,
+    /// `Controller<Fixed>` (Q32.32), stepped through `step_f32`: the `f32` inputs are
+    /// converted at the controller's boundary and its outputs converted back to `f32`, as an
+    /// ECU's CAN signals would carry them.
+    Fixed,
+}
+
+impl Scalar {
+    /// `f32` or `fixed`, as on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scalar::F32 => "f32",
+            Scalar::Fixed => "fixed",
+        }
+    }
 }
 
 /// Time base of a case.

@@ -1,6 +1,7 @@
-//! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run` and
-//! `sweep`. It is the binary's own code: the library never depends on it.
+//! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
+//! `sweep` and `b2b`. It is the binary's own code: the library never depends on it.
 
+mod b2b;
 mod error;
 mod reproduce;
 mod run;
@@ -10,7 +11,7 @@ pub use error::CliError;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sil::config::{Config, SensorSet, System};
+use sil::config::{Config, Scalar, SensorSet, System};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -41,6 +42,10 @@ pub enum Command {
         /// direct run (JSON: `can`).
         #[arg(long)]
         can: bool,
+        /// The controller's scalar: `f32`, or `fixed` (Q32.32, inputs converted at the
+        /// controller's boundary, outputs back to `f32`; prints its saturations).
+        #[arg(long, value_enum, default_value = "f32")]
+        scalar: ScalarArg,
     },
     /// One case, with its timeline.
     Run(RunArgs),
@@ -52,6 +57,24 @@ pub enum Command {
         /// CSV output.
         #[arg(long)]
         out: PathBuf,
+        /// The controller's scalar (as for `reproduce`).
+        #[arg(long, value_enum, default_value = "f32")]
+        scalar: ScalarArg,
+    },
+    /// The fixed-point controller back to back with the f32 one on every case of Table V.
+    B2b {
+        /// Configuration file read on top of the shipped defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the report (every differing case included) as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Drive both controllers only through CAN frames.
+        #[arg(long)]
+        can: bool,
+        /// List at most this many differing cases.
+        #[arg(long, default_value_t = 20)]
+        list: usize,
     },
 }
 
@@ -106,6 +129,9 @@ pub struct RunArgs {
     /// with `ci/cantools.sh F`.
     #[arg(long, value_name = "F")]
     pub candump: Option<PathBuf>,
+    /// The controller's scalar (as for `reproduce`).
+    #[arg(long, value_enum, default_value = "f32")]
+    pub scalar: ScalarArg,
 }
 
 impl RunArgs {
@@ -132,6 +158,24 @@ impl From<SensorArg> for SensorSet {
             SensorArg::Min => SensorSet::Min,
             SensorArg::Mid => SensorSet::Mid,
             SensorArg::Prem => SensorSet::Prem,
+        }
+    }
+}
+
+/// The controller's scalar on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScalarArg {
+    /// `Controller<f32>` (the default).
+    F32,
+    /// `Controller<Fixed>`, Q32.32.
+    Fixed,
+}
+
+impl From<ScalarArg> for Scalar {
+    fn from(s: ScalarArg) -> Scalar {
+        match s {
+            ScalarArg::F32 => Scalar::F32,
+            ScalarArg::Fixed => Scalar::Fixed,
         }
     }
 }
@@ -166,9 +210,26 @@ pub fn main_with(cli: Cli) -> CliResult {
             json,
             plot,
             can,
-        } => reproduce::reproduce(config.as_deref(), json.as_deref(), plot.as_deref(), can),
+            scalar,
+        } => reproduce::reproduce(
+            config.as_deref(),
+            json.as_deref(),
+            plot.as_deref(),
+            can,
+            scalar.into(),
+        ),
         Command::Run(args) => run::run(&args),
-        Command::Sweep { config, out } => sweep::sweep(&config, &out),
+        Command::Sweep {
+            config,
+            out,
+            scalar,
+        } => sweep::sweep(&config, &out, scalar.into()),
+        Command::B2b {
+            config,
+            json,
+            can,
+            list,
+        } => b2b::b2b(config.as_deref(), json.as_deref(), can, list),
     }
 }
 

@@ -3,8 +3,9 @@
 
 use crate::cli::{load_config, CliError, CliResult, RunArgs};
 use brake_can_bridge::{candump, CanFrame};
+use controller::scalar::saturation;
 use controller::time::Instant;
-use sil::config::{system_config, Config, SystemConfig};
+use sil::config::{system_config, Config, Scalar, SystemConfig};
 use sil::report::plot;
 use sil::report::timeline::{run_record, Event, Timeline};
 use sil::run::{run_case, Harness, Observer, SlotView, Transport};
@@ -89,7 +90,8 @@ fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
 
 /// `sil run`.
 pub fn run(args: &RunArgs) -> CliResult {
-    let cfg = load_config(args.config.as_deref())?;
+    let mut cfg = load_config(args.config.as_deref())?;
+    cfg.scalar = args.scalar.into();
     let case = case_of(&cfg, args)?;
     let sys = system_config(args.sensor.into(), args.system.into(), args.ttc);
     let transport = if args.over_can() {
@@ -102,10 +104,19 @@ pub fn run(args: &RunArgs) -> CliResult {
     let candump = args.candump.as_deref();
     let dump_error = |e| CliError::write(candump.unwrap_or(Path::new("candump")), e);
     let mut rec = Recorder::new(&mut tl, candump).map_err(dump_error)?;
+    // The case runs on this thread: its saturations are this thread's.
+    saturation::take();
     let outcome = run_case(&harness, &case, None, &mut rec)?;
+    let saturations = saturation::take();
     let written = rec.finish().map_err(dump_error)?;
     let (events, snapshots) = tl.finish(&outcome);
     print_timeline(&case, &sys, &events);
+    if cfg.scalar == Scalar::Fixed {
+        println!(
+            "controller in fixed point (Q32.32): {} saturations {saturations:?}",
+            saturations.total()
+        );
+    }
     if let Some(b) = &outcome.bus {
         println!(
             "over CAN: {} frames, {} rejected, {} lost (timeouts, incomplete lists, invalid objects)",

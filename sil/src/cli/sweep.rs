@@ -2,7 +2,8 @@
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use serde::Serialize;
-use sil::config::{Config, OpponentKind, SystemConfig};
+use sil::config::{Config, OpponentKind, Scalar, SystemConfig};
+use sil::run::b2b::{reset_saturations, take_saturations};
 use sil::run::{run_all, CaseResult, ConfigRun};
 use sil::world::scenarios::sweep_cases;
 use std::path::Path;
@@ -73,9 +74,11 @@ pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
     }
 }
 
-/// `sil sweep`.
-pub fn sweep(config: &Path, out: &Path) -> CliResult {
-    let cfg = Config::load(config)?;
+/// `sil sweep`, the controller in `scalar`.
+pub fn sweep(config: &Path, out: &Path, scalar: Scalar) -> CliResult {
+    let mut cfg = Config::load(config)?;
+    cfg.scalar = scalar;
+    reset_saturations();
     let systems = cfg
         .sweep
         .as_ref()
@@ -92,6 +95,10 @@ pub fn sweep(config: &Path, out: &Path) -> CliResult {
         systems.len(),
         out.display()
     );
+    if scalar == Scalar::Fixed {
+        let s = take_saturations();
+        println!("controller in fixed point (Q32.32): {} saturations {s:?}", s.total());
+    }
     Ok(())
 }
 

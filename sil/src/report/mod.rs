@@ -1,7 +1,9 @@
 //! What runs are turned into: KPIs and severities ([`kpi`]), the reproduction report (our
 //! Table V beside the paper's, per-scenario KPIs, step timing), the timeline of one case
-//! ([`timeline`]) and the SVG drawings ([`plot`]).
+//! ([`timeline`]), the SVG drawings ([`plot`]) and the fixed-point controller back to back
+//! with the `f32` one ([`b2b`]).
 
+pub mod b2b;
 pub mod kpi;
 pub mod plot;
 pub mod reproduce;

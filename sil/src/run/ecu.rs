@@ -1,11 +1,15 @@
-//! The controller as the world sees it: called directly, or only through CAN frames, and
-//! the bus counters of a case.
+//! The controller as the world sees it: called directly, or only through CAN frames, in
+//! `f32` or in fixed point, and the bus counters of a case.
 
+use crate::config::Scalar;
 use crate::run::case::Observer;
 use crate::run::harness::Harness;
 use crate::run::timing::Histogram;
 use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
-use controller::io::{BrakeRequest, Inputs, Outputs};
+use controller::io::{
+    BrakeRequest, CriticalObject, Diagnostics, Inputs, Outputs, StageDiagnostics,
+};
+use controller::scalar::{Fixed, Real};
 use controller::time::Instant;
 use controller::Controller;
 
@@ -35,9 +39,72 @@ fn bus_stats(frames: u64, c: &RejectCounters) -> BusStats {
     }
 }
 
+/// The controller in its scalar.
+#[derive(Clone, Debug)]
+pub(crate) enum Ctl {
+    /// Steps on the world's `f32` inputs as they are.
+    F32(Controller<f32>),
+    /// Converts the `f32` inputs at its boundary (`step_f32`) and its outputs back to `f32`.
+    Fixed(Controller<Fixed>),
+}
+
+impl Ctl {
+    /// The harness's controller, in the harness's scalar.
+    pub(crate) fn new(h: &Harness, scalar: Scalar) -> Ctl {
+        match scalar {
+            Scalar::F32 => Ctl::F32(Controller::new(*h.params())),
+            Scalar::Fixed => Ctl::Fixed(Controller::new(*h.params_fixed())),
+        }
+    }
+
+    /// One cycle on `f32` inputs, with `f32` outputs.
+    #[inline]
+    pub(crate) fn step(&mut self, now: Instant, inputs: &Inputs<f32>) -> Outputs<f32> {
+        match self {
+            Ctl::F32(c) => c.step(now, inputs),
+            Ctl::Fixed(c) => outputs_f32(&c.step_f32(now, inputs)),
+        }
+    }
+}
+
+/// Every number of `out` converted to `f32` ([`Real::to_f32`]), as the ECU puts it on the bus.
+pub fn outputs_f32<S: Real>(out: &Outputs<S>) -> Outputs<f32> {
+    let stage = |s: &StageDiagnostics<S>| StageDiagnostics {
+        x_stop: s.x_stop.to_f32(),
+        distance_condition: s.distance_condition,
+        ttc_condition: s.ttc_condition,
+        triggered: s.triggered,
+        active: s.active,
+        threat: s.threat,
+    };
+    let d = &out.diagnostics;
+    Outputs {
+        request: BrakeRequest {
+            level: out.request.level,
+            target_decel: out.request.target_decel.to_f32(),
+            jerk: out.request.jerk.to_f32(),
+        },
+        diagnostics: Diagnostics {
+            critical: d.critical.map(|c| CriticalObject {
+                id: c.id,
+                sources: c.sources,
+                class: c.class,
+                ttc: c.ttc.to_f32(),
+                x_crash: c.x_crash.to_f32(),
+            }),
+            partial: stage(&d.partial),
+            emergency: stage(&d.emergency),
+            driver_override: d.driver_override,
+            tracks: d.tracks,
+            sensor_objects: d.sensor_objects,
+            counters: d.counters,
+        },
+    }
+}
+
 /// The controller and, over CAN, the link that is then its only connection to the world.
 pub(crate) struct Ecu {
-    ctl: Controller<f32>,
+    ctl: Ctl,
     link: Option<CanLink>,
     /// What the adapter decoded in the last slot (over CAN).
     read: Inputs<f32>,
@@ -47,7 +114,7 @@ pub(crate) struct Ecu {
 impl Ecu {
     pub(crate) fn new(h: &Harness) -> Ecu {
         Ecu {
-            ctl: Controller::new(*h.params()),
+            ctl: Ctl::new(h, h.scalar()),
             link: (h.transport() == Transport::Can).then(|| CanLink::new(AdapterConfig::default())),
             read: Inputs::default(),
             frames: 0,
@@ -97,7 +164,7 @@ impl Ecu {
 
 /// One controller step, timed on the host when a histogram is given.
 fn timed_step(
-    ctl: &mut Controller<f32>,
+    ctl: &mut Ctl,
     now: Instant,
     inputs: &Inputs<f32>,
     timer: Option<&mut Histogram>,

@@ -1,11 +1,13 @@
 //! A configuration prepared once for all its cases: the world configuration, the controller
-//! parameters in force, the sensors, the transport, and the slot counts derived from them.
+//! parameters in force, its scalar, the sensors, the transport, and the slot counts derived
+//! from them.
 
-use crate::config::{Config, System, SystemConfig, VehicleShape};
+use crate::config::{Config, Scalar, System, SystemConfig, VehicleShape};
 use crate::run::ecu::Transport;
 use crate::run::error::HarnessError;
 use crate::world::sensors::Sensor;
 use controller::params::{Params, ValidParams};
+use controller::scalar::Fixed;
 
 /// The controller's parameters for a configuration: its defaults, with only stage 1's
 /// threshold set and stage 1 disabled for `aeb` (the ego's shape is set by the harness).
@@ -40,6 +42,8 @@ pub struct Harness {
     cfg: Config,
     sys: SystemConfig,
     params: ValidParams<f32>,
+    params_fixed: ValidParams<Fixed>,
+    scalar: Scalar,
     v2x: Sensor,
     onboard: Sensor,
     transport: Transport,
@@ -64,16 +68,20 @@ impl Harness {
         sys: SystemConfig,
         params: Params,
     ) -> Result<Harness, HarnessError> {
-        let params = with_ego_shape(params, &cfg.vehicles.car)
-            .validate::<f32>()
-            .map_err(|e| HarnessError::Params {
-                configuration: sys.label(),
-                source: e,
-            })?;
+        let refused = |e| HarnessError::Params {
+            configuration: sys.label(),
+            source: e,
+        };
+        let raw = with_ego_shape(params, &cfg.vehicles.car);
+        let params = raw.validate::<f32>().map_err(refused)?;
+        // The same checks on the same `f32` values: refused for one scalar, refused for both.
+        let params_fixed = raw.validate::<Fixed>().map_err(refused)?;
         Ok(Harness {
             cfg: cfg.clone(),
             sys,
             params,
+            params_fixed,
+            scalar: cfg.scalar,
             v2x: Sensor::new(cfg.sensors.v2x),
             onboard: Sensor::new(*cfg.sensors.onboard(sys.sensor_set)),
             transport: Transport::Direct,
@@ -89,6 +97,24 @@ impl Harness {
     pub fn over(mut self, transport: Transport) -> Harness {
         self.transport = transport;
         self
+    }
+
+    /// The same harness, its controller computing in `scalar` (by default the
+    /// configuration's, [`Config::scalar`]).
+    pub fn with_scalar(mut self, scalar: Scalar) -> Harness {
+        self.scalar = scalar;
+        self
+    }
+
+    /// The controller's scalar.
+    pub fn scalar(&self) -> Scalar {
+        self.scalar
+    }
+
+    /// The controller parameters in force, in fixed point (the same values as
+    /// [`Harness::params`]).
+    pub fn params_fixed(&self) -> &ValidParams<Fixed> {
+        &self.params_fixed
     }
 
     /// The world configuration.
@@ -196,6 +222,18 @@ mod tests {
         assert_eq!((h.slot_us(), h.max_slots()), (10_000, 2000));
         assert!(!h.uses_v2x());
         assert_eq!(h.transport(), Transport::Direct);
+        assert_eq!(h.scalar(), Scalar::F32);
+        assert_eq!(h.params_fixed().params(), h.params().params());
+    }
+
+    #[test]
+    fn the_scalar_comes_from_the_configuration_unless_set() {
+        let mut cfg = Config::default();
+        let sys = system_config(SensorSet::Min, System::Aeb, None);
+        cfg.scalar = Scalar::Fixed;
+        let h = Harness::new(&cfg, sys).unwrap();
+        assert_eq!(h.scalar(), Scalar::Fixed);
+        assert_eq!(h.with_scalar(Scalar::F32).scalar(), Scalar::F32);
     }
 
     #[test]

@@ -1,8 +1,10 @@
 //! Running cases: a configuration prepared once ([`Harness`]), the controller behind its
 //! link ([`ecu`]), what it is told each slot ([`inputs`]), the slot loop of one case
-//! ([`case`]), the parallel run of whole configurations ([`batch`]) and the host timing of
-//! the controller step ([`timing`]).
+//! ([`case`]), the parallel run of whole configurations ([`batch`]), the fixed-point
+//! controller back to back with the `f32` one ([`b2b`]) and the host timing of the
+//! controller step ([`timing`]).
 
+pub mod b2b;
 pub mod batch;
 pub mod case;
 pub mod ecu;
@@ -13,6 +15,6 @@ pub mod timing;
 
 pub use batch::{run_all, run_all_over, CaseResult, ConfigRun};
 pub use case::{run_case, NoObserver, Observer, Outcome, SlotView};
-pub use ecu::{BusStats, Transport};
+pub use ecu::{outputs_f32, BusStats, Transport};
 pub use error::HarnessError;
 pub use harness::{controller_params, with_ego_shape, Harness};

@@ -186,19 +186,29 @@ mod tests {
         for params in [Params::default(), wide_params()] {
             let age_ms = (params.max_object_age * 1000.0) as i64;
             for (ex, ey) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
-                for heading in [unit(1.0, 0.0), unit(-1.0, -1.0), unit(ex, ey), unit(-ex, ey)] {
+                for heading in [
+                    unit(1.0, 0.0),
+                    unit(-1.0, -1.0),
+                    unit(ex, ey),
+                    unit(-ex, ey),
+                ] {
                     for (speed, accel) in [(100.0, 30.0), (100.0, -30.0), (0.0, 0.0)] {
-                        let mut inputs = Inputs::default();
-                        inputs.ego = EgoState {
-                            position: Vec2::new(1.0e4 * ex, 1.0e4 * ey),
-                            heading: heading * 1.09,
-                            speed,
-                            accel,
-                            yaw_rate: 5.0,
-                            steering_angle: 1.5,
+                        let mut inputs = Inputs {
+                            ego: EgoState {
+                                position: Vec2::new(1.0e4 * ex, 1.0e4 * ey),
+                                heading: heading * 1.09,
+                                speed,
+                                accel,
+                                yaw_rate: 5.0,
+                                steering_angle: 1.5,
+                            },
+                            ..Inputs::default()
                         };
                         for k in 0..8u16 {
-                            let dir = unit([1.0, 0.0, -1.0, 0.7][k as usize % 4], [0.0, 1.0, 0.3, -0.7][k as usize % 4]);
+                            let dir = unit(
+                                [1.0, 0.0, -1.0, 0.7][k as usize % 4],
+                                [0.0, 1.0, 0.3, -0.7][k as usize % 4],
+                            );
                             let far = Vec2::new(-ex, -ey);
                             let _ = inputs.v2x.push(V2xObject {
                                 id: k,
@@ -240,14 +250,16 @@ mod tests {
     #[test]
     fn the_association_distance_at_its_largest_does_not_saturate() {
         let params = wide_params();
-        let mut inputs = Inputs::default();
-        inputs.ego = EgoState {
-            position: Vec2::new(1.0e4, 1.0e4),
-            heading: unit(-1.0, -1.0),
-            speed: 100.0,
-            accel: 0.0,
-            yaw_rate: 0.0,
-            steering_angle: 0.0,
+        let mut inputs = Inputs {
+            ego: EgoState {
+                position: Vec2::new(1.0e4, 1.0e4),
+                heading: unit(-1.0, -1.0),
+                speed: 100.0,
+                accel: 0.0,
+                yaw_rate: 0.0,
+                steering_angle: 0.0,
+            },
+            ..Inputs::default()
         };
         let old = Instant::from_millis(5_000);
         let _ = inputs.v2x.push(V2xObject {
@@ -325,7 +337,10 @@ mod tests {
         let out = q.step_f32(now, &inputs);
         let sat = take();
         assert_eq!(sat.from_f32, 3);
-        assert_eq!(out.diagnostics.counters, f.step(now, &inputs).diagnostics.counters);
+        assert_eq!(
+            out.diagnostics.counters,
+            f.step(now, &inputs).diagnostics.counters
+        );
         assert_eq!(out.diagnostics.counters.ego_invalid, 1);
     }
 }

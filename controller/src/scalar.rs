@@ -595,6 +595,10 @@ mod tests {
             take().total()
         });
         assert_eq!(other.join().unwrap(), 1);
-        assert_eq!(get().total(), 0, "another thread's saturation is not this one's");
+        assert_eq!(
+            get().total(),
+            0,
+            "another thread's saturation is not this one's"
+        );
     }
 }

@@ -13,7 +13,11 @@ pub fn b2b(config: Option<&Path>, json: Option<&Path>, can: bool, list: usize) -
     let cfg = load_config(config)?;
     let all = cases(&cfg);
     let bar = progress_bar((all.len() * cfg.configurations.len()) as u64);
-    let transport = if can { Transport::Can } else { Transport::Direct };
+    let transport = if can {
+        Transport::Can
+    } else {
+        Transport::Direct
+    };
     let start = std::time::Instant::now();
     let runs = run_all_b2b(&cfg, &cfg.configurations, &all, transport, &|n| bar.inc(n))?;
     let wall = start.elapsed().as_secs_f64();

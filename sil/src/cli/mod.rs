@@ -254,3 +254,94 @@ fn progress_bar(total: u64) -> ProgressBar {
     }
     bar
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn scalar_defaults_to_f32_and_takes_fixed() {
+        match parse(&["reproduce"]).unwrap().command {
+            Command::Reproduce { scalar, .. } => assert_eq!(Scalar::from(scalar), Scalar::F32),
+            c => panic!("{c:?}"),
+        }
+        match parse(&["reproduce", "--scalar", "fixed", "--can"])
+            .unwrap()
+            .command
+        {
+            Command::Reproduce { scalar, can, .. } => {
+                assert_eq!(Scalar::from(scalar), Scalar::Fixed);
+                assert!(can);
+            }
+            c => panic!("{c:?}"),
+        }
+        match parse(&[
+            "sweep", "--config", "s.toml", "--out", "o.csv", "--scalar", "fixed",
+        ])
+        .unwrap()
+        .command
+        {
+            Command::Sweep { scalar, .. } => assert_eq!(scalar, ScalarArg::Fixed),
+            c => panic!("{c:?}"),
+        }
+        let run = [
+            "run",
+            "--scenario",
+            "2",
+            "--ego-kph",
+            "50",
+            "--opp-kph",
+            "30",
+            "--impact-pct",
+            "50",
+            "--sensor",
+            "mid",
+            "--system",
+            "two_stage",
+        ];
+        match parse(&run).unwrap().command {
+            Command::Run(a) => assert_eq!(a.scalar, ScalarArg::F32),
+            c => panic!("{c:?}"),
+        }
+        let fixed: Vec<&str> = run.iter().copied().chain(["--scalar", "fixed"]).collect();
+        match parse(&fixed).unwrap().command {
+            Command::Run(a) => assert_eq!(a.scalar, ScalarArg::Fixed),
+            c => panic!("{c:?}"),
+        }
+        match parse(&["b2b", "--can", "--list", "3"]).unwrap().command {
+            Command::B2b {
+                can, list, json, ..
+            } => {
+                assert!(can && list == 3 && json.is_none());
+            }
+            c => panic!("{c:?}"),
+        }
+    }
+
+    #[test]
+    fn an_unknown_or_missing_scalar_is_refused_with_the_choices() {
+        for bad in [
+            &["reproduce", "--scalar", "f64"][..],
+            &["reproduce", "--scalar", "Q16.16"],
+            &["reproduce", "--scalar"],
+        ] {
+            let e = parse(bad).unwrap_err();
+            let text = e.to_string();
+            assert!(
+                matches!(
+                    e.kind(),
+                    clap::error::ErrorKind::InvalidValue | clap::error::ErrorKind::NoEquals
+                ),
+                "{bad:?}: {text}"
+            );
+            assert!(
+                text.contains("f32") && text.contains("fixed"),
+                "{bad:?}: {text}"
+            );
+        }
+    }
+}

@@ -1,8 +1,8 @@
 //! `sil reproduce`: every configuration of Table V against the paper.
 
 use crate::cli::{load_config, progress_bar, CliError, CliResult};
-use sil::report::reproduce as run_reproduction;
 use sil::config::Scalar;
+use sil::report::reproduce as run_reproduction;
 use sil::report::{defaults_in_force, plot};
 use sil::run::b2b::{reset_saturations, take_saturations};
 use sil::world::scenarios::cases;

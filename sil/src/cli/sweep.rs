@@ -97,7 +97,10 @@ pub fn sweep(config: &Path, out: &Path, scalar: Scalar) -> CliResult {
     );
     if scalar == Scalar::Fixed {
         let s = take_saturations();
-        println!("controller in fixed point (Q32.32): {} saturations {s:?}", s.total());
+        println!(
+            "controller in fixed point (Q32.32): {} saturations {s:?}",
+            s.total()
+        );
     }
     Ok(())
 }

@@ -269,7 +269,7 @@ impl B2bReport {
             "largest KPI difference {:.3} points (goal ≤ {KPI_GOAL_PTS}); {} of {total} cases differ \
              in outcome, {:.3} % identical (goal ≥ {IDENTICAL_GOAL_PCT} %); {} differ in a trigger; \
              {} cycles compared, {} with a different trigger condition, {} with a different critical \
-             object; {} saturations (goal 0)",
+             object ({} of them at the prediction horizon); {} saturations (goal 0)",
             self.max_abs_diff_pts,
             self.outcome_differs,
             self.outcome_identical_pct,
@@ -277,6 +277,7 @@ impl B2bReport {
             self.cycles.cycles,
             self.cycles.triggered_differs,
             self.cycles.critical_differs,
+            self.cycles.critical_differs_at_horizon,
             self.saturations.total()
         );
         let _ = writeln!(
@@ -313,7 +314,11 @@ impl B2bReport {
             );
         }
         if self.differing.len() > list {
-            let _ = writeln!(s, "  … {} more (JSON: differing)", self.differing.len() - list);
+            let _ = writeln!(
+                s,
+                "  … {} more (JSON: differing)",
+                self.differing.len() - list
+            );
         }
         s
     }
@@ -352,10 +357,20 @@ mod tests {
         assert!(r.cycles.max_x_stop_m < 1e-3, "{:?}", r.cycles);
         assert_eq!(
             r.outcome_differs,
-            r.differing.iter().filter(|d| d.case.outcome_differs()).count()
+            r.differing
+                .iter()
+                .filter(|d| d.case.outcome_differs())
+                .count()
         );
-        assert!(r.outcome_identical_pct >= 99.0, "{}", r.outcome_identical_pct);
-        assert!(r.max_abs_diff_pts <= 2.0, "{}", r.max_abs_diff_pts);
+        // Measured: no case of Table V differs (README, Fixed point); these are 2 × 119 of them.
+        assert_eq!((r.outcome_differs, r.trigger_differs), (0, 0));
+        assert!(r.differing.is_empty());
+        assert_eq!(r.outcome_identical_pct, 100.0);
+        assert_eq!(r.max_abs_diff_pts, 0.0);
+        assert!(r.meets_goals());
+        // Below f32's own rounding of the values (ulp 3.8e-6 m at 16–32 m).
+        assert!(r.cycles.max_ttc_s < 1e-5, "{:?}", r.cycles);
+        assert!(r.cycles.max_x_crash_m < 1e-5, "{:?}", r.cycles);
         let text = r.table(5);
         assert!(text.contains("min - 1.25 s"), "{text}");
         assert!(text.contains("saturations (goal 0)"), "{text}");

@@ -14,7 +14,7 @@ use crate::run::ecu::{outputs_f32, Transport};
 use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::world::scenarios::Case;
-use controller::io::Outputs;
+use controller::io::{CriticalObject, Outputs};
 use controller::scalar::saturation::{self, Saturations};
 use controller::scalar::Fixed;
 use controller::time::Instant;
@@ -35,13 +35,17 @@ pub struct CycleDiffs {
     pub max_x_crash_m: f64,
     /// Cycles in which one found a critical object and the other none or another.
     pub critical_differs: u64,
+    /// … of which the one found has its TTC at the prediction horizon (within 1 ms): an
+    /// overlap that begins at the end of the window is found on one side of the rounding.
+    pub critical_differs_at_horizon: u64,
     /// Cycles in which a stage's trigger condition held in one and not in the other.
     pub triggered_differs: u64,
 }
 
 impl CycleDiffs {
-    /// Notes one cycle: `reference` from `f32`, `fixed` converted to `f32`.
-    pub fn note(&mut self, reference: &Outputs<f32>, fixed: &Outputs<f32>) {
+    /// Notes one cycle: `reference` from `f32`, `fixed` converted to `f32`, with the
+    /// prediction horizon `horizon_s`.
+    pub fn note(&mut self, reference: &Outputs<f32>, fixed: &Outputs<f32>, horizon_s: f32) {
         let (r, q) = (&reference.diagnostics, &fixed.diagnostics);
         let d = |a: f32, b: f32| (f64::from(a) - f64::from(b)).abs();
         self.cycles += 1;
@@ -55,7 +59,15 @@ impl CycleDiffs {
                 self.max_x_crash_m = self.max_x_crash_m.max(d(a.x_crash, b.x_crash));
             }
             (None, None) => {}
-            _ => self.critical_differs += 1,
+            (a, b) => {
+                self.critical_differs += 1;
+                let at_horizon = |c: Option<CriticalObject<f32>>| {
+                    c.is_none_or(|c| (c.ttc - horizon_s).abs() <= 1.0e-3)
+                };
+                if a.is_some() != b.is_some() && at_horizon(a) && at_horizon(b) {
+                    self.critical_differs_at_horizon += 1;
+                }
+            }
         }
         if r.partial.triggered != q.partial.triggered
             || r.emergency.triggered != q.emergency.triggered
@@ -71,6 +83,7 @@ impl CycleDiffs {
         self.max_x_stop_m = self.max_x_stop_m.max(o.max_x_stop_m);
         self.max_x_crash_m = self.max_x_crash_m.max(o.max_x_crash_m);
         self.critical_differs += o.critical_differs;
+        self.critical_differs_at_horizon += o.critical_differs_at_horizon;
         self.triggered_differs += o.triggered_differs;
     }
 }
@@ -79,6 +92,7 @@ impl CycleDiffs {
 struct Shadow {
     ctl: Controller<Fixed>,
     slot_us: i64,
+    horizon_s: f32,
     diffs: CycleDiffs,
 }
 
@@ -86,7 +100,7 @@ impl Observer for Shadow {
     fn slot(&mut self, view: &SlotView<'_>) {
         let now = Instant::from_micros(view.k as i64 * self.slot_us);
         let fixed = outputs_f32(&self.ctl.step_f32(now, view.inputs));
-        self.diffs.note(view.outputs, &fixed);
+        self.diffs.note(view.outputs, &fixed, self.horizon_s);
     }
 }
 
@@ -154,6 +168,7 @@ pub fn run_case_b2b(
     let mut shadow = Shadow {
         ctl: Controller::new(*reference.params_fixed()),
         slot_us: reference.slot_us(),
+        horizon_s: reference.params().params().horizon,
         diffs: CycleDiffs::default(),
     };
     let f32_outcome = run_case(reference, case, None, &mut shadow)?;
@@ -185,7 +200,10 @@ pub fn run_all_b2b(
         .iter()
         .map(|s| {
             let h = Harness::new(&untimed, *s)?.over(transport);
-            Ok((h.clone().with_scalar(Scalar::F32), h.with_scalar(Scalar::Fixed)))
+            Ok((
+                h.clone().with_scalar(Scalar::F32),
+                h.with_scalar(Scalar::Fixed),
+            ))
         })
         .collect::<Result<_, HarnessError>>()?;
     let units: Vec<(usize, &[Case])> = (0..pairs.len())
@@ -265,7 +283,10 @@ mod tests {
         assert!(!b.outcome_differs() && !b.trigger_differs());
         assert_eq!(b.trigger_shift_slots(0.01), Some(0));
         assert_eq!(u64::from(b.f32.steps), b.cycles.cycles);
-        assert!(b.cycles.max_x_stop_m > 0.0, "f32 and Q32.32 round differently");
+        assert!(
+            b.cycles.max_x_stop_m > 0.0,
+            "f32 and Q32.32 round differently"
+        );
         assert!(b.cycles.max_x_stop_m < 1e-3, "{:?}", b.cycles);
         assert!(b.cycles.max_ttc_s < 1e-4, "{:?}", b.cycles);
         assert!(b.cycles.max_x_crash_m < 1e-3, "{:?}", b.cycles);
@@ -314,20 +335,63 @@ mod tests {
         let mut b = a;
         b.diagnostics.partial.x_stop = 10.5;
         let mut d = CycleDiffs::default();
-        d.note(&a, &b);
+        d.note(&a, &b, 5.0);
         b.diagnostics.emergency.triggered = true;
-        d.note(&a, &a);
-        d.note(&a, &b);
+        d.note(&a, &a, 5.0);
+        d.note(&a, &b, 5.0);
         assert_eq!(d.cycles, 3);
         assert_eq!(d.max_x_stop_m, 0.5);
         assert_eq!(d.triggered_differs, 1);
+        // A critical object in one only: at the horizon, or not.
+        let mut c = a;
+        c.diagnostics.critical = Some(CriticalObject {
+            id: 3,
+            sources: controller::io::Sources {
+                v2x: true,
+                sensor: false,
+            },
+            class: controller::io::ObjectClass::Car,
+            ttc: 5.0,
+            x_crash: 50.0,
+        });
+        d.note(&a, &c, 5.0);
+        d.note(&c, &a, 6.0);
+        let mut e2 = c;
+        if let Some(k) = e2.diagnostics.critical.as_mut() {
+            k.ttc = 4.75;
+            k.x_crash = 47.0;
+        }
+        d.note(&c, &e2, 5.0);
+        assert_eq!((d.critical_differs, d.critical_differs_at_horizon), (2, 1));
+        assert_eq!((d.max_ttc_s, d.max_x_crash_m), (0.25, 3.0));
+        assert_eq!(d.cycles, 6);
         let mut e = CycleDiffs {
             max_ttc_s: 0.25,
             critical_differs: 2,
             ..CycleDiffs::default()
         };
         e.merge(&d);
-        assert_eq!((e.cycles, e.max_ttc_s, e.max_x_stop_m), (3, 0.25, 0.5));
-        assert_eq!((e.critical_differs, e.triggered_differs), (2, 1));
+        assert_eq!((e.cycles, e.max_ttc_s, e.max_x_stop_m), (6, 0.25, 0.5));
+        assert_eq!((e.critical_differs, e.triggered_differs), (4, 1));
+        assert_eq!(e.critical_differs_at_horizon, 1);
+    }
+
+    #[test]
+    fn saturations_are_summed_over_the_threads_of_the_pool() {
+        // A pool of its own: no other test's cases run on its threads.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let total = pool.install(|| {
+            reset_saturations();
+            (0..100).into_par_iter().for_each(|_| {
+                let _ = Fixed::MAX + Fixed::MAX;
+            });
+            let _ = Fixed::MIN - Fixed::MAX;
+            take_saturations()
+        });
+        assert_eq!((total.add, total.sub, total.total()), (100, 1, 101));
+        assert_eq!(pool.install(take_saturations).total(), 0, "taken");
     }
 }

@@ -171,15 +171,14 @@ mod fixed_impl {
             }
             // Not `saturating_from_num`: it keeps a panic path for NaN even behind the check
             // above, and the ECU image must link without any (ci/panic_never.sh).
-            Ok(Fixed(I32F32::checked_from_num(v).unwrap_or_else(|| {
-                #[cfg(feature = "saturation-count")]
-                super::saturation::note(super::saturation::Op::FromF32);
-                if v < 0.0 {
-                    I32F32::MIN
-                } else {
-                    I32F32::MAX
+            match I32F32::checked_from_num(v) {
+                Some(x) => Ok(Fixed(x)),
+                None => {
+                    #[cfg(feature = "saturation-count")]
+                    super::saturation::note(super::saturation::Op::FromF32);
+                    Ok(if v < 0.0 { Fixed::MIN } else { Fixed::MAX })
                 }
-            })))
+            }
         }
     }
 

@@ -2,7 +2,7 @@
 //! inputs the controller accepts, what resolution the decision needs, and whether Q32.32
 //! ([`crate::scalar::Fixed`]) or a 32-bit format is enough. Documentation, backed by the tests
 //! at the end of this file (run with `--features saturation-count`, which counts every
-//! saturation: [`crate::scalar::saturation`]).
+//! saturation: `scalar::saturation`).
 //!
 //! # Headline
 //!

@@ -8,7 +8,7 @@
 //! How large every intermediate of the step can get for the inputs the controller accepts,
 //! and why Q32.32 neither overflows nor loses the resolution the decision needs (and why a
 //! 32-bit format would not do as the step is written), is [`crate::range`]. With the host-only
-//! feature `saturation-count`, every saturation of [`Fixed`] is counted ([`saturation`]).
+//! feature `saturation-count`, every saturation of `Fixed` is counted (`saturation`).
 
 use core::fmt::{self, Debug, Display};
 use core::ops::{Add, Div, Mul, Neg, Sub};
@@ -304,7 +304,7 @@ mod fixed_impl {
 /// (overflowing quotient or division by zero), negation or absolute value beyond ±2³¹, and a
 /// conversion from `f32` beyond ±2³¹ or of ±∞ (NaN maps to zero and is not a saturation). The
 /// counters are per thread so that a case run on one thread reads its own count, whatever
-/// runs beside it; [`take`] reads and clears them.
+/// runs beside it; [`take`](saturation::take) reads and clears them.
 ///
 /// ```
 /// use controller::scalar::{saturation, Fixed, Real};

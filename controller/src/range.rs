@@ -23,8 +23,8 @@
 //! - **Resolution:** Q32.32's step 2⁻³² ≈ 2.3·10⁻¹⁰ is finer than `f32`'s ulp for every
 //!   magnitude above 2⁻⁹ ≈ 0.002, so every distance (m), time (s) and speed (m/s) the decision
 //!   compares is held at least as finely as in the `f32` controller.
-//! - **A 32-bit format (Q16.16) is not enough for the step as written:** six intermediates
-//!   overflow ±32,768 with accepted inputs (three of them with every input, being constants
+//! - **A 32-bit format (Q16.16) is not enough for the step as written:** eight intermediates
+//!   overflow ±32,768 with accepted inputs (three of them whatever the inputs, being constants
 //!   or parameter products), and two constants round to zero (table below).
 //!
 //! # Accepted inputs

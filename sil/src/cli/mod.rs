@@ -1,6 +1,7 @@
-//! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run` and
-//! `sweep`. It is the binary's own code: the library never depends on it.
+//! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
+//! `sweep` and `b2b`. It is the binary's own code: the library never depends on it.
 
+mod b2b;
 mod error;
 mod reproduce;
 mod run;
@@ -10,7 +11,7 @@ pub use error::CliError;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sil::config::{Config, SensorSet, System};
+use sil::config::{Config, Scalar, SensorSet, System};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -46,6 +47,10 @@ pub enum Command {
         /// are not stepped and one step in `timing.sample_every` is timed.
         #[arg(long)]
         every_slot: bool,
+        /// The controller's scalar: `f32`, or `fixed` (Q32.32, inputs converted at the
+        /// controller's boundary, outputs back to `f32`; prints its saturations).
+        #[arg(long, value_enum, default_value = "f32")]
+        scalar: ScalarArg,
     },
     /// One case, with its timeline (every slot stepped and shown).
     Run(RunArgs),
@@ -60,6 +65,24 @@ pub enum Command {
         /// Step the controller in every slot (same rows, slower).
         #[arg(long)]
         every_slot: bool,
+        /// The controller's scalar (as for `reproduce`).
+        #[arg(long, value_enum, default_value = "f32")]
+        scalar: ScalarArg,
+    },
+    /// The fixed-point controller back to back with the f32 one on every case of Table V.
+    B2b {
+        /// Configuration file read on top of the shipped defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the report (every differing case included) as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Drive both controllers only through CAN frames.
+        #[arg(long)]
+        can: bool,
+        /// List at most this many differing cases.
+        #[arg(long, default_value_t = 20)]
+        list: usize,
     },
 }
 
@@ -114,6 +137,9 @@ pub struct RunArgs {
     /// with `ci/cantools.sh F`.
     #[arg(long, value_name = "F")]
     pub candump: Option<PathBuf>,
+    /// The controller's scalar (as for `reproduce`).
+    #[arg(long, value_enum, default_value = "f32")]
+    pub scalar: ScalarArg,
 }
 
 impl RunArgs {
@@ -140,6 +166,24 @@ impl From<SensorArg> for SensorSet {
             SensorArg::Min => SensorSet::Min,
             SensorArg::Mid => SensorSet::Mid,
             SensorArg::Prem => SensorSet::Prem,
+        }
+    }
+}
+
+/// The controller's scalar on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScalarArg {
+    /// `Controller<f32>` (the default).
+    F32,
+    /// `Controller<Fixed>`, Q32.32.
+    Fixed,
+}
+
+impl From<ScalarArg> for Scalar {
+    fn from(s: ScalarArg) -> Scalar {
+        match s {
+            ScalarArg::F32 => Scalar::F32,
+            ScalarArg::Fixed => Scalar::Fixed,
         }
     }
 }
@@ -174,20 +218,29 @@ pub fn main_with(cli: Cli) -> CliResult {
             json,
             plot,
             can,
+            scalar,
             every_slot,
         } => reproduce::reproduce(
             config.as_deref(),
             json.as_deref(),
             plot.as_deref(),
             can,
+            scalar.into(),
             every_slot,
         ),
         Command::Run(args) => run::run(&args),
         Command::Sweep {
             config,
             out,
+            scalar,
             every_slot,
-        } => sweep::sweep(&config, &out, every_slot),
+        } => sweep::sweep(&config, &out, scalar.into(), every_slot),
+        Command::B2b {
+            config,
+            json,
+            can,
+            list,
+        } => b2b::b2b(config.as_deref(), json.as_deref(), can, list),
     }
 }
 
@@ -211,4 +264,95 @@ fn progress_bar(total: u64) -> ProgressBar {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn scalar_defaults_to_f32_and_takes_fixed() {
+        match parse(&["reproduce"]).unwrap().command {
+            Command::Reproduce { scalar, .. } => assert_eq!(Scalar::from(scalar), Scalar::F32),
+            c => panic!("{c:?}"),
+        }
+        match parse(&["reproduce", "--scalar", "fixed", "--can"])
+            .unwrap()
+            .command
+        {
+            Command::Reproduce { scalar, can, .. } => {
+                assert_eq!(Scalar::from(scalar), Scalar::Fixed);
+                assert!(can);
+            }
+            c => panic!("{c:?}"),
+        }
+        match parse(&[
+            "sweep", "--config", "s.toml", "--out", "o.csv", "--scalar", "fixed",
+        ])
+        .unwrap()
+        .command
+        {
+            Command::Sweep { scalar, .. } => assert_eq!(scalar, ScalarArg::Fixed),
+            c => panic!("{c:?}"),
+        }
+        let run = [
+            "run",
+            "--scenario",
+            "2",
+            "--ego-kph",
+            "50",
+            "--opp-kph",
+            "30",
+            "--impact-pct",
+            "50",
+            "--sensor",
+            "mid",
+            "--system",
+            "two_stage",
+        ];
+        match parse(&run).unwrap().command {
+            Command::Run(a) => assert_eq!(a.scalar, ScalarArg::F32),
+            c => panic!("{c:?}"),
+        }
+        let fixed: Vec<&str> = run.iter().copied().chain(["--scalar", "fixed"]).collect();
+        match parse(&fixed).unwrap().command {
+            Command::Run(a) => assert_eq!(a.scalar, ScalarArg::Fixed),
+            c => panic!("{c:?}"),
+        }
+        match parse(&["b2b", "--can", "--list", "3"]).unwrap().command {
+            Command::B2b {
+                can, list, json, ..
+            } => {
+                assert!(can && list == 3 && json.is_none());
+            }
+            c => panic!("{c:?}"),
+        }
+    }
+
+    #[test]
+    fn an_unknown_or_missing_scalar_is_refused_with_the_choices() {
+        for bad in [
+            &["reproduce", "--scalar", "f64"][..],
+            &["reproduce", "--scalar", "Q16.16"],
+            &["reproduce", "--scalar"],
+        ] {
+            let e = parse(bad).unwrap_err();
+            let text = e.to_string();
+            assert!(
+                matches!(
+                    e.kind(),
+                    clap::error::ErrorKind::InvalidValue | clap::error::ErrorKind::NoEquals
+                ),
+                "{bad:?}: {text}"
+            );
+            assert!(
+                text.contains("f32") && text.contains("fixed"),
+                "{bad:?}: {text}"
+            );
+        }
+    }
 }

@@ -2,7 +2,8 @@
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use serde::Serialize;
-use sil::config::{Config, OpponentKind, SystemConfig};
+use sil::config::{Config, OpponentKind, Scalar, SystemConfig};
+use sil::run::b2b::{reset_saturations, take_saturations};
 use sil::run::{run_all, CaseResult, ConfigRun};
 use sil::world::scenarios::sweep_cases;
 use std::path::Path;
@@ -73,12 +74,14 @@ pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
     }
 }
 
-/// `sil sweep`.
-pub fn sweep(config: &Path, out: &Path, every_slot: bool) -> CliResult {
+/// `sil sweep`, the controller in `scalar`.
+pub fn sweep(config: &Path, out: &Path, scalar: Scalar, every_slot: bool) -> CliResult {
     let mut cfg = Config::load(config)?;
+    cfg.scalar = scalar;
     if every_slot {
         cfg = cfg.every_slot();
     }
+    reset_saturations();
     let systems = cfg
         .sweep
         .as_ref()
@@ -95,6 +98,13 @@ pub fn sweep(config: &Path, out: &Path, every_slot: bool) -> CliResult {
         systems.len(),
         out.display()
     );
+    if scalar == Scalar::Fixed {
+        let s = take_saturations();
+        println!(
+            "controller in fixed point (Q32.32): {} saturations {s:?}",
+            s.total()
+        );
+    }
     Ok(())
 }
 

@@ -11,7 +11,7 @@
 //! the slot-by-slot run of each configuration alone.
 
 use crate::run::case::{advance_world, finish_outcome, link_failure, NoObserver, Outcome};
-use crate::run::ecu::Ecu;
+use crate::run::ecu::{Ctl, Ecu};
 use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::run::inputs::{class_of, ego_state, sensor_message, v2x_message};
@@ -23,7 +23,6 @@ use crate::world::sensors::Sensor;
 use crate::world::World;
 use controller::io::{Inputs, ObjectClass, SensorObject, V2xObject};
 use controller::time::Instant;
-use controller::Controller;
 
 /// The configurations of one batch as the shared run needs them.
 pub(crate) struct Shared<'h> {
@@ -35,7 +34,7 @@ pub(crate) struct Shared<'h> {
     ring: usize,
     /// A controller that never runs: whether a slot's ego state lets an idle controller with
     /// nothing delivered be skipped (`would_idle` does not read the parameters).
-    probe: Controller<f32>,
+    probe: Ctl,
 }
 
 impl<'h> Shared<'h> {
@@ -60,7 +59,7 @@ impl<'h> Shared<'h> {
             sensors,
             sensor_of,
             ring: first.v2x_delay().max(first.sensor_delay()) + 1,
-            probe: Controller::new(*first.params()),
+            probe: Ctl::new(first, first.scalar()),
         })
     }
 

@@ -51,3 +51,23 @@ fn one_thread_and_many_give_byte_identical_json() {
     assert!(row["ttc_threshold_s"].is_null());
     assert_eq!(v["rows"][3]["ttc_threshold_s"], 2.0);
 }
+
+/// The fast run equals the slot-by-slot one for the fixed-point controller too (on a subset:
+/// one scenario of each use case and opponent).
+#[test]
+fn fixed_point_fast_run_equals_the_slot_by_slot_one() {
+    let mut cfg = Config::default();
+    cfg.timing.enabled = false;
+    cfg.scalar = sil::config::Scalar::Fixed;
+    let keep = [1, 11, 21, 31, 35];
+    let subset: Vec<_> = cases(&cfg)
+        .into_iter()
+        .filter(|c| keep.contains(&c.scenario.id))
+        .collect();
+    let fast = run_all(&cfg, &cfg.configurations, &subset, &|_| {}).expect("harness");
+    let slow_cfg = cfg.clone().every_slot();
+    let slow = run_all(&slow_cfg, &cfg.configurations, &subset, &|_| {}).expect("harness");
+    for (f, s) in fast.iter().zip(&slow) {
+        assert_eq!(f.results, s.results, "{:?}", f.sys);
+    }
+}

@@ -2,6 +2,7 @@
 
 use sil::config::ConfigError;
 use sil::report::plot::PlotError;
+use sil::run::shard::MergeError;
 use sil::run::HarnessError;
 use std::error::Error;
 use std::fmt;
@@ -32,6 +33,29 @@ pub enum CliError {
         /// Why.
         source: csv::Error,
     },
+    /// An input file could not be read.
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A shard's manifest is not one.
+    Manifest {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: serde_json::Error,
+    },
+    /// A shard's CSV could not be read.
+    CsvRead {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: csv::Error,
+    },
+    /// Shards do not fit together.
+    Merge(MergeError),
     /// A drawing could not be made.
     Plot {
         /// The file.
@@ -53,6 +77,30 @@ impl CliError {
     /// Drawing `path` failed.
     pub fn plot(path: &Path, source: PlotError) -> CliError {
         CliError::Plot {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    /// Reading `path` failed.
+    pub fn read(path: &Path, source: std::io::Error) -> CliError {
+        CliError::Read {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    /// The manifest `path` does not parse.
+    pub fn manifest(path: &Path, source: serde_json::Error) -> CliError {
+        CliError::Manifest {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    /// Reading the CSV `path` failed.
+    pub fn csv_read(path: &Path, source: csv::Error) -> CliError {
+        CliError::CsvRead {
             path: path.to_owned(),
             source,
         }
@@ -92,6 +140,12 @@ impl fmt::Display for CliError {
             CliError::Write { path, .. } => write!(f, "cannot write {}", path.display()),
             CliError::Json(_) => f.write_str("cannot make the JSON"),
             CliError::Csv { path, .. } => write!(f, "cannot write {}", path.display()),
+            CliError::Read { path, .. } => write!(f, "cannot read {}", path.display()),
+            CliError::Manifest { path, .. } => {
+                write!(f, "{} is not a shard manifest", path.display())
+            }
+            CliError::CsvRead { path, .. } => write!(f, "cannot read {}", path.display()),
+            CliError::Merge(e) => e.fmt(f),
             CliError::Plot { path, .. } => write!(f, "cannot draw {}", path.display()),
         }
     }
@@ -106,6 +160,10 @@ impl Error for CliError {
             CliError::Write { source, .. } => Some(source),
             CliError::Json(e) => Some(e),
             CliError::Csv { source, .. } => Some(source),
+            CliError::Read { source, .. } => Some(source),
+            CliError::Manifest { source, .. } => Some(source),
+            CliError::CsvRead { source, .. } => Some(source),
+            CliError::Merge(_) => None,
             CliError::Plot { source, .. } => Some(source),
         }
     }
@@ -120,6 +178,12 @@ impl From<ConfigError> for CliError {
 impl From<HarnessError> for CliError {
     fn from(e: HarnessError) -> CliError {
         CliError::Harness(e)
+    }
+}
+
+impl From<MergeError> for CliError {
+    fn from(e: MergeError) -> CliError {
+        CliError::Merge(e)
     }
 }
 

@@ -1,7 +1,8 @@
-//! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run` and
-//! `sweep`. It is the binary's own code: the library never depends on it.
+//! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
+//! `sweep` and `merge`. It is the binary's own code: the library never depends on it.
 
 mod error;
+mod merge;
 mod reproduce;
 mod run;
 mod sweep;
@@ -11,6 +12,7 @@ pub use error::CliError;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sil::config::{Config, SensorSet, System};
+use sil::run::shard::Shard;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -52,6 +54,27 @@ pub enum Command {
         /// CSV output.
         #[arg(long)]
         out: PathBuf,
+        /// Run only shard K of N (1 ≤ K ≤ N) and write its manifest beside the CSV
+        /// (`OUT.manifest.json`).
+        ///
+        /// The rows (configuration-major, as the CSV lists them) are cut into N contiguous
+        /// ranges of about equal expected cost (controller slots: the contact time plus the
+        /// opponent's crossing). `sil merge` puts the shards back together into exactly the
+        /// file of the unsharded sweep.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<Shard>,
+    },
+    /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
+    ///
+    /// Refuses shards of another configuration, missing or duplicated rows, and CSVs whose
+    /// row count is not their manifest's; the message names the file and the rows.
+    Merge {
+        /// The merged CSV.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shards' CSVs (each with its `.manifest.json` beside it), in any order.
+        #[arg(required = true, value_name = "SHARD")]
+        shards: Vec<PathBuf>,
     },
 }
 
@@ -168,7 +191,8 @@ pub fn main_with(cli: Cli) -> CliResult {
             can,
         } => reproduce::reproduce(config.as_deref(), json.as_deref(), plot.as_deref(), can),
         Command::Run(args) => run::run(&args),
-        Command::Sweep { config, out } => sweep::sweep(&config, &out),
+        Command::Sweep { config, out, shard } => sweep::sweep(&config, &out, shard),
+        Command::Merge { out, shards } => merge::merge(&out, &shards),
     }
 }
 

@@ -1,11 +1,13 @@
-//! `sil sweep`: any set of cases from a configuration file, one CSV row per case.
+//! `sil sweep`: any set of cases from a configuration file, one CSV row per case; with
+//! `--shard K/N` the K-th of N parts of it (see `sil::run::shard`) and its manifest.
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use serde::Serialize;
 use sil::config::{Config, OpponentKind, SystemConfig};
-use sil::run::{run_all, CaseResult, ConfigRun};
+use sil::run::shard::{row_costs, run_rows, shard_rows, Manifest, RowResult, Shard};
+use sil::run::CaseResult;
 use sil::world::scenarios::sweep_cases;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One CSV row of `sil sweep`.
 #[derive(Debug, Serialize)]
@@ -73,8 +75,9 @@ pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
     }
 }
 
-/// `sil sweep`.
-pub fn sweep(config: &Path, out: &Path) -> CliResult {
+/// `sil sweep`: the whole sweep, or with `shard` its K-th of N and a manifest beside `out`
+/// ([`manifest_path`]).
+pub fn sweep(config: &Path, out: &Path, shard: Option<Shard>) -> CliResult {
     let cfg = Config::load(config)?;
     let systems = cfg
         .sweep
@@ -82,26 +85,52 @@ pub fn sweep(config: &Path, out: &Path) -> CliResult {
         .and_then(|s| s.configurations.clone())
         .unwrap_or_else(|| cfg.configurations.clone());
     let cases = sweep_cases(&cfg);
-    let bar = progress_bar((cases.len() * systems.len()) as u64);
-    let runs = run_all(&cfg, &systems, &cases, &|n| bar.inc(n))?;
+    let costs = row_costs(&cfg, &systems, &cases);
+    let rows = shard_rows(&costs, shard.unwrap_or(Shard::WHOLE));
+    let bar = progress_bar(rows.len() as u64);
+    let results = run_rows(&cfg, &systems, &cases, rows.clone(), &|n| bar.inc(n))?;
     bar.finish_and_clear();
-    write_rows(out, &runs).map_err(|e| CliError::csv(out, e))?;
-    println!(
-        "{} cases × {} configurations written to {}",
-        cases.len(),
-        systems.len(),
-        out.display()
-    );
+    write_rows(out, &systems, &results).map_err(|e| CliError::csv(out, e))?;
+    match shard {
+        None => println!(
+            "{} cases × {} configurations written to {}",
+            cases.len(),
+            systems.len(),
+            out.display()
+        ),
+        Some(s) => {
+            let cost = costs[rows.clone()].iter().sum();
+            let m = Manifest::new(&cfg, s, systems.len(), cases.len(), rows.clone(), cost);
+            let path = manifest_path(out);
+            let json = serde_json::to_string_pretty(&m)?;
+            std::fs::write(&path, json + "\n").map_err(|e| CliError::write(&path, e))?;
+            println!(
+                "shard {s}: rows {}..{} of {} ({} cases × {} configurations) written to {}, manifest {}",
+                rows.start,
+                rows.end,
+                costs.len(),
+                cases.len(),
+                systems.len(),
+                out.display(),
+                path.display()
+            );
+        }
+    }
     Ok(())
 }
 
-/// Every result of every run, one CSV row each.
-fn write_rows(out: &Path, runs: &[ConfigRun]) -> Result<(), csv::Error> {
+/// The manifest beside a shard's CSV `out`: `out.manifest.json`.
+pub fn manifest_path(out: &Path) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".manifest.json");
+    PathBuf::from(name)
+}
+
+/// Every result, one CSV row each, in row order (configuration-major).
+fn write_rows(out: &Path, systems: &[SystemConfig], rows: &[RowResult]) -> Result<(), csv::Error> {
     let mut w = csv::Writer::from_path(out)?;
-    for run in runs {
-        for r in &run.results {
-            w.serialize(sweep_row(&run.sys, r))?;
-        }
+    for r in rows {
+        w.serialize(sweep_row(&systems[r.config], &r.result))?;
     }
     w.flush()?;
     Ok(())

@@ -45,6 +45,8 @@ ci_rust_target() {
 }
 
 # ci_python PACKAGE…: print the venv's python after making sure it has the PyPI packages.
+# A PACKAGE may carry a pin (`dask==2026.11.0`); it is imported by its name without the pin.
+# CI_VENV chooses another environment (ci/dask-sweep uses target/dask-venv).
 ci_python() {
     if [ ! -x "$ci_venv/bin/python" ]; then
         command -v python3 >/dev/null 2>&1 || ci_apt_install python3
@@ -57,7 +59,8 @@ ci_python() {
     fi
     local pkg missing=()
     for pkg in "$@"; do
-        "$ci_venv/bin/python" -c "import ${pkg//-/_}" 2>/dev/null || missing+=("$pkg")
+        local mod="${pkg%%[=<>]*}"
+        "$ci_venv/bin/python" -c "import ${mod//-/_}" 2>/dev/null || missing+=("$pkg")
     done
     if [ "${#missing[@]}" -gt 0 ]; then
         ci_say "installing into it from PyPI: ${missing[*]}"

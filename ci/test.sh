@@ -12,7 +12,7 @@ source ci/lib.sh
 
 echo "ci/test.sh: installs if missing: rustup rustfmt clippy + target thumbv7em-none-eabihf;" \
     "Debian qemu-system-arm (apt-get, needs root or sudo); cargo defmt-print;" \
-    "Python cantools in target/ci-venv (PyPI)"
+    "Python cantools in target/ci-venv, dask + distributed in target/dask-venv (PyPI)"
 
 ci_step "toolchain components and targets"
 rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
@@ -38,6 +38,9 @@ cargo test -p controller --release --features fixed
 
 ci_step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh
+
+ci_step "sharded sweep on Dask (8 shards, 2 workers, one shard failing once) = single-process sweep"
+ci/dask_test.sh
 
 ci_step "processor in the loop on QEMU: SIL frames replayed on the target, bit for bit, budgets"
 ci/pil.sh

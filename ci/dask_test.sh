@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Sharded sweeps on Dask: 8 shards on a LocalCluster of 2 workers, one shard made to fail on
+# its first attempt, and the merged CSV compared byte for byte with the single-process sweep.
+# Sets up target/dask-venv (dask, distributed from PyPI) on first use.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+config=sil/config/sweep_shard_test.toml
+work=target/dask-test
+rm -rf "$work" && mkdir -p "$work"
+
+cargo build --release -p sil
+target/release/sil sweep --config "$config" --out "$work/single.csv"
+SIL_SHARD_FAIL_ONCE=3 ci/dask-sweep --config "$config" --out "$work/dask.csv" --shards 8 \
+    --workers 2 --threads 1 2>&1 | tee "$work/dask.log"
+
+grep -q 'shard 3 failed on its first attempt on purpose .* and succeeded on a retry' "$work/dask.log" ||
+    { echo "dask_test: shard 3 was not made to fail and retried" >&2; exit 1; }
+[ "$(grep -c '^dask-sweep: shard [0-9]*/8 done' "$work/dask.log")" -eq 8 ] ||
+    { echo "dask_test: not all 8 shards finished" >&2; exit 1; }
+cmp "$work/single.csv" "$work/dask.csv"
+echo "dask_test: $(($(wc -l <"$work/single.csv") - 1)) rows, merged shards byte-identical to the single-process sweep"

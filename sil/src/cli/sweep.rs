@@ -88,9 +88,15 @@ pub fn sweep(config: &Path, out: &Path, shard: Option<Shard>) -> CliResult {
     let costs = row_costs(&cfg, &systems, &cases);
     let rows = shard_rows(&costs, shard.unwrap_or(Shard::WHOLE));
     let bar = progress_bar(rows.len() as u64);
-    let results = run_rows(&cfg, &systems, &cases, rows.clone(), &|n| bar.inc(n))?;
+    let mut w = csv::Writer::from_path(out).map_err(|e| CliError::csv(out, e))?;
+    // Block by block, so that memory stays bounded however many rows the sweep has.
+    for start in rows.clone().step_by(BLOCK) {
+        let block = start..(start + BLOCK).min(rows.end);
+        let results = run_rows(&cfg, &systems, &cases, block, &|n| bar.inc(n))?;
+        write_rows(&mut w, &systems, &results).map_err(|e| CliError::csv(out, e))?;
+    }
+    w.flush().map_err(|e| CliError::write(out, e))?;
     bar.finish_and_clear();
-    write_rows(out, &systems, &results).map_err(|e| CliError::csv(out, e))?;
     match shard {
         None => println!(
             "{} cases × {} configurations written to {}",
@@ -126,12 +132,18 @@ pub fn manifest_path(out: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// Every result, one CSV row each, in row order (configuration-major).
-fn write_rows(out: &Path, systems: &[SystemConfig], rows: &[RowResult]) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_path(out)?;
+/// Rows run and written at a time: enough for thousands of parallel chunks, few enough that
+/// the results held in memory stay small.
+const BLOCK: usize = 1 << 16;
+
+/// Results, one CSV row each, in row order (configuration-major).
+fn write_rows(
+    w: &mut csv::Writer<std::fs::File>,
+    systems: &[SystemConfig],
+    rows: &[RowResult],
+) -> Result<(), csv::Error> {
     for r in rows {
         w.serialize(sweep_row(&systems[r.config], &r.result))?;
     }
-    w.flush()?;
     Ok(())
 }

@@ -662,7 +662,7 @@ mod tests {
     }
 
     #[test]
-    fn running_a_range_gives_the_rows_of_the_whole_sweep() {
+    fn running_a_range_gives_the_rows_of_the_whole_sweep_for_any_thread_count() {
         let text = "[sweep]\nscenarios = [2, 31]\nego_kph = [60.0]\n";
         let cfg = Config::from_toml(text).unwrap();
         let systems = &cfg.configurations[..2];
@@ -682,6 +682,14 @@ mod tests {
             })
             .collect();
         assert_eq!(whole, flat);
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let again = pool.install(|| run_rows(&cfg, systems, &cases, 0..whole.len(), &|_| {}));
+            assert_eq!(again.unwrap(), whole, "{threads} threads");
+        }
         let part = run_rows(&cfg, systems, &cases, 30..50, &|_| {}).unwrap();
         assert_eq!(part, whole[30..50]);
         assert!(run_rows(&cfg, systems, &cases, 7..7, &|_| {})

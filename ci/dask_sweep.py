@@ -63,7 +63,8 @@ def main():
         "--threads",
         type=int,
         default=None,
-        help="threads of each shard's sil (RAYON_NUM_THREADS; default: sil's own choice, all cores)",
+        help="threads of each shard's sil (RAYON_NUM_THREADS); default 1 on the "
+        "LocalCluster (one worker per core), all cores of the worker's machine with --scheduler",
     )
     ap.add_argument("--sil", default="target/release/sil", help="the sil binary")
     ap.add_argument(
@@ -93,6 +94,8 @@ def main():
     fail_once = os.environ.get("SIL_SHARD_FAIL_ONCE")
     if fail_once is not None and not fail_once.strip().isdigit():
         ap.error(f"SIL_SHARD_FAIL_ONCE must be a shard number, not {fail_once!r}")
+    if args.threads is None and not args.scheduler:
+        args.threads = 1
     start = time.monotonic()
     if args.scheduler:
         cluster = None

@@ -207,6 +207,7 @@ mod tests {
         merge(&out, &manifests).unwrap();
         assert_eq!(std::fs::read(&out).unwrap(), whole);
         assert!(!partial_path(&out).exists());
+        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
@@ -217,6 +218,7 @@ mod tests {
         let out = d.join("merged.csv");
         merge(&out, &parts).unwrap();
         assert!(std::fs::read(&out).unwrap().is_empty());
+        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
@@ -287,5 +289,6 @@ mod tests {
             e.starts_with(&format!("cannot read {}", name(&manifest_path(&parts[1])))),
             "{e}"
         );
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }

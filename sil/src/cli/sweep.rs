@@ -87,6 +87,13 @@ pub fn sweep(config: &Path, out: &Path, shard: Option<Shard>) -> CliResult {
     let cases = sweep_cases(&cfg);
     let costs = row_costs(&cfg, &systems, &cases);
     let rows = shard_rows(&costs, shard.unwrap_or(Shard::WHOLE));
+    if shard.is_some() {
+        // A manifest left from an earlier run must not vouch for the CSV written now.
+        let path = manifest_path(out);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(|e| CliError::write(&path, e))?;
+        }
+    }
     let bar = progress_bar(rows.len() as u64);
     let mut w = csv::Writer::from_path(out).map_err(|e| CliError::csv(out, e))?;
     // Block by block, so that memory stays bounded however many rows the sweep has.

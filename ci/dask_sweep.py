@@ -138,7 +138,17 @@ def main():
         csvs = {}
         for f in as_completed(futures):
             k = futures[f]
-            path, took, host = f.result()  # raises when every attempt failed
+            try:
+                path, took, host = f.result()  # raises when every attempt failed
+            except Exception as e:  # noqa: BLE001 - any failure of the task ends the sweep
+                print(
+                    f"dask-sweep: shard {k}/{args.shards} failed after {args.retries} "
+                    f"retries: {e}; no merged file written",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                client.cancel(list(futures))
+                return 1
             csvs[k] = path
             print(f"dask-sweep: shard {k}/{args.shards} done in {took:.2f} s on {host}", flush=True)
     finally:

@@ -18,4 +18,11 @@ grep -q 'shard 3 failed on its first attempt on purpose .* and succeeded on a re
 [ "$(grep -c '^dask-sweep: shard [0-9]*/8 done' "$work/dask.log")" -eq 8 ] ||
     { echo "dask_test: not all 8 shards finished" >&2; exit 1; }
 cmp "$work/single.csv" "$work/dask.csv"
+# Without retries the injected failure must fail the sweep and leave no merged file.
+if SIL_SHARD_FAIL_ONCE=3 ci/dask-sweep --config "$config" --out "$work/no-retry.csv" --shards 8 \
+    --workers 2 --threads 1 --retries 0 >"$work/no-retry.log" 2>&1; then
+    echo "dask_test: with --retries 0 the failing shard did not fail the sweep" >&2; exit 1
+fi
+grep -q 'injected failure (SIL_SHARD_FAIL_ONCE=3)' "$work/no-retry.log" && [ ! -e "$work/no-retry.csv" ] ||
+    { echo "dask_test: the sweep without retries failed for another reason" >&2; exit 1; }
 echo "dask_test: $(($(wc -l <"$work/single.csv") - 1)) rows, merged shards byte-identical to the single-process sweep"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sharded sweeps on Dask: 8 shards on a LocalCluster of 2 workers, one shard made to fail on
-# its first attempt, and the merged CSV compared byte for byte with the single-process sweep.
+# its first attempt, and the merged CSV compared byte for byte with the single-process sweep;
+# then, without retries, the same failure must fail the sweep.
 # Sets up target/dask-venv (dask, distributed from PyPI) on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,8 +1,9 @@
 //! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
-//! `sweep` and `b2b`. It is the binary's own code: the library never depends on it.
+//! `sweep`, `merge` and `b2b`. It is the binary's own code: the library never depends on it.
 
 mod b2b;
 mod error;
+mod merge;
 mod reproduce;
 mod run;
 mod sweep;
@@ -12,6 +13,7 @@ pub use error::CliError;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sil::config::{Config, Scalar, SensorSet, System};
+use sil::run::shard::Shard;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -68,6 +70,15 @@ pub enum Command {
         /// The controller's scalar (as for `reproduce`).
         #[arg(long, value_enum, default_value = "f32")]
         scalar: ScalarArg,
+        /// Run only shard K of N (1 ≤ K ≤ N) and write its manifest beside the CSV
+        /// (`OUT.manifest.json`).
+        ///
+        /// The rows (configuration-major, as the CSV lists them) are cut into N contiguous
+        /// ranges of about equal expected cost (controller slots: the contact time plus the
+        /// opponent's crossing). `sil merge` puts the shards back together into exactly the
+        /// file of the unsharded sweep.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<Shard>,
     },
     /// The fixed-point controller back to back with the f32 one on every case of Table V.
     B2b {
@@ -83,6 +94,18 @@ pub enum Command {
         /// List at most this many differing cases.
         #[arg(long, default_value_t = 20)]
         list: usize,
+    },
+    /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
+    ///
+    /// Refuses shards of another configuration, missing or duplicated rows, and CSVs whose
+    /// row count is not their manifest's; the message names the file and the rows.
+    Merge {
+        /// The merged CSV.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shards' CSVs (each with its `.manifest.json` beside it), in any order.
+        #[arg(required = true, value_name = "SHARD")]
+        shards: Vec<PathBuf>,
     },
 }
 
@@ -234,13 +257,15 @@ pub fn main_with(cli: Cli) -> CliResult {
             out,
             scalar,
             every_slot,
-        } => sweep::sweep(&config, &out, scalar.into(), every_slot),
+            shard,
+        } => sweep::sweep(&config, &out, shard, scalar.into(), every_slot),
         Command::B2b {
             config,
             json,
             can,
             list,
         } => b2b::b2b(config.as_deref(), json.as_deref(), can, list),
+        Command::Merge { out, shards } => merge::merge(&out, &shards),
     }
 }
 

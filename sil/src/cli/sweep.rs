@@ -1,12 +1,14 @@
-//! `sil sweep`: any set of cases from a configuration file, one CSV row per case.
+//! `sil sweep`: any set of cases from a configuration file, one CSV row per case; with
+//! `--shard K/N` the K-th of N parts of it (see `sil::run::shard`) and its manifest.
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use serde::Serialize;
 use sil::config::{Config, OpponentKind, Scalar, SystemConfig};
 use sil::run::b2b::{reset_saturations, take_saturations};
-use sil::run::{run_all, CaseResult, ConfigRun};
+use sil::run::shard::{row_costs, run_rows, shard_rows, Manifest, RowResult, Shard};
+use sil::run::CaseResult;
 use sil::world::scenarios::sweep_cases;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One CSV row of `sil sweep`.
 #[derive(Debug, Serialize)]
@@ -74,8 +76,15 @@ pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
     }
 }
 
-/// `sil sweep`, the controller in `scalar`.
-pub fn sweep(config: &Path, out: &Path, scalar: Scalar, every_slot: bool) -> CliResult {
+/// `sil sweep`: the whole sweep, or with `shard` its K-th of N and a manifest beside `out`
+/// ([`manifest_path`]); the controller in `scalar`, every slot stepped with `every_slot`.
+pub fn sweep(
+    config: &Path,
+    out: &Path,
+    shard: Option<Shard>,
+    scalar: Scalar,
+    every_slot: bool,
+) -> CliResult {
     let mut cfg = Config::load(config)?;
     cfg.scalar = scalar;
     if every_slot {
@@ -88,16 +97,50 @@ pub fn sweep(config: &Path, out: &Path, scalar: Scalar, every_slot: bool) -> Cli
         .and_then(|s| s.configurations.clone())
         .unwrap_or_else(|| cfg.configurations.clone());
     let cases = sweep_cases(&cfg);
-    let bar = progress_bar((cases.len() * systems.len()) as u64);
-    let runs = run_all(&cfg, &systems, &cases, &|n| bar.inc(n))?;
+    let costs = row_costs(&cfg, &systems, &cases);
+    let rows = shard_rows(&costs, shard.unwrap_or(Shard::WHOLE));
+    if shard.is_some() {
+        // A manifest left from an earlier run must not vouch for the CSV written now.
+        let path = manifest_path(out);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(|e| CliError::write(&path, e))?;
+        }
+    }
+    let bar = progress_bar(rows.len() as u64);
+    let mut w = csv::Writer::from_path(out).map_err(|e| CliError::csv(out, e))?;
+    // Block by block, so that memory stays bounded however many rows the sweep has.
+    for start in rows.clone().step_by(BLOCK) {
+        let block = start..(start + BLOCK).min(rows.end);
+        let results = run_rows(&cfg, &systems, &cases, block, &|n| bar.inc(n))?;
+        write_rows(&mut w, &systems, &results).map_err(|e| CliError::csv(out, e))?;
+    }
+    w.flush().map_err(|e| CliError::write(out, e))?;
     bar.finish_and_clear();
-    write_rows(out, &runs).map_err(|e| CliError::csv(out, e))?;
-    println!(
-        "{} cases × {} configurations written to {}",
-        cases.len(),
-        systems.len(),
-        out.display()
-    );
+    match shard {
+        None => println!(
+            "{} cases × {} configurations written to {}",
+            cases.len(),
+            systems.len(),
+            out.display()
+        ),
+        Some(s) => {
+            let cost = costs[rows.clone()].iter().sum();
+            let m = Manifest::new(&cfg, s, systems.len(), cases.len(), rows.clone(), cost);
+            let path = manifest_path(out);
+            let json = serde_json::to_string_pretty(&m)?;
+            std::fs::write(&path, json + "\n").map_err(|e| CliError::write(&path, e))?;
+            println!(
+                "shard {s}: rows {}..{} of {} ({} cases × {} configurations) written to {}, manifest {}",
+                rows.start,
+                rows.end,
+                costs.len(),
+                cases.len(),
+                systems.len(),
+                out.display(),
+                path.display()
+            );
+        }
+    }
     if scalar == Scalar::Fixed {
         let s = take_saturations();
         println!(
@@ -108,14 +151,25 @@ pub fn sweep(config: &Path, out: &Path, scalar: Scalar, every_slot: bool) -> Cli
     Ok(())
 }
 
-/// Every result of every run, one CSV row each.
-fn write_rows(out: &Path, runs: &[ConfigRun]) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_path(out)?;
-    for run in runs {
-        for r in &run.results {
-            w.serialize(sweep_row(&run.sys, r))?;
-        }
+/// The manifest beside a shard's CSV `out`: `out.manifest.json`.
+pub fn manifest_path(out: &Path) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".manifest.json");
+    PathBuf::from(name)
+}
+
+/// Rows run and written at a time: enough for thousands of parallel chunks, few enough that
+/// the results held in memory stay small.
+const BLOCK: usize = 1 << 16;
+
+/// Results, one CSV row each, in row order (configuration-major).
+fn write_rows(
+    w: &mut csv::Writer<std::fs::File>,
+    systems: &[SystemConfig],
+    rows: &[RowResult],
+) -> Result<(), csv::Error> {
+    for r in rows {
+        w.serialize(sweep_row(&systems[r.config], &r.result))?;
     }
-    w.flush()?;
     Ok(())
 }

@@ -3,7 +3,8 @@
 //! ([`case`]), one case for many configurations at once (`shared`: configurations whose
 //! brake requests agree share one world), the parallel run of whole configurations
 //! ([`batch`]), the fixed-point controller back to back with the `f32` one ([`b2b`]) and
-//! the host timing of the controller step ([`timing`]).
+//! the host timing of the controller step ([`timing`]); sweeps split into shards and merged
+//! again ([`shard`]).
 
 pub mod b2b;
 pub mod batch;
@@ -12,6 +13,7 @@ pub mod ecu;
 pub mod error;
 pub mod harness;
 pub mod inputs;
+pub mod shard;
 mod shared;
 pub mod timing;
 

@@ -152,6 +152,7 @@ fn partial_path(out: &Path) -> PathBuf {
 mod tests {
     use super::*;
     use crate::cli::sweep::sweep;
+    use sil::config::Scalar;
     use sil::run::shard::Shard;
 
     /// A fresh directory for one test.
@@ -173,7 +174,7 @@ mod tests {
         let cfg = d.join("sweep.toml");
         std::fs::write(&cfg, config).unwrap();
         let whole = d.join("whole.csv");
-        sweep(&cfg, &whole, None).unwrap();
+        sweep(&cfg, &whole, None, Scalar::F32, false).unwrap();
         assert!(
             !manifest_path(&whole).exists(),
             "no manifest without --shard"
@@ -181,7 +182,7 @@ mod tests {
         let parts = (1..=n)
             .map(|k| {
                 let p = d.join(format!("part{k}.csv"));
-                sweep(&cfg, &p, Some(Shard { k, n })).unwrap();
+                sweep(&cfg, &p, Some(Shard { k, n }), Scalar::F32, false).unwrap();
                 p
             })
             .collect();

@@ -210,12 +210,11 @@ impl Cohort {
             let stamp = Instant::from_micros(k as i64 * h0.slot_us());
             self.sense(shared, scene, k, stamp);
             inputs.ego = ego_state(&self.world, self.act.decel());
+            inputs.v2x.clear();
+            inputs.sensor.clear();
             // The part of `Controller::would_idle` that is the same for every member: the
-            // ego state and the (default) driver inputs.
-            let ego_lets_idle = shared.probe.would_idle(&Inputs {
-                ego: inputs.ego,
-                ..Inputs::default()
-            });
+            // ego state and the (default) driver inputs, with no object.
+            let ego_lets_idle = shared.probe.would_idle(&inputs);
             let delivered = self.sightings.delivered(h0, k);
             requests.clear();
             let mut all_same = true;

@@ -213,6 +213,18 @@ fn evaluate<'a, S: Real + 'a>(
     stage: &StageScalars<S>,
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
+    let ttcs = rects.map(|r| first_overlap(ego, r, params.horizon));
+    decide(speed, ttcs, stage, params)
+}
+
+/// Decides for one stage over the predicted crash times of its objects, in their order
+/// (`None`: no overlap within the horizon).
+fn decide<S: Real>(
+    speed: S,
+    ttcs: impl Iterator<Item = Option<S>>,
+    stage: &StageScalars<S>,
+    params: &ValidParams<S>,
+) -> StageEvaluation<S> {
     let x_stop = stopping_distance(speed, stage.decel, stage.jerk, stage.application_delay);
     let mut out = StageEvaluation {
         x_stop,
@@ -222,8 +234,8 @@ fn evaluate<'a, S: Real + 'a>(
         threat: false,
         earliest: None,
     };
-    for (i, r) in rects.enumerate() {
-        let Some(ttc) = first_overlap(ego, r, params.horizon) else {
+    for (i, ttc) in ttcs.enumerate() {
+        let Some(ttc) = ttc else {
             continue;
         };
         out.threat = true;
@@ -243,6 +255,111 @@ fn evaluate<'a, S: Real + 'a>(
         out.triggered |= stage.enabled && c.fire();
     }
     out
+}
+
+/// The collision prediction of one sensor-confirmed object against the ego: made only from a
+/// [`SensorConfirmed`], so the AEB's decision over predictions still sees no V2X data.
+///
+/// ```
+/// use controller::decision::ConfirmedPrediction;
+/// use controller::geometry::{MovingRect, Vec2};
+/// use controller::io::{EgoState, ObjectClass, SensorObject};
+/// use controller::params::Params;
+/// use controller::scene::SensorConfirmed;
+/// use controller::time::Instant;
+/// let p = Params::default().validate::<f32>().unwrap();
+/// let ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
+/// let seen = SensorObject { id: 7, timestamp: Instant::from_millis(0),
+///     position: Vec2::new(20.0, 0.0), velocity: Vec2::new(-10.0, 0.0),
+///     length: 4.6, width: 1.8, class: ObjectClass::Car };
+/// let c = SensorConfirmed::from_sensor(&seen, &ego, Instant::from_millis(0), &p).unwrap();
+/// let ego_rect = MovingRect { center: ego.position, heading: ego.heading, half_length: 2.3,
+///     half_width: 0.9, velocity: ego.velocity() };
+/// // A car standing 20 m ahead, lengthwise: (20 − 2.3 − 2.3) m at 10 m/s.
+/// let ttc = ConfirmedPrediction::of(&ego_rect, &c, &p).ttc().unwrap();
+/// assert!((ttc - 1.54).abs() < 1e-5, "{ttc}");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConfirmedPrediction<S = f32> {
+    id: u16,
+    ttc: Option<S>,
+}
+
+impl<S: Real> ConfirmedPrediction<S> {
+    /// The first overlap of `c` with `ego` within the horizon.
+    pub fn of(ego: &MovingRect<S>, c: &SensorConfirmed<S>, params: &ValidParams<S>) -> Self {
+        ConfirmedPrediction {
+            id: c.id(),
+            ttc: first_overlap(ego, c.rect(), params.horizon),
+        }
+    }
+
+    /// The predicted time to collision, if any within the horizon.
+    pub fn ttc(&self) -> Option<S> {
+        self.ttc
+    }
+
+    /// The object's (sensor) id.
+    pub fn id(&self) -> u16 {
+        self.id
+    }
+}
+
+/// [`emergency_brake`] over the predictions of the same objects, in the same order: the same
+/// evaluation, without predicting again.
+///
+/// ```
+/// use controller::decision::{emergency_brake_predicted, ConfirmedPrediction};
+/// use controller::params::Params;
+/// let p = Params::default().validate::<f32>().unwrap();
+/// let none: [ConfirmedPrediction; 0] = [];
+/// assert!(!emergency_brake_predicted(15.0, &none, &p).threat);
+/// ```
+pub fn emergency_brake_predicted<S: Real>(
+    speed: S,
+    predictions: &[ConfirmedPrediction<S>],
+    params: &ValidParams<S>,
+) -> StageEvaluation<S> {
+    decide(
+        speed,
+        predictions.iter().map(|c| c.ttc),
+        &params.emergency,
+        params,
+    )
+}
+
+/// [`partial_brake`] reusing the predictions of sensor-confirmed objects: a track the sensors
+/// saw has the rectangle of the confirmed object of its id, so its prediction is that one's;
+/// every other track is predicted here. The same evaluation as [`partial_brake`].
+///
+/// ```
+/// use controller::decision::partial_brake_reusing;
+/// use controller::geometry::{MovingRect, Vec2};
+/// use controller::params::Params;
+/// let p = Params::default().validate::<f32>().unwrap();
+/// let ego = MovingRect { center: Vec2::new(0.0, -20.0), heading: Vec2::new(0.0, 1.0),
+///     half_length: 2.3, half_width: 0.9, velocity: Vec2::new(0.0, 15.0) };
+/// assert!(!partial_brake_reusing(&ego, 15.0, &[], &[], &p).threat);
+/// ```
+pub fn partial_brake_reusing<S: Real>(
+    ego: &MovingRect<S>,
+    speed: S,
+    tracks: &[Track<S>],
+    confirmed: &[ConfirmedPrediction<S>],
+    params: &ValidParams<S>,
+) -> StageEvaluation<S> {
+    let ttcs = tracks.iter().map(|t| {
+        let known = t
+            .sources
+            .sensor
+            .then(|| confirmed.iter().find(|c| c.id == t.id))
+            .flatten();
+        match known {
+            Some(c) => c.ttc,
+            None => first_overlap(ego, &t.rect, params.horizon),
+        }
+    });
+    decide(speed, ttcs, &params.partial, params)
 }
 
 /// Stage 1, the partial brake: decides over fused tracks, which may come from V2X.

@@ -298,8 +298,17 @@ impl<S: Real> Controller<S> {
                 half_width: p.ego_half_width,
                 velocity: ego.velocity(),
             };
-            let e1 = decision::partial_brake(&ego_rect, ego.speed, &scene.tracks, p);
-            let e2 = decision::emergency_brake(&ego_rect, ego.speed, &scene.confirmed, p);
+            // Each sensor object is predicted once: stage 1 reuses the AEB's predictions for
+            // the tracks the sensors saw (the same rectangles, so the same results).
+            let mut sensor: heapless::Vec<decision::ConfirmedPrediction<S>, MAX_SENSOR_OBJECTS> =
+                heapless::Vec::new();
+            for c in scene.confirmed.iter() {
+                // Capacity equals the confirmed list's: this cannot fail; stay total anyway.
+                let _ = sensor.push(decision::ConfirmedPrediction::of(&ego_rect, c, p));
+            }
+            let e1 =
+                decision::partial_brake_reusing(&ego_rect, ego.speed, &scene.tracks, &sensor, p);
+            let e2 = decision::emergency_brake_predicted(ego.speed, &sensor, p);
             partial.triggered = e1.triggered;
             partial.threat = e1.threat;
             emergency.triggered = e2.triggered;

@@ -822,6 +822,41 @@ proptest! {
         prop_assert!(ctl.would_idle(&inputs(ego_north(y, speed), &[], &[])));
     }
 
+    /// Reusing the AEB's predictions for stage 1's sensor tracks gives exactly the evaluation
+    /// of predicting every track and object anew (every field, to the last bit).
+    #[test]
+    fn shared_predictions_give_exactly_the_separate_evaluations(
+        v2x in proptest::collection::vec(any_v2x(), 0..=MAX_V2X_OBJECTS),
+        sensor in proptest::collection::vec(any_v2x(), 0..=MAX_SENSOR_OBJECTS),
+        speed in 0.0f32..30.0,
+    ) {
+        use crate::decision::*;
+        let p = Params::default().validate::<f32>().unwrap();
+        let ego = ego_north(0.0, speed);
+        let now = ms(1000);
+        let v: Vec<V2xObject> = v2x.iter().map(|(o, age)| V2xObject { timestamp: ms(1000 - age), ..*o }).collect();
+        // Sensor objects where some V2X objects are, so that tracks associate.
+        let s: Vec<SensorObject> = sensor.iter().map(|(o, age)| {
+            sensor_at(o.id, ms(1000 - age), &ego, o.position, o.velocity)
+        }).collect();
+        let mut counters = Counters::default();
+        let scene = crate::scene::understand(now, &ego, &v, &s, &p, &mut counters);
+        let rect = crate::geometry::MovingRect {
+            center: ego.position, heading: ego.heading, half_length: p.ego_half_length,
+            half_width: p.ego_half_width, velocity: ego.velocity(),
+        };
+        let predicted: Vec<ConfirmedPrediction> =
+            scene.confirmed.iter().map(|c| ConfirmedPrediction::of(&rect, c, &p)).collect();
+        prop_assert_eq!(
+            partial_brake_reusing(&rect, speed, &scene.tracks, &predicted, &p),
+            partial_brake(&rect, speed, &scene.tracks, &p)
+        );
+        prop_assert_eq!(
+            emergency_brake_predicted(speed, &predicted, &p),
+            emergency_brake(&rect, speed, &scene.confirmed, &p)
+        );
+    }
+
     /// Arbitrary input never panics, and objects that are all invalid never cause a request.
     #[test]
     fn invalid_objects_alone_never_brake(

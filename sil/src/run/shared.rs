@@ -119,7 +119,10 @@ struct Sightings {
 }
 
 impl Sightings {
+    /// Room for at least `ring` slots: a power of two, so that a slot's place is a mask
+    /// rather than a division.
     fn new(ring: usize, sensors: usize) -> Sightings {
+        let ring = ring.next_power_of_two();
         Sightings {
             v2x: vec![None; ring],
             onboard: vec![None; ring * sensors],
@@ -127,12 +130,17 @@ impl Sightings {
         }
     }
 
+    /// Slot `k`'s place in the ring.
+    fn at(&self, k: usize) -> usize {
+        k & (self.v2x.len() - 1)
+    }
+
     fn v2x(&self, k: usize) -> Option<V2xObject<f32>> {
-        self.v2x[k % self.v2x.len()]
+        self.v2x[self.at(k)]
     }
 
     fn onboard(&self, k: usize, s: usize) -> Option<SensorObject<f32>> {
-        self.onboard[(k % self.v2x.len()) * self.sensors + s]
+        self.onboard[self.at(k) * self.sensors + s]
     }
 
     /// What each source delivers in slot `k` (what [`fill`] would put in the lists; the
@@ -143,7 +151,7 @@ impl Sightings {
             onboard: [false; MAX_SENSORS],
         };
         if k >= h.sensor_delay() {
-            let row = ((k - h.sensor_delay()) % self.v2x.len()) * self.sensors;
+            let row = self.at(k - h.sensor_delay()) * self.sensors;
             for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
                 *seen = self.onboard[row + s].is_some();
             }
@@ -253,15 +261,15 @@ impl Cohort {
     /// What every source of the members sees of the opponent in slot `k`.
     fn sense(&mut self, shared: &Shared<'_>, scene: &Scene<'_>, k: usize, stamp: Instant) {
         let (w, obs, class) = (&self.world, &scene.obstructions[..], scene.class);
-        let ring = self.sightings.v2x.len();
+        let slot = self.sightings.at(k);
         let h0 = &shared.harnesses[0];
         let wants_v2x = self
             .members
             .iter()
             .any(|m| shared.harnesses[m.c].uses_v2x());
-        self.sightings.v2x[k % ring] =
+        self.sightings.v2x[slot] =
             (wants_v2x && h0.v2x().sees(&w.ego, &w.opp, obs)).then(|| v2x_message(w, stamp, class));
-        let row = (k % ring) * self.sightings.sensors;
+        let row = slot * self.sightings.sensors;
         for (s, sensor) in shared.sensors.iter().enumerate() {
             let wanted = self.members.iter().any(|m| shared.sensor_of[m.c] == s);
             self.sightings.onboard[row + s] = (wanted && sensor.sees(&w.ego, &w.opp, obs))

@@ -1,16 +1,28 @@
 #!/usr/bin/env bash
-# Processor-in-the-loop: the firmware on the ECU's core (QEMU MPS2 AN386, Cortex-M4F) replays
-# the CAN frames the SIL recorded for the cases of firmware/pil/cases.txt; its BrakeRequest
-# and ControllerStatus frames must equal the SIL's bit for bit, and its cost on the target
-# must stay within ci/budgets.toml.
+# Processor-in-the-loop: the firmware on the ECU's core and on cores without an FPU replays the
+# CAN frames the SIL recorded for the cases of firmware/pil/cases.txt; its BrakeRequest and
+# ControllerStatus frames must equal the reference bit for bit on every cycle, and its cost
+# on the target must stay within its table of ci/budgets.toml. Target images (core-scalar):
 #
-#   ci/pil.sh           the whole PIL; writes target/pil/summary.json
-#   ci/pil.sh --bless   the same, but rewrites the golden summary from this run
+#   m4f-f32    QEMU mps2-an386, Cortex-M4F (thumbv7em-none-eabihf), f32 on the FPU: the ECU
+#   m3-f32     QEMU mps2-an385, Cortex-M3  (thumbv7m-none-eabi), f32 in software
+#   m3-fixed   the same core, Q32.32 fixed point (controller::scalar::Fixed)
+#   m0-fixed   QEMU microbit (nRF51, 16 KiB RAM), Cortex-M0 (thumbv6m-none-eabi), Q32.32
+#   m4f-fixed  the M4F in Q32.32, for comparison
+#
+# The f32 images' frames must equal the SIL's recording; the fixed-point images' a host run of
+# the same code in fixed point (pil-host check), their difference from the SIL is reported.
+#
+#   ci/pil.sh           the whole PIL; writes target/pil/<image>/summary.json for every image
+#                       and target/pil/summary.json (the m4f-f32 one, as before)
+#   ci/pil.sh --bless   the same, but rewrites the golden summaries from this run
 #
 # Also runs ci/panic_never.sh: the ECU image (firmware/ecu, f32 and fixed point) must link with
 # a panic handler that cannot exist.
 #
-# Installs what it needs (qemu-system-arm, the thumbv7em target, defmt-print); safe to rerun.
+# Each image is built once and replays all cases in one QEMU session; the QEMU runs go two at a
+# time. Installs what it needs (qemu-system-arm, the three rust targets, defmt-print); safe to
+# rerun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=ci/lib.sh
@@ -22,17 +34,25 @@ bless=false
 
 
 pil="$root/target/pil"
-golden="$root/firmware/pil/golden_summary.txt"
 cases="$root/firmware/pil/cases.txt"
 # The SIL is a host-workspace crate: its own target directory (default: the workspace's).
 sil_target="${SIL_TARGET_DIR:-$root/target}"
 # The firmware workspace keeps its own target directory whatever the caller set.
 export CARGO_TARGET_DIR="$root/firmware/target"
-elf="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/board"
+images="$CARGO_TARGET_DIR/pil-images"
 
-ci_step "tools: qemu-system-arm, thumbv7em-none-eabihf, defmt-print"
+# image  rust target  QEMU board  cargo features  golden summary
+variants=(
+  "m4f-f32   thumbv7em-none-eabihf an386    -       golden_summary.txt"
+  "m3-f32    thumbv7m-none-eabi    an385    -       golden_summary.txt"
+  "m3-fixed  thumbv7m-none-eabi    an385    fixed   golden_summary_fixed.txt"
+  "m0-fixed  thumbv6m-none-eabi    microbit fixed   golden_summary_fixed.txt"
+  "m4f-fixed thumbv7em-none-eabihf an386    fixed   golden_summary_fixed.txt"
+)
+
+ci_step "tools: qemu-system-arm, thumbv7em/thumbv7m/thumbv6m targets, defmt-print"
 ci_apt qemu-system-arm qemu-system-arm
-ci_rust_target thumbv7em-none-eabihf
+for t in thumbv7em-none-eabihf thumbv7m-none-eabi thumbv6m-none-eabi; do ci_rust_target "$t"; done
 command -v defmt-print >/dev/null || { ci_say "installing defmt-print (cargo install)"; cargo install --locked defmt-print; }
 qemu-system-arm --version | head -n 1
 
@@ -41,13 +61,22 @@ ci_step "firmware: fmt, clippy, host tests"
 (cd firmware && cargo fmt -- --check)
 (cd firmware && cargo clippy --all-targets -- -D warnings)
 (cd firmware/board && cargo clippy --release -- -D warnings)
+(cd firmware/board && cargo clippy --release --target thumbv6m-none-eabi --features fixed -- -D warnings)
 (cd firmware && cargo test --release)
 # The task in fixed point (the ECU image's second variant) on the host.
 (cd firmware && cargo clippy -p fw-app --features fixed --all-targets -- -D warnings)
 (cd firmware && cargo test --release -p fw-app --features fixed --tests) # doc tests: run above
 
-ci_step "build the firmware (release, thumbv7em-none-eabihf)"
-(cd firmware/board && cargo build --release)
+ci_step "build the firmware images (release; once each)"
+mkdir -p "$images"
+for v in "${variants[@]}"; do
+  read -r name target _ features _ <<<"$v"
+  args=(--release --target "$target")
+  [ "$features" = "-" ] || args+=(--features "$features")
+  (cd firmware/board && cargo build -q "${args[@]}")
+  cp "$CARGO_TARGET_DIR/$target/release/board" "$images/$name.elf"
+  echo "$name: $images/$name.elf"
+done
 
 ci_step "panic-never: the ECU images, f32 and fixed (ci/panic_never.sh)"
 ci/panic_never.sh
@@ -65,21 +94,80 @@ done < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$cases")
 echo "$n cases recorded"
 
 ci_step "traces from the SIL's logs"
-(cd firmware && cargo run -q --release -p pil-host -- record "$pil" --cases "$cases")
+(cd firmware && cargo build -q --release -p pil-host)
+host="$CARGO_TARGET_DIR/release/pil-host"
+"$host" record "$pil" --cases "$cases"
 
-ci_step "run the firmware on QEMU (mps2-an386, -icount)"
-(cd firmware/board && PIL_DIR="$pil" cargo run -q --release) | tee "$pil/firmware.log"
+# run NAME BOARD: the image's whole replay in one QEMU session, in target/pil/NAME (the
+# m4f-f32 one in target/pil itself, as before); its log in firmware.log there.
+run() {
+  local name="$1" board="$2" dir="$pil/$1" t0
+  [ "$name" = m4f-f32 ] && dir="$pil"
+  mkdir -p "$dir"
+  [ "$dir" = "$pil" ] || ln -f "$pil/traces.bin" "$pil/reference.bin" "$dir/"
+  t0=$(date +%s)
+  QEMU_MACHINE="$board" PIL_DIR="$dir" firmware/board/qemu-run "$images/$name.elf" >"$dir/firmware.log" 2>&1
+  echo "$name: QEMU $board, $(( $(date +%s) - t0 )) s"
+}
 
-ci_step "summary against the golden file"
-grep '^summary: ' "$pil/firmware.log" > "$pil/firmware_summary.txt"
-if $bless; then
-  cp "$pil/firmware_summary.txt" "$golden"
-  echo "blessed $golden"
-fi
-diff -u "$golden" "$pil/firmware_summary.txt"
+ci_step "run the images on QEMU (-icount; two at a time)"
+pids=()
+names=()
+for v in "${variants[@]}"; do
+  read -r name _ board _ _ <<<"$v"
+  if [ "${#pids[@]}" -ge 2 ]; then
+    wait "${pids[0]}" || { cat "$pil/${names[0]}/firmware.log" "$pil/firmware.log" 2>/dev/null | tail -20; exit 1; }
+    pids=("${pids[@]:1}")
+    names=("${names[@]:1}")
+  fi
+  run "$name" "$board" &
+  pids+=($!)
+  names+=("$name")
+done
+for i in "${!pids[@]}"; do
+  wait "${pids[$i]}" || { tail -20 "$pil/${names[$i]}/firmware.log" 2>/dev/null; exit 1; }
+done
+cat "$pil/firmware.log"
 
-ci_step "back to back against the host, budgets"
-(cd firmware && cargo run -q --release -p pil-host -- check "$pil" --elf "$elf" --budgets "$root/ci/budgets.toml")
+ci_step "summaries against the golden files"
+# m4f-f32's whole summary is golden; the other images' without the deadline line (their
+# deadline misses are their own, bounded in ci/budgets.toml): the same decisions, digest and
+# counts. The fixed-point images share golden_summary_fixed.txt (blessed from m3-fixed).
+for v in "${variants[@]}"; do
+  read -r name _ _ _ golden <<<"$v"
+  dir="$pil/$name"
+  [ "$name" = m4f-f32 ] && dir="$pil"
+  grep '^summary: ' "$dir/firmware.log" > "$dir/firmware_summary.txt"
+  if [ "$name" = m4f-f32 ]; then
+    got="$dir/firmware_summary.txt"
+    want="$root/firmware/pil/$golden"
+  else
+    got="$dir/firmware_summary_decisions.txt"
+    grep -v 'deadline misses' "$dir/firmware_summary.txt" > "$got"
+    want="$dir/golden_decisions.txt"
+    if $bless && [ "$name" = m3-fixed ]; then
+      cp "$got" "$root/firmware/pil/$golden"
+      echo "blessed firmware/pil/$golden from $name"
+    fi
+    grep -v 'deadline misses' "$root/firmware/pil/$golden" > "$want"
+  fi
+  if $bless && [ "$name" = m4f-f32 ]; then
+    cp "$got" "$want"
+    echo "blessed firmware/pil/$golden from $name"
+  fi
+  diff -u "$want" "$got"
+  echo "$name: summary equals firmware/pil/$golden"
+done
+
+ci_step "back to back (f32: the SIL; fixed: the host run), budgets"
+for v in "${variants[@]}"; do
+  read -r name _ _ _ _ <<<"$v"
+  dir="$pil/$name"
+  [ "$name" = m4f-f32 ] && dir="$pil"
+  "$host" check "$dir" --elf "$images/$name.elf" --budgets "$root/ci/budgets.toml" --target "$name"
+done
+mkdir -p "$pil/m4f-f32"
+cp "$pil/summary.json" "$pil/m4f-f32/summary.json"
 cat "$pil/summary.json"
 
 ci_summary

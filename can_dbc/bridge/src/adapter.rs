@@ -437,16 +437,19 @@ impl<K: ListKind> ListRx<K> {
         self.complete.accept(now, open.counter);
     }
 
-    fn poll(
+    /// The published list into `out` (left empty when the list is not fresh): written in
+    /// place, so the caller's `Inputs` is not assembled from by-value copies (stack).
+    fn poll_into(
         &mut self,
         now: Instant,
         timeout_us: i64,
         counters: &mut RejectCounters,
-    ) -> Vec<K::Object, LIST_CAPACITY> {
+        out: &mut Vec<K::Object, LIST_CAPACITY>,
+    ) {
+        out.clear();
         if self.complete.poll(now, timeout_us, counters) {
-            self.published.clone()
-        } else {
-            Vec::new()
+            // Same capacity: cannot fail.
+            let _ = out.extend_from_slice(&self.published);
         }
     }
 }
@@ -598,9 +601,9 @@ impl Adapter {
             sensor: Vec::new(),
         };
         let t = self.cfg.timeout_us(V2xListHeader::CYCLE_TIME_MS);
-        inputs.v2x = self.v2x.poll(now, t, c);
+        self.v2x.poll_into(now, t, c, &mut inputs.v2x);
         let t = self.cfg.timeout_us(SensorListHeader::CYCLE_TIME_MS);
-        inputs.sensor = self.sensor.poll(now, t, c);
+        self.sensor.poll_into(now, t, c, &mut inputs.sensor);
         inputs
     }
 

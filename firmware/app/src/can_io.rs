@@ -55,6 +55,13 @@ impl DbcCodec {
         }
     }
 
+    /// Back to [`DbcCodec::new`]'s state (a new case). Not inlined: the new codec (about
+    /// 1.2 KiB) is built in this call's frame, not in the caller's for the rest of its life.
+    #[inline(never)]
+    pub fn reset(&mut self, cfg: AdapterConfig) {
+        *self = DbcCodec::new(cfg);
+    }
+
     /// The adapter's rejections, by reason.
     pub fn counters(&self) -> &RejectCounters {
         self.adapter.counters()

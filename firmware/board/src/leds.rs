@@ -1,11 +1,16 @@
-//! The two output lines as the AN386's FPGA I/O LEDs (LED0: brake request active, LED1:
-//! warning lamp): embedded-hal `OutputPin`s, so the app never sees a register.
+//! The two output lines as embedded-hal `OutputPin`s, so the app never sees a register: on the
+//! MPS2 boards (AN385, AN386) the FPGA I/O LEDs (LED0: brake request active, LED1: warning
+//! lamp), on the micro:bit (nRF51) GPIO pins P0.0 and P0.1 (its `OUT` register).
 
 use core::convert::Infallible;
 use embedded_hal::digital::{ErrorType, OutputPin};
 
 /// FPGAIO LED register of the MPS2 AN385/AN386 images (bit n drives LED n).
+#[cfg(not(board = "microbit"))]
 const FPGAIO_LED: *mut u32 = 0x4002_8000 as *mut u32;
+/// nRF51 GPIO `OUT` register (bit n drives P0.n; base 0x5000_0000, offset 0x504).
+#[cfg(board = "microbit")]
+const FPGAIO_LED: *mut u32 = 0x5000_0504 as *mut u32;
 
 /// One LED bit of the FPGAIO LED register.
 pub struct Led {
@@ -20,7 +25,7 @@ impl Led {
 
     /// The whole LED register, to report the final line states.
     pub fn register() -> u32 {
-        // SAFETY: FPGAIO_LED is the AN386's always-mapped, side-effect-free LED register.
+        // SAFETY: FPGAIO_LED is the board's always-mapped, side-effect-free output register.
         unsafe { FPGAIO_LED.read_volatile() }
     }
 

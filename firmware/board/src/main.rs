@@ -1,4 +1,7 @@
-//! The brake ECU firmware on QEMU's MPS2 AN386 (Cortex-M4F), as the processor in the loop.
+//! The brake ECU firmware on QEMU, as the processor in the loop: the MPS2 AN386 (Cortex-M4F,
+//! `thumbv7em-none-eabihf`), the MPS2 AN385 (Cortex-M3, `thumbv7m-none-eabi`) or the micro:bit
+//! (nRF51, Cortex-M0, `thumbv6m-none-eabi`), chosen by the target (`build.rs`). The controller
+//! computes in `f32`, or in Q32.32 fixed point with the `fixed` feature.
 //!
 //! Boot paints the stack and starts a 10 ms SysTick schedule. Each period replays one cycle
 //! of the host's trace (`traces.bin`, see `pil-trace`): the cycle's recorded CAN frames are
@@ -28,8 +31,18 @@ use fw_app::schedule::Deadlines;
 use fw_app::summary::Summary;
 use fw_app::Task;
 use leds::Led;
-use pil_trace::{Cost, CycleResult, Record, TargetReport, CALIBRATION_NOPS};
-use replay::{FrameWriter, ReplayError, TraceReader};
+use pil_trace::{Cost, Cycle, CycleResult, Record, TargetReport, CALIBRATION_NOPS};
+use replay::{FrameWriter, ReadBuffers, ReplayError, TraceReader};
+
+/// The scalar the controller computes with.
+#[cfg(not(feature = "fixed"))]
+type S = f32;
+/// The scalar the controller computes with.
+#[cfg(feature = "fixed")]
+type S = controller::scalar::Fixed;
+
+/// The task as the board runs it.
+type BoardTask = Task<Led, Led, S>;
 
 /// Steps of the full-load cycle measured per mix (the first triggers, the next ones hold).
 const FULL_LOAD_STEPS: i64 = 3;
@@ -58,10 +71,8 @@ fn run() -> Result<(), ReplayError> {
         CALIBRATION_NOPS,
         calibration
     );
-    let mut task = Task::new(default_params(), Led::new(0), Led::new(1));
-    let mut trace = TraceReader::open()?;
-    let mut results = FrameWriter::create(c"outputs.bin")?;
-    let replayed = replay(&mut task, &mut trace, &mut results, overhead)?;
+    let mut task: BoardTask = Task::with_scalar(default_params(), Led::new(0), Led::new(1));
+    let replayed = replay(&mut task, overhead)?;
     let full = [
         full_load_cost(&mut task, MIXES[0], overhead),
         full_load_cost(&mut task, MIXES[1], overhead),
@@ -75,8 +86,14 @@ fn run() -> Result<(), ReplayError> {
         stack_bytes,
         calibration_nops: calibration,
     };
-    FrameWriter::create(c"report.bin")?.write(&report)
+    let mut buf = [0u8; REPORT_BYTES];
+    FrameWriter::create(c"report.bin", &mut buf)?.write(&report)
 }
+
+/// Buffer of one `CycleResult` frame: at most about 200 bytes (4 frames, the outputs).
+const RESULT_BYTES: usize = 384;
+/// Buffer of the `TargetReport` frame (about 20 bytes).
+const REPORT_BYTES: usize = 64;
 
 /// What the replay of the trace adds up to.
 struct Replayed {
@@ -89,12 +106,16 @@ struct Replayed {
 }
 
 /// Replays every case of the trace, one cycle per 10 ms period.
-fn replay(
-    task: &mut Task<Led, Led>,
-    trace: &mut TraceReader,
-    results: &mut FrameWriter,
-    overhead: u64,
-) -> Result<Replayed, ReplayError> {
+///
+/// Not inlined, nor is [`replay_cycle`]: each keeps its own frame, so the trace reader's and
+/// the result writer's buffers, the decoded record and the codec are on the stack once, not
+/// merged with the full-load measurement's or the report's.
+#[inline(never)]
+fn replay(task: &mut BoardTask, overhead: u64) -> Result<Replayed, ReplayError> {
+    let mut read = ReadBuffers::new();
+    let mut trace = TraceReader::open(&mut read)?;
+    let mut write = [0u8; RESULT_BYTES];
+    let mut results = FrameWriter::create(c"outputs.bin", &mut write)?;
     let mut r = Replayed {
         summary: Summary::new(),
         deadlines: Deadlines::new(),
@@ -108,40 +129,52 @@ fn replay(
     loop {
         match trace.next_record()? {
             Record::Case(h) => {
-                task.restart(h.params.validate().map_err(|_| ReplayError::Format)?);
-                codec = DbcCodec::new(AdapterConfig::default());
+                task.restart(h.params.validate::<S>().map_err(|_| ReplayError::Format)?);
+                codec.reset(AdapterConfig::default());
                 r.summary.start_case();
                 defmt::debug!("case {=u32}: {=u32} cycles", h.id, h.cycles);
                 (case, cycle) = (h.id, 0);
             }
             Record::Cycle(c) => {
                 clock::wait_for_period(period);
-                let mut bus = TraceBus::new(&c.frames);
-                let mut meter = Counting {
-                    overhead,
-                    cost: Cost::default(),
-                };
-                let (lines, stats) =
-                    can_cycle_metered(task, &mut bus, &mut codec, c.now, &mut meter);
+                let result = replay_cycle(task, &mut codec, c, overhead, (case, cycle));
                 r.deadlines.finished(period, clock::periods());
-                let outputs = lines.unwrap_or_else(|_| fail("output line failed"));
-                r.summary.add(&outputs);
-                r.max_cycle = r.max_cycle.max(meter.cost.total());
-                r.max_step = r.max_step.max(meter.cost.step);
-                r.rejected = r.rejected.saturating_add(u32::from(stats.rejected));
-                results.write(&CycleResult {
-                    case,
-                    cycle,
-                    cost: meter.cost,
-                    rejected: stats.rejected,
-                    frames: bus.transmitted(),
-                    outputs,
-                })?;
+                r.summary.add(&result.outputs);
+                r.max_cycle = r.max_cycle.max(result.cost.total());
+                r.max_step = r.max_step.max(result.cost.step);
+                r.rejected = r.rejected.saturating_add(u32::from(result.rejected));
+                results.write(&result)?;
                 period += 1;
                 cycle += 1;
             }
             Record::End => return Ok(r),
         }
+    }
+}
+
+/// One cycle of the trace through `can_cycle_metered`, measured phase by phase.
+#[inline(never)]
+fn replay_cycle(
+    task: &mut BoardTask,
+    codec: &mut DbcCodec,
+    c: &Cycle,
+    overhead: u64,
+    (case, cycle): (u32, u32),
+) -> CycleResult {
+    let mut bus = TraceBus::new(&c.frames);
+    let mut meter = Counting {
+        overhead,
+        cost: Cost::default(),
+    };
+    let (lines, stats) = can_cycle_metered(task, &mut bus, codec, c.now, &mut meter);
+    let outputs = lines.unwrap_or_else(|_| fail("output line failed"));
+    CycleResult {
+        case,
+        cycle,
+        cost: meter.cost,
+        rejected: stats.rejected,
+        frames: bus.transmitted(),
+        outputs,
     }
 }
 
@@ -165,7 +198,7 @@ impl Meter for Counting {
 }
 
 /// The worst step of a few consecutive full-capacity cycles of `mix`.
-fn full_load_cost(task: &mut Task<Led, Led>, mix: fw_app::load::Mix, overhead: u64) -> u32 {
+fn full_load_cost(task: &mut BoardTask, mix: fw_app::load::Mix, overhead: u64) -> u32 {
     let inputs = full_load(mix);
     task.restart(default_params());
     let mut worst = 0;
@@ -256,9 +289,9 @@ fn print_summary(r: &Replayed, full: [u32; 2], stack_bytes: u32) {
     );
 }
 
-fn default_params() -> controller::params::ValidParams {
+fn default_params() -> controller::params::ValidParams<S> {
     Params::default()
-        .validate()
+        .validate::<S>()
         .unwrap_or_else(|_| fail("default parameters invalid"))
 }
 

@@ -28,56 +28,76 @@ impl From<pil_trace::Error> for ReplayError {
     }
 }
 
-/// The trace being replayed, read one frame at a time (RAM: one frame buffer).
-pub struct TraceReader {
-    file: File,
+/// Where a [`TraceReader`] reads into: one frame body and the record decoded from it, kept by
+/// the caller so that opening the reader moves no buffer (a `Result<Self>` of the whole
+/// reader would be built and then copied on the stack).
+pub struct ReadBuffers {
     body: [u8; MAX_FRAME],
+    record: Record,
 }
 
-impl TraceReader {
+impl ReadBuffers {
+    /// Empty buffers.
+    pub const fn new() -> Self {
+        ReadBuffers {
+            body: [0; MAX_FRAME],
+            record: Record::End,
+        }
+    }
+}
+
+/// The trace being replayed, read one frame at a time into the caller's [`ReadBuffers`].
+pub struct TraceReader<'b> {
+    file: File,
+    buf: &'b mut ReadBuffers,
+}
+
+impl<'b> TraceReader<'b> {
     /// Opens `traces.bin` and checks its magic.
-    pub fn open() -> Result<Self, ReplayError> {
+    pub fn open(buf: &'b mut ReadBuffers) -> Result<Self, ReplayError> {
         let mut file = File::open(c"traces.bin")?;
         let mut magic = [0u8; MAGIC.len()];
         file.read_exact(&mut magic)?;
         if magic != MAGIC {
             return Err(ReplayError::Format);
         }
-        Ok(TraceReader {
-            file,
-            body: [0; MAX_FRAME],
-        })
+        Ok(TraceReader { file, buf })
     }
 
-    /// The next record.
-    pub fn next_record(&mut self) -> Result<Record, ReplayError> {
+    /// The next record, decoded into the buffers' record slot (not inlined, so the decoder's
+    /// temporaries stay in this call's frame).
+    #[inline(never)]
+    pub fn next_record(&mut self) -> Result<&Record, ReplayError> {
         let mut prefix = [0u8; LEN_BYTES];
         self.file.read_exact(&mut prefix)?;
         let n = body_len(prefix)?;
-        let body = &mut self.body[..n];
+        let body = &mut self.buf.body[..n];
         self.file.read_exact(body)?;
-        Ok(decode(body)?)
+        self.buf.record = decode(body)?;
+        Ok(&self.buf.record)
     }
 }
 
-/// A host file written one frame at a time.
-pub struct FrameWriter {
+/// A host file written one frame at a time, through the caller's buffer (at least the longest
+/// frame body it will write plus the length prefix).
+pub struct FrameWriter<'b> {
     file: File,
-    buf: [u8; LEN_BYTES + MAX_FRAME],
+    buf: &'b mut [u8],
 }
 
-impl FrameWriter {
+impl<'b> FrameWriter<'b> {
     /// Creates (truncates) `path`.
-    pub fn create(path: &core::ffi::CStr) -> Result<Self, ReplayError> {
+    pub fn create(path: &core::ffi::CStr, buf: &'b mut [u8]) -> Result<Self, ReplayError> {
         Ok(FrameWriter {
             file: File::create(path)?,
-            buf: [0; LEN_BYTES + MAX_FRAME],
+            buf,
         })
     }
 
-    /// Appends `value` as one frame.
+    /// Appends `value` as one frame (not inlined: the serializer's frame is its own).
+    #[inline(never)]
     pub fn write<T: serde::Serialize>(&mut self, value: &T) -> Result<(), ReplayError> {
-        let bytes = frame(value, &mut self.buf)?;
+        let bytes = frame(value, self.buf)?;
         self.file.write_all(bytes)?;
         Ok(())
     }

@@ -9,11 +9,38 @@ use controller::io::Outputs;
 use controller::Controller;
 use embedded_can::Frame as _;
 use fw_app::can_io::{Codec, DbcCodec};
+use fw_app::Scalar as Scalar_;
 use pil_trace::{Cycle, CycleResult, RawFrame, Record, TargetReport};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
-/// Limits from `ci/budgets.toml`.
+/// `ci/budgets.toml`: one table of [`Budgets`] per target image (`m4f-f32`, `m3-f32`,
+/// `m3-fixed`, `m0-fixed`, …: core and scalar).
+pub type BudgetFile = BTreeMap<String, Budgets>;
+
+/// The scalar a target image computes with, which decides what its frames must equal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scalar {
+    /// `f32`: bit for bit the SIL's frames (the SIL computes in `f32`).
+    F32,
+    /// Q32.32 (`controller::scalar::Fixed`): bit for bit a host run of the same firmware code
+    /// in fixed point; the difference from the SIL's `f32` frames is reported, not failed.
+    Fixed,
+}
+
+impl Scalar {
+    /// The scalar of a target image's name: its part after the last `-` (`m3-fixed`: fixed).
+    pub fn of_target(name: &str) -> Option<Scalar> {
+        match name.rsplit('-').next() {
+            Some("f32") => Some(Scalar::F32),
+            Some("fixed") => Some(Scalar::Fixed),
+            _ => None,
+        }
+    }
+}
+
+/// Limits of one target image (a table of `ci/budgets.toml`).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Budgets {
@@ -21,6 +48,16 @@ pub struct Budgets {
     pub targets: Limits,
     /// The limits enforced, set from measurements with a margin.
     pub limits: Limits,
+    /// Cycles that may finish after their absolute deadline (default 0). Only for an image
+    /// whose measured worst case exceeds the 10 ms period of the PIL's virtual core: its
+    /// frames are checked all the same (a late cycle computes the same result).
+    #[serde(default)]
+    pub deadline_misses: u32,
+    /// How far the counter's reading of the calibration block may be from its exact length
+    /// (default 0: exact). The Cortex-M0's code around the two readings differs by an
+    /// instruction or two between the empty and the calibration measurement.
+    #[serde(default)]
+    pub counter_tolerance: u32,
 }
 
 /// One set of limits.
@@ -41,9 +78,15 @@ pub struct Limits {
     pub ram_bytes: u64,
 }
 
-/// `target/pil/summary.json`.
+/// `target/pil/<target>/summary.json` (and `target/pil/summary.json` for `m4f-f32`).
 #[derive(Clone, Debug, Default, Serialize, PartialEq, Eq)]
 pub struct Summary {
+    /// The target image: core and scalar (`m4f-f32`, `m3-fixed`, …).
+    pub target: String,
+    /// What `cycles_compared`, `mismatches` and `status_mismatches` compare with: `sil` (the
+    /// SIL's recorded frames, `f32`) or `host` (a host run of the same code in the target's
+    /// scalar, for fixed point).
+    pub compared_with: &'static str,
     /// Cases replayed (SIL cases and full-load cases).
     pub cases: u64,
     /// Cases recorded by the SIL.
@@ -68,6 +111,13 @@ pub struct Summary {
     pub static_ram_bytes: u64,
     /// Stack high-water mark (bytes).
     pub stack_bytes: u64,
+    /// Fixed point only: cycles whose `BrakeRequest` frame differs from the SIL's `f32` one
+    /// (the format's effect, for information; not a failure).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sil_f32_request_differences: Option<u64>,
+    /// Fixed point only: the same for `ControllerStatus`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sil_f32_status_differences: Option<u64>,
 }
 
 /// The SIL controller's frames of one slot (`reference.bin`, one per SIL cycle).
@@ -93,10 +143,18 @@ pub struct Comparison {
     pub cycles: u64,
     /// Cycles compared with the SIL's frames.
     pub sil_cycles: u64,
-    /// Cycles whose `BrakeRequest` frame differs from the SIL's.
+    /// Cycles whose `BrakeRequest` frame differs from the reference's (the SIL's for `f32`,
+    /// the host run's for fixed point).
     pub request_mismatches: u64,
-    /// Cycles whose `ControllerStatus` frame differs from the SIL's.
+    /// Cycles whose `ControllerStatus` frame differs from the reference's.
     pub status_mismatches: u64,
+    /// Cycles whose `BrakeRequest` frame differs from the SIL's (equal to
+    /// `request_mismatches` for `f32`).
+    pub sil_request_differences: u64,
+    /// Cycles whose `ControllerStatus` frame differs from the SIL's.
+    pub sil_status_differences: u64,
+    /// What the frames were compared with.
+    pub scalar: Option<Scalar>,
     /// Cycles whose outputs or frames differ from the host's run of the same firmware code.
     pub host_mismatches: u64,
     /// Frames the target's decoder rejected.
@@ -116,14 +174,24 @@ pub struct Comparison {
 }
 
 /// Compares the target's results with the SIL's frames (`reference`) and with the host's run
-/// of the same codec and controller over the trace.
-pub fn compare(trace: &[u8], reference: &[u8], target: &[u8]) -> Result<Comparison, Error> {
-    let host = host_run(trace)?;
+/// of the same codec and controller over the trace, in the target's `scalar`: for `f32` the
+/// frames must equal the SIL's, for fixed point the host run's (the SIL computes in `f32`).
+pub fn compare(
+    trace: &[u8],
+    reference: &[u8],
+    target: &[u8],
+    scalar: Scalar,
+) -> Result<Comparison, Error> {
+    let host = match scalar {
+        Scalar::F32 => host_run::<f32>(trace)?,
+        Scalar::Fixed => host_run::<controller::scalar::Fixed>(trace)?,
+    };
     let results: Vec<CycleResult> = frames_of(target, "outputs.bin")?;
     let sil: Vec<Reference> = frames_of(reference, "reference.bin")?;
     let mut c = Comparison {
         cases: host.cases,
         missing: host.cycles.len().abs_diff(results.len()) as u64,
+        scalar: Some(scalar),
         ..Comparison::default()
     };
     let mut sil_by_cycle: HashMap<(u32, u32), &Reference> =
@@ -146,7 +214,13 @@ pub fn compare(trace: &[u8], reference: &[u8], target: &[u8]) -> Result<Comparis
         c.host_mismatches += u64::from(bad);
         if let Some(r) = sil_by_cycle.remove(&(got.case, got.cycle)) {
             c.sil_cycles += 1;
-            let (req, status) = frame_mismatches(&r.frames, &got.frames);
+            let (sil_req, sil_status) = frame_mismatches(&r.frames, &got.frames);
+            c.sil_request_differences += u64::from(sil_req);
+            c.sil_status_differences += u64::from(sil_status);
+            let (req, status) = match scalar {
+                Scalar::F32 => (sil_req, sil_status),
+                Scalar::Fixed => frame_mismatches(&h.frames, &got.frames),
+            };
             c.request_mismatches += u64::from(req);
             c.status_mismatches += u64::from(status);
             bad |= req || status;
@@ -161,7 +235,8 @@ pub fn compare(trace: &[u8], reference: &[u8], target: &[u8]) -> Result<Comparis
     Ok(c)
 }
 
-/// Whether the target's `BrakeRequest` and `ControllerStatus` differ from the SIL's.
+/// Whether the target's `BrakeRequest` and `ControllerStatus` differ from the reference's
+/// (`sil`: the SIL's, or the host run's).
 fn frame_mismatches(sil: &[RawFrame], target: &[RawFrame]) -> (bool, bool) {
     let by_id = |fs: &[RawFrame], id| fs.iter().find(|f| f.id == id).copied();
     let differs = |id| by_id(sil, id).is_none() || by_id(sil, id) != by_id(target, id);
@@ -200,12 +275,12 @@ struct HostRun {
     cycles: Vec<HostCycle>,
 }
 
-fn host_run(trace: &[u8]) -> Result<HostRun, Error> {
+fn host_run<S: Scalar_>(trace: &[u8]) -> Result<HostRun, Error> {
     let mut run = HostRun {
         cases: 0,
         cycles: Vec::new(),
     };
-    let mut current: Option<(u32, u32, Controller, DbcCodec)> = None;
+    let mut current: Option<(u32, u32, Controller<S>, DbcCodec)> = None;
     const FILE: &str = "traces.bin";
     let framing = |source| Error::Frame { file: FILE, source };
     for body in pil_trace::after_magic(trace).map_err(framing)? {
@@ -213,7 +288,7 @@ fn host_run(trace: &[u8]) -> Result<HostRun, Error> {
             Record::Case(h) => {
                 let params = h
                     .params
-                    .validate()
+                    .validate::<S>()
                     .map_err(|source| Error::Params { case: h.id, source })?;
                 let codec = DbcCodec::new(AdapterConfig::default());
                 current = Some((h.id, 0, Controller::new(params), codec));
@@ -236,14 +311,19 @@ fn host_run(trace: &[u8]) -> Result<HostRun, Error> {
     Ok(run)
 }
 
-/// What the board's `can_cycle` does with one cycle, on the host.
-fn host_cycle(ctl: &mut Controller, codec: &mut DbcCodec, cy: &Cycle) -> (Outputs, Vec<RawFrame>) {
+/// What the board's `can_cycle` does with one cycle, on the host, in the scalar `S` (through
+/// the task's own boundary, `fw_app::Scalar::step_wire`).
+fn host_cycle<S: Scalar_>(
+    ctl: &mut Controller<S>,
+    codec: &mut DbcCodec,
+    cy: &Cycle,
+) -> (Outputs, Vec<RawFrame>) {
     for f in &cy.frames {
         let frame = CanFrame::from_parts(f.id, &f.data, usize::from(f.len));
         Codec::<CanFrame>::receive(codec, cy.now, &frame);
     }
     let inputs = Codec::<CanFrame>::inputs(codec, cy.now);
-    let outputs = ctl.step(cy.now, &inputs);
+    let outputs = S::step_wire(ctl, cy.now, &inputs);
     let tx = Codec::<CanFrame>::encode(codec, cy.now, &outputs);
     let frames = tx.iter().filter_map(raw_of).collect();
     (outputs, frames)
@@ -260,8 +340,17 @@ fn same_bits(a: &Outputs, b: &Outputs) -> bool {
 }
 
 /// The summary figures from the comparison, the target's report and the ELF.
-pub fn summary(c: &Comparison, report: &TargetReport, sizes: Sizes, sil_cases: u64) -> Summary {
+pub fn summary(
+    target: &str,
+    c: &Comparison,
+    report: &TargetReport,
+    sizes: Sizes,
+    sil_cases: u64,
+) -> Summary {
+    let fixed = c.scalar == Some(Scalar::Fixed);
     Summary {
+        target: target.into(),
+        compared_with: if fixed { "host" } else { "sil" },
         cases: c.cases,
         sil_cases,
         cycles_compared: c.sil_cycles,
@@ -281,6 +370,8 @@ pub fn summary(c: &Comparison, report: &TargetReport, sizes: Sizes, sil_cases: u
         flash_bytes: sizes.flash,
         static_ram_bytes: sizes.static_ram,
         stack_bytes: u64::from(report.stack_bytes),
+        sil_f32_request_differences: fixed.then_some(c.sil_request_differences),
+        sil_f32_status_differences: fixed.then_some(c.sil_status_differences),
     }
 }
 
@@ -288,17 +379,18 @@ pub fn summary(c: &Comparison, report: &TargetReport, sizes: Sizes, sil_cases: u
 /// instruction counter that misreads its calibration block, missed deadlines.
 pub fn failures(s: &Summary, c: &Comparison, r: &TargetReport, b: &Budgets) -> Vec<String> {
     let mut f = Vec::new();
-    if r.calibration_nops != pil_trace::CALIBRATION_NOPS {
+    if r.calibration_nops.abs_diff(pil_trace::CALIBRATION_NOPS) > b.counter_tolerance {
         f.push(format!(
-            "instruction counter reads {} for {} nops: check -icount shift against the firmware",
+            "instruction counter reads {} for {} nops (tolerance {}): check -icount shift against the firmware",
             r.calibration_nops,
-            pil_trace::CALIBRATION_NOPS
+            pil_trace::CALIBRATION_NOPS,
+            b.counter_tolerance
         ));
     }
-    if r.deadline_misses > 0 {
+    if r.deadline_misses > b.deadline_misses {
         f.push(format!(
-            "{} cycles missed their deadline",
-            r.deadline_misses
+            "{} cycles missed their deadline (allowed: {})",
+            r.deadline_misses, b.deadline_misses
         ));
     }
     let l = &b.limits;
@@ -350,8 +442,10 @@ pub fn failures(s: &Summary, c: &Comparison, r: &TargetReport, b: &Budgets) -> V
     }
     if c.request_mismatches + c.status_mismatches + c.host_mismatches + c.missing > 0 {
         f.push(format!(
-            "target differs: {} BrakeRequest and {} ControllerStatus mismatches with the SIL, {} with the host run, {} cycles missing; first at (case, cycle) {:?}",
-            c.request_mismatches, c.status_mismatches, c.host_mismatches, c.missing, c.first_mismatches
+            "target differs: {} BrakeRequest and {} ControllerStatus mismatches with the {}, {} with the host run, {} cycles missing; first at (case, cycle) {:?}",
+            c.request_mismatches, c.status_mismatches,
+            if c.scalar == Some(Scalar::Fixed) { "host run's frames (fixed point)" } else { "SIL" },
+            c.host_mismatches, c.missing, c.first_mismatches
         ));
     }
     if c.rejected > 0 {
@@ -416,6 +510,8 @@ mod tests {
         let b = Budgets {
             targets: limits(100),
             limits: limits(90),
+            deadline_misses: 0,
+            counter_tolerance: 0,
         };
         assert!(failures(&summary_at(90), &compared(), &report(), &b).is_empty());
     }
@@ -425,6 +521,8 @@ mod tests {
         let b = Budgets {
             targets: limits(100),
             limits: limits(90),
+            deadline_misses: 0,
+            counter_tolerance: 0,
         };
         assert_eq!(
             failures(&summary_at(92), &compared(), &report(), &b).len(),
@@ -437,6 +535,8 @@ mod tests {
         let b = Budgets {
             targets: limits(100),
             limits: limits(101),
+            deadline_misses: 0,
+            counter_tolerance: 0,
         };
         assert_eq!(
             failures(&summary_at(10), &compared(), &report(), &b).len(),
@@ -449,6 +549,8 @@ mod tests {
         let b = Budgets {
             targets: limits(100),
             limits: limits(90),
+            deadline_misses: 0,
+            counter_tolerance: 0,
         };
         let r = TargetReport {
             calibration_nops: pil_trace::CALIBRATION_NOPS + 1,
@@ -456,6 +558,26 @@ mod tests {
             ..TargetReport::default()
         };
         assert_eq!(failures(&summary_at(10), &compared(), &r, &b).len(), 2);
+        let lenient = Budgets {
+            deadline_misses: 2,
+            counter_tolerance: 1,
+            ..b
+        };
+        assert!(failures(&summary_at(10), &compared(), &r, &lenient).is_empty());
+    }
+
+    #[test]
+    fn the_budget_file_has_a_table_per_target_image() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../ci/budgets.toml"
+        ))
+        .unwrap();
+        let file: BudgetFile = toml::from_str(&text).unwrap();
+        for t in ["m4f-f32", "m3-f32", "m3-fixed", "m0-fixed"] {
+            assert!(file.contains_key(t), "{t}");
+            assert!(Scalar::of_target(t).is_some(), "{t}");
+        }
     }
 
     #[test]
@@ -463,6 +585,8 @@ mod tests {
         let b = Budgets {
             targets: limits(100),
             limits: limits(90),
+            deadline_misses: 0,
+            counter_tolerance: 0,
         };
         let c = Comparison {
             request_mismatches: 1,
@@ -485,11 +609,16 @@ mod compare_tests {
     /// A crossing car over V2X, 300 cycles through the SIL's `CanLink`: the trace, the SIL's
     /// reference frames, and the host's own results as a faithful target would write them.
     fn recorded() -> (Vec<u8>, Vec<u8>, Vec<CycleResult>) {
+        recorded_in::<f32>()
+    }
+
+    /// [`recorded`] with a target computing in `S`.
+    fn recorded_in<S: Scalar_>() -> (Vec<u8>, Vec<u8>, Vec<CycleResult>) {
         let params = Params::default();
         let mut link = CanLink::new(AdapterConfig::default());
-        let mut sil = Controller::new(params.validate().unwrap());
+        let mut sil: Controller = Controller::new(params.validate().unwrap());
         let (mut target, mut codec) = (
-            Controller::new(params.validate().unwrap()),
+            Controller::<S>::new(params.validate().unwrap()),
             DbcCodec::new(AdapterConfig::default()),
         );
         let mut trace = pil_trace::MAGIC.to_vec();
@@ -573,7 +702,7 @@ mod compare_tests {
     #[test]
     fn identical_frames_compare_clean_and_the_worst_cycle_is_found() {
         let (trace, reference, results) = recorded();
-        let c = compare(&trace, &reference, &encode(&results)).unwrap();
+        let c = compare(&trace, &reference, &encode(&results), Scalar::F32).unwrap();
         assert_eq!((c.cases, c.cycles, c.sil_cycles), (1, 300, 300));
         let bad = (
             c.request_mismatches,
@@ -592,10 +721,40 @@ mod compare_tests {
     }
 
     #[test]
+    fn a_fixed_point_target_is_compared_with_the_host_run_in_fixed_point() {
+        use controller::scalar::Fixed;
+        let (trace, reference, results) = recorded_in::<Fixed>();
+        let c = compare(&trace, &reference, &encode(&results), Scalar::Fixed).unwrap();
+        assert_eq!(
+            (c.sil_cycles, c.request_mismatches, c.status_mismatches),
+            (300, 0, 0)
+        );
+        assert_eq!((c.host_mismatches, c.missing), (0, 0));
+        let s = summary(
+            "m3-fixed",
+            &c,
+            &TargetReport::default(),
+            Sizes::default(),
+            1,
+        );
+        assert_eq!(s.compared_with, "host");
+        assert_eq!(s.sil_f32_status_differences, Some(c.sil_status_differences));
+        // A flipped bit is a mismatch with the host's fixed-point frames, not only the SIL's.
+        let mut bad = results.clone();
+        bad[200].frames[0].data[3] ^= 1;
+        let c = compare(&trace, &reference, &encode(&bad), Scalar::Fixed).unwrap();
+        assert_eq!((c.request_mismatches, c.host_mismatches), (1, 1));
+        assert_eq!(c.first_mismatches, vec![(1, 200)]);
+        assert_eq!(Scalar::of_target("m0-fixed"), Some(Scalar::Fixed));
+        assert_eq!(Scalar::of_target("m4f-f32"), Some(Scalar::F32));
+        assert_eq!(Scalar::of_target("m4f"), None);
+    }
+
+    #[test]
     fn one_bit_of_one_brake_request_frame_is_a_mismatch() {
         let (trace, reference, mut results) = recorded();
         results[200].frames[0].data[3] ^= 1;
-        let c = compare(&trace, &reference, &encode(&results)).unwrap();
+        let c = compare(&trace, &reference, &encode(&results), Scalar::F32).unwrap();
         assert_eq!(
             (c.request_mismatches, c.status_mismatches, c.host_mismatches),
             (1, 0, 1)
@@ -607,7 +766,7 @@ mod compare_tests {
     fn a_missing_status_frame_and_a_missing_cycle_are_reported() {
         let (trace, reference, mut results) = recorded();
         results[10].frames.pop();
-        let c = compare(&trace, &reference, &encode(&results[..299])).unwrap();
+        let c = compare(&trace, &reference, &encode(&results[..299]), Scalar::F32).unwrap();
         assert_eq!((c.request_mismatches, c.status_mismatches), (0, 1));
         assert_eq!(
             c.missing, 2,

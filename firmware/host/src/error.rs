@@ -68,6 +68,9 @@ pub enum Error {
     CycleBeforeCase,
     /// `report.bin` holds no report.
     EmptyReport,
+    /// The target image's name has no table in the budgets file or no scalar part
+    /// (`-f32`, `-fixed`).
+    Target(String),
     /// The SIL's cases do not cover what the PIL must: each missing part.
     CaseMix(Vec<String>),
     /// The PIL failed: each check that did.
@@ -111,6 +114,10 @@ impl fmt::Display for Error {
             Error::Elf(e) => write!(f, "ELF: {e}"),
             Error::CycleBeforeCase => f.write_str("traces.bin: a cycle before any case"),
             Error::EmptyReport => f.write_str("report.bin is empty"),
+            Error::Target(t) => write!(
+                f,
+                "target image '{t}': no table of that name in the budgets, or no scalar (-f32, -fixed) in the name"
+            ),
             Error::CaseMix(missing) => write!(f, "case mix: {}", missing.join("; ")),
             Error::Checks(failed) => write!(f, "{}", failed.join("\n  ")),
         }
@@ -132,6 +139,7 @@ impl std::error::Error for Error {
             Error::Usage(_)
             | Error::CycleBeforeCase
             | Error::EmptyReport
+            | Error::Target(_)
             | Error::CaseMix(_)
             | Error::Checks(_) => None,
         }

@@ -6,8 +6,12 @@
 //!                                              frames per cycle, plus the full-load cases),
 //!                                              DIR/reference.bin (the SIL's output frames) and
 //!                                              DIR/cases.json; check the case mix
-//! pil-host check DIR --elf ELF --budgets TOML  compare DIR/outputs.bin with the SIL's frames and
-//!                                              the host run, check budgets, write summary.json
+//! pil-host check DIR --elf ELF --budgets TOML [--target NAME]
+//!                                              compare DIR/outputs.bin with the reference frames
+//!                                              (f32: the SIL's; fixed: a host run in fixed point)
+//!                                              and the host run, check NAME's budgets (default
+//!                                              m4f-f32; the name's scalar part, f32 or fixed,
+//!                                              picks the scalar), write DIR/summary.json
 //! pil-host sizes ELF                           print an image's flash and static RAM
 //! ```
 //! `ci/pil.sh` runs the first two around the QEMU run, `ci/panic_never.sh` the third on the
@@ -20,7 +24,7 @@ mod error;
 mod sil;
 
 use brake_can_bridge::encode::VehicleEncoder;
-use check::{Reference, FULL_LOAD_CASES};
+use check::{Reference, Scalar, FULL_LOAD_CASES};
 use controller::params::Params;
 use controller::time::Instant;
 use error::Error;
@@ -35,7 +39,11 @@ use std::process::ExitCode;
 const FULL_LOAD_CYCLES: i64 = 3;
 
 /// The commands, for a usage error.
-const USAGE: &str = "pil-host record DIR --cases LIST | pil-host check DIR --elf ELF --budgets TOML | pil-host sizes ELF";
+const USAGE: &str = "pil-host record DIR --cases LIST | pil-host check DIR --elf ELF --budgets TOML [--target NAME] | pil-host sizes ELF";
+/// The check's usage.
+const CHECK_USAGE: &str = "pil-host check DIR --elf ELF --budgets TOML [--target NAME]";
+/// The target image `check` assumes without `--target`: the M4F in f32.
+const DEFAULT_TARGET: &str = "m4f-f32";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -43,9 +51,7 @@ fn main() -> ExitCode {
         [cmd, dir, flag, list] if cmd == "record" && flag == "--cases" => {
             record(Path::new(dir), Path::new(list))
         }
-        [cmd, rest @ ..] if cmd == "check" => {
-            parse_check(rest).and_then(|(d, e, b)| check(&d, &e, &b))
-        }
+        [cmd, rest @ ..] if cmd == "check" => parse_check(rest).and_then(|a| check(&a)),
         [cmd, elf] if cmd == "sizes" => sizes(Path::new(elf)),
         _ => Err(Error::Usage(USAGE)),
     };
@@ -193,22 +199,48 @@ fn write_reference(out: &mut impl Write, cases: &[sil::SilCase]) -> std::io::Res
     Ok(())
 }
 
-fn parse_check(args: &[String]) -> Result<(PathBuf, PathBuf, PathBuf), Error> {
-    match args {
-        [dir, e, elf, b, budgets] if e == "--elf" && b == "--budgets" => {
-            Ok((dir.into(), elf.into(), budgets.into()))
-        }
-        _ => Err(Error::Usage("pil-host check DIR --elf ELF --budgets TOML")),
+/// The arguments of `check`.
+struct CheckArgs {
+    dir: PathBuf,
+    elf: PathBuf,
+    budgets: PathBuf,
+    target: String,
+}
+
+fn parse_check(args: &[String]) -> Result<CheckArgs, Error> {
+    let (target, rest) = match args {
+        [rest @ .., t, name] if t == "--target" => (name.clone(), rest),
+        _ => (DEFAULT_TARGET.to_string(), args),
+    };
+    match rest {
+        [dir, e, elf, b, budgets] if e == "--elf" && b == "--budgets" => Ok(CheckArgs {
+            dir: dir.into(),
+            elf: elf.into(),
+            budgets: budgets.into(),
+            target,
+        }),
+        _ => Err(Error::Usage(CHECK_USAGE)),
     }
 }
 
 /// The back-to-back comparison, the budgets and `summary.json`.
-fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), Error> {
+fn check(a: &CheckArgs) -> Result<(), Error> {
+    let dir = &a.dir;
+    let scalar = Scalar::of_target(&a.target).ok_or_else(|| Error::Target(a.target.clone()))?;
     let read = |p: &Path| fs::read(p).map_err(Error::io(p));
+    let text = fs::read_to_string(&a.budgets).map_err(Error::io(&a.budgets))?;
+    let mut file: check::BudgetFile = toml::from_str(&text).map_err(|source| Error::Toml {
+        path: a.budgets.clone(),
+        source,
+    })?;
+    let budgets = file
+        .remove(&a.target)
+        .ok_or_else(|| Error::Target(a.target.clone()))?;
     let comparison = check::compare(
         &read(&dir.join("traces.bin"))?,
         &read(&dir.join("reference.bin"))?,
         &read(&dir.join("outputs.bin"))?,
+        scalar,
     )?;
     let sil_cases = comparison.cases.saturating_sub(MIXES.len() as u64);
     let report_bytes = read(&dir.join("report.bin"))?;
@@ -216,13 +248,8 @@ fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), Error> {
         .into_iter()
         .next()
         .ok_or(Error::EmptyReport)?;
-    let sizes = elf::sizes(&read(elf)?).map_err(Error::Elf)?;
-    let text = fs::read_to_string(budgets).map_err(Error::io(budgets))?;
-    let budgets: check::Budgets = toml::from_str(&text).map_err(|source| Error::Toml {
-        path: budgets.into(),
-        source,
-    })?;
-    let summary = check::summary(&comparison, &report, sizes, sil_cases);
+    let sizes = elf::sizes(&read(&a.elf)?).map_err(Error::Elf)?;
+    let summary = check::summary(&a.target, &comparison, &report, sizes, sil_cases);
     write_json(&dir.join("summary.json"), &summary)?;
     print_table(&summary, &comparison, &report, &budgets.limits);
     let failures = check::failures(&summary, &comparison, &report, &budgets);
@@ -234,10 +261,21 @@ fn check(dir: &Path, elf: &Path, budgets: &Path) -> Result<(), Error> {
 }
 
 fn print_table(s: &check::Summary, c: &check::Comparison, r: &TargetReport, l: &check::Limits) {
+    let with = if s.compared_with == "host" {
+        "the host run's frames (same scalar)"
+    } else {
+        "the SIL"
+    };
     println!(
-        "cases {} ({} from the SIL), cycles compared with the SIL {}: BrakeRequest mismatches {}, ControllerStatus mismatches {}; with the host run ({} cycles): {} mismatches",
-        s.cases, s.sil_cases, s.cycles_compared, s.mismatches, s.status_mismatches, c.cycles, c.host_mismatches
+        "{}: cases {} ({} from the SIL), cycles compared with {with} {}: BrakeRequest mismatches {}, ControllerStatus mismatches {}; with the host run ({} cycles): {} mismatches",
+        s.target, s.cases, s.sil_cases, s.cycles_compared, s.mismatches, s.status_mismatches, c.cycles, c.host_mismatches
     );
+    if let (Some(req), Some(status)) = (s.sil_f32_request_differences, s.sil_f32_status_differences)
+    {
+        println!(
+            "against the SIL's f32 frames (information): BrakeRequest differs in {req} cycles, ControllerStatus in {status}"
+        );
+    }
     println!(
         "deadline misses {} of {} cycles; counter check: {} nops read as {}",
         r.deadline_misses,

@@ -2,13 +2,16 @@
 # No panics, proven by the linker: the ECU image (firmware/ecu: the 10 ms CAN task, controller
 # + can_dbc decoding and encoding, no semihosting, no replay, no logging) has a panic handler
 # that calls a function that does not exist, so a release build (fat LTO) links only when no
-# panic is reachable. Built twice: f32 and fixed point (Q32.32, `--features fixed`).
+# panic is reachable. Built for the M4F (thumbv7em-none-eabihf) in f32 and fixed point (Q32.32,
+# `--features fixed`), and for the cores without an FPU: the Cortex-M3 (thumbv7m-none-eabi) in
+# f32 and fixed point, the Cortex-M0 (thumbv6m-none-eabi) in fixed point.
 #
-#   ci/panic_never.sh    clippy, both builds, the panic sites of a variant that does not link,
-#                        flash and static RAM of both images (target/ecu/ecu-{f32,fixed}.elf)
+#   ci/panic_never.sh    clippy, the builds, the panic sites of a variant that does not link,
+#                        flash and static RAM of every image (target/ecu/ecu-{f32,fixed}.elf
+#                        for the M4F, ecu-{m3-f32,m3-fixed,m0-fixed}.elf)
 #
 # A variant that does not link fails the script, which then names the project functions that
-# keep a panic path. Installs what it lacks (the thumbv7em target; Debian's llvm for
+# keep a panic path. Installs what it lacks (the three targets; Debian's llvm for
 # llvm-objdump and llvm-addr2line, only to name panic sites); safe to rerun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,12 +20,11 @@ source ci/lib.sh
 root=$(pwd)
 start=$(date +%s)
 export CARGO_TARGET_DIR="$root/firmware/target"
-out="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/ecu"
 images="$root/target/ecu"
 missing=the_ecu_image_has_a_reachable_panic_path
 
-ci_step "tools: thumbv7em-none-eabihf"
-ci_rust_target thumbv7em-none-eabihf
+ci_step "tools: thumbv7em-none-eabihf, thumbv7m-none-eabi, thumbv6m-none-eabi"
+for t in thumbv7em-none-eabihf thumbv7m-none-eabi thumbv6m-none-eabi; do ci_rust_target "$t"; done
 
 ci_step "ecu: clippy (f32, fixed)"
 (cd firmware/ecu && cargo clippy -q --release -- -D warnings)
@@ -45,11 +47,13 @@ panic_sites() {
     done | sort -u
 }
 
-# build VARIANT [CARGO ARGS…]: the strict build; on a link failure over the missing handler,
-# the same image with the symbol defined, to name the panic sites, and a failure.
+# build VARIANT TARGET [CARGO ARGS…]: the strict build; on a link failure over the missing
+# handler, the same image with the symbol defined, to name the panic sites, and a failure.
 build() {
-    local variant="$1"
-    shift
+    local variant="$1" target="$2"
+    shift 2
+    set -- --target "$target" "$@"
+    local out="$CARGO_TARGET_DIR/$target/release/ecu"
     mkdir -p "$images"
     if (cd firmware/ecu && cargo build -q --release "$@" 2>"$images/link-$variant.log"); then
         cp "$out" "$images/ecu-$variant.elf"
@@ -68,14 +72,21 @@ build() {
 }
 
 ci_step "ecu f32: build (release, fat LTO), panic-never link"
-build f32
+build f32 thumbv7em-none-eabihf
 
 ci_step "ecu fixed: build (release, fat LTO, --features fixed), panic-never link"
-build fixed --features fixed
+build fixed thumbv7em-none-eabihf --features fixed
+
+ci_step "ecu on the cores without an FPU: M3 f32 and fixed, M0 fixed; panic-never link"
+build m3-f32 thumbv7m-none-eabi
+build m3-fixed thumbv7m-none-eabi --features fixed
+build m0-fixed thumbv6m-none-eabi --features fixed
 
 ci_step "ecu images: flash and static RAM"
-(cd firmware && cargo run -q --release -p pil-host -- sizes "$images/ecu-f32.elf")
-(cd firmware && cargo run -q --release -p pil-host -- sizes "$images/ecu-fixed.elf")
+(cd firmware && cargo build -q --release -p pil-host)
+for v in f32 fixed m3-f32 m3-fixed m0-fixed; do
+    "$CARGO_TARGET_DIR/release/pil-host" sizes "$images/ecu-$v.elf"
+done
 
 ci_summary
 echo "panic-never passed in $(( $(date +%s) - start )) s"

@@ -47,7 +47,8 @@ static PERIODS: AtomicU32 = AtomicU32::new(0);
 
 #[exception]
 fn SysTick() {
-    PERIODS.fetch_add(1, Ordering::Relaxed);
+    // Only this handler writes it: a load and a store (the Cortex-M0 has no atomic add).
+    PERIODS.store(PERIODS.load(Ordering::Relaxed).wrapping_add(1), Ordering::Relaxed);
 }
 
 #[entry]

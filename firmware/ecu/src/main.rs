@@ -48,7 +48,10 @@ static PERIODS: AtomicU32 = AtomicU32::new(0);
 #[exception]
 fn SysTick() {
     // Only this handler writes it: a load and a store (the Cortex-M0 has no atomic add).
-    PERIODS.store(PERIODS.load(Ordering::Relaxed).wrapping_add(1), Ordering::Relaxed);
+    PERIODS.store(
+        PERIODS.load(Ordering::Relaxed).wrapping_add(1),
+        Ordering::Relaxed,
+    );
 }
 
 #[entry]

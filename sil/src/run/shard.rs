@@ -4,8 +4,10 @@
 //!
 //! A sweep's *rows* are its (configuration, case) pairs, numbered configuration-major as the
 //! CSV writes them: row `r = configuration × cases + case`. Shard K of N runs one contiguous
-//! range of rows, cut so that every shard gets about the same *expected cost* (see
-//! [`expected_slots`]), not the same number of rows. The plan depends only on the
+//! range of *cases* for every configuration (one range of rows per configuration), so that each
+//! of its cases runs once for all configurations (the shared run of [`crate::run::batch`]);
+//! the ranges are cut so that every shard gets about the same *expected cost* (see
+//! [`expected_slots`]), not the same number of cases. The plan depends only on the
 //! configuration, so every machine computes the same ranges.
 
 use crate::config::{Config, OpponentKind, SystemConfig};
@@ -84,19 +86,15 @@ pub fn expected_slots(cfg: &Config, case: &Case) -> u64 {
     (contact + 1).saturating_add(tail as u64).min(max)
 }
 
-/// The expected cost of every row of a sweep (`systems.len() × cases.len()` rows,
-/// configuration-major).
-pub fn row_costs(cfg: &Config, systems: &[SystemConfig], cases: &[Case]) -> Vec<u64> {
-    let per_case: Vec<u64> = cases.iter().map(|c| expected_slots(cfg, c)).collect();
-    systems
-        .iter()
-        .flat_map(|_| per_case.iter().copied())
-        .collect()
+/// The expected cost of every case of a sweep (the same for each configuration).
+pub fn case_costs(cfg: &Config, cases: &[Case]) -> Vec<u64> {
+    cases.iter().map(|c| expected_slots(cfg, c)).collect()
 }
 
-/// The rows of each of `n` shards: contiguous ranges that cover `0..costs.len()` in order,
-/// shard k (0-based) ending at the first row where the running cost reaches k+1 n-ths of the
-/// total. Every shard's cost is then within one row's cost of total / n. Integer arithmetic
+/// The parts of each of `n` shards (cases, or anything with a cost): contiguous ranges that
+/// cover `0..costs.len()` in order, shard k (0-based) ending at the first part where the
+/// running cost reaches k+1 n-ths of the total. Every shard's cost is then within one part's
+/// cost of total / n. Integer arithmetic
 /// only, so every machine cuts at the same rows. A shard may be empty (more shards than rows).
 pub fn plan(costs: &[u64], n: usize) -> Vec<Range<usize>> {
     let n = n.max(1);
@@ -125,12 +123,34 @@ pub fn plan(costs: &[u64], n: usize) -> Vec<Range<usize>> {
     ranges
 }
 
-/// The rows shard `shard` runs.
-pub fn shard_rows(costs: &[u64], shard: Shard) -> Range<usize> {
+/// The cases shard `shard` runs, for every configuration (`costs` from [`case_costs`]).
+pub fn shard_cases(costs: &[u64], shard: Shard) -> Range<usize> {
     plan(costs, shard.n)
         .get(shard.k.saturating_sub(1))
         .cloned()
         .unwrap_or(0..0)
+}
+
+/// The rows of cases `cases` of each of `configurations` configurations in a sweep of
+/// `n_cases` cases: one range per configuration, ascending (none when `cases` is empty).
+///
+/// ```
+/// use sil::run::shard::rows_of_cases;
+/// assert_eq!(rows_of_cases(2..5, 3, 10), vec![2..5, 12..15, 22..25]);
+/// assert!(rows_of_cases(4..4, 3, 10).is_empty());
+/// ```
+pub fn rows_of_cases(
+    cases: Range<usize>,
+    configurations: usize,
+    n_cases: usize,
+) -> Vec<Range<usize>> {
+    let cases = cases.start.min(n_cases)..cases.end.min(n_cases);
+    if cases.is_empty() {
+        return Vec::new();
+    }
+    (0..configurations)
+        .map(|c| c * n_cases + cases.start..c * n_cases + cases.end)
+        .collect()
 }
 
 /// One row's result: its configuration (index into the sweep's configurations) and case.
@@ -156,10 +176,25 @@ pub fn run_rows(
     rows: Range<usize>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<RowResult>, HarnessError> {
+    run_rows_of_cases(cfg, systems, cases, rows, 0..cases.len(), progress)
+}
+
+/// [`run_rows`] for the rows of `rows` whose case lies in `case_block`: each of those cases
+/// runs once for all its configurations, which is what makes a block of *cases* (rather than
+/// of rows, which are configuration-major) cheap. Results in row order.
+pub fn run_rows_of_cases(
+    cfg: &Config,
+    systems: &[SystemConfig],
+    cases: &[Case],
+    rows: Range<usize>,
+    case_block: Range<usize>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<RowResult>, HarnessError> {
     let n_cases = cases.len();
     let total = systems.len() * n_cases;
     let rows = rows.start.min(total)..rows.end.min(total);
-    if rows.is_empty() {
+    let case_block = case_block.start.min(n_cases)..case_block.end.min(n_cases);
+    if rows.is_empty() || case_block.is_empty() {
         return Ok(Vec::new());
     }
     let first = rows.start / n_cases;
@@ -169,7 +204,7 @@ pub fn run_rows(
         .map(|s| Harness::new(cfg, *s))
         .collect::<Result<_, _>>()?;
     if cfg.stepping.every_slot {
-        return run_rows_one_by_one(&harnesses, first, cases, rows, progress);
+        return run_rows_one_by_one(&harnesses, first, cases, rows, case_block, progress);
     }
     // The configurations (of `harnesses`) case `i` has rows for: one contiguous range, and
     // at most three different ones (a partial first configuration, whole ones, a partial last).
@@ -179,30 +214,31 @@ pub fn run_rows(
         let hi = (lo..harnesses.len()).take_while(|&c| has(c)).count() + lo;
         lo..hi
     };
-    let spans: Vec<Range<usize>> = (0..n_cases).map(span).collect();
-    let mut distinct: Vec<Range<usize>> = spans.iter().filter(|r| !r.is_empty()).cloned().collect();
+    let spans: Vec<(usize, Range<usize>)> = case_block
+        .map(|i| (i, span(i)))
+        .filter(|(_, r)| !r.is_empty())
+        .collect();
+    let mut distinct: Vec<Range<usize>> = spans.iter().map(|(_, r)| r.clone()).collect();
     distinct.sort_by_key(|r| (r.start, r.end));
     distinct.dedup();
     let shared: Vec<(Range<usize>, Shared<'_>)> = distinct
         .into_iter()
         .filter_map(|r| Shared::new(&harnesses[r.clone()]).map(|s| (r, s)))
         .collect();
-    let with_rows: Vec<usize> = (0..n_cases).filter(|&i| !spans[i].is_empty()).collect();
-    let chunk = chunk_len(with_rows.len(), rayon::current_num_threads());
-    let done: Vec<Vec<(usize, RowResult)>> = with_rows
+    let chunk = chunk_len(spans.len(), rayon::current_num_threads());
+    let done: Vec<Vec<(usize, RowResult)>> = spans
         .par_chunks(chunk)
         .map(|chunk| {
             let mut out = Vec::new();
-            for &i in chunk {
-                let span = &spans[i];
+            for (i, span) in chunk {
                 let Some((_, runner)) = shared.iter().find(|(r, _)| r == span) else {
                     continue;
                 };
-                let outcomes = runner.run(&cases[i], &mut [])?;
+                let outcomes = runner.run(&cases[*i], &mut [])?;
                 for (j, outcome) in outcomes.into_iter().enumerate() {
                     let config = first + span.start + j;
                     let result = CaseResult {
-                        case: cases[i],
+                        case: cases[*i],
                         outcome,
                     };
                     out.push((config * n_cases + i, RowResult { config, result }));
@@ -217,22 +253,32 @@ pub fn run_rows(
     Ok(all.into_iter().map(|(_, r)| r).collect())
 }
 
-/// [`run_rows`] with every configuration running each case alone, slot by slot.
+/// [`run_rows_of_cases`] with every configuration running each case alone, slot by slot.
 fn run_rows_one_by_one(
     harnesses: &[Harness],
     first: usize,
     cases: &[Case],
     rows: Range<usize>,
+    case_block: Range<usize>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<RowResult>, HarnessError> {
     let n_cases = cases.len();
-    let chunk = chunk_len(rows.len(), rayon::current_num_threads());
-    let starts: Vec<usize> = rows.clone().step_by(chunk).collect();
-    let done: Vec<Vec<RowResult>> = starts
-        .par_iter()
-        .map(|&s| {
-            let out = (s..(s + chunk).min(rows.end))
-                .map(|r| {
+    // Per configuration, its rows within the block: computed, not filtered, so that a block
+    // costs what it runs however large the sweep.
+    let selected: Vec<usize> = (first..first + harnesses.len())
+        .flat_map(|c| {
+            let lo = (c * n_cases + case_block.start).max(rows.start);
+            let hi = (c * n_cases + case_block.end).min(rows.end);
+            lo..hi.max(lo)
+        })
+        .collect();
+    let chunk = chunk_len(selected.len(), rayon::current_num_threads());
+    let done: Vec<Vec<RowResult>> = selected
+        .par_chunks(chunk)
+        .map(|part| {
+            let out = part
+                .iter()
+                .map(|&r| {
                     let (config, case) = (r / n_cases, &cases[r % n_cases]);
                     let outcome =
                         run_case(&harnesses[config - first], case, None, &mut NoObserver)?;
@@ -352,24 +398,23 @@ pub const MANIFEST_FORMAT: u32 = 1;
 
 impl Manifest {
     /// The manifest of shard `shard` of a sweep of `configurations × cases` rows, holding
-    /// `rows` of cost `expected_slots`.
+    /// rows `rows` (ascending, in the order its CSV lists them) of cost `expected_slots`.
     pub fn new(
         cfg: &Config,
         shard: Shard,
         configurations: usize,
         cases: usize,
-        rows: Range<usize>,
+        rows: &[Range<usize>],
         expected_slots: u64,
     ) -> Manifest {
-        let range = RowRange {
-            start: rows.start,
-            end: rows.end,
-        };
-        let ranges: Vec<RowRange> = if range.is_empty() {
-            Vec::new()
-        } else {
-            vec![range]
-        };
+        let ranges: Vec<RowRange> = rows
+            .iter()
+            .filter(|r| !r.is_empty())
+            .map(|r| RowRange {
+                start: r.start,
+                end: r.end,
+            })
+            .collect();
         Manifest {
             format: MANIFEST_FORMAT,
             sil_version: env!("CARGO_PKG_VERSION").to_owned(),
@@ -379,9 +424,9 @@ impl Manifest {
             cases,
             rows_total: configurations * cases,
             case_ranges: ranges.iter().flat_map(|r| case_ranges(*r, cases)).collect(),
+            rows: ranges.iter().map(RowRange::len).sum(),
             ranges,
             seeds: None,
-            rows: range.len(),
             expected_slots,
         }
     }
@@ -676,8 +721,8 @@ mod tests {
     fn every_row_is_in_exactly_one_shard_for_any_shard_count() {
         let cfg = Config::default();
         let systems = &cfg.configurations[..3];
-        let costs = row_costs(&cfg, systems, &sweep_cases(&cfg));
-        assert_eq!(costs.len(), 3 * 4175);
+        let costs = case_costs(&cfg, &sweep_cases(&cfg));
+        assert_eq!(costs.len(), 4175);
         for n in 1..=16 {
             let p = plan(&costs, n);
             assert_eq!(p.len(), n);
@@ -686,10 +731,11 @@ mod tests {
             for w in p.windows(2) {
                 assert_eq!(w[0].end, w[1].start, "n = {n}: contiguous, in order");
             }
-            let mut seen = vec![0u8; costs.len()];
+            let mut seen = vec![0u8; systems.len() * costs.len()];
             for k in 1..=n {
-                for r in shard_rows(&costs, Shard { k, n }) {
-                    seen[r] += 1;
+                let cases = shard_cases(&costs, Shard { k, n });
+                for r in rows_of_cases(cases, systems.len(), costs.len()) {
+                    r.for_each(|row| seen[row] += 1);
                 }
             }
             assert!(seen.iter().all(|&s| s == 1), "n = {n}");
@@ -704,7 +750,7 @@ mod tests {
     #[test]
     fn shards_are_balanced_by_cost_within_one_row() {
         let cfg = Config::default();
-        let costs = row_costs(&cfg, &cfg.configurations, &sweep_cases(&cfg));
+        let costs = case_costs(&cfg, &sweep_cases(&cfg));
         let total: u64 = costs.iter().sum();
         let max = *costs.iter().max().unwrap();
         for n in 1..=16 {
@@ -760,6 +806,33 @@ mod tests {
     }
 
     #[test]
+    fn blocks_of_cases_give_the_rows_of_the_range_fast_and_slot_by_slot() {
+        let text = "[sweep]\nscenarios = [2, 31]\nego_kph = [40.0, 60.0]\n";
+        let fast = Config::from_toml(text).unwrap();
+        for cfg in [fast.clone(), fast.every_slot()] {
+            let systems = &cfg.configurations[..3];
+            let n = sweep_cases(&cfg).len();
+            let cases = sweep_cases(&cfg);
+            // From inside configuration 0 to inside configuration 2.
+            let rows = n / 3..2 * n + n / 2;
+            let whole = run_rows(&cfg, systems, &cases, rows.clone(), &|_| {}).unwrap();
+            assert_eq!(whole.len(), rows.len());
+            let mut by_config: Vec<Vec<RowResult>> = vec![Vec::new(); 3];
+            for start in (0..n).step_by(7) {
+                let block = start..(start + 7).min(n);
+                let part =
+                    run_rows_of_cases(&cfg, systems, &cases, rows.clone(), block, &|_| {}).unwrap();
+                assert!(part.windows(2).all(|w| w[0].config <= w[1].config));
+                for r in part {
+                    by_config[r.config].push(r);
+                }
+            }
+            let joined: Vec<RowResult> = by_config.into_iter().flatten().collect();
+            assert_eq!(joined, whole, "every_slot = {}", cfg.stepping.every_slot);
+        }
+    }
+
+    #[test]
     fn small_ranges_are_cut_for_both_cores() {
         assert_eq!(chunk_len(10, 2), 2);
         assert_eq!(chunk_len(1, 2), 1);
@@ -792,7 +865,7 @@ mod tests {
             .enumerate()
             .map(|(i, r)| {
                 let c = cost(&costs, &r);
-                let m = Manifest::new(cfg, Shard { k: i + 1, n }, 2, 50, r, c);
+                let m = Manifest::new(cfg, Shard { k: i + 1, n }, 2, 50, &[r], c);
                 (format!("s{}.csv", i + 1), m)
             })
             .collect()
@@ -814,6 +887,29 @@ mod tests {
         let json = serde_json::to_string(&s[0].1).unwrap();
         assert!(json.contains("\"seeds\":null"), "{json}");
         assert_eq!(serde_json::from_str::<Manifest>(&json).unwrap(), s[0].1);
+    }
+
+    #[test]
+    fn shards_of_cases_interleave_by_configuration_when_merged() {
+        let cfg = Config::default();
+        let costs = vec![10; 50];
+        let s: Vec<(String, Manifest)> = plan(&costs, 3)
+            .into_iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let rows = rows_of_cases(c.clone(), 2, 50);
+                let m = Manifest::new(&cfg, Shard { k: i + 1, n: 3 }, 2, 50, &rows, 0);
+                (format!("s{}.csv", i + 1), m)
+            })
+            .collect();
+        assert_eq!(s[1].1.ranges.len(), 2);
+        assert_eq!(s[1].1.rows, 2 * s[1].1.ranges[0].len());
+        let order = merge_order(&s).unwrap();
+        // Configuration 0 from shards 1, 2, 3, then configuration 1 from each, read on.
+        let files: Vec<usize> = order.iter().map(|o| o.0).collect();
+        assert_eq!(files, vec![0, 1, 2, 0, 1, 2]);
+        assert_eq!(order[3].2, s[0].1.ranges[0].len());
+        assert_eq!(order[5].1.end, 100);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! lives in `config/default.toml`, which is compiled in and which `--config` files override
 //! key by key.
 
+use crate::world::limits;
 use serde::{Deserialize, Serialize};
 pub use sil_schema::{ObstructionKind, OpponentKind, SensorSet, System, SystemConfig, UseCase};
 use std::fmt;
@@ -324,6 +325,13 @@ pub enum ConfigError {
     Toml(toml::de::Error),
     /// A value breaks a rule of the world (the message says which).
     Rule(&'static str),
+    /// A listed value is outside its range: which key, which entry, and why.
+    Value {
+        /// The key and the entry (`variations.car.ego_kph[2]`).
+        key: String,
+        /// The value and its allowed range.
+        why: String,
+    },
     /// A configuration file could not be read.
     Read {
         /// The file.
@@ -346,6 +354,7 @@ impl fmt::Display for ConfigError {
             ConfigError::Defaults(_) => f.write_str("the shipped default configuration is invalid"),
             ConfigError::Toml(_) => f.write_str("invalid configuration"),
             ConfigError::Rule(rule) => write!(f, "invalid configuration: {rule}"),
+            ConfigError::Value { key, why } => write!(f, "invalid configuration: {key}: {why}"),
             ConfigError::Read { path, .. } => write!(f, "cannot read {}", path.display()),
             ConfigError::File { path, .. } => write!(f, "{}", path.display()),
         }
@@ -356,7 +365,7 @@ impl std::error::Error for ConfigError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             ConfigError::Defaults(e) | ConfigError::Toml(e) => Some(e),
-            ConfigError::Rule(_) => None,
+            ConfigError::Rule(_) | ConfigError::Value { .. } => None,
             ConfigError::Read { source, .. } => Some(source),
             ConfigError::File { source, .. } => Some(source.as_ref()),
         }
@@ -442,11 +451,91 @@ impl Config {
                 "actuator.release_jerk_mps3 must be positive",
             ),
         ];
-        match checks.iter().find(|(ok, _)| !ok) {
-            Some((_, rule)) => Err(ConfigError::Rule(rule)),
-            None => Ok(()),
+        if let Some((_, rule)) = checks.iter().find(|(ok, _)| !ok) {
+            return Err(ConfigError::Rule(rule));
         }
+        self.check_cases()
     }
+
+    /// Every listed speed and impact location within the world's limits
+    /// ([`crate::world::limits`]), and every configuration's threshold where its system has
+    /// one: the same rules as `sil run`'s arguments.
+    fn check_cases(&self) -> Result<(), ConfigError> {
+        let value = |key: String| {
+            move |e: limits::RangeError| ConfigError::Value {
+                key,
+                why: e.to_string(),
+            }
+        };
+        let speeds = |key: &str, what: &'static str, list: &[f64]| -> Result<(), ConfigError> {
+            for (i, v) in list.iter().enumerate() {
+                limits::speed_kph(what, *v).map_err(value(format!("{key}[{i}]")))?;
+            }
+            Ok(())
+        };
+        let impacts = |key: &str, list: &[f64]| -> Result<(), ConfigError> {
+            for (i, v) in list.iter().enumerate() {
+                limits::impact_pct(*v).map_err(value(format!("{key}[{i}]")))?;
+            }
+            Ok(())
+        };
+        for (kind, l) in [
+            ("car", &self.variations.car),
+            ("bicycle", &self.variations.bicycle),
+        ] {
+            speeds(
+                &format!("variations.{kind}.ego_kph"),
+                "ego speed",
+                &l.ego_kph,
+            )?;
+            speeds(
+                &format!("variations.{kind}.opp_kph"),
+                "opponent speed",
+                &l.opp_kph,
+            )?;
+            impacts(&format!("variations.{kind}.impact_pct"), &l.impact_pct)?;
+        }
+        check_systems("configurations", &self.configurations)?;
+        if let Some(sw) = &self.sweep {
+            speeds(
+                "sweep.ego_kph",
+                "ego speed",
+                sw.ego_kph.as_deref().unwrap_or(&[]),
+            )?;
+            speeds(
+                "sweep.opp_kph",
+                "opponent speed",
+                sw.opp_kph.as_deref().unwrap_or(&[]),
+            )?;
+            impacts("sweep.impact_pct", sw.impact_pct.as_deref().unwrap_or(&[]))?;
+            check_systems(
+                "sweep.configurations",
+                sw.configurations.as_deref().unwrap_or(&[]),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// A threshold only where the system has a stage 1, and then a positive, finite one (its upper
+/// bound, the prediction horizon, is the controller parameters' to check).
+fn check_systems(key: &str, systems: &[SystemConfig]) -> Result<(), ConfigError> {
+    for (i, s) in systems.iter().enumerate() {
+        let why = match (s.system, s.ttc_threshold_s) {
+            (System::Aeb, Some(t)) => format!(
+                "ttc_threshold_s = {t} with system = \"aeb\": the threshold is stage 1's, and the AEB alone has no stage 1"
+            ),
+            (System::TwoStage, Some(t)) if !(t.is_finite() && t > 0.0) => format!(
+                "ttc_threshold_s = {t}: a finite number of seconds, 0 < t ≤ the prediction horizon"
+            ),
+            _ => continue,
+        };
+        return Err(ConfigError::Value {
+            key: format!("{key}[{i}]"),
+            why,
+        });
+    }
+    Ok(())
 }
 
 /// Merges `over` into `base`: tables recursively, everything else replaced.
@@ -464,6 +553,46 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn listed_values_outside_their_ranges_are_refused_by_key_and_entry() {
+        let refused = |text: &str| Config::from_toml(text).unwrap_err().to_string();
+        assert_eq!(
+            refused("[variations.car]\nego_kph = [20.0, -3.0]\n"),
+            "invalid configuration: variations.car.ego_kph[1]: -3 is not a valid ego speed: \
+             a speed is a finite number of km/h, 0 < v ≤ 360"
+        );
+        assert!(refused("[variations.bicycle]\nopp_kph = [0.0]\n")
+            .starts_with("invalid configuration: variations.bicycle.opp_kph[0]: 0 is not"));
+        assert!(refused("[variations.car]\nimpact_pct = [50.0, 100.5]\n")
+            .starts_with("invalid configuration: variations.car.impact_pct[1]: 100.5 is not a valid impact location"));
+        assert!(refused("[sweep]\nego_kph = [nan]\n")
+            .starts_with("invalid configuration: sweep.ego_kph[0]: NaN is not a valid ego speed"));
+        assert!(refused("[sweep]\nopp_kph = [inf]\n")
+            .starts_with("invalid configuration: sweep.opp_kph[0]: inf is not"));
+        assert!(refused("[sweep]\nimpact_pct = [-1.0]\n")
+            .starts_with("invalid configuration: sweep.impact_pct[0]: -1 is not"));
+        let aeb = "[sweep]\nconfigurations = [{ sensor_set = \"min\", system = \"two_stage\", \
+                   ttc_threshold_s = 1.5 }, { sensor_set = \"min\", system = \"aeb\", ttc_threshold_s = 2.0 }]\n";
+        assert!(refused(aeb).starts_with(
+            "invalid configuration: sweep.configurations[1]: ttc_threshold_s = 2 with system = \"aeb\""
+        ));
+        let neg = "configurations = [{ sensor_set = \"mid\", system = \"two_stage\", ttc_threshold_s = -1.0 }]\n";
+        assert!(refused(neg).starts_with(
+            "invalid configuration: configurations[0]: ttc_threshold_s = -1: a finite number"
+        ));
+        // The shipped sweeps pass.
+        for f in [
+            "sweep_example.toml",
+            "sweep_campaign.toml",
+            "sweep_shard_test.toml",
+        ] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("config")
+                .join(f);
+            Config::load(&path).unwrap();
+        }
+    }
 
     #[test]
     fn defaults_are_those_of_the_specification() {

@@ -17,6 +17,8 @@ pub enum CliError {
     Harness(HarnessError),
     /// `--scenario` names no scenario of the configuration.
     NoScenario(u32),
+    /// Arguments that do not go together (the message names them and says why).
+    Usage(&'static str),
     /// An output file could not be written.
     Write {
         /// The file.
@@ -136,7 +138,11 @@ impl fmt::Display for CliError {
         match self {
             CliError::Config(e) => e.fmt(f),
             CliError::Harness(e) => e.fmt(f),
-            CliError::NoScenario(id) => write!(f, "no scenario {id}"),
+            CliError::NoScenario(id) => write!(
+                f,
+                "--scenario {id}: no such scenario in the configuration (the paper's are 1…35)"
+            ),
+            CliError::Usage(why) => f.write_str(why),
             CliError::Write { path, .. } => write!(f, "cannot write {}", path.display()),
             CliError::Json(_) => f.write_str("cannot make the JSON"),
             CliError::Csv { path, .. } => write!(f, "cannot write {}", path.display()),
@@ -156,7 +162,7 @@ impl Error for CliError {
         match self {
             CliError::Config(e) => e.source(),
             CliError::Harness(e) => e.source(),
-            CliError::NoScenario(_) => None,
+            CliError::NoScenario(_) | CliError::Usage(_) => None,
             CliError::Write { source, .. } => Some(source),
             CliError::Json(e) => Some(e),
             CliError::Csv { source, .. } => Some(source),
@@ -208,7 +214,10 @@ mod tests {
             "{line}"
         );
         assert!(!line.contains("Read {"), "no Debug text: {line}");
-        assert_eq!(CliError::NoScenario(36).report(), "no scenario 36");
+        assert_eq!(
+            CliError::NoScenario(36).report(),
+            "--scenario 36: no such scenario in the configuration (the paper's are 1…35)"
+        );
         let e = CliError::plot(Path::new("f.svg"), PlotError::NoMediumRows);
         assert_eq!(
             e.report(),

@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sil::config::{Config, Scalar, SensorSet, System};
 use sil::run::shard::Shard;
+use sil::world::limits;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -115,14 +116,14 @@ pub struct RunArgs {
     /// Scenario number (1…35).
     #[arg(long)]
     pub scenario: u32,
-    /// Ego speed (km/h).
-    #[arg(long)]
+    /// Ego speed (km/h), 0 < v ≤ 360.
+    #[arg(long, allow_negative_numbers = true, value_parser = ego_kph)]
     pub ego_kph: f64,
-    /// Opponent speed (km/h).
-    #[arg(long)]
+    /// Opponent speed (km/h), 0 < v ≤ 360.
+    #[arg(long, allow_negative_numbers = true, value_parser = opp_kph)]
     pub opp_kph: f64,
-    /// Unbraked impact location (% of the opponent's length from its front).
-    #[arg(long)]
+    /// Unbraked impact location (% of the opponent's length from its front), 0…100.
+    #[arg(long, allow_negative_numbers = true, value_parser = impact_pct)]
     pub impact_pct: f64,
     /// Onboard sensor set.
     #[arg(long, value_enum)]
@@ -130,8 +131,9 @@ pub struct RunArgs {
     /// System.
     #[arg(long, value_enum)]
     pub system: SystemArg,
-    /// Stage 1's TTC threshold (s), two_stage only (default 1.5).
-    #[arg(long)]
+    /// Stage 1's TTC threshold (s), two_stage only (default 1.5), 0 < t ≤ the prediction
+    /// horizon.
+    #[arg(long, allow_negative_numbers = true, value_parser = ttc_s)]
     pub ttc: Option<f64>,
     /// Configuration file read on top of the shipped defaults.
     #[arg(long)]
@@ -270,6 +272,41 @@ pub fn main_with(cli: Cli) -> CliResult {
 }
 
 /// Loads `--config` or the defaults.
+/// A number as the command line gives it.
+fn number(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .map_err(|_| format!("`{s}` is not a number"))
+}
+
+/// `--ego-kph`: a speed the world accepts ([`limits::speed_kph`]).
+fn ego_kph(s: &str) -> Result<f64, String> {
+    limits::speed_kph("ego speed", number(s)?).map_err(|e| e.to_string())
+}
+
+/// `--opp-kph`: a speed the world accepts.
+fn opp_kph(s: &str) -> Result<f64, String> {
+    limits::speed_kph("opponent speed", number(s)?).map_err(|e| e.to_string())
+}
+
+/// `--impact-pct`: 0–100 % of the opponent's length.
+fn impact_pct(s: &str) -> Result<f64, String> {
+    limits::impact_pct(number(s)?).map_err(|e| e.to_string())
+}
+
+/// `--ttc`: a positive, finite time; its upper bound, the prediction horizon, is the
+/// controller parameters' to check.
+fn ttc_s(s: &str) -> Result<f64, String> {
+    let t = number(s)?;
+    if t.is_finite() && t > 0.0 {
+        Ok(t)
+    } else {
+        Err(format!(
+            "{t} is not a valid TTC threshold: a finite number of seconds, 0 < t ≤ the prediction horizon (controller.horizon, 5 s by default)"
+        ))
+    }
+}
+
 fn load_config(path: Option<&Path>) -> Result<Config, CliError> {
     Ok(match path {
         Some(p) => Config::load(p)?,
@@ -379,5 +416,136 @@ mod tests {
                 "{bad:?}: {text}"
             );
         }
+    }
+
+    /// `sil run` with one argument replaced.
+    fn run_with(key: &str, value: &str) -> Vec<String> {
+        let mut args: Vec<String> = [
+            "run",
+            "--scenario",
+            "21",
+            "--ego-kph",
+            "50",
+            "--opp-kph",
+            "30",
+            "--impact-pct",
+            "50",
+            "--sensor",
+            "mid",
+            "--system",
+            "two_stage",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        match args.iter().position(|a| a == key) {
+            Some(i) => args[i + 1] = value.to_owned(),
+            None => args.extend([key.to_owned(), value.to_owned()]),
+        }
+        args
+    }
+
+    #[test]
+    fn bad_numbers_are_refused_naming_the_argument_and_the_range() {
+        let cases = [
+            (
+                "--ego-kph",
+                "nan",
+                "NaN is not a valid ego speed",
+                "0 < v ≤ 360",
+            ),
+            (
+                "--ego-kph",
+                "inf",
+                "inf is not a valid ego speed",
+                "0 < v ≤ 360",
+            ),
+            (
+                "--ego-kph",
+                "-5",
+                "-5 is not a valid ego speed",
+                "0 < v ≤ 360",
+            ),
+            (
+                "--ego-kph",
+                "0",
+                "0 is not a valid ego speed",
+                "0 < v ≤ 360",
+            ),
+            (
+                "--opp-kph",
+                "0",
+                "0 is not a valid opponent speed",
+                "0 < v ≤ 360",
+            ),
+            (
+                "--opp-kph",
+                "400",
+                "400 is not a valid opponent speed",
+                "0 < v ≤ 360",
+            ),
+            (
+                "--impact-pct",
+                "120",
+                "120 is not a valid impact location",
+                "0 ≤ p ≤ 100",
+            ),
+            (
+                "--impact-pct",
+                "-1",
+                "-1 is not a valid impact location",
+                "0 ≤ p ≤ 100",
+            ),
+            (
+                "--ttc",
+                "0",
+                "0 is not a valid TTC threshold",
+                "prediction horizon",
+            ),
+            (
+                "--ttc",
+                "NaN",
+                "NaN is not a valid TTC threshold",
+                "prediction horizon",
+            ),
+            ("--ego-kph", "fast", "`fast` is not a number", ""),
+        ];
+        for (key, value, what, range) in cases {
+            let args = run_with(key, value);
+            let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+            let e = parse(&refs).unwrap_err();
+            let text = e.to_string();
+            assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation, "{text}");
+            assert!(
+                text.contains(&format!("for '{key} <")),
+                "{key} {value}: {text}"
+            );
+            assert!(
+                text.contains(what) && text.contains(range),
+                "{key} {value}: {text}"
+            );
+        }
+        // The edges of the ranges are accepted.
+        for (key, value) in [
+            ("--ego-kph", "360"),
+            ("--impact-pct", "0"),
+            ("--impact-pct", "100"),
+        ] {
+            let args = run_with(key, value);
+            let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+            assert!(parse(&refs).is_ok(), "{key} {value}");
+        }
+    }
+
+    #[test]
+    fn a_threshold_for_the_aeb_alone_is_refused() {
+        let mut args = run_with("--system", "aeb");
+        args.extend(["--ttc".to_owned(), "1.5".to_owned()]);
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let Command::Run(a) = parse(&refs).unwrap().command else {
+            panic!("not a run");
+        };
+        let e = run::run(&a).unwrap_err().report();
+        assert!(e.starts_with("--ttc is stage 1's TTC threshold"), "{e}");
     }
 }

@@ -1,7 +1,7 @@
 //! `sil run`: one case with its timeline, its bus traffic as a candump log, its JSON and
 //! its drawing.
 
-use crate::cli::{load_config, CliError, CliResult, RunArgs};
+use crate::cli::{load_config, CliError, CliResult, RunArgs, SystemArg};
 use brake_can_bridge::{candump, CanFrame};
 use controller::scalar::saturation;
 use controller::time::Instant;
@@ -90,6 +90,11 @@ fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
 
 /// `sil run`.
 pub fn run(args: &RunArgs) -> CliResult {
+    if args.ttc.is_some() && matches!(args.system, SystemArg::Aeb) {
+        return Err(CliError::Usage(
+            "--ttc is stage 1's TTC threshold: it needs --system two_stage (--system aeb has no stage 1)",
+        ));
+    }
     let mut cfg = load_config(args.config.as_deref())?;
     cfg.scalar = args.scalar.into();
     let case = case_of(&cfg, args)?;

@@ -5,6 +5,7 @@
 pub mod actuator;
 pub mod geometry;
 pub mod injury;
+pub mod limits;
 pub mod scenarios;
 pub mod sensors;
 pub mod vehicle;

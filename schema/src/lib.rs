@@ -43,6 +43,52 @@ pub struct Case {
     pub scenario: Scenario,
     /// The variation.
     pub variation: Variation,
+    /// How the opponent moves; absent for the paper's encounter.
+    #[serde(default, skip_serializing_if = "Encounter::is_paper")]
+    pub encounter: Encounter,
+}
+
+/// How the opponent moves in a case: as in the paper (unbraked, the ego hits it at the
+/// variation's impact location), or one of the encounter families that must not brake, each a
+/// near miss by construction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "family", deny_unknown_fields)]
+pub enum Encounter {
+    /// The paper's: constant speed into the ego's path.
+    #[default]
+    Paper,
+    /// Gap acceptance, by its post-encroachment time (s): > 0, the opponent's rear leaves the
+    /// ego's path that long before the ego's front reaches the opponent's path; < 0, the
+    /// ego's rear leaves the opponent's path and the opponent's front reaches the ego's path
+    /// `|pet_s|` later. The impact location is not used.
+    Gap {
+        /// Post-encroachment time (s).
+        pet_s: f64,
+    },
+    /// A yielding opponent: timed as the paper's case at the variation's impact location, it
+    /// brakes at `decel_mps2` and stops with its front `stop_gap_m` before the ego's lane.
+    Yield {
+        /// Its deceleration (m/s²).
+        decel_mps2: f64,
+        /// Gap between its front and the ego's lane edge at standstill (m).
+        stop_gap_m: f64,
+    },
+}
+
+impl Encounter {
+    /// Whether it is the paper's encounter.
+    pub fn is_paper(&self) -> bool {
+        matches!(self, Encounter::Paper)
+    }
+
+    /// The family's name: `paper`, `gap`, `yield`.
+    pub fn family(&self) -> &'static str {
+        match self {
+            Encounter::Paper => "paper",
+            Encounter::Gap { .. } => "gap",
+            Encounter::Yield { .. } => "yield",
+        }
+    }
 }
 
 /// One of the paper's 35 scenarios (Table II).
@@ -313,6 +359,7 @@ mod tests {
                     opp_kph: 40.0,
                     impact_pct: 25.0,
                 },
+                encounter: Encounter::Paper,
             },
             configuration: SystemConfig {
                 sensor_set: SensorSet::Min,
@@ -388,5 +435,24 @@ mod tests {
         let text = serde_json::to_string(&aeb).unwrap();
         assert_eq!(text, r#"{"sensor_set":"prem","system":"aeb"}"#);
         assert_eq!(aeb.label(), "prem - AEB");
+    }
+
+    #[test]
+    fn a_paper_case_records_no_encounter_and_a_family_case_round_trips() {
+        let paper = record(None);
+        let text = serde_json::to_string(&paper).unwrap();
+        assert!(!text.contains("encounter"), "{text}");
+        let mut y = paper;
+        y.case.encounter = Encounter::Yield {
+            decel_mps2: 3.5,
+            stop_gap_m: 1.5,
+        };
+        let v = serde_json::to_value(&y).unwrap();
+        assert_eq!(v["case"]["encounter"]["family"], "yield");
+        assert_eq!(v["case"]["encounter"]["stop_gap_m"], 1.5);
+        let back: RunRecord = serde_json::from_value(v).unwrap();
+        assert_eq!(back.case.encounter, y.case.encounter);
+        assert_eq!(y.case.encounter.family(), "yield");
+        assert!(Encounter::default().is_paper());
     }
 }

@@ -43,6 +43,9 @@ pub struct Config {
     /// What `sweep` runs (only read by `sweep`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sweep: Option<SweepConfig>,
+    /// The encounter families of `sil false-activations` (`config/families.toml`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub families: Option<crate::families::FamiliesConfig>,
     /// The scalar the controller computes with: a choice of the command line (`--scalar`),
     /// not a key of the file, and not part of the values in force it prints.
     #[serde(skip)]
@@ -512,6 +515,38 @@ impl Config {
                 "sweep.configurations",
                 sw.configurations.as_deref().unwrap_or(&[]),
             )?;
+        }
+        if let Some(f) = &self.families {
+            for (kind, l) in [("car", &f.car), ("bicycle", &f.bicycle)] {
+                speeds(&format!("families.{kind}.ego_kph"), "ego speed", &l.ego_kph)?;
+                speeds(
+                    &format!("families.{kind}.opp_kph"),
+                    "opponent speed",
+                    &l.opp_kph,
+                )?;
+            }
+            for (i, &pet_s) in f.gap.pet_s.iter().enumerate() {
+                limits::check_encounter(crate::world::scenarios::Encounter::Gap { pet_s })
+                    .map_err(value(format!("families.gap.pet_s[{i}]")))?;
+            }
+            let y = &f.yielding;
+            for (i, &decel_mps2) in y.decel_mps2.iter().enumerate() {
+                let e = crate::world::scenarios::Encounter::Yield {
+                    decel_mps2,
+                    stop_gap_m: 0.0,
+                };
+                limits::check_encounter(e)
+                    .map_err(value(format!("families.yield.decel_mps2[{i}]")))?;
+            }
+            for (i, &stop_gap_m) in y.stop_gap_m.iter().enumerate() {
+                let e = crate::world::scenarios::Encounter::Yield {
+                    decel_mps2: 1.0,
+                    stop_gap_m,
+                };
+                limits::check_encounter(e)
+                    .map_err(value(format!("families.yield.stop_gap_m[{i}]")))?;
+            }
+            impacts("families.yield.impact_pct", &y.impact_pct)?;
         }
         Ok(())
     }

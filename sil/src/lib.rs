@@ -22,6 +22,7 @@
 pub use sil_schema as schema;
 
 pub mod config;
+pub mod families;
 pub mod report;
 pub mod run;
 pub mod world;

@@ -17,6 +17,7 @@ fn recorded(transport: Transport, cfg: &Config) -> RunRecord {
             opp_kph: 40.0,
             impact_pct: 25.0,
         },
+        encounter: sil::world::scenarios::Encounter::Paper,
     };
     let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.25));
     let h = Harness::new(cfg, sys).unwrap().over(transport);

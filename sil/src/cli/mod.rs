@@ -3,6 +3,7 @@
 
 mod b2b;
 mod error;
+mod false_activations;
 mod merge;
 mod reproduce;
 mod run;
@@ -74,10 +75,10 @@ pub enum Command {
         /// Run only shard K of N (1 ≤ K ≤ N) and write its manifest beside the CSV
         /// (`OUT.manifest.json`).
         ///
-        /// The rows (configuration-major, as the CSV lists them) are cut into N contiguous
-        /// ranges of about equal expected cost (controller slots: the contact time plus the
-        /// opponent's crossing). `sil merge` puts the shards back together into exactly the
-        /// file of the unsharded sweep.
+        /// The cases are cut into N contiguous ranges of about equal expected cost
+        /// (controller slots: the contact time plus the opponent's crossing); a shard runs its
+        /// cases for every configuration. `sil merge` puts the shards back together into
+        /// exactly the file of the unsharded sweep.
         #[arg(long, value_name = "K/N")]
         shard: Option<Shard>,
     },
@@ -95,6 +96,17 @@ pub enum Command {
         /// List at most this many differing cases.
         #[arg(long, default_value_t = 20)]
         list: usize,
+    },
+    /// Encounters that must not brake (gap acceptance, yielding opponents): how often each
+    /// stage fires in them, per family and configuration.
+    FalseActivations {
+        /// Configuration file with a `[families]` table, on top of the shipped defaults
+        /// (default: `sil/config/families.toml`).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the rows (and each row's worst encounters) as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
@@ -125,6 +137,10 @@ pub struct RunArgs {
     /// Unbraked impact location (% of the opponent's length from its front), 0…100.
     #[arg(long, allow_negative_numbers = true, value_parser = impact_pct)]
     pub impact_pct: f64,
+    /// How the opponent moves: `paper`, `gap:PET` or `yield:DECEL:GAP` (see `sil
+    /// false-activations`).
+    #[arg(long, default_value = "paper", allow_hyphen_values = true, value_parser = limits::parse_encounter)]
+    pub encounter: sil::world::scenarios::Encounter,
     /// Onboard sensor set.
     #[arg(long, value_enum)]
     pub sensor: SensorArg,
@@ -268,6 +284,9 @@ pub fn main_with(cli: Cli) -> CliResult {
             list,
         } => b2b::b2b(config.as_deref(), json.as_deref(), can, list),
         Command::Merge { out, shards } => merge::merge(&out, &shards),
+        Command::FalseActivations { config, json } => {
+            false_activations::false_activations(config.as_deref(), json.as_deref())
+        }
     }
 }
 
@@ -547,5 +566,32 @@ mod tests {
         };
         let e = run::run(&a).unwrap_err().report();
         assert!(e.starts_with("--ttc is stage 1's TTC threshold"), "{e}");
+    }
+
+    #[test]
+    fn an_encounter_is_parsed_or_refused_with_the_families() {
+        let args = run_with("--encounter", "gap:-2");
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let Command::Run(a) = parse(&refs).unwrap().command else {
+            panic!("not a run");
+        };
+        assert_eq!(
+            a.encounter,
+            sil::world::scenarios::Encounter::Gap { pet_s: -2.0 }
+        );
+        for (bad, says) in [
+            ("overtake", "unknown encounter family `overtake`"),
+            ("gap:0", "0 is not a valid post-encroachment time"),
+            ("yield:0:1", "0 is not a valid yielding deceleration"),
+            ("yield:3", "`yield:3` is not an encounter"),
+        ] {
+            let args = run_with("--encounter", bad);
+            let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+            let text = parse(&refs).unwrap_err().to_string();
+            assert!(
+                text.contains("'--encounter <ENCOUNTER>'") && text.contains(says),
+                "{bad}: {text}"
+            );
+        }
     }
 }

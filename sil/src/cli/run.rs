@@ -85,6 +85,7 @@ fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
             opp_kph: args.opp_kph,
             impact_pct: args.impact_pct,
         },
+        encounter: args.encounter,
     })
 }
 
@@ -180,6 +181,7 @@ mod tests {
                 opp_kph: 40.0,
                 impact_pct: 25.0,
             },
+            encounter: sil::world::scenarios::Encounter::Paper,
         };
         let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.25));
         let h = Harness::new(&cfg, sys).unwrap().over(Transport::Can);

@@ -269,6 +269,7 @@ mod tests {
                 opp_kph: 30.0,
                 impact_pct: 50.0,
             },
+            encounter: crate::world::scenarios::Encounter::Paper,
         };
         assert_eq!(case.scenario.id, 2);
         let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));

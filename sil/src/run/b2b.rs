@@ -267,6 +267,7 @@ mod tests {
                 opp_kph: opp,
                 impact_pct: impact,
             },
+            encounter: crate::world::scenarios::Encounter::Paper,
         }
     }
 

@@ -12,7 +12,7 @@ use crate::world::injury;
 use crate::world::scenarios::Case;
 use crate::world::{Contact, World};
 use brake_can_bridge::{CanFrame, LinkError};
-use controller::io::{Inputs, ObjectClass, Outputs};
+use controller::io::{BrakeLevel, Inputs, ObjectClass, Outputs, Sources};
 use controller::time::Instant;
 use serde::Serialize;
 
@@ -41,6 +41,12 @@ pub struct Outcome {
     /// The bus's counters (over CAN only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bus: Option<BusStats>,
+    /// Steps whose request was a brake (either stage): the time braked, in slots.
+    pub braking_slots: u32,
+    /// The sources of the critical object in the step stage 1 first fired (V2X, sensors or
+    /// both): what a false activation is blamed on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub partial_source: Option<Sources>,
 }
 
 impl Outcome {
@@ -78,6 +84,8 @@ impl Outcome {
             capped: true,
             end_speed: 0.0,
             bus: None,
+            braking_slots: 0,
+            partial_source: None,
         }
     }
 
@@ -92,6 +100,10 @@ impl Outcome {
         let d = &outputs.diagnostics;
         if d.partial.triggered && self.partial_trigger_s.is_none() {
             self.partial_trigger_s = Some(t);
+            self.partial_source = d.critical.map(|c| c.sources);
+        }
+        if outputs.request.level != BrakeLevel::None {
+            self.braking_slots += 1;
         }
         if d.emergency.triggered && self.emergency_trigger_s.is_none() {
             self.emergency_trigger_s = Some(t);
@@ -365,6 +377,7 @@ mod tests {
                 opp_kph: opp,
                 impact_pct: impact,
             },
+            encounter: crate::world::scenarios::Encounter::Paper,
         };
         run_case(
             &Harness::new(&cfg, sys).unwrap(),

@@ -133,6 +133,7 @@ mod tests {
         World {
             ego: Vehicle::new(car, Point2::new(0.0, -20.0), heading(0.0, 1.0), 10.0),
             opp: Vehicle::new(car, Point2::new(20.0, 0.0), heading(-1.0, 0.0), 10.0),
+            opp_stop: None,
         }
     }
 

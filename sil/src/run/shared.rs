@@ -181,6 +181,8 @@ impl Member {
         let mut out = cohort.out;
         out.partial_trigger_s = self.triggers.partial_trigger_s;
         out.emergency_trigger_s = self.triggers.emergency_trigger_s;
+        out.partial_source = self.triggers.partial_source;
+        out.braking_slots = self.triggers.braking_slots;
         finish_outcome(out, &cohort.world, scene.case, h)
     }
 }

@@ -2,6 +2,7 @@
 //! they enter (the command line, a configuration file) so that nothing later meets a NaN, a
 //! standing vehicle that never reaches the crossing, or an impact point off the opponent.
 
+use crate::world::scenarios::Encounter;
 use std::fmt;
 
 /// Largest speed of either vehicle (km/h): the controller's plausibility limit for the ego
@@ -81,6 +82,101 @@ pub fn impact_pct(pct: f64) -> Result<f64, RangeError> {
             allowed: IMPACT_RANGE,
         })
     }
+}
+
+/// The encounters a case may have, in words (`sil run --encounter`).
+pub const ENCOUNTERS: &str = "paper, gap:PET (post-encroachment time in s, 0 < |PET| ≤ 10; \
+    > 0 the opponent passes first) or yield:DECEL:GAP (m/s², 0 < DECEL ≤ 10; stop gap in m, \
+    0 ≤ GAP ≤ 20)";
+
+/// `e` if its numbers are within their ranges: a gap's PET non-zero and at most 10 s either
+/// way (zero would be a touch), a yielding opponent's deceleration positive and at most
+/// 10 m/s² (a car's full braking on dry asphalt), its stop gap 0–20 m.
+///
+/// ```
+/// use sil::world::limits::check_encounter;
+/// use sil::world::scenarios::Encounter;
+/// assert!(check_encounter(Encounter::Gap { pet_s: -2.0 }).is_ok());
+/// assert!(check_encounter(Encounter::Gap { pet_s: 0.0 }).is_err());
+/// assert!(check_encounter(Encounter::Yield { decel_mps2: 3.0, stop_gap_m: -1.0 }).is_err());
+/// ```
+pub fn check_encounter(e: Encounter) -> Result<Encounter, RangeError> {
+    let bad = |what, value, allowed| {
+        Err(RangeError {
+            what,
+            value,
+            allowed,
+        })
+    };
+    match e {
+        Encounter::Paper => Ok(e),
+        Encounter::Gap { pet_s } if !(pet_s.is_finite() && pet_s != 0.0 && pet_s.abs() <= 10.0) => {
+            bad(
+                "post-encroachment time",
+                pet_s,
+                "a finite number of seconds, 0 < |PET| ≤ 10",
+            )
+        }
+        Encounter::Yield { decel_mps2, .. }
+            if !(decel_mps2.is_finite() && decel_mps2 > 0.0 && decel_mps2 <= 10.0) =>
+        {
+            bad(
+                "yielding deceleration",
+                decel_mps2,
+                "a finite number of m/s², 0 < a ≤ 10",
+            )
+        }
+        Encounter::Yield { stop_gap_m, .. }
+            if !(stop_gap_m.is_finite() && (0.0..=20.0).contains(&stop_gap_m)) =>
+        {
+            bad(
+                "stop gap",
+                stop_gap_m,
+                "a finite number of metres, 0 ≤ d ≤ 20",
+            )
+        }
+        _ => Ok(e),
+    }
+}
+
+/// An encounter as `sil run --encounter` takes it: `paper`, `gap:PET`, `yield:DECEL:GAP`.
+///
+/// ```
+/// use sil::world::limits::parse_encounter;
+/// use sil::world::scenarios::Encounter;
+/// assert_eq!(parse_encounter("gap:-1.5"), Ok(Encounter::Gap { pet_s: -1.5 }));
+/// assert_eq!(
+///     parse_encounter("yield:3:1.5"),
+///     Ok(Encounter::Yield { decel_mps2: 3.0, stop_gap_m: 1.5 })
+/// );
+/// assert!(parse_encounter("overtake:2").unwrap_err().starts_with("unknown encounter family `overtake`"));
+/// ```
+pub fn parse_encounter(s: &str) -> Result<Encounter, String> {
+    let parts: Vec<&str> = s.trim().split(':').collect();
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{t}` is not a number; an encounter is {ENCOUNTERS}"))
+    };
+    let e = match parts.as_slice() {
+        ["paper"] => Encounter::Paper,
+        ["gap", pet] => Encounter::Gap { pet_s: num(pet)? },
+        ["yield", a, d] => Encounter::Yield {
+            decel_mps2: num(a)?,
+            stop_gap_m: num(d)?,
+        },
+        [family, ..] if !["paper", "gap", "yield"].contains(family) => {
+            return Err(format!(
+                "unknown encounter family `{family}`; an encounter is {ENCOUNTERS}"
+            ))
+        }
+        _ => {
+            return Err(format!(
+                "`{s}` is not an encounter; an encounter is {ENCOUNTERS}"
+            ))
+        }
+    };
+    check_encounter(e).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

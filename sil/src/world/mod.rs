@@ -13,7 +13,7 @@ pub mod vehicle;
 use crate::config::{Config, OpponentKind, VehicleShape};
 use crate::world::actuator::SlotMotion;
 use crate::world::geometry::{direction, heading, overlaps, point, serialize_point, Point2, Rect};
-use crate::world::scenarios::Case;
+use crate::world::scenarios::{Case, Encounter};
 use crate::world::vehicle::Vehicle;
 use serde::Serialize;
 
@@ -88,6 +88,46 @@ pub struct World {
     pub ego: Vehicle,
     /// Opponent (along y = 0).
     pub opp: Vehicle,
+    /// Where and how hard the opponent brakes to a stop, if it does (a yielding opponent);
+    /// otherwise it keeps its speed.
+    pub opp_stop: Option<Stop>,
+}
+
+/// Half the width of the ego's lane (m): a 3.5 m urban lane (the standard cross-sections of
+/// the German RASt 06 use 3.25–3.50 m), centred on the ego's path. A yielding opponent stops
+/// its front short of it.
+pub const EGO_LANE_HALF_WIDTH_M: f64 = 1.75;
+
+/// A stop the opponent brakes for: its front comes to rest at `point`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stop {
+    /// Where its front stops.
+    pub point: Point2<f64>,
+    /// Its deceleration (m/s², > 0).
+    pub decel: f64,
+}
+
+impl Stop {
+    /// How far the opponent `v` (front `remaining` metres short of the stop) moves in `h`
+    /// seconds and its speed then: at `v` until its braking distance is all that is left,
+    /// then braking at `decel` to rest exactly at the stop.
+    pub fn motion(&self, remaining: f64, v: f64, h: f64) -> (f64, f64) {
+        if v <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let a = self.decel;
+        let coast = (remaining - v * v / (2.0 * a)).max(0.0);
+        if coast >= v * h {
+            return (v * h, v);
+        }
+        let braking = h - coast / v;
+        let v1 = v - a * braking;
+        if v1 <= 0.0 {
+            (coast + v * v / (2.0 * a), 0.0)
+        } else {
+            (coast + 0.5 * (v + v1) * braking, v1)
+        }
+    }
 }
 
 /// The shape of an opponent kind.
@@ -99,8 +139,10 @@ pub fn opponent_shape(cfg: &Config, kind: OpponentKind) -> VehicleShape {
 }
 
 impl World {
-    /// Places both vehicles so that, unbraked, the ego's front-centre touches the opponent's
-    /// near side at fraction `p` of its length from its front exactly at `contact_time_s`.
+    /// Places both vehicles. The paper's encounter: unbraked, the ego's front-centre touches
+    /// the opponent's near side at fraction `p` of its length from its front exactly at
+    /// `contact_time_s`. The other encounters keep the ego's timing (its front reaches the
+    /// opponent's path at `contact_time_s`) and move the opponent as [`Encounter`] says.
     pub fn place(case: &Case, cfg: &Config) -> World {
         let sc = &case.scenario;
         let var = &case.variation;
@@ -111,10 +153,54 @@ impl World {
         let (v_e, v_o) = (var.ego_kph / 3.6, var.opp_kph / 3.6);
         let p = var.impact_pct / 100.0;
         let ego_y = -(0.5 * opp_shape.width_m + 0.5 * ego_shape.length_m) - v_e * t_c;
-        let opp_x = s * (opp_shape.length_m * (0.5 - p) + v_o * t_c);
+        let paper_x = s * (opp_shape.length_m * (0.5 - p) + v_o * t_c);
+        // When the opponent's front reaches the near edge of the ego's path, for a gap.
+        let front_in =
+            |t_in: f64| s * (0.5 * ego_shape.width_m + 0.5 * opp_shape.length_m + v_o * t_in);
+        let (opp_x, opp_stop) = match case.encounter {
+            Encounter::Paper => (paper_x, None),
+            Encounter::Gap { pet_s } if pet_s > 0.0 => {
+                // Its rear leaves the far edge of the ego's path pet_s before t_c.
+                let cross = (ego_shape.width_m + opp_shape.length_m) / v_o;
+                (front_in(t_c - pet_s - cross), None)
+            }
+            Encounter::Gap { pet_s } => {
+                // Its front reaches the ego's path |pet_s| after the ego's rear has left its own.
+                let ego_clear = (opp_shape.width_m + ego_shape.length_m) / v_e;
+                (front_in(t_c + ego_clear - pet_s), None)
+            }
+            Encounter::Yield {
+                decel_mps2,
+                stop_gap_m,
+            } => {
+                let stop = Stop {
+                    point: Point2::new(s * (EGO_LANE_HALF_WIDTH_M + stop_gap_m), 0.0),
+                    decel: decel_mps2,
+                };
+                (paper_x, Some(stop))
+            }
+        };
         World {
             ego: Vehicle::new(ego_shape, Point2::new(0.0, ego_y), heading(0.0, 1.0), v_e),
             opp: Vehicle::new(opp_shape, Point2::new(opp_x, 0.0), heading(-s, 0.0), v_o),
+            opp_stop,
+        }
+    }
+
+    /// Moves the opponent over `h` seconds: at its speed, or braking for its stop.
+    fn move_opponent(&mut self, h: f64) {
+        match self.opp_stop {
+            None => {
+                let d = self.opp.speed * h;
+                self.opp.drive(d);
+            }
+            Some(stop) => {
+                let to_stop =
+                    (stop.point - self.opp.front_center()).dot(&direction(&self.opp.heading));
+                let (ds, v) = stop.motion(to_stop, self.opp.speed, h);
+                self.opp.drive(ds);
+                self.opp.speed = v;
+            }
         }
     }
 
@@ -124,7 +210,7 @@ impl World {
         let mut w = *self;
         w.ego.drive(ds);
         w.ego.speed = v;
-        w.opp.drive(w.opp.speed * t);
+        w.move_opponent(t);
         w
     }
 
@@ -133,8 +219,7 @@ impl World {
         let (ds, v) = motion.at(h);
         self.ego.drive(ds);
         self.ego.speed = v;
-        let d_opp = self.opp.speed * h;
-        self.opp.drive(d_opp);
+        self.move_opponent(h);
     }
 
     /// Whether the rectangles overlap (touching counts).

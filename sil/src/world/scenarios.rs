@@ -5,7 +5,7 @@ use crate::config::{
 };
 use crate::world::geometry::{Aabb, Point2};
 use serde::Serialize;
-pub use sil_schema::Variation;
+pub use sil_schema::{Encounter, Variation};
 
 /// One scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -120,13 +120,16 @@ pub fn variations(lists: &VariationLists) -> Vec<Variation> {
     out
 }
 
-/// One simulated case: a scenario and a variation.
+/// One simulated case: a scenario, a variation and how the opponent moves.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Case {
     /// Scenario.
     pub scenario: Scenario,
     /// Variation.
     pub variation: Variation,
+    /// The paper's encounter, or a family that must not brake.
+    #[serde(skip_serializing_if = "Encounter::is_paper")]
+    pub encounter: Encounter,
 }
 
 impl Case {
@@ -135,6 +138,7 @@ impl Case {
         sil_schema::Case {
             scenario: self.scenario.record(),
             variation: self.variation,
+            encounter: self.encounter,
         }
     }
 }
@@ -158,6 +162,7 @@ pub fn cases(cfg: &Config) -> Vec<Case> {
                 .map(move |variation| Case {
                     scenario,
                     variation,
+                    encounter: Encounter::Paper,
                 })
         })
         .collect()

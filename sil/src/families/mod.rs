@@ -1,0 +1,301 @@
+//! Encounters that must not brake: families of near misses on the paper's 35 scenarios, the
+//! cases they make, and what the controller did in them (`sil false-activations`).
+//!
+//! - **Gap acceptance** ([`Encounter::Gap`]): the opponent crosses a post-encroachment time
+//!   ahead of the ego, or the ego passes first and the opponent arrives that long after it.
+//! - **Yielding** ([`Encounter::Yield`]): timed like the paper's case, the opponent brakes
+//!   and stops before the ego's lane.
+//!
+//! Every case is a near miss by construction: unbraked, the two never touch (tested for
+//! every case of the shipped families). Any activation in them is a false one.
+
+pub mod report;
+
+use crate::config::{Config, SystemConfig};
+use crate::world::scenarios::{scenarios, Case, Encounter, Variation};
+use serde::{Deserialize, Serialize};
+
+/// The shipped families (`config/families.toml`), a file on top of the defaults.
+pub const FAMILIES_TOML: &str = include_str!("../../config/families.toml");
+
+/// `[families]`: which scenarios and speeds, and each family's parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FamiliesConfig {
+    /// Scenario numbers (all when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenarios: Option<Vec<u32>>,
+    /// Speeds with a car opponent.
+    pub car: SpeedLists,
+    /// Speeds with a bicycle opponent.
+    pub bicycle: SpeedLists,
+    /// Gap acceptance.
+    pub gap: GapFamily,
+    /// Yielding opponents.
+    #[serde(rename = "yield")]
+    pub yielding: YieldFamily,
+}
+
+/// Ego and opponent speeds (km/h).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedLists {
+    /// Ego speeds.
+    pub ego_kph: Vec<f64>,
+    /// Opponent speeds.
+    pub opp_kph: Vec<f64>,
+}
+
+/// Gap acceptance: post-encroachment times (s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GapFamily {
+    /// Post-encroachment times (s), see [`Encounter::Gap`].
+    pub pet_s: Vec<f64>,
+}
+
+/// Yielding opponents: decelerations, stop gaps and the impact timing they keep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct YieldFamily {
+    /// Decelerations (m/s²).
+    pub decel_mps2: Vec<f64>,
+    /// Gaps between the stopped front and the ego's lane (m).
+    pub stop_gap_m: Vec<f64>,
+    /// Impact locations (%) whose timing they keep.
+    pub impact_pct: Vec<f64>,
+}
+
+/// A family of encounters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    /// Gap acceptance.
+    Gap,
+    /// Yielding opponent.
+    Yield,
+}
+
+impl Family {
+    /// Every family, in report order.
+    pub const ALL: [Family; 2] = [Family::Gap, Family::Yield];
+
+    /// Its name (`gap`, `yield`), as in [`Encounter::family`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Gap => "gap",
+            Family::Yield => "yield",
+        }
+    }
+}
+
+impl FamiliesConfig {
+    /// The encounters of `family` with their impact location: one variation each.
+    fn encounters(&self, family: Family) -> Vec<(Encounter, f64)> {
+        match family {
+            Family::Gap => self
+                .gap
+                .pet_s
+                .iter()
+                .map(|&pet_s| (Encounter::Gap { pet_s }, 50.0))
+                .collect(),
+            Family::Yield => {
+                let y = &self.yielding;
+                let mut out = Vec::new();
+                for &impact in &y.impact_pct {
+                    for &decel_mps2 in &y.decel_mps2 {
+                        for &stop_gap_m in &y.stop_gap_m {
+                            let e = Encounter::Yield {
+                                decel_mps2,
+                                stop_gap_m,
+                            };
+                            out.push((e, impact));
+                        }
+                    }
+                }
+                out
+            }
+        }
+    }
+
+    /// Every case of `family`: scenario by scenario, then opponent speed, ego speed and the
+    /// family's encounters.
+    pub fn cases(&self, cfg: &Config, family: Family) -> Vec<Case> {
+        let encounters = self.encounters(family);
+        let mut out = Vec::new();
+        for scenario in scenarios(cfg) {
+            if self
+                .scenarios
+                .as_ref()
+                .is_some_and(|l| !l.contains(&scenario.id))
+            {
+                continue;
+            }
+            let speeds = match scenario.opponent {
+                crate::config::OpponentKind::Car => &self.car,
+                crate::config::OpponentKind::Bicycle => &self.bicycle,
+            };
+            for &opp_kph in &speeds.opp_kph {
+                for &ego_kph in &speeds.ego_kph {
+                    for &(encounter, impact_pct) in &encounters {
+                        out.push(Case {
+                            scenario,
+                            variation: Variation {
+                                ego_kph,
+                                opp_kph,
+                                impact_pct,
+                            },
+                            encounter,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The configurations the families run: the top-level `configurations` (Table V's 12).
+pub fn systems(cfg: &Config) -> &[SystemConfig] {
+    &cfg.configurations
+}
+
+/// The shipped families on the shipped defaults.
+///
+/// ```
+/// let cfg = sil::families::default_config();
+/// assert!(cfg.families.is_some());
+/// ```
+pub fn default_config() -> Config {
+    Config::from_toml(FAMILIES_TOML).expect("the shipped families are valid")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::actuator::Actuator;
+    use crate::world::{World, EGO_LANE_HALF_WIDTH_M};
+
+    /// The world of `case` without any braking, slot by slot to its end (settled, or with
+    /// `to_cap` the time cap): the states, and whether the two ever touched.
+    fn unbraked(case: &Case, cfg: &Config) -> (Vec<World>, bool) {
+        run_unbraked(case, cfg, false)
+    }
+
+    fn run_unbraked(case: &Case, cfg: &Config, to_cap: bool) -> (Vec<World>, bool) {
+        let dt = cfg.world.slot_s;
+        let mut act = Actuator::new(12, cfg.actuator.release_jerk_mps3);
+        let mut w = World::place(case, cfg);
+        let mut states = vec![w];
+        for _ in 0..cfg.slots(cfg.world.max_time_s) {
+            let motion = act.advance(w.ego.speed, dt);
+            w.advance(&motion, dt);
+            states.push(w);
+            if w.in_contact() {
+                return (states, true);
+            }
+            if w.settled() && !to_cap {
+                break;
+            }
+        }
+        (states, false)
+    }
+
+    #[test]
+    fn every_shipped_encounter_is_a_near_miss_unbraked() {
+        let cfg = default_config();
+        let fam = cfg.families.clone().unwrap();
+        for family in Family::ALL {
+            let cases = fam.cases(&cfg, family);
+            assert!(cases.len() > 1000, "{}: {}", family.name(), cases.len());
+            for case in &cases {
+                let (_, touched) = unbraked(case, &cfg);
+                assert!(!touched, "{case:?}");
+            }
+        }
+        // The same placement as a paper case does touch: the check can fail.
+        let mut paper = fam.cases(&cfg, Family::Yield)[0];
+        paper.encounter = Encounter::Paper;
+        assert!(unbraked(&paper, &cfg).1);
+    }
+
+    #[test]
+    fn a_yielding_opponent_stops_its_front_at_the_gap_before_the_lane() {
+        let cfg = default_config();
+        let fam = cfg.families.clone().unwrap();
+        for case in fam.cases(&cfg, Family::Yield).iter().step_by(97) {
+            let Encounter::Yield { stop_gap_m, .. } = case.encounter else {
+                unreachable!()
+            };
+            let (states, _) = run_unbraked(case, &cfg, true);
+            let last = states.last().unwrap();
+            assert_eq!(last.opp.speed, 0.0, "{case:?}");
+            let front = last.opp.front_center().x.abs();
+            assert!(
+                (front - (EGO_LANE_HALF_WIDTH_M + stop_gap_m)).abs() < 1e-6,
+                "{case:?}: {front}"
+            );
+            // It kept its speed until it braked, then slowed monotonically.
+            let v0 = case.variation.opp_kph / 3.6;
+            assert!((states[1].opp.speed - v0).abs() < 1e-12);
+            assert!(states.windows(2).all(|w| w[1].opp.speed <= w[0].opp.speed));
+        }
+    }
+
+    /// The post-encroachment time the world shows: from one leaving the conflict zone to the
+    /// other entering it, measured on the slot grid.
+    fn measured_pet(case: &Case, cfg: &Config) -> f64 {
+        let (states, touched) = run_unbraked(case, cfg, true);
+        assert!(!touched);
+        let dt = cfg.world.slot_s;
+        let (half_opp_w, half_ego_w) = (
+            0.5 * states[0].opp.shape.width_m,
+            0.5 * states[0].ego.shape.width_m,
+        );
+        let (l_e, l_o) = (states[0].ego.shape.length_m, states[0].opp.shape.length_m);
+        // Along each one's own direction of travel: the ego along +y, the opponent along x.
+        let dir = crate::world::geometry::direction(&states[0].opp.heading).x;
+        let ego_in = |w: &World| w.ego.front_center().y >= -half_opp_w;
+        let ego_out = |w: &World| w.ego.front_center().y - l_e > half_opp_w;
+        let opp_in = |w: &World| w.opp.front_center().x * dir >= -half_ego_w;
+        let opp_out = |w: &World| w.opp.front_center().x * dir - l_o > half_ego_w;
+        let first =
+            |f: &dyn Fn(&World) -> bool| states.iter().position(f).map(|k| k as f64 * dt).unwrap();
+        match case.encounter {
+            Encounter::Gap { pet_s } if pet_s > 0.0 => first(&ego_in) - first(&opp_out),
+            Encounter::Gap { .. } => -(first(&opp_in) - first(&ego_out)),
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn a_gap_has_the_post_encroachment_time_it_names() {
+        let cfg = default_config();
+        let fam = cfg.families.clone().unwrap();
+        for case in fam.cases(&cfg, Family::Gap).iter().step_by(53) {
+            let Encounter::Gap { pet_s } = case.encounter else {
+                unreachable!()
+            };
+            let pet = measured_pet(case, &cfg);
+            assert!(
+                (pet - pet_s).abs() <= 2.0 * cfg.world.slot_s,
+                "{case:?}: {pet}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_families_make_their_cases_in_order_and_the_paper_config_has_none() {
+        assert!(Config::default().families.is_none());
+        let cfg = default_config();
+        let fam = cfg.families.clone().unwrap();
+        let gap = fam.cases(&cfg, Family::Gap);
+        // 35 scenarios × 5 × 5 speeds × 6 PETs.
+        assert_eq!(gap.len(), 35 * 25 * 6);
+        assert_eq!(fam.cases(&cfg, Family::Yield).len(), 35 * 25 * 9);
+        assert!(gap.iter().all(|c| c.encounter.family() == "gap"));
+        assert_eq!(gap[0].encounter, Encounter::Gap { pet_s: -3.0 });
+        assert_eq!(gap[6].variation.ego_kph, 30.0);
+        let only = Config::from_toml(&format!("{FAMILIES_TOML}\n")).unwrap();
+        assert_eq!(only, cfg);
+    }
+}

@@ -294,6 +294,14 @@ impl<S: Real> ConfirmedPrediction<S> {
         }
     }
 
+    /// No threat from `c`: the stop-aware mode found it stopping clear of the ego's path.
+    pub(crate) fn without_threat(c: &SensorConfirmed<S>) -> Self {
+        ConfirmedPrediction {
+            id: c.id(),
+            ttc: None,
+        }
+    }
+
     /// The predicted time to collision, if any within the horizon.
     pub fn ttc(&self) -> Option<S> {
         self.ttc
@@ -348,7 +356,24 @@ pub fn partial_brake_reusing<S: Real>(
     confirmed: &[ConfirmedPrediction<S>],
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
+    partial_brake_gated(ego, speed, tracks, confirmed, |_| false, params)
+}
+
+/// [`partial_brake_reusing`] where a track for which `clear` holds (the stop-aware mode's
+/// verdict on a V2X-only track, asked once per such track in list order) has no predicted
+/// crash.
+pub(crate) fn partial_brake_gated<S: Real>(
+    ego: &MovingRect<S>,
+    speed: S,
+    tracks: &[Track<S>],
+    confirmed: &[ConfirmedPrediction<S>],
+    mut clear: impl FnMut(&Track<S>) -> bool,
+    params: &ValidParams<S>,
+) -> StageEvaluation<S> {
     let ttcs = tracks.iter().map(|t| {
+        if !t.sources.sensor && clear(t) {
+            return None;
+        }
         let known = t
             .sources
             .sensor

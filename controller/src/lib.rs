@@ -48,12 +48,13 @@ pub mod prediction;
 pub mod range;
 pub mod scalar;
 pub mod scene;
+mod stopping;
 pub mod time;
 
 #[cfg(test)]
 mod step_tests;
 
-use geometry::MovingRect;
+use geometry::{MovingRect, Vec2};
 use io::{
     BrakeRequest, CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Inputs,
     NonFinite, Outputs, Sources, StageDiagnostics,
@@ -99,6 +100,10 @@ pub struct Controller<S: Real = f32> {
     partial: Phase,
     emergency: Phase,
     counters: Counters,
+    /// The stop-aware mode's last sensor reports (empty with the mode off).
+    sensor_seen: stopping::History<S, { stopping::SENSOR_HISTORY }>,
+    /// Its last V2X reports of V2X-only tracks (empty with the mode off).
+    v2x_seen: stopping::History<S, { stopping::V2X_HISTORY }>,
 }
 
 impl<S: Real> Controller<S> {
@@ -114,6 +119,8 @@ impl<S: Real> Controller<S> {
             rules,
             partial: Phase::Idle,
             emergency: Phase::Idle,
+            sensor_seen: stopping::History::new(),
+            v2x_seen: stopping::History::new(),
             counters: Counters::default(),
         }
     }
@@ -175,6 +182,8 @@ impl<S: Real> Controller<S> {
     pub fn would_idle(&self, inputs: &Inputs<S>) -> bool {
         self.partial == Phase::Idle
             && self.emergency == Phase::Idle
+            && self.sensor_seen.is_empty()
+            && self.v2x_seen.is_empty()
             && inputs.v2x.is_empty()
             && inputs.sensor.is_empty()
             && driver_override::is_plausible(&inputs.driver)
@@ -258,6 +267,9 @@ impl<S: Real> Controller<S> {
         };
         if ego.is_none() {
             self.counters.ego_invalid = self.counters.ego_invalid.saturating_add(1);
+            // Without a usable ego no report is compared across this cycle.
+            self.sensor_seen.clear();
+            self.v2x_seen.clear();
         }
         let driver_finite = !non_finite.driver;
         if !(driver_finite && driver_override::is_plausible(&inputs.driver)) {
@@ -299,15 +311,52 @@ impl<S: Real> Controller<S> {
                 velocity: ego.velocity(),
             };
             // Each sensor object is predicted once: stage 1 reuses the AEB's predictions for
-            // the tracks the sensors saw (the same rectangles, so the same results).
+            // the tracks the sensors saw (the same rectangles, so the same results). In the
+            // stop-aware mode an object stopping clear of the ego's corridor has none, nor one
+            // whose deceleration is not known yet (its first report).
+            let stop_aware = stopping::BUILT && p.raw.stop_aware.enabled;
             let mut sensor: heapless::Vec<decision::ConfirmedPrediction<S>, MAX_SENSOR_OBJECTS> =
                 heapless::Vec::new();
+            let mut sensor_now: heapless::Vec<stopping::Seen<S>, MAX_SENSOR_OBJECTS> =
+                heapless::Vec::new();
             for c in scene.confirmed.iter() {
+                let prediction = if stop_aware {
+                    let seen = sensor_report(inputs, c.id(), c.rect().velocity, &self.sensor_seen);
+                    // Capacity equals the confirmed list's: this cannot fail; stay total.
+                    let _ = sensor_now.push(seen);
+                    if stopping::no_threat(&ego_rect, c.rect(), seen.decel, p) {
+                        decision::ConfirmedPrediction::without_threat(c)
+                    } else {
+                        decision::ConfirmedPrediction::of(&ego_rect, c, p)
+                    }
+                } else {
+                    decision::ConfirmedPrediction::of(&ego_rect, c, p)
+                };
                 // Capacity equals the confirmed list's: this cannot fail; stay total anyway.
-                let _ = sensor.push(decision::ConfirmedPrediction::of(&ego_rect, c, p));
+                let _ = sensor.push(prediction);
             }
-            let e1 =
-                decision::partial_brake_reusing(&ego_rect, ego.speed, &scene.tracks, &sensor, p);
+            let mut v2x_now: heapless::Vec<stopping::Seen<S>, MAX_V2X_OBJECTS> =
+                heapless::Vec::new();
+            let v2x_seen = &self.v2x_seen;
+            let e1 = decision::partial_brake_gated(
+                &ego_rect,
+                ego.speed,
+                &scene.tracks,
+                &sensor,
+                |t| {
+                    if !stop_aware || t.sources.sensor {
+                        return false;
+                    }
+                    let seen = v2x_report(inputs, t.id, t.rect.velocity, v2x_seen);
+                    let _ = v2x_now.push(seen);
+                    stopping::no_threat(&ego_rect, &t.rect, seen.decel, p)
+                },
+                p,
+            );
+            if stop_aware {
+                self.sensor_seen.replace(sensor_now.into_iter());
+                self.v2x_seen.replace(v2x_now.into_iter());
+            }
             let e2 = decision::emergency_brake_predicted(ego.speed, &sensor, p);
             partial.triggered = e1.triggered;
             partial.threat = e1.threat;
@@ -329,6 +378,47 @@ impl<S: Real> Controller<S> {
             request: manager::arbitrate(self.partial, self.emergency, p),
             diagnostics,
         }
+    }
+}
+
+/// This cycle's report of sensor object `id` (its velocity at the cycle time), with its
+/// deceleration from `seen`.
+fn sensor_report<S: Real>(
+    inputs: &Inputs<S>,
+    id: u16,
+    velocity: Vec2<S>,
+    seen: &stopping::History<S, { stopping::SENSOR_HISTORY }>,
+) -> stopping::Seen<S> {
+    let stamp = inputs
+        .sensor
+        .iter()
+        .find(|o| o.id == id)
+        .map_or(Instant::from_millis(0), |o| o.timestamp);
+    stopping::Seen {
+        id,
+        stamp,
+        velocity,
+        decel: seen.decel_of(id, stamp, velocity),
+    }
+}
+
+/// This cycle's report of V2X object `id`, with its deceleration from `seen`.
+fn v2x_report<S: Real>(
+    inputs: &Inputs<S>,
+    id: u16,
+    velocity: Vec2<S>,
+    seen: &stopping::History<S, { stopping::V2X_HISTORY }>,
+) -> stopping::Seen<S> {
+    let stamp = inputs
+        .v2x
+        .iter()
+        .find(|o| o.id == id)
+        .map_or(Instant::from_millis(0), |o| o.timestamp);
+    stopping::Seen {
+        id,
+        stamp,
+        velocity,
+        decel: seen.decel_of(id, stamp, velocity),
     }
 }
 

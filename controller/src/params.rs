@@ -95,6 +95,46 @@ pub struct Params {
     pub standstill_speed: f32,
     /// A triggered stage holds this long after standstill, then releases (s).
     pub standstill_hold: f32,
+    /// The improved mode's stop-aware prediction; off in the paper's configuration.
+    pub stop_aware: StopAware,
+}
+
+/// The improved mode: an object that is braking hard enough to stop outside the ego's
+/// corridor is no threat, however its constant-velocity prediction looks. Its deceleration is
+/// estimated along its own heading from consecutive reports of the same id (sensor reports
+/// for the AEB, V2X reports for V2X-only tracks: V2X never reaches the AEB this way either).
+/// Off in the paper's configuration, which predicts at constant velocity only.
+///
+/// ```
+/// use controller::params::{Params, StopAware};
+/// assert!(!Params::default().stop_aware.enabled);
+/// let mut p = Params::default();
+/// p.stop_aware = StopAware { enabled: true, ..StopAware::default() };
+/// // Only a controller built with the `stop-aware` feature takes it.
+/// assert_eq!(p.validate::<f32>().is_ok(), cfg!(feature = "stop-aware"));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(default)]
+pub struct StopAware {
+    /// Whether the mode is on.
+    pub enabled: bool,
+    /// Deceleration along its heading (m/s²) from which an object counts as stopping: 1 m/s²,
+    /// above the speed noise of a tracked object and below the 2–5 m/s² of a yielding car.
+    pub min_decel: f32,
+    /// Margin beyond the ego's half width (m) that the stopped object must keep from the
+    /// ego's path: 0.3 m, a lateral clearance below which a passing driver would swerve.
+    pub corridor_margin: f32,
+}
+
+impl Default for StopAware {
+    fn default() -> Self {
+        StopAware {
+            enabled: false,
+            min_decel: 1.0,
+            corridor_margin: 0.3,
+        }
+    }
 }
 
 impl Default for Params {
@@ -116,6 +156,7 @@ impl Default for Params {
             release_after_threat_absent: 0.5,
             standstill_speed: 0.05,
             standstill_hold: 1.0,
+            stop_aware: StopAware::default(),
         }
     }
 }
@@ -157,6 +198,10 @@ pub enum ParamError {
     Override,
     /// Release and hold times outside [0, 10] s, standstill speed outside [0, 1] m/s.
     Hold,
+    /// The stop-aware mode's deceleration outside (0, 15] m/s² or margin outside [0, 5] m.
+    StopAware,
+    /// The stop-aware mode enabled in a build without it (the `stop-aware` feature).
+    StopAwareNotBuilt,
 }
 
 impl fmt::Display for ParamError {
@@ -191,6 +236,13 @@ impl fmt::Display for ParamError {
             ParamError::Hold => {
                 "release_after_threat_absent or standstill_hold outside [0, 10] s, or \
                  standstill_speed outside [0, 1] m/s"
+            }
+            ParamError::StopAware => {
+                "stop_aware.min_decel outside (0, 15] m/s² or stop_aware.corridor_margin \
+                 outside [0, 5] m"
+            }
+            ParamError::StopAwareNotBuilt => {
+                "stop_aware.enabled in a controller built without the stop-aware feature"
             }
         })
     }
@@ -322,6 +374,15 @@ impl Params {
                     && within_incl(self.standstill_hold, 0.0, 10.0)
                     && within_incl(self.standstill_speed, 0.0, 1.0),
                 ParamError::Hold,
+            ),
+            (
+                within(self.stop_aware.min_decel, 0.0, 15.0)
+                    && within_incl(self.stop_aware.corridor_margin, 0.0, 5.0),
+                ParamError::StopAware,
+            ),
+            (
+                !self.stop_aware.enabled || cfg!(feature = "stop-aware"),
+                ParamError::StopAwareNotBuilt,
             ),
         ])?;
         let gp = S::from_f32(self.association_gate_position);

@@ -1190,3 +1190,116 @@ mod fixed_point {
         }
     }
 }
+
+// --- the stop-aware mode ----------------------------------------------------------------------
+
+#[cfg(feature = "stop-aware")]
+/// A crossing car braking to a stop beside the ego's path, reported over V2X and by the
+/// sensors every cycle once in sight: the largest stage either controller reached (0 none,
+/// 1 partial, 2 AEB), paper mode then stop-aware.
+fn yielding(brake_at_s: f32, decel: f32, threshold: f32, seen_from_s: f32) -> (u8, u8) {
+    let mut paper = controller_with(|p| p.partial.ttc_threshold = threshold);
+    let mut aware = controller_with(|p| {
+        p.partial.ttc_threshold = threshold;
+        p.stop_aware.enabled = true;
+    });
+    let (v0, v_ego, arrive) = (8.0f32, 15.0f32, 4.0f32);
+    let mut worst = (0u8, 0u8);
+    let level = |l: BrakeLevel| l as u8;
+    for k in 0..400i64 {
+        let t = k as f32 * 0.01;
+        let tb = (t - brake_at_s).max(0.0);
+        let v = (v0 - decel * tb).max(0.0);
+        let braked = if v > 0.0 {
+            v0 * tb - 0.5 * decel * tb * tb
+        } else {
+            v0 * v0 / (2.0 * decel)
+        };
+        let x = v0 * arrive - v0 * t.min(brake_at_s) - braked;
+        let ego = ego_north(-v_ego * arrive + v_ego * t, v_ego);
+        let (pos, vel) = (Vec2::new(x, 0.0), Vec2::new(-v, 0.0));
+        let now = ms(k * CYCLE_MS);
+        // Hidden (behind a building) until `seen_from_s`.
+        let i = if t < seen_from_s {
+            inputs(ego, &[], &[])
+        } else {
+            inputs(
+                ego,
+                &[v2x_at(1, now, pos, vel)],
+                &[sensor_at(2, now, &ego, pos, vel)],
+            )
+        };
+        worst.0 = worst.0.max(level(paper.step(now, &i).request.level));
+        worst.1 = worst.1.max(level(aware.step(now, &i).request.level));
+    }
+    worst
+}
+
+#[test]
+#[cfg(feature = "stop-aware")]
+fn a_car_braking_to_a_stop_beside_the_path_fires_the_paper_mode_only() {
+    let mut paper_fired = 0;
+    for brake_at in [0.5f32, 1.0, 1.5, 2.0, 2.5] {
+        for decel in [2.0f32, 3.5, 5.0] {
+            for threshold in [1.25f32, 1.5, 2.0] {
+                // First seen when it is already braking (out of the occlusion 0.1 s later).
+                let (paper, aware) = yielding(brake_at, decel, threshold, brake_at + 0.1);
+                let case = format!("{brake_at} s, {decel} m/s², {threshold} s");
+                // Where its centre stops: beside the path (clear of the corridor, 2.3 + 0.9 +
+                // 0.3 m) or in it, a real conflict the stop-aware mode must brake for as well.
+                let stop_x = 32.0 - 8.0 * brake_at - 64.0 / (2.0 * decel);
+                if stop_x > 3.5 {
+                    assert_eq!(aware, 0, "stop-aware fired: {case}");
+                    paper_fired += usize::from(paper > 0);
+                } else {
+                    // In the path: the stop-aware mode brakes too, a cycle later at most.
+                    assert_eq!(aware, paper, "stopping in the path: {case}");
+                }
+            }
+        }
+    }
+    assert!(
+        paper_fired > 0,
+        "the paper mode never fired: the test shows nothing"
+    );
+}
+
+#[cfg(feature = "stop-aware")]
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Objects at constant velocity: the stop-aware mode decides exactly as the paper's, one
+    /// cycle later (it waits for each object's second report), so exactly as a paper
+    /// controller that first sees them in the second cycle.
+    #[test]
+    fn stop_aware_changes_nothing_at_constant_velocity(
+        objs in proptest::collection::vec(any_v2x(), 0..=4),
+        speed in 0.0f32..30.0,
+        cycles in 1usize..30,
+    ) {
+        let mut paper = controller_with(|p| p.partial.ttc_threshold = 2.0);
+        let mut aware = controller_with(|p| {
+            p.partial.ttc_threshold = 2.0;
+            p.stop_aware.enabled = true;
+        });
+        for k in 0..cycles as i64 {
+            let now = ms(1000 + k * CYCLE_MS);
+            let ego = ego_north(speed * k as f32 * 0.01, speed);
+            let mut v2x = Vec::new();
+            let mut sensor = Vec::new();
+            for (o, _) in &objs {
+                // Moved on at its constant velocity, reported fresh each cycle.
+                let p = o.position + o.velocity * (k as f32 * 0.01);
+                v2x.push(V2xObject { timestamp: now, position: p, ..*o });
+                sensor.push(sensor_at(o.id + 10, now, &ego, p, o.velocity));
+            }
+            let i = inputs(ego, &v2x, &sensor);
+            let first = inputs(ego, &[], &[]);
+            let a = paper.step(now, if k == 0 { &first } else { &i });
+            let b = aware.step(now, &i);
+            prop_assert_eq!(a.request, b.request);
+            prop_assert_eq!(a.diagnostics.partial.triggered, b.diagnostics.partial.triggered);
+            prop_assert_eq!(a.diagnostics.emergency.triggered, b.diagnostics.emergency.triggered);
+        }
+    }
+}

@@ -43,6 +43,9 @@ pub struct Config {
     /// What `sweep` runs (only read by `sweep`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sweep: Option<SweepConfig>,
+    /// The controller's mode (the paper's unless `stop_aware`).
+    #[serde(default)]
+    pub controller: ControllerConfig,
     /// The encounter families of `sil false-activations` (`config/families.toml`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub families: Option<crate::families::FamiliesConfig>,
@@ -272,6 +275,15 @@ pub struct TimingConfig {
     pub enabled: bool,
     /// Time one step in this many (1: every step); the others cost no clock read.
     pub sample_every: u32,
+}
+
+/// Which mode the controller runs in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// The improved mode's stop-aware prediction (`controller::params::StopAware`): off is
+    /// the paper's controller.
+    pub stop_aware: bool,
 }
 
 /// Which slots step the controller.

@@ -1,44 +1,90 @@
 //! `sil false-activations`: the encounter families over every configuration, what each stage
-//! did in them.
+//! did in them, in the paper's mode and the improved one, beside Table V in both.
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use sil::config::Config;
-use sil::families::report::{row, table, Report};
+use sil::families::report::{row, table, trade, trade_table, Report, Row};
 use sil::families::{default_config, Family};
+use sil::report::kpi::{aggregate, CaseKpi};
 use sil::run::run_all;
+use sil::world::scenarios::cases;
 use std::path::Path;
 
-/// Runs every family of `config` (default: the shipped `config/families.toml`) under the
-/// configurations of Table V; prints the table, writes the rows as JSON to `json`.
+/// The two modes: the paper's controller, and with the stop-aware prediction.
+const MODES: [(&str, bool); 2] = [("paper", false), ("improved", true)];
+
+/// Runs every family of `config` (default: the shipped `config/families.toml`) and Table V
+/// under the configurations of Table V, in both modes; prints the tables, writes the rows and
+/// the trade as JSON to `json`.
 pub fn false_activations(config: Option<&Path>, json: Option<&Path>) -> CliResult {
-    let cfg = match config {
+    let base = match config {
         Some(p) => Config::load(p)?,
         None => default_config(),
     };
-    let families = cfg.families.clone().ok_or(CliError::Usage(
+    let families = base.families.clone().ok_or(CliError::Usage(
         "the configuration has no [families] table: start from sil/config/families.toml",
     ))?;
-    let systems = cfg.configurations.clone();
-    let cases: Vec<_> = Family::ALL
+    let systems = base.configurations.clone();
+    let lists: Vec<_> = Family::ALL
         .iter()
-        .map(|&f| (f, families.cases(&cfg, f)))
+        .map(|&f| (f, families.cases(&base, f)))
         .collect();
-    let total: usize = cases.iter().map(|(_, c)| c.len() * systems.len()).sum();
-    let bar = progress_bar(total as u64);
-    let mut rows = Vec::new();
-    for (family, list) in &cases {
-        let runs = run_all(&cfg, &systems, list, &|n| bar.inc(n))?;
+    let table_v = cases(&base);
+    let per_mode: usize = lists.iter().map(|(_, c)| c.len()).sum::<usize>() + table_v.len();
+    let bar = progress_bar((2 * per_mode * systems.len()) as u64);
+    let mut rows: Vec<Row> = Vec::new();
+    let mut trades = Vec::new();
+    let mut kpis = Vec::new();
+    for (mode, stop_aware) in MODES {
+        let mut cfg = base.clone();
+        cfg.controller.stop_aware = stop_aware;
+        for (family, list) in &lists {
+            let runs = run_all(&cfg, &systems, list, &|n| bar.inc(n))?;
+            for run in &runs {
+                rows.push(row(
+                    mode,
+                    family.name(),
+                    &run.sys,
+                    &run.results,
+                    cfg.world.slot_s,
+                ));
+            }
+        }
+        let runs = run_all(&cfg, &systems, &table_v, &|n| bar.inc(n))?;
         for run in &runs {
-            rows.push(row(family.name(), &run.sys, &run.results, cfg.world.slot_s));
+            let k: Vec<CaseKpi> = run.results.iter().map(CaseKpi::from).collect();
+            kpis.push((mode, run.sys, aggregate(&k)));
         }
     }
     bar.finish_and_clear();
+    // Paper beside improved, configuration by configuration.
+    for sys in &systems {
+        for (mode, _) in MODES {
+            let mine: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.mode == mode && r.sensor_set == sys.sensor_set.name())
+                .filter(|r| {
+                    r.system == sys.system.name() && r.ttc_threshold_s == sys.ttc_threshold_s
+                })
+                .collect();
+            if let Some((_, _, k)) = kpis.iter().find(|(m, s, _)| *m == mode && s == sys) {
+                trades.push(trade(mode, sys, &mine, k));
+            }
+        }
+    }
     print!("{}", table(&rows));
     println!(
-        "\nmode: paper (the paper's controller; an improved mode is not built yet). Every encounter is a near miss by construction: each activation is a false one."
+        "\nthe trade, paper (p) beside improved (i): false activations over all families, Table V"
+    );
+    print!("{}", trade_table(&trades));
+    println!(
+        "\nEvery encounter is a near miss by construction: each activation is a false one. improved = [controller] stop_aware = true."
     );
     if let Some(path) = json {
-        let text = serde_json::to_string_pretty(&Report { rows })?;
+        let text = serde_json::to_string_pretty(&Report {
+            rows,
+            trade: trades,
+        })?;
         std::fs::write(path, text + "\n").map_err(|e| CliError::write(path, e))?;
     }
     Ok(())

@@ -98,7 +98,8 @@ pub enum Command {
         list: usize,
     },
     /// Encounters that must not brake (gap acceptance, yielding opponents): how often each
-    /// stage fires in them, per family and configuration.
+    /// stage fires in them, per family and configuration, in the paper's mode and the
+    /// improved (stop-aware) one, beside Table V in both.
     FalseActivations {
         /// Configuration file with a `[families]` table, on top of the shipped defaults
         /// (default: `sil/config/families.toml`).

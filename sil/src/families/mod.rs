@@ -7,7 +7,9 @@
 //!   and stops before the ego's lane.
 //!
 //! Every case is a near miss by construction: unbraked, the two never touch (tested for
-//! every case of the shipped families). Any activation in them is a false one.
+//! every case of the shipped families). Any activation in them is a false one. The command
+//! runs them, and Table V, in the paper's mode and the improved one (`[controller]
+//! stop_aware`).
 
 pub mod report;
 

@@ -36,7 +36,7 @@ pub struct Worst {
 /// One family × configuration.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Row {
-    /// `paper`: the paper's controller (the only mode built so far).
+    /// `paper`: the paper's controller; `improved`: with the stop-aware prediction.
     pub mode: &'static str,
     /// `gap`, `yield`.
     pub family: &'static str,
@@ -68,7 +68,8 @@ pub struct Row {
     pub worst: Vec<Worst>,
 }
 
-/// The `sil run` command of one case under `sys`.
+/// The `sil run` command of one case under `sys` (in the improved mode, run it with a
+/// `--config` that sets `[controller] stop_aware = true`).
 pub fn replay_command(case: &Case, sys: &SystemConfig) -> String {
     let v = &case.variation;
     let encounter = match case.encounter {
@@ -94,8 +95,14 @@ pub fn replay_command(case: &Case, sys: &SystemConfig) -> String {
     cmd
 }
 
-/// The row of `family` under `sys` from its results; `slot_s` is the slot length.
-pub fn row(family: &'static str, sys: &SystemConfig, results: &[CaseResult], slot_s: f64) -> Row {
+/// The row of `family` under `sys` in `mode` from its results; `slot_s` is the slot length.
+pub fn row(
+    mode: &'static str,
+    family: &'static str,
+    sys: &SystemConfig,
+    results: &[CaseResult],
+    slot_s: f64,
+) -> Row {
     let n = results.len() as u64;
     let mut by = BySource::default();
     let (mut partial, mut aeb, mut contacts) = (0u64, 0u64, 0u64);
@@ -132,7 +139,7 @@ pub fn row(family: &'static str, sys: &SystemConfig, results: &[CaseResult], slo
         }
     };
     Row {
-        mode: "paper",
+        mode,
         family,
         sensor_set: sys.sensor_set.name(),
         system: sys.system.name(),
@@ -158,11 +165,97 @@ pub fn row(family: &'static str, sys: &SystemConfig, results: &[CaseResult], slo
     }
 }
 
+/// One configuration's side of the trade in one mode: its false activations over all
+/// families and its Table V KPIs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Trade {
+    /// `paper` or `improved`.
+    pub mode: &'static str,
+    /// Table V's label (`min - 1.5 s`).
+    pub configuration: String,
+    /// Encounters over all families.
+    pub encounters: u64,
+    /// Stage 1's false activations per 1,000 encounters.
+    pub partial_per_1000: f64,
+    /// The AEB's false activations per 1,000 encounters.
+    pub aeb_per_1000: f64,
+    /// Table V: avoided crashes (%).
+    pub avoided_pct: f64,
+    /// Table V: ego severity (%, mean of scenario means).
+    pub sev_ego_pct: f64,
+    /// Table V: opponent severity (%).
+    pub sev_opp_pct: f64,
+}
+
+/// The trade row of `sys` in `mode`: `rows` are its family rows, `table_v` its Table V KPIs.
+pub fn trade(
+    mode: &'static str,
+    sys: &SystemConfig,
+    rows: &[&Row],
+    table_v: &crate::report::kpi::Aggregate,
+) -> Trade {
+    let n: u64 = rows.iter().map(|r| r.encounters).sum();
+    let per_1000 = |k: u64| {
+        if n == 0 {
+            0.0
+        } else {
+            1000.0 * k as f64 / n as f64
+        }
+    };
+    Trade {
+        mode,
+        configuration: sys.label(),
+        encounters: n,
+        partial_per_1000: per_1000(rows.iter().map(|r| r.partial_activations).sum()),
+        aeb_per_1000: per_1000(rows.iter().map(|r| r.aeb_activations).sum()),
+        avoided_pct: table_v.avoided_pct,
+        sev_ego_pct: table_v.sev_ego_pct,
+        sev_opp_pct: table_v.sev_opp_pct,
+    }
+}
+
+/// Both sides of the trade, paper mode beside improved mode, a line per configuration
+/// (`trades` in pairs: paper, improved).
+pub fn trade_table(trades: &[Trade]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<14} | {:>17} | {:>17} | {:>15} | {:>13} | {:>13}",
+        "configuration",
+        "stage 1 /1000 p/i",
+        "AEB /1000 p/i",
+        "avoided % p/i",
+        "sev. ego p/i",
+        "sev. opp p/i"
+    );
+    for pair in trades.chunks(2) {
+        let [p, i] = pair else { continue };
+        let _ = writeln!(
+            out,
+            "{:<14} | {:>8.2} {:>8.2} | {:>8.2} {:>8.2} | {:>7.2} {:>7.2} | {:>6.2} {:>6.2} | {:>6.2} {:>6.2}",
+            p.configuration,
+            p.partial_per_1000,
+            i.partial_per_1000,
+            p.aeb_per_1000,
+            i.aeb_per_1000,
+            p.avoided_pct,
+            i.avoided_pct,
+            p.sev_ego_pct,
+            i.sev_ego_pct,
+            p.sev_opp_pct,
+            i.sev_opp_pct
+        );
+    }
+    out
+}
+
 /// The JSON of `sil false-activations --json`.
 #[derive(Debug, Serialize)]
 pub struct Report {
-    /// Every family × configuration.
+    /// Every mode × family × configuration.
     pub rows: Vec<Row>,
+    /// Per mode and configuration, the false activations beside Table V.
+    pub trade: Vec<Trade>,
 }
 
 /// The table `sil false-activations` prints, one line per row, then each row's worst case.
@@ -170,7 +263,8 @@ pub fn table(rows: &[Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<6} {:<14} | {:>10} | {:>8} {:>8} | {:>8} {:>8} | {:>16} | {:>8} | {:>7} {:>8}",
+        "{:<8} {:<6} {:<14} | {:>10} | {:>8} {:>8} | {:>8} {:>8} | {:>16} | {:>8} | {:>7} {:>8}",
+        "mode",
         "family",
         "configuration",
         "encounters",
@@ -188,7 +282,8 @@ pub fn table(rows: &[Row]) -> String {
         let f = |v: Option<f64>| v.map_or("-".to_owned(), |x| format!("{x:.2}"));
         let _ = writeln!(
             out,
-            "{:<6} {:<14} | {:>10} | {:>8} {:>8.2} | {:>8} {:>8.2} | {:>16} | {:>8} | {:>7} {:>8}",
+            "{:<8} {:<6} {:<14} | {:>10} | {:>8} {:>8.2} | {:>8} {:>8.2} | {:>16} | {:>8} | {:>7} {:>8}",
+            r.mode,
             r.family,
             label,
             r.encounters,
@@ -212,7 +307,8 @@ pub fn table(rows: &[Row]) -> String {
             let w = &r.worst[0];
             let _ = writeln!(
                 out,
-                "{:<6} {:<14} {:>6.2} km/h {:>5.2} s  {}",
+                "{:<8} {:<6} {:<14} {:>6.2} km/h {:>5.2} s  {}",
+                r.mode,
                 r.family,
                 SystemConfigLabel(r).to_string(),
                 w.speed_lost_kph,
@@ -264,7 +360,13 @@ mod tests {
         let cases = fam.cases(&cfg, Family::Yield);
         assert_eq!(cases.len(), 9);
         let runs = run_all(&cfg, &[two_stage, aeb], &cases, &|_| {}).unwrap();
-        let r = row("yield", &two_stage, &runs[0].results, cfg.world.slot_s);
+        let r = row(
+            "paper",
+            "yield",
+            &two_stage,
+            &runs[0].results,
+            cfg.world.slot_s,
+        );
         assert_eq!((r.mode, r.family, r.encounters), ("paper", "yield", 9));
         let fired = runs[0]
             .results
@@ -283,10 +385,14 @@ mod tests {
         if let Some(w) = r.worst.first() {
             assert!(w.command.contains("--encounter yield:") && w.command.ends_with("--ttc 2"));
         }
-        let a = row("yield", &aeb, &runs[1].results, cfg.world.slot_s);
+        let a = row("paper", "yield", &aeb, &runs[1].results, cfg.world.slot_s);
         assert_eq!(a.partial_activations, 0, "the AEB alone has no stage 1");
         assert_eq!(a.ttc_threshold_s, None);
-        let json = serde_json::to_value(Report { rows: vec![r, a] }).unwrap();
+        let json = serde_json::to_value(Report {
+            rows: vec![r, a],
+            trade: Vec::new(),
+        })
+        .unwrap();
         for key in [
             "mode",
             "family",
@@ -300,6 +406,26 @@ mod tests {
             assert!(json["rows"][0].get(key).is_some(), "{key}");
         }
         assert!(json["rows"][1]["ttc_threshold_s"].is_null());
-        assert!(table(&[]).starts_with("family"));
+        assert!(table(&[]).starts_with("mode     family"));
+        // The trade: false activations over the rows given, Table V beside them.
+        let kpi = crate::report::kpi::aggregate(&[]);
+        let none: Vec<&Row> = Vec::new();
+        let t = trade("paper", &two_stage, &none, &kpi);
+        assert_eq!(
+            (t.encounters, t.partial_per_1000, t.configuration.as_str()),
+            (0, 0.0, "mid - 2 s")
+        );
+        let r2 = row(
+            "improved",
+            "yield",
+            &two_stage,
+            &runs[0].results,
+            cfg.world.slot_s,
+        );
+        let t = trade("improved", &two_stage, &[&r2, &r2], &kpi);
+        assert_eq!(t.encounters, 18);
+        assert!((t.partial_per_1000 - r2.partial_per_1000).abs() < 1e-9);
+        let text = trade_table(&[t.clone(), t]);
+        assert_eq!(text.lines().count(), 2, "{text}");
     }
 }

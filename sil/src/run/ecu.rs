@@ -42,6 +42,7 @@ fn bus_stats(frames: u64, c: &RejectCounters) -> BusStats {
 
 /// The controller in its scalar.
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // One per configuration of a case, made once, never moved per slot.
 pub(crate) enum Ctl {
     /// Steps on the world's `f32` inputs as they are.
     F32(Controller<f32>),

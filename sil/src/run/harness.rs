@@ -55,9 +55,12 @@ pub struct Harness {
 }
 
 impl Harness {
-    /// Prepares a configuration with the controller parameters of [`controller_params`].
+    /// Prepares a configuration with the controller parameters of [`controller_params`], in
+    /// the configuration's mode (`[controller] stop_aware`).
     pub fn new(cfg: &Config, sys: SystemConfig) -> Result<Harness, HarnessError> {
-        Harness::with_params(cfg, sys, controller_params(&sys))
+        let mut p = controller_params(&sys);
+        p.stop_aware.enabled = cfg.controller.stop_aware;
+        Harness::with_params(cfg, sys, p)
     }
 
     /// Prepares a configuration with explicit controller parameters (for experiments and

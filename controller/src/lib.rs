@@ -321,7 +321,12 @@ impl<S: Real> Controller<S> {
                 heapless::Vec::new();
             for c in scene.confirmed.iter() {
                 let prediction = if stop_aware {
-                    let seen = sensor_report(inputs, c.id(), c.rect().velocity, &self.sensor_seen);
+                    let stamp = inputs
+                        .sensor
+                        .iter()
+                        .find(|o| o.id == c.id())
+                        .map(|o| o.timestamp);
+                    let seen = report(c.id(), stamp, c.rect().velocity, &self.sensor_seen);
                     // Capacity equals the confirmed list's: this cannot fail; stay total.
                     let _ = sensor_now.push(seen);
                     if stopping::no_threat(&ego_rect, c.rect(), seen.decel, p) {
@@ -347,7 +352,12 @@ impl<S: Real> Controller<S> {
                     if !stop_aware || t.sources.sensor {
                         return false;
                     }
-                    let seen = v2x_report(inputs, t.id, t.rect.velocity, v2x_seen);
+                    let stamp = inputs
+                        .v2x
+                        .iter()
+                        .find(|o| o.id == t.id)
+                        .map(|o| o.timestamp);
+                    let seen = report(t.id, stamp, t.rect.velocity, v2x_seen);
                     let _ = v2x_now.push(seen);
                     stopping::no_threat(&ego_rect, &t.rect, seen.decel, p)
                 },
@@ -381,39 +391,16 @@ impl<S: Real> Controller<S> {
     }
 }
 
-/// This cycle's report of sensor object `id` (its velocity at the cycle time), with its
-/// deceleration from `seen`.
-fn sensor_report<S: Real>(
-    inputs: &Inputs<S>,
+/// This cycle's report of object `id`, stamped `stamp` (its velocity at the cycle time),
+/// with its deceleration from its source's history `seen`.
+fn report<S: Real, const N: usize>(
     id: u16,
+    stamp: Option<Instant>,
     velocity: Vec2<S>,
-    seen: &stopping::History<S, { stopping::SENSOR_HISTORY }>,
+    seen: &stopping::History<S, N>,
 ) -> stopping::Seen<S> {
-    let stamp = inputs
-        .sensor
-        .iter()
-        .find(|o| o.id == id)
-        .map_or(Instant::from_millis(0), |o| o.timestamp);
-    stopping::Seen {
-        id,
-        stamp,
-        velocity,
-        decel: seen.decel_of(id, stamp, velocity),
-    }
-}
-
-/// This cycle's report of V2X object `id`, with its deceleration from `seen`.
-fn v2x_report<S: Real>(
-    inputs: &Inputs<S>,
-    id: u16,
-    velocity: Vec2<S>,
-    seen: &stopping::History<S, { stopping::V2X_HISTORY }>,
-) -> stopping::Seen<S> {
-    let stamp = inputs
-        .v2x
-        .iter()
-        .find(|o| o.id == id)
-        .map_or(Instant::from_millis(0), |o| o.timestamp);
+    // Every object of the scene came from this cycle's list: the stamp is always found.
+    let stamp = stamp.unwrap_or(Instant::from_millis(0));
     stopping::Seen {
         id,
         stamp,

@@ -68,24 +68,18 @@ impl Observer for Recorder<'_> {
     }
 }
 
-/// Finds a scenario by number.
-fn scenario(cfg: &Config, id: u32) -> Result<scenarios::Scenario, CliError> {
-    scenarios::scenarios(cfg)
-        .into_iter()
-        .find(|s| s.id == id)
-        .ok_or(CliError::NoScenario(id))
-}
-
 /// The case of the command line.
 fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
+    let variation = Variation {
+        ego_kph: args.ego_kph,
+        opp_kph: args.opp_kph,
+        impact_pct: args.impact_pct,
+    };
+    let case = scenarios::paper_case(cfg, args.scenario, variation)
+        .ok_or(CliError::NoScenario(args.scenario))?;
     Ok(Case {
-        scenario: scenario(cfg, args.scenario)?,
-        variation: Variation {
-            ego_kph: args.ego_kph,
-            opp_kph: args.opp_kph,
-            impact_pct: args.impact_pct,
-        },
         encounter: args.encounter,
+        ..case
     })
 }
 
@@ -174,15 +168,12 @@ mod tests {
     #[test]
     fn candump_holds_every_frame_of_the_case_in_time_order() {
         let cfg = Config::default();
-        let case = Case {
-            scenario: scenario(&cfg, 21).unwrap(),
-            variation: Variation {
-                ego_kph: 60.0,
-                opp_kph: 40.0,
-                impact_pct: 25.0,
-            },
-            encounter: sil::world::scenarios::Encounter::Paper,
+        let v = Variation {
+            ego_kph: 60.0,
+            opp_kph: 40.0,
+            impact_pct: 25.0,
         };
+        let case = scenarios::paper_case(&cfg, 21, v).unwrap();
         let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.25));
         let h = Harness::new(&cfg, sys).unwrap().over(Transport::Can);
         let path = std::env::temp_dir().join(format!("sil-candump-{}.log", std::process::id()));

@@ -161,7 +161,7 @@ const BLOCK: usize = 1 << 16;
 /// Runs cases `mine` for every configuration and writes their rows to `out` in row order
 /// (configuration-major), in blocks of cases: each case runs once for all configurations
 /// (the shared run; blocks of rows, configuration-major, would hold one or two configurations
-/// each: 1.7 × the CPU time, measured on a campaign of 657,972 rows). The rows of the first
+/// each: 1.8 × the CPU time, measured on a campaign of 657,972 rows). The rows of the first
 /// configuration go to `out` as they come, those of each further one to a spill file beside
 /// it (`out.config-K.part`), appended in order at the end: memory stays bounded by the
 /// block, and the file is byte for byte the one a row-by-row writer makes.

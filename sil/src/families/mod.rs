@@ -13,7 +13,7 @@
 
 pub mod report;
 
-use crate::config::{Config, SystemConfig};
+use crate::config::Config;
 use crate::world::scenarios::{scenarios, Case, Encounter, Variation};
 use serde::{Deserialize, Serialize};
 
@@ -154,11 +154,6 @@ impl FamiliesConfig {
         }
         out
     }
-}
-
-/// The configurations the families run: the top-level `configurations` (Table V's 12).
-pub fn systems(cfg: &Config) -> &[SystemConfig] {
-    &cfg.configurations
 }
 
 /// The shipped families on the shipped defaults.

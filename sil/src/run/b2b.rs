@@ -252,23 +252,15 @@ pub fn take_saturations() -> Saturations {
 mod tests {
     use super::*;
     use crate::config::{system_config, SensorSet, System};
-    use crate::world::scenarios::{cases, Variation};
+    use crate::world::scenarios::{paper_case, Variation};
 
     fn case(cfg: &Config, scenario: u32, ego: f64, opp: f64, impact: f64) -> Case {
-        let sc = cases(cfg)
-            .into_iter()
-            .find(|c| c.scenario.id == scenario)
-            .map(|c| c.scenario)
-            .unwrap();
-        Case {
-            scenario: sc,
-            variation: Variation {
-                ego_kph: ego,
-                opp_kph: opp,
-                impact_pct: impact,
-            },
-            encounter: crate::world::scenarios::Encounter::Paper,
-        }
+        let v = Variation {
+            ego_kph: ego,
+            opp_kph: opp,
+            impact_pct: impact,
+        };
+        paper_case(cfg, scenario, v).unwrap()
     }
 
     #[test]

@@ -361,24 +361,16 @@ mod tests {
     use crate::config::{system_config, Config, SensorSet, System, SystemConfig};
     use crate::run::ecu::Transport;
     use crate::run::harness::controller_params;
-    use crate::world::scenarios::{cases, Scenario, Variation};
+    use crate::world::scenarios::{cases, paper_case, Variation};
 
     fn one(scenario: u32, ego: f64, opp: f64, impact: f64, sys: SystemConfig) -> Outcome {
         let cfg = Config::default();
-        let sc: Scenario = cases(&cfg)
-            .into_iter()
-            .find(|c| c.scenario.id == scenario)
-            .map(|c| c.scenario)
-            .unwrap();
-        let case = Case {
-            scenario: sc,
-            variation: Variation {
-                ego_kph: ego,
-                opp_kph: opp,
-                impact_pct: impact,
-            },
-            encounter: crate::world::scenarios::Encounter::Paper,
+        let v = Variation {
+            ego_kph: ego,
+            opp_kph: opp,
+            impact_pct: impact,
         };
+        let case = paper_case(&cfg, scenario, v).unwrap();
         run_case(
             &Harness::new(&cfg, sys).unwrap(),
             &case,

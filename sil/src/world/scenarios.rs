@@ -143,6 +143,26 @@ impl Case {
     }
 }
 
+/// The paper's case of scenario `id` with `variation`, if the configuration has the scenario.
+///
+/// ```
+/// use sil::config::Config;
+/// use sil::world::scenarios::{paper_case, Variation};
+/// let v = Variation { ego_kph: 50.0, opp_kph: 30.0, impact_pct: 50.0 };
+/// assert_eq!(paper_case(&Config::default(), 2, v).unwrap().scenario.id, 2);
+/// assert!(paper_case(&Config::default(), 99, v).is_none());
+/// ```
+pub fn paper_case(cfg: &Config, id: u32, variation: Variation) -> Option<Case> {
+    scenarios(cfg)
+        .into_iter()
+        .find(|s| s.id == id)
+        .map(|scenario| Case {
+            scenario,
+            variation,
+            encounter: Encounter::Paper,
+        })
+}
+
 /// The variation lists of an opponent kind.
 pub fn lists(cfg: &Config, kind: OpponentKind) -> &VariationLists {
     match kind {

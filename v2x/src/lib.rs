@@ -1,0 +1,18 @@
+//! V2X as it really arrives. The chain of one case, in the order of the flow:
+//!
+//! world → [`generation`] (when a station sends a CAM, EN 302 637-2 §6.1.3) → [`gnss`]
+//! (what its receiver believes its position is) → [`cam`] (the message, UPER) →
+//! [`channel`] (lost or late) → [`receiver`] (the on-board unit: decode, [`geo`] WGS84 to
+//! the scenario's frame, latest CAM per station) → the controller's V2X objects.
+//!
+//! Every random draw comes from [`rng`]: a seed derived from the case, one stream per
+//! stage, so a run is reproducible and independent of the thread count.
+#![deny(missing_docs)]
+
+pub mod cam;
+pub mod channel;
+pub mod generation;
+pub mod geo;
+pub mod gnss;
+pub mod heading;
+pub mod rng;

@@ -27,6 +27,33 @@ pub struct RunRecord {
     pub impact_kph: Option<f64>,
     /// Both vehicles at the moments worth drawing, in the order taken.
     pub snapshots: Vec<Snapshot>,
+    /// The V2X profile of the run; absent for the ideal V2X.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v2x: Option<String>,
+    /// Every CAM event of the run (CAM-chain profiles only), in the order they happened:
+    /// the rows of `sil run --cam-log`, with what each CAM was meant to say.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cams: Vec<CamEvent>,
+}
+
+/// One CAM event: sent, lost, received (or malformed).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CamEvent {
+    /// When (s): the generation for `sent` and `lost`, the slot it reached the on-board
+    /// unit for `received`.
+    pub t_s: f64,
+    /// The sending station.
+    pub station_id: u32,
+    /// `sent`, `lost`, `received` or `malformed`.
+    pub event: String,
+    /// Its age on arrival (s), `received` only.
+    pub age_s: Option<f64>,
+    /// The UPER bytes, lowercase hex (the same for a CAM's `sent` and `received`).
+    pub uper_hex: String,
+    /// What the CAM was meant to say (`sent` only): every field by its ASN.1 path, e.g.
+    /// `cam.camParameters.basicContainer.referencePosition.latitude`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fields: Option<serde_json::Map<String, serde_json::Value>>,
 }
 
 impl RunRecord {
@@ -391,6 +418,8 @@ mod tests {
                 opp: Point { x: -40.0, y: 0.0 },
                 ego_speed: 16.6,
             }],
+            v2x: None,
+            cams: Vec::new(),
         }
     }
 

@@ -329,6 +329,10 @@ pub struct SweepConfig {
     /// Configurations; the top-level `configurations` when absent.
     #[serde(default)]
     pub configurations: Option<Vec<SystemConfig>>,
+    /// V2X axes and seeds (`[sweep.v2x]`): one column per configuration, axis value and
+    /// seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v2x: Option<crate::v2x::sweep::SweepV2x>,
 }
 
 /// Why a configuration could not be used.

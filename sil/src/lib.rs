@@ -14,6 +14,10 @@
 //! - [`report`]: KPIs and severities, Table V beside the paper's, the timeline of one case,
 //!   and the SVG drawings.
 //!
+//! - [`v2x`]: which V2X a configuration gets: the paper's ideal one, none, or the `v2x`
+//!   crate's CAM chain (profiles in `config/v2x/`), and the attribution of each 2-stage
+//!   case to V2X.
+//!
 //! [`schema`] (the `sil-schema` crate) holds the types of what `sil run --json` records.
 //! [`config`] holds every default, shipped as `config/default.toml`. The `sil` command line
 //! is the binary's own code and nothing here depends on it.
@@ -25,4 +29,5 @@ pub mod config;
 pub mod families;
 pub mod report;
 pub mod run;
+pub mod v2x;
 pub mod world;

@@ -10,9 +10,12 @@
 #![deny(missing_docs)]
 
 pub mod cam;
+pub mod chain;
 pub mod channel;
 pub mod generation;
 pub mod geo;
 pub mod gnss;
 pub mod heading;
+pub mod profile;
+pub mod receiver;
 pub mod rng;

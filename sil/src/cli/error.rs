@@ -58,6 +58,10 @@ pub enum CliError {
     },
     /// Shards do not fit together.
     Merge(MergeError),
+    /// A V2X profile could not be loaded.
+    Profile(sil::v2x::ProfileLoadError),
+    /// A sweep's V2X axes cannot be run.
+    SweepV2x(sil::v2x::sweep::SweepV2xError),
     /// A drawing could not be made.
     Plot {
         /// The file.
@@ -152,6 +156,8 @@ impl fmt::Display for CliError {
             }
             CliError::CsvRead { path, .. } => write!(f, "cannot read {}", path.display()),
             CliError::Merge(e) => e.fmt(f),
+            CliError::Profile(e) => e.fmt(f),
+            CliError::SweepV2x(e) => e.fmt(f),
             CliError::Plot { path, .. } => write!(f, "cannot draw {}", path.display()),
         }
     }
@@ -169,7 +175,7 @@ impl Error for CliError {
             CliError::Read { source, .. } => Some(source),
             CliError::Manifest { source, .. } => Some(source),
             CliError::CsvRead { source, .. } => Some(source),
-            CliError::Merge(_) => None,
+            CliError::Merge(_) | CliError::Profile(_) | CliError::SweepV2x(_) => None,
             CliError::Plot { source, .. } => Some(source),
         }
     }
@@ -184,6 +190,12 @@ impl From<ConfigError> for CliError {
 impl From<HarnessError> for CliError {
     fn from(e: HarnessError) -> CliError {
         CliError::Harness(e)
+    }
+}
+
+impl From<sil::v2x::ProfileLoadError> for CliError {
+    fn from(e: sil::v2x::ProfileLoadError) -> CliError {
+        CliError::Profile(e)
     }
 }
 

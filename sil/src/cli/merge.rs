@@ -174,7 +174,7 @@ mod tests {
         let cfg = d.join("sweep.toml");
         std::fs::write(&cfg, config).unwrap();
         let whole = d.join("whole.csv");
-        sweep(&cfg, &whole, None, Scalar::F32, false).unwrap();
+        sweep(&cfg, &whole, None, Scalar::F32, false, None).unwrap();
         assert!(
             !manifest_path(&whole).exists(),
             "no manifest without --shard"
@@ -182,7 +182,7 @@ mod tests {
         let parts = (1..=n)
             .map(|k| {
                 let p = d.join(format!("part{k}.csv"));
-                sweep(&cfg, &p, Some(Shard { k, n }), Scalar::F32, false).unwrap();
+                sweep(&cfg, &p, Some(Shard { k, n }), Scalar::F32, false, None).unwrap();
                 p
             })
             .collect();

@@ -32,30 +32,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// All configurations of Table V against the paper.
-    Reproduce {
-        /// Configuration file read on top of the shipped defaults.
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// Write the report as JSON.
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Draw the per-scenario comparison (medium sensor set) as SVG.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Also run every configuration over CAN and report its KPI differences to the
-        /// direct run (JSON: `can`).
-        #[arg(long)]
-        can: bool,
-        /// Step the controller in every slot and time every step (the slot-by-slot run;
-        /// same results, slower). Without it, slots in which the controller provably idles
-        /// are not stepped and one step in `timing.sample_every` is timed.
-        #[arg(long)]
-        every_slot: bool,
-        /// The controller's scalar: `f32`, or `fixed` (Q32.32, inputs converted at the
-        /// controller's boundary, outputs back to `f32`; prints its saturations).
-        #[arg(long, value_enum, default_value = "f32")]
-        scalar: ScalarArg,
-    },
+    Reproduce(ReproduceArgs),
     /// One case, with its timeline (every slot stepped and shown).
     Run(RunArgs),
     /// Any set of cases from a file, one CSV row per case.
@@ -81,6 +58,12 @@ pub enum Command {
         /// exactly the file of the unsharded sweep.
         #[arg(long, value_name = "K/N")]
         shard: Option<Shard>,
+        /// Draw the benefit curves of a sweep with V2X axes (`[sweep.v2x]`) as SVG: per
+        /// axis, avoided crashes and both severities of the medium set's 2-stage
+        /// configurations, mean and 95 % interval over the seeds; their values beside it
+        /// (`F.json`). Not with `--shard`.
+        #[arg(long, value_name = "F")]
+        plot: Option<PathBuf>,
     },
     /// The fixed-point controller back to back with the f32 one on every case of Table V.
     B2b {
@@ -121,6 +104,41 @@ pub enum Command {
         #[arg(required = true, value_name = "SHARD")]
         shards: Vec<PathBuf>,
     },
+}
+
+/// Arguments of `sil reproduce`.
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// Configuration file read on top of the shipped defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write the report as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Draw the per-scenario comparison (medium sensor set) as SVG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Also run every configuration over CAN and report its KPI differences to the
+    /// direct run (JSON: `can`).
+    #[arg(long)]
+    pub can: bool,
+    /// Step the controller in every slot and time every step (the slot-by-slot run;
+    /// same results, slower). Without it, slots in which the controller provably idles
+    /// are not stepped and one step in `timing.sample_every` is timed.
+    #[arg(long)]
+    pub every_slot: bool,
+    /// The controller's scalar: `f32`, or `fixed` (Q32.32, inputs converted at the
+    /// controller's boundary, outputs back to `f32`; prints its saturations).
+    #[arg(long, value_enum, default_value = "f32")]
+    pub scalar: ScalarArg,
+    /// The 2-stage rows' V2X: a shipped profile (`ideal`, the default and the paper's;
+    /// `etsi`; `urban`) or a profile file. A CAM-chain profile also runs every 2-stage case
+    /// without V2X and classes it (attribution). Not with `--can`.
+    #[arg(long, value_name = "PROFILE")]
+    pub v2x: Option<String>,
+    /// Attribution under the ideal profile too (chain profiles always have it).
+    #[arg(long)]
+    pub attribution: bool,
 }
 
 /// Arguments of `sil run`.
@@ -182,6 +200,16 @@ pub struct RunArgs {
     /// The controller's scalar (as for `reproduce`).
     #[arg(long, value_enum, default_value = "f32")]
     pub scalar: ScalarArg,
+    /// The V2X (two_stage): a shipped profile (`ideal`, the default; `etsi`; `urban`) or a
+    /// profile file. With a CAM-chain profile every CAM sent, lost or received is on the
+    /// timeline, in the JSON (`cams`) and on the drawing.
+    #[arg(long, value_name = "PROFILE")]
+    pub v2x: Option<String>,
+    /// Write one CSV row per CAM event: `t_s,station_id,event,uper_hex` (event = sent, lost
+    /// or received; the same UPER bytes for a CAM's sent and received rows). Needs a
+    /// CAM-chain `--v2x` profile.
+    #[arg(long, value_name = "F")]
+    pub cam_log: Option<PathBuf>,
 }
 
 impl RunArgs {
@@ -255,21 +283,7 @@ pub type CliResult = Result<(), CliError>;
 /// Runs the command line.
 pub fn main_with(cli: Cli) -> CliResult {
     match cli.command {
-        Command::Reproduce {
-            config,
-            json,
-            plot,
-            can,
-            scalar,
-            every_slot,
-        } => reproduce::reproduce(
-            config.as_deref(),
-            json.as_deref(),
-            plot.as_deref(),
-            can,
-            scalar.into(),
-            every_slot,
-        ),
+        Command::Reproduce(args) => reproduce::reproduce(&args),
         Command::Run(args) => run::run(&args),
         Command::Sweep {
             config,
@@ -277,7 +291,15 @@ pub fn main_with(cli: Cli) -> CliResult {
             scalar,
             every_slot,
             shard,
-        } => sweep::sweep(&config, &out, shard, scalar.into(), every_slot),
+            plot,
+        } => sweep::sweep(
+            &config,
+            &out,
+            shard,
+            scalar.into(),
+            every_slot,
+            plot.as_deref(),
+        ),
         Command::B2b {
             config,
             json,
@@ -359,16 +381,19 @@ mod tests {
     #[test]
     fn scalar_defaults_to_f32_and_takes_fixed() {
         match parse(&["reproduce"]).unwrap().command {
-            Command::Reproduce { scalar, .. } => assert_eq!(Scalar::from(scalar), Scalar::F32),
+            Command::Reproduce(a) => {
+                assert_eq!(Scalar::from(a.scalar), Scalar::F32);
+                assert_eq!(a.v2x, None);
+            }
             c => panic!("{c:?}"),
         }
         match parse(&["reproduce", "--scalar", "fixed", "--can"])
             .unwrap()
             .command
         {
-            Command::Reproduce { scalar, can, .. } => {
-                assert_eq!(Scalar::from(scalar), Scalar::Fixed);
-                assert!(can);
+            Command::Reproduce(a) => {
+                assert_eq!(Scalar::from(a.scalar), Scalar::Fixed);
+                assert!(a.can);
             }
             c => panic!("{c:?}"),
         }

@@ -1,34 +1,48 @@
 //! `sil reproduce`: every configuration of Table V against the paper.
 
-use crate::cli::{load_config, progress_bar, CliError, CliResult};
+use crate::cli::{load_config, progress_bar, CliError, CliResult, ReproduceArgs};
 use sil::config::Scalar;
 use sil::report::reproduce as run_reproduction;
+use sil::report::reproduce::reproduce_v2x;
 use sil::report::{defaults_in_force, plot};
 use sil::run::b2b::{reset_saturations, take_saturations};
 use sil::world::scenarios::cases;
-use std::path::Path;
 
 /// `sil reproduce`: prints the tables and the defaults in force, writes the JSON and the
 /// plot when asked. With `Scalar::Fixed` the controller computes in Q32.32 and its
-/// saturations are printed.
-pub fn reproduce(
-    config: Option<&Path>,
-    json: Option<&Path>,
-    plot_to: Option<&Path>,
-    can: bool,
-    scalar: Scalar,
-    every_slot: bool,
-) -> CliResult {
-    let mut cfg = load_config(config)?;
+/// saturations are printed. With a V2X profile other than the ideal one (or
+/// `--attribution`), the 2-stage rows get that V2X and the attribution table follows.
+pub fn reproduce(args: &ReproduceArgs) -> CliResult {
+    let mut cfg = load_config(args.config.as_deref())?;
+    let scalar: Scalar = args.scalar.into();
     cfg.scalar = scalar;
-    if every_slot {
+    if args.every_slot {
         cfg = cfg.every_slot();
     }
+    let profile = match args.v2x.as_deref() {
+        Some(p) => Some(sil::v2x::load_profile(p)?),
+        None => None,
+    };
+    let chain = profile.as_ref().is_some_and(|p| p.chain().is_some());
+    if (chain || args.attribution) && args.can {
+        return Err(CliError::Usage(
+            "--can runs the ideal V2X only: it does not go with a CAM-chain --v2x profile or --attribution",
+        ));
+    }
     reset_saturations();
-    let passes = if can { 2 } else { 1 };
-    let total = (cases(&cfg).len() * cfg.configurations.len() * passes) as u64;
+    let passes = if args.can { 2 } else { 1 };
+    let twins = if chain || args.attribution { 2 } else { 1 };
+    let total = (cases(&cfg).len() * cfg.configurations.len() * passes * twins) as u64;
     let bar = progress_bar(total);
-    let report = run_reproduction(&cfg, can, &|n| bar.inc(n))?.report;
+    let progress = |n| bar.inc(n);
+    let report = match (&profile, chain || args.attribution) {
+        (Some(p), true) => reproduce_v2x(&cfg, p, true, &progress)?.report,
+        (None, true) => {
+            let ideal = sil::v2x::load_profile("ideal")?;
+            reproduce_v2x(&cfg, &ideal, true, &progress)?.report
+        }
+        _ => run_reproduction(&cfg, args.can, &progress)?.report,
+    };
     bar.finish_and_clear();
     let saturations = take_saturations();
     if scalar == Scalar::Fixed {
@@ -37,16 +51,22 @@ pub fn reproduce(
             saturations.total()
         );
     }
+    if let Some(p) = &report.v2x {
+        println!("V2X of the 2-stage rows: profile {p}");
+    }
     println!("{}", report.table());
     if let Some(c) = &report.can {
         println!("{}", c.table());
     }
+    if let Some(a) = &report.attribution {
+        println!("{}", a.table());
+    }
     println!("{}", report.timing_table());
     println!("{}", defaults_in_force(&cfg, &cfg.configurations));
-    if let Some(p) = json {
+    if let Some(p) = &args.json {
         std::fs::write(p, report.to_json()).map_err(|e| CliError::write(p, e))?;
     }
-    if let Some(p) = plot_to {
+    if let Some(p) = &args.plot {
         plot::scenario_bars(&report, p).map_err(|e| CliError::plot(p, e))?;
     }
     Ok(())

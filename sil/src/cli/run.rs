@@ -9,6 +9,7 @@ use sil::config::{system_config, Config, Scalar, SystemConfig};
 use sil::report::plot;
 use sil::report::timeline::{run_record, Event, Timeline};
 use sil::run::{run_case, Harness, Observer, SlotView, Transport};
+use sil::v2x::V2xSource;
 use sil::world::scenarios::{self, Case, Variation};
 use std::fs::File;
 use std::io::{BufWriter, Write as _};
@@ -57,6 +58,14 @@ impl Observer for Recorder<'_> {
         self.timeline.slot(view);
     }
 
+    fn cam(&mut self, event: &v2x::chain::Event) {
+        self.timeline.cam(event);
+    }
+
+    fn wants_cams(&self) -> bool {
+        true
+    }
+
     fn frame(&mut self, now: Instant, frame: &CanFrame) {
         let (Some(d), None) = (self.dump.as_mut(), self.error.as_ref()) else {
             return;
@@ -99,7 +108,18 @@ pub fn run(args: &RunArgs) -> CliResult {
     } else {
         Transport::Direct
     };
-    let harness = Harness::new(&cfg, sys)?.over(transport);
+    let profile = match args.v2x.as_deref() {
+        Some(p) => Some(sil::v2x::load_profile(p)?),
+        None => None,
+    };
+    let chain = profile.as_ref().is_some_and(|p| p.chain().is_some());
+    if args.cam_log.is_some() && !chain {
+        return Err(CliError::Usage(
+            "--cam-log needs a CAM-chain --v2x profile (etsi, urban or a file)",
+        ));
+    }
+    let source = profile.as_ref().map(V2xSource::of).unwrap_or_default();
+    let harness = Harness::new(&cfg, sys)?.over(transport).with_v2x(source);
     let mut tl = Timeline::default();
     let candump = args.candump.as_deref();
     let dump_error = |e| CliError::write(candump.unwrap_or(Path::new("candump")), e);
@@ -109,6 +129,8 @@ pub fn run(args: &RunArgs) -> CliResult {
     let outcome = run_case(&harness, &case, None, &mut rec)?;
     let saturations = saturation::take();
     let written = rec.finish().map_err(dump_error)?;
+    let cams = std::mem::take(&mut tl.cams);
+    let marks = std::mem::take(&mut tl.cam_marks);
     let (events, snapshots) = tl.finish(&outcome);
     print_timeline(&case, &sys, &events);
     if cfg.scalar == Scalar::Fixed {
@@ -126,15 +148,58 @@ pub fn run(args: &RunArgs) -> CliResult {
     if let Some(p) = &args.candump {
         println!("candump: {written} frames written to {}", p.display());
     }
+    if chain {
+        print_cam_counts(&cams);
+    }
+    if let Some(p) = &args.cam_log {
+        write_cam_log(p, &cams)?;
+    }
     if let Some(p) = &args.json {
-        let record = run_record(&harness, &case, &outcome, &events, &snapshots);
+        let mut record = run_record(&harness, &case, &outcome, &events, &snapshots);
+        if chain {
+            record.v2x = profile.as_ref().map(|p| p.name.clone());
+            record.cams = cams;
+        }
         let json = serde_json::to_string_pretty(&record)?;
         std::fs::write(p, json).map_err(|e| CliError::write(p, e))?;
     }
     if let Some(p) = &args.svg {
-        plot::crossing(&cfg, &harness, &case, &snapshots, p).map_err(|e| CliError::plot(p, e))?;
+        plot::crossing(&cfg, &harness, &case, &snapshots, &marks, p)
+            .map_err(|e| CliError::plot(p, e))?;
     }
     Ok(())
+}
+
+/// The CAM counts of the case.
+fn print_cam_counts(cams: &[sil::schema::CamEvent]) {
+    let count = |what: &str| cams.iter().filter(|c| c.event == what).count();
+    println!(
+        "CAMs: {} sent, {} lost, {} received",
+        count("sent"),
+        count("lost"),
+        count("received")
+    );
+}
+
+/// `--cam-log`: one row per CAM event, `t_s,station_id,event,uper_hex`.
+fn write_cam_log(path: &Path, cams: &[sil::schema::CamEvent]) -> Result<(), CliError> {
+    let csv_error = |e| CliError::Csv {
+        path: path.to_owned(),
+        source: e,
+    };
+    let mut w = csv::Writer::from_path(path).map_err(csv_error)?;
+    w.write_record(["t_s", "station_id", "event", "uper_hex"])
+        .map_err(csv_error)?;
+    for c in cams {
+        w.write_record([
+            format!("{:.3}", c.t_s),
+            c.station_id.to_string(),
+            c.event.clone(),
+            c.uper_hex.clone(),
+        ])
+        .map_err(csv_error)?;
+    }
+    w.flush().map_err(|e| CliError::write(path, e))
 }
 
 /// The case's line, then one line per event.

@@ -5,8 +5,12 @@ use crate::cli::{progress_bar, CliError, CliResult};
 use serde::Serialize;
 use sil::config::{Config, OpponentKind, Scalar, SystemConfig};
 use sil::run::b2b::{reset_saturations, take_saturations};
-use sil::run::shard::{case_costs, rows_of_cases, run_rows_of_cases, shard_cases, Manifest, Shard};
-use sil::run::CaseResult;
+use sil::run::shard::{
+    case_costs, rows_of_cases, run_harness_rows_of_cases, shard_cases, Manifest, Shard,
+};
+use sil::run::{CaseResult, Harness};
+use sil::v2x::curves::{self, Tally};
+use sil::v2x::sweep::Column;
 use sil::world::scenarios::{sweep_cases, Case};
 use std::io::Write;
 use std::ops::Range;
@@ -49,10 +53,23 @@ pub struct SweepRow {
     pub emergency_trigger_s: Option<f64>,
     /// End of the case (s).
     pub end_s: f64,
+    /// The V2X profile (V2X sweeps only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2x_profile: Option<String>,
+    /// The V2X axis varied (`loss_p`, `latency_s`, `gnss_sigma_m`, `penetration`; `none`
+    /// for AEB rows).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2x_axis: Option<&'static str>,
+    /// Its value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2x_value: Option<f64>,
+    /// The seed index.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u32>,
 }
 
-/// The CSV row of one result.
-pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
+/// The CSV row of one result (of a V2X sweep's `column`).
+pub fn sweep_row(sys: &SystemConfig, column: Option<&Column>, r: &CaseResult) -> SweepRow {
     let o = &r.outcome;
     SweepRow {
         scenario: r.case.scenario.id,
@@ -75,6 +92,10 @@ pub fn sweep_row(sys: &SystemConfig, r: &CaseResult) -> SweepRow {
         partial_trigger_s: o.partial_trigger_s,
         emergency_trigger_s: o.emergency_trigger_s,
         end_s: o.end_s,
+        v2x_profile: column.map(|c| c.profile.clone()),
+        v2x_axis: column.map(|c| c.axis),
+        v2x_value: column.map(|c| c.value),
+        seed: column.map(|c| c.seed),
     }
 }
 
@@ -86,6 +107,7 @@ pub fn sweep(
     shard: Option<Shard>,
     scalar: Scalar,
     every_slot: bool,
+    plot: Option<&Path>,
 ) -> CliResult {
     let mut cfg = Config::load(config)?;
     cfg.scalar = scalar;
@@ -98,10 +120,29 @@ pub fn sweep(
         .as_ref()
         .and_then(|s| s.configurations.clone())
         .unwrap_or_else(|| cfg.configurations.clone());
+    let columns = match cfg.sweep.as_ref().and_then(|s| s.v2x.as_ref()) {
+        Some(v) => Some(v.columns(&systems).map_err(CliError::SweepV2x)?),
+        None => None,
+    };
+    let harnesses = match &columns {
+        Some(cols) => cols
+            .iter()
+            .map(|c| Ok(Harness::new(&cfg, c.sys)?.with_v2x(c.source.clone())))
+            .collect::<Result<Vec<_>, CliError>>()?,
+        None => systems
+            .iter()
+            .map(|s| Harness::new(&cfg, *s))
+            .collect::<Result<Vec<_>, _>>()?,
+    };
+    if plot.is_some() && (columns.is_none() || shard.is_some()) {
+        return Err(CliError::Usage(
+            "--plot draws the benefit curves of a whole sweep with V2X axes ([sweep.v2x]), not of a shard",
+        ));
+    }
     let cases = sweep_cases(&cfg);
     let costs = case_costs(&cfg, &cases);
     let mine = shard_cases(&costs, shard.unwrap_or(Shard::WHOLE));
-    let rows = rows_of_cases(mine.clone(), systems.len(), cases.len());
+    let rows = rows_of_cases(mine.clone(), harnesses.len(), cases.len());
     if shard.is_some() {
         // A manifest left from an earlier run must not vouch for the CSV written now.
         let path = manifest_path(out);
@@ -110,18 +151,36 @@ pub fn sweep(
         }
     }
     let bar = progress_bar(rows.iter().map(|r| r.len() as u64).sum());
-    write_sweep(out, &cfg, &systems, &cases, mine.clone(), &|n| bar.inc(n))?;
+    let sweep = Sweep {
+        harnesses: &harnesses,
+        columns: columns.as_deref(),
+        cases: &cases,
+    };
+    let mut tally = plot.map(|_| Tally::default());
+    write_sweep(out, &sweep, mine.clone(), &mut tally, &|n| bar.inc(n))?;
     bar.finish_and_clear();
+    if let (Some(p), Some(t), Some(cols)) = (plot, &tally, &columns) {
+        let cs = curves::curves(t, cols);
+        curves::draw(&cs, p).map_err(|e| CliError::plot(p, e))?;
+        let json = p.with_extension("json");
+        std::fs::write(&json, serde_json::to_string_pretty(&cs)? + "\n")
+            .map_err(|e| CliError::write(&json, e))?;
+        println!(
+            "benefit curves drawn to {}, values in {}",
+            p.display(),
+            json.display()
+        );
+    }
     match shard {
         None => println!(
             "{} cases × {} configurations written to {}",
             cases.len(),
-            systems.len(),
+            harnesses.len(),
             out.display()
         ),
         Some(s) => {
-            let cost = costs[mine.clone()].iter().sum::<u64>() * systems.len() as u64;
-            let m = Manifest::new(&cfg, s, systems.len(), cases.len(), &rows, cost);
+            let cost = costs[mine.clone()].iter().sum::<u64>() * harnesses.len() as u64;
+            let m = Manifest::new(&cfg, s, harnesses.len(), cases.len(), &rows, cost);
             let path = manifest_path(out);
             let json = serde_json::to_string_pretty(&m)?;
             std::fs::write(&path, json + "\n").map_err(|e| CliError::write(&path, e))?;
@@ -130,7 +189,7 @@ pub fn sweep(
                 mine.start,
                 mine.end,
                 cases.len(),
-                systems.len(),
+                harnesses.len(),
                 m.rows,
                 out.display(),
                 path.display()
@@ -167,14 +226,15 @@ const BLOCK: usize = 1 << 16;
 /// block, and the file is byte for byte the one a row-by-row writer makes.
 fn write_sweep(
     out: &Path,
-    cfg: &Config,
-    systems: &[SystemConfig],
-    cases: &[Case],
+    sweep: &Sweep<'_>,
     mine: Range<usize>,
+    tally: &mut Option<Tally>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> CliResult {
-    let spills: Vec<PathBuf> = (1..systems.len()).map(|k| spill_path(out, k)).collect();
-    let result = write_blocks(out, &spills, cfg, systems, cases, mine, progress);
+    let spills: Vec<PathBuf> = (1..sweep.harnesses.len())
+        .map(|k| spill_path(out, k))
+        .collect();
+    let result = write_blocks(out, &spills, sweep, mine, tally, progress);
     for path in &spills {
         // Best effort: a spill left behind by a failure is named after the output.
         let _ = std::fs::remove_file(path);
@@ -186,13 +246,13 @@ fn write_sweep(
 fn write_blocks(
     out: &Path,
     spills: &[PathBuf],
-    cfg: &Config,
-    systems: &[SystemConfig],
-    cases: &[Case],
+    sweep: &Sweep<'_>,
     mine: Range<usize>,
+    tally: &mut Option<Tally>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> CliResult {
-    let all_rows = 0..systems.len() * cases.len();
+    let (harnesses, cases) = (sweep.harnesses, sweep.cases);
+    let all_rows = 0..harnesses.len() * cases.len();
     let mut main = csv::Writer::from_path(out).map_err(|e| CliError::csv(out, e))?;
     let mut rest = spills
         .iter()
@@ -203,12 +263,17 @@ fn write_blocks(
                 .map_err(|e| CliError::csv(p, e))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let per_block = (BLOCK / systems.len().max(1)).max(1);
+    let per_block = (BLOCK / harnesses.len().max(1)).max(1);
     for start in mine.clone().step_by(per_block) {
         let block = start..(start + per_block).min(mine.end);
-        let results = run_rows_of_cases(cfg, systems, cases, all_rows.clone(), block, progress)?;
+        let results =
+            run_harness_rows_of_cases(harnesses, cases, all_rows.clone(), block, progress)?;
         for r in &results {
-            let row = sweep_row(&systems[r.config], &r.result);
+            let column = sweep.columns.map(|c| &c[r.config]);
+            if let Some(t) = tally.as_mut() {
+                t.add(r.config, &r.result);
+            }
+            let row = sweep_row(harnesses[r.config].sys(), column, &r.result);
             match r.config {
                 0 => main.serialize(row).map_err(|e| CliError::csv(out, e))?,
                 k => {
@@ -232,6 +297,14 @@ fn write_blocks(
     }
     file.flush().map_err(|e| CliError::write(out, e))?;
     Ok(())
+}
+
+/// What a sweep runs: one column of rows per harness (a configuration, or with V2X axes a
+/// configuration at one axis value and seed), over the cases.
+struct Sweep<'a> {
+    harnesses: &'a [Harness],
+    columns: Option<&'a [Column]>,
+    cases: &'a [Case],
 }
 
 /// The spill file of configuration `config` beside `out`.

@@ -166,6 +166,12 @@ pub struct Report {
     /// The same configurations over CAN, against this direct run (`reproduce --can` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub can: Option<CanComparison>,
+    /// The V2X profile of the 2-stage rows (`reproduce --v2x` only; absent: the ideal V2X).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2x: Option<String>,
+    /// Every 2-stage case with and without V2X (`reproduce --v2x` with attribution only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attribution: Option<crate::v2x::attribution::Attribution>,
 }
 
 /// One configuration over CAN: its KPIs and their differences to the direct run.
@@ -369,6 +375,8 @@ impl Report {
                 threads: rayon::current_num_threads(),
             }),
             can: None,
+            v2x: None,
+            attribution: None,
         }
     }
 
@@ -584,6 +592,8 @@ mod tests {
             rows: vec![row(92.41, 0.46, 0.78)],
             timing: Some(OverallTiming::default()),
             can: None,
+            v2x: None,
+            attribution: None,
         };
         r.rows[0].timing = Some(TimingSummary::default());
         let g = r.golden_json();

@@ -1,7 +1,7 @@
 //! SVG drawings (plotters): the per-scenario comparison and the crossing seen from above.
 
 use crate::config::{Config, SensorSet, SensorSpec, System};
-use crate::report::timeline::Snapshot;
+use crate::report::timeline::{CamMark, Snapshot};
 use crate::report::{Report, Row};
 use crate::run::Harness;
 use crate::world::geometry::{Aabb, Point2};
@@ -12,6 +12,33 @@ use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;
+
+/// The CAM events at their antennas: sent (blue ring), lost (red cross), received (green
+/// dot, at the ego), those outside the view left out.
+fn draw_cams<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    cams: &[CamMark],
+    xr: &Range<f64>,
+    yr: &Range<f64>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    use v2x::chain::EventKind;
+    let inside = |m: &&CamMark| xr.contains(&m.at.x) && yr.contains(&m.at.y);
+    let of = |k: EventKind| cams.iter().filter(move |m| m.kind == k).filter(inside);
+    chart.draw_series(
+        of(EventKind::Sent).map(|m| Circle::new((m.at.x, m.at.y), 4, BLUE.stroke_width(1))),
+    )?;
+    chart.draw_series(
+        of(EventKind::Lost).map(|m| Cross::new((m.at.x, m.at.y), 4, RED.stroke_width(2))),
+    )?;
+    chart.draw_series(
+        of(EventKind::Received).map(|m| Circle::new((m.at.x, m.at.y), 2, GREEN.filled())),
+    )?;
+    Ok(())
+}
 
 /// Why a drawing could not be made.
 #[derive(Debug)]
@@ -203,6 +230,7 @@ pub fn crossing(
     h: &Harness,
     case: &Case,
     snaps: &[Snapshot],
+    cams: &[CamMark],
     path: &Path,
 ) -> PlotResult {
     let (xr, yr) = view(snaps);
@@ -285,6 +313,7 @@ pub fn crossing(
         let lift = 1.5 + 1.8 * (k % 4) as f64;
         chart.draw_series([Text::new(label, (s.opp.x - 2.0, s.opp.y + lift), font)])?;
     }
+    draw_cams(&mut chart, cams, &xr, &yr)?;
     root.present()?;
     Ok(())
 }

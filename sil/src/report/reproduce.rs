@@ -3,8 +3,11 @@
 
 use crate::config::Config;
 use crate::report::{CanComparison, Report};
-use crate::run::{run_all_over, ConfigRun, HarnessError, Transport};
+use crate::run::{run_all_over, run_harnesses, ConfigRun, Harness, HarnessError, Transport};
+use crate::v2x::attribution::{two_stage, Attribution};
+use crate::v2x::V2xSource;
 use crate::world::scenarios::{cases, Case};
+use v2x::profile::Profile;
 
 /// The runs of [`reproduce`] and the report built from them.
 #[derive(Clone, Debug)]
@@ -41,6 +44,46 @@ pub fn reproduce(
         report,
         direct,
         can: can_runs,
+    })
+}
+
+/// [`reproduce`] with the 2-stage rows' V2X from `profile` and, with `attribute`, every
+/// 2-stage configuration run again without V2X and its cases classed (the twins share each
+/// case's world with the runs until their brake requests differ). Direct only.
+pub fn reproduce_v2x(
+    cfg: &Config,
+    profile: &Profile,
+    attribute: bool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Reproduction, HarnessError> {
+    let all = cases(cfg);
+    let source = V2xSource::of(profile);
+    let mut harnesses = cfg
+        .configurations
+        .iter()
+        .map(|s| Harness::new(cfg, *s).map(|h| h.with_v2x(source.clone())))
+        .collect::<Result<Vec<_>, _>>()?;
+    let twins = if attribute {
+        two_stage(&cfg.configurations)
+    } else {
+        Vec::new()
+    };
+    for s in &twins {
+        harnesses.push(Harness::new(cfg, *s)?.with_v2x(V2xSource::Off));
+    }
+    let start = std::time::Instant::now();
+    let mut runs = run_harnesses(&harnesses, &all, progress)?;
+    let wall = start.elapsed().as_secs_f64();
+    let without = runs.split_off(cfg.configurations.len());
+    let mut report = Report::new(cfg, &runs, wall);
+    report.v2x = Some(profile.name.clone());
+    if attribute {
+        report.attribution = Some(Attribution::new(&profile.name, &runs, &without));
+    }
+    Ok(Reproduction {
+        report,
+        direct: runs,
+        can: None,
     })
 }
 

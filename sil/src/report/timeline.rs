@@ -68,6 +68,21 @@ pub struct Timeline {
     plateau: bool,
     last_decel: f64,
     closest: Option<(f64, Snapshot)>,
+    /// The CAM events (CAM-chain profiles), as the recording holds them.
+    pub cams: Vec<sil_schema::CamEvent>,
+    /// Where each CAM event happened (for the drawing), once its slot is shown.
+    pub cam_marks: Vec<CamMark>,
+    pending_marks: Vec<v2x::chain::EventKind>,
+}
+
+/// A CAM event on the drawing: `sent` and `lost` at the opponent's antenna, `received` at
+/// the ego's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CamMark {
+    /// What happened.
+    pub kind: v2x::chain::EventKind,
+    /// Where (m).
+    pub at: Point2<f64>,
 }
 
 fn snapshot(view: &SlotView<'_>, label: &'static str) -> Snapshot {
@@ -178,7 +193,40 @@ impl Timeline {
 }
 
 impl Observer for Timeline {
+    fn cam(&mut self, e: &v2x::chain::Event) {
+        let t_s = e.t_us as f64 * 1e-6;
+        let age_s = e.age_us.map(|a| a as f64 * 1e-6);
+        let what = match age_s {
+            Some(age) => format!("CAM {}: age {:.0} ms", e.kind.name(), age * 1e3),
+            None => format!("CAM {} ({} bytes)", e.kind.name(), e.bytes.len()),
+        };
+        self.note(t_s, what);
+        self.pending_marks.push(e.kind);
+        self.cams.push(sil_schema::CamEvent {
+            t_s,
+            station_id: e.station_id,
+            event: e.kind.name().to_owned(),
+            age_s,
+            uper_hex: hex(&e.bytes),
+            fields: e.fields.as_ref().map(|f| f.flatten()),
+        });
+    }
+
+    fn wants_cams(&self) -> bool {
+        true
+    }
+
     fn slot(&mut self, v: &SlotView<'_>) {
+        for kind in std::mem::take(&mut self.pending_marks) {
+            let vehicle = match kind {
+                v2x::chain::EventKind::Received => &v.world.ego,
+                _ => &v.world.opp,
+            };
+            self.cam_marks.push(CamMark {
+                kind,
+                at: vehicle.behind_front(vehicle.shape.antenna_behind_front_m),
+            });
+        }
         self.sights(v);
         self.triggers(v);
         self.brake(v);
@@ -231,6 +279,11 @@ impl Timeline {
     }
 }
 
+/// Bytes as lowercase hex.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The recording of one finished case, as `sil run --json` writes it: the case, the
 /// harness's configuration and controller parameters in force, the timeline closed by
 /// [`Timeline::finish`], and the outcome.
@@ -249,6 +302,8 @@ pub fn run_record(
         outcome: outcome.record(),
         impact_kph: outcome.contact.map(|c| c.ego_speed * 3.6),
         snapshots: snapshots.iter().map(Snapshot::record).collect(),
+        v2x: None,
+        cams: Vec::new(),
     }
 }
 

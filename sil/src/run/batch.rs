@@ -89,9 +89,25 @@ pub fn run_all_over(
         .iter()
         .map(|s| Harness::new(cfg, *s).map(|h| h.over(transport)))
         .collect::<Result<_, _>>()?;
-    if transport == Transport::Direct && !cfg.stepping.every_slot {
-        if let Some(shared) = Shared::new(&harnesses) {
-            return run_shared(cfg, systems, cases, &shared, progress);
+    run_harnesses(&harnesses, cases, progress)
+}
+
+/// [`run_all`] for configurations prepared by the caller (their V2X, transport or
+/// parameters set), which must share one world configuration; runs in their order.
+pub fn run_harnesses(
+    harnesses: &[Harness],
+    cases: &[Case],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<ConfigRun>, HarnessError> {
+    let Some(first) = harnesses.first() else {
+        return Ok(Vec::new());
+    };
+    let cfg = first.cfg();
+    let systems: Vec<SystemConfig> = harnesses.iter().map(|h| *h.sys()).collect();
+    let direct = harnesses.iter().all(|h| h.transport() == Transport::Direct);
+    if direct && !cfg.stepping.every_slot {
+        if let Some(shared) = Shared::new(harnesses) {
+            return run_shared(cfg, &systems, cases, &shared, progress);
         }
     }
     let units: Vec<(usize, &[Case])> = (0..harnesses.len())
@@ -105,7 +121,7 @@ pub fn run_all_over(
             Ok((i, results, hist))
         })
         .collect::<Result<_, HarnessError>>()?;
-    Ok(combine(cfg, systems, cases.len(), done))
+    Ok(combine(cfg, &systems, cases.len(), done))
 }
 
 /// Every configuration over `cases`, each case run once for all of them

@@ -6,6 +6,7 @@ use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::run::inputs::{class_of, sensor_message, v2x_message, Reports};
 use crate::run::timing::Histogram;
+use crate::v2x::{CaseChain, V2xSource};
 use crate::world::actuator::{Actuator, Command};
 use crate::world::geometry::Aabb;
 use crate::world::injury;
@@ -151,6 +152,14 @@ pub trait Observer {
     /// One frame on the bus (over CAN only), in transmission order: the world's frames of
     /// slot `now`, then the controller's `BrakeRequest` and `ControllerStatus`.
     fn frame(&mut self, _now: Instant, _frame: &CanFrame) {}
+
+    /// One CAM event of the V2X chain (chain profiles only), as it happens.
+    fn cam(&mut self, _event: &v2x::chain::Event) {}
+
+    /// Whether it wants the CAM events (they are kept only then).
+    fn wants_cams(&self) -> bool {
+        false
+    }
 }
 
 /// Watches nothing.
@@ -174,6 +183,10 @@ pub(super) struct CaseRun<'h> {
     pub(super) act: Actuator,
     pub(super) ecu: Ecu,
     pub(super) reports: Reports,
+    /// The CAM chain, for a configuration whose V2X is one.
+    pub(super) chain: Option<CaseChain>,
+    /// CAM events already shown to the observer.
+    cams_shown: usize,
     pub(super) inputs: Inputs<f32>,
     pub(super) out: Outcome,
     /// Skip the controller in slots where it provably idles.
@@ -181,17 +194,32 @@ pub(super) struct CaseRun<'h> {
 }
 
 impl<'h> CaseRun<'h> {
-    pub(super) fn new(h: &'h Harness, case: &'h Case, fast_forward: bool) -> CaseRun<'h> {
+    pub(super) fn new(
+        h: &'h Harness,
+        case: &'h Case,
+        fast_forward: bool,
+        log_cams: bool,
+    ) -> CaseRun<'h> {
         let cfg = h.cfg();
+        let world = World::place(case, cfg);
+        let chain = match h.v2x_source() {
+            V2xSource::Chain(c) if h.uses_v2x() => {
+                let chain = CaseChain::new(c, case, &world, cfg.world.slot_s);
+                Some(if log_cams { chain.logging() } else { chain })
+            }
+            _ => None,
+        };
         CaseRun {
             h,
             case,
             obstructions: case.scenario.obstructions(&cfg.obstruction),
             class: class_of(case.scenario.opponent),
-            world: World::place(case, cfg),
+            world,
             act: Actuator::new(h.dead_slots(), cfg.actuator.release_jerk_mps3),
             ecu: Ecu::new(h),
             reports: Reports::new(h),
+            chain,
+            cams_shown: 0,
             inputs: Inputs::default(),
             out: Outcome::start(h.max_slots() as f64 * cfg.world.slot_s),
             fast_forward,
@@ -207,14 +235,34 @@ impl<'h> CaseRun<'h> {
     /// What each source sees of the opponent in slot `k`, kept for its delay.
     fn sense(&mut self, k: usize, stamp: Instant) -> (bool, bool) {
         let (h, w) = (self.h, &self.world);
-        let seen_v2x = h.uses_v2x() && h.v2x().sees(&w.ego, &w.opp, &self.obstructions);
         let seen_sensor = h.onboard().sees(&w.ego, &w.opp, &self.obstructions);
+        let sensor = seen_sensor.then(|| sensor_message(w, stamp, self.class));
+        if let Some(chain) = self.chain.as_mut() {
+            // The chain's object is what the on-board unit holds now: no delay line.
+            let v2x = chain.slot(stamp.micros(), w, &self.obstructions);
+            self.reports.record(k, None, sensor);
+            self.reports.set_v2x_now(v2x);
+            return (v2x.is_some(), seen_sensor);
+        }
+        let seen_v2x = h.uses_ideal_v2x() && h.v2x().sees(&w.ego, &w.opp, &self.obstructions);
         self.reports.record(
             k,
             seen_v2x.then(|| v2x_message(w, stamp, self.class)),
-            seen_sensor.then(|| sensor_message(w, stamp, self.class)),
+            sensor,
         );
         (seen_v2x, seen_sensor)
+    }
+
+    /// Shows the observer the CAM events of the slot just sensed.
+    fn show_cams<O: Observer>(&mut self, observer: &mut O) {
+        let Some(chain) = self.chain.as_ref() else {
+            return;
+        };
+        let events = chain.chain().events();
+        for e in &events[self.cams_shown..] {
+            observer.cam(e);
+        }
+        self.cams_shown = events.len();
     }
 
     /// Slot `k` at time `t` after the world moved: see, report, step, brake, show.
@@ -228,6 +276,7 @@ impl<'h> CaseRun<'h> {
     ) -> Result<(), HarnessError> {
         let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
         let seen = self.sense(k, stamp);
+        self.show_cams(observer);
         self.decide(k, t, dt, seen, timer, observer)
     }
 
@@ -332,7 +381,7 @@ pub fn run_case<O: Observer>(
 ) -> Result<Outcome, HarnessError> {
     let dt = h.cfg().world.slot_s;
     let fast_forward = !h.cfg().stepping.every_slot && !observer.every_slot();
-    let mut run = CaseRun::new(h, case, fast_forward);
+    let mut run = CaseRun::new(h, case, fast_forward, observer.wants_cams());
     for k in 0..=h.max_slots() {
         let t = k as f64 * dt;
         if k > 0 && run.advance(t, dt) {

@@ -5,6 +5,7 @@
 use crate::config::{Config, Scalar, System, SystemConfig, VehicleShape};
 use crate::run::ecu::Transport;
 use crate::run::error::HarnessError;
+use crate::v2x::V2xSource;
 use crate::world::sensors::Sensor;
 use controller::params::{Params, ValidParams};
 use controller::scalar::Fixed;
@@ -47,6 +48,7 @@ pub struct Harness {
     v2x: Sensor,
     onboard: Sensor,
     transport: Transport,
+    v2x_source: V2xSource,
     slot_us: i64,
     v2x_delay: usize,
     sensor_delay: usize,
@@ -88,6 +90,7 @@ impl Harness {
             v2x: Sensor::new(cfg.sensors.v2x),
             onboard: Sensor::new(*cfg.sensors.onboard(sys.sensor_set)),
             transport: Transport::Direct,
+            v2x_source: V2xSource::Ideal,
             slot_us: (cfg.world.slot_s * 1e6).round() as i64,
             v2x_delay: cfg.slots(cfg.delays.v2x_s),
             sensor_delay: cfg.slots(cfg.delays.sensor_s),
@@ -107,6 +110,18 @@ impl Harness {
     pub fn with_scalar(mut self, scalar: Scalar) -> Harness {
         self.scalar = scalar;
         self
+    }
+
+    /// The same harness, its controller given V2X from `source` (by default the paper's
+    /// ideal V2X).
+    pub fn with_v2x(mut self, source: V2xSource) -> Harness {
+        self.v2x_source = source;
+        self
+    }
+
+    /// Where its V2X comes from.
+    pub fn v2x_source(&self) -> &V2xSource {
+        &self.v2x_source
     }
 
     /// The controller's scalar.
@@ -150,9 +165,15 @@ impl Harness {
         self.transport
     }
 
-    /// Whether V2X reports reach the controller (the 2-stage system only).
+    /// Whether V2X reports reach the controller (the 2-stage system only, unless its V2X
+    /// is off).
     pub fn uses_v2x(&self) -> bool {
-        self.sys.system == System::TwoStage
+        self.sys.system == System::TwoStage && self.v2x_source != V2xSource::Off
+    }
+
+    /// Whether its V2X is the ideal one (the delay line of the V2X sector's sightings).
+    pub fn uses_ideal_v2x(&self) -> bool {
+        self.uses_v2x() && self.v2x_source == V2xSource::Ideal
     }
 
     /// Slot length (µs), the controller's clock step.
@@ -160,7 +181,7 @@ impl Harness {
         self.slot_us
     }
 
-    /// The V2X detection delay (slots).
+    /// The ideal V2X's detection delay (slots; the chain models its own latency).
     pub fn v2x_delay(&self) -> usize {
         self.v2x_delay
     }

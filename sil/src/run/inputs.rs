@@ -27,6 +27,8 @@ pub(crate) struct Reports {
     ring: Vec<Seen>,
     v2x_delay: usize,
     sensor_delay: usize,
+    /// The CAM chain's object of this slot (chain profiles: the on-board unit's, undelayed).
+    v2x_now: Option<V2xObject<f32>>,
 }
 
 impl Reports {
@@ -36,6 +38,7 @@ impl Reports {
             ring: vec![Seen::default(); len],
             v2x_delay: h.v2x_delay(),
             sensor_delay: h.sensor_delay(),
+            v2x_now: None,
         }
     }
 
@@ -50,12 +53,21 @@ impl Reports {
         self.ring[k % n] = Seen { v2x, sensor };
     }
 
-    /// Slot `k`'s inputs: the ego now, and what was seen one delay ago.
+    /// The CAM chain's object for the slot being filled next (delivered as it is).
+    pub(crate) fn set_v2x_now(&mut self, v2x: Option<V2xObject<f32>>) {
+        self.v2x_now = v2x;
+    }
+
+    /// Slot `k`'s inputs: the ego now, and what was seen one delay ago (the chain's object
+    /// as the on-board unit holds it now).
     pub(crate) fn fill(&self, inputs: &mut Inputs<f32>, k: usize, w: &World, decel: f64) {
         let n = self.ring.len();
         inputs.ego = ego_state(w, decel);
         inputs.v2x.clear();
         inputs.sensor.clear();
+        if let Some(m) = self.v2x_now {
+            let _ = inputs.v2x.push(m);
+        }
         if k >= self.v2x_delay {
             if let Some(m) = self.ring[(k - self.v2x_delay) % n].v2x {
                 let _ = inputs.v2x.push(m);

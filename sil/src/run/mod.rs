@@ -17,7 +17,7 @@ pub mod shard;
 mod shared;
 pub mod timing;
 
-pub use batch::{run_all, run_all_over, CaseResult, ConfigRun};
+pub use batch::{run_all, run_all_over, run_harnesses, CaseResult, ConfigRun};
 pub use case::{run_case, NoObserver, Observer, Outcome, SlotView};
 pub use ecu::{outputs_f32, BusStats, Transport};
 pub use error::HarnessError;

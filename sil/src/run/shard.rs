@@ -190,8 +190,24 @@ pub fn run_rows_of_cases(
     case_block: Range<usize>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<RowResult>, HarnessError> {
+    let harnesses: Vec<Harness> = systems
+        .iter()
+        .map(|s| Harness::new(cfg, *s))
+        .collect::<Result<_, _>>()?;
+    run_harness_rows_of_cases(&harnesses, cases, rows, case_block, progress)
+}
+
+/// [`run_rows_of_cases`] for configurations prepared by the caller (one column of rows per
+/// harness: their V2X set, e.g. a sweep's V2X axes), which share one world configuration.
+pub fn run_harness_rows_of_cases(
+    all_harnesses: &[Harness],
+    cases: &[Case],
+    rows: Range<usize>,
+    case_block: Range<usize>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<RowResult>, HarnessError> {
     let n_cases = cases.len();
-    let total = systems.len() * n_cases;
+    let total = all_harnesses.len() * n_cases;
     let rows = rows.start.min(total)..rows.end.min(total);
     let case_block = case_block.start.min(n_cases)..case_block.end.min(n_cases);
     if rows.is_empty() || case_block.is_empty() {
@@ -199,12 +215,9 @@ pub fn run_rows_of_cases(
     }
     let first = rows.start / n_cases;
     let last = (rows.end - 1) / n_cases;
-    let harnesses: Vec<Harness> = systems[first..=last]
-        .iter()
-        .map(|s| Harness::new(cfg, *s))
-        .collect::<Result<_, _>>()?;
-    if cfg.stepping.every_slot {
-        return run_rows_one_by_one(&harnesses, first, cases, rows, case_block, progress);
+    let harnesses = &all_harnesses[first..=last];
+    if harnesses[0].cfg().stepping.every_slot {
+        return run_rows_one_by_one(harnesses, first, cases, rows, case_block, progress);
     }
     // The configurations (of `harnesses`) case `i` has rows for: one contiguous range, and
     // at most three different ones (a partial first configuration, whole ones, a partial last).

@@ -16,6 +16,7 @@ use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::run::inputs::{class_of, ego_state, sensor_message, v2x_message};
 use crate::run::timing::Histogram;
+use crate::v2x::{CaseChain, V2xSource};
 use crate::world::actuator::Actuator;
 use crate::world::geometry::Aabb;
 use crate::world::scenarios::Case;
@@ -23,6 +24,8 @@ use crate::world::sensors::Sensor;
 use crate::world::World;
 use controller::io::{Inputs, ObjectClass, SensorObject, V2xObject};
 use controller::time::Instant;
+use std::sync::Arc;
+use v2x::profile::ChainConfig;
 
 /// The configurations of one batch as the shared run needs them.
 pub(crate) struct Shared<'h> {
@@ -30,6 +33,10 @@ pub(crate) struct Shared<'h> {
     /// The distinct onboard sensors, and each configuration's index into them.
     sensors: Vec<Sensor>,
     sensor_of: Vec<usize>,
+    /// The distinct CAM chains, and each configuration's index into them (`None`: its V2X
+    /// is ideal or off, or it has none).
+    chains: Vec<Arc<ChainConfig>>,
+    chain_of: Vec<Option<usize>>,
     /// Slots of history kept (the longer delay, plus the slot itself).
     ring: usize,
     /// A controller that never runs: whether a slot's ego state lets an idle controller with
@@ -54,10 +61,25 @@ impl<'h> Shared<'h> {
                 });
             sensor_of.push(i);
         }
+        let mut chains: Vec<Arc<ChainConfig>> = Vec::new();
+        let chain_of = harnesses
+            .iter()
+            .map(|h| match h.v2x_source() {
+                V2xSource::Chain(c) if h.uses_v2x() => {
+                    Some(chains.iter().position(|d| **d == **c).unwrap_or_else(|| {
+                        chains.push(c.clone());
+                        chains.len() - 1
+                    }))
+                }
+                _ => None,
+            })
+            .collect();
         Some(Shared {
             harnesses,
             sensors,
             sensor_of,
+            chains,
+            chain_of,
             ring: first.v2x_delay().max(first.sensor_delay()) + 1,
             probe: Ctl::new(first, first.scalar()),
         })
@@ -78,8 +100,16 @@ impl<'h> Shared<'h> {
             .enumerate()
             .map(|(c, h)| Member::new(c, h))
             .collect();
+        let world = World::place(case, cfg);
+        let chains: Vec<CaseChain> = self
+            .chains
+            .iter()
+            .map(|c| CaseChain::new(c, case, &world, cfg.world.slot_s))
+            .collect();
         let first = Cohort {
-            world: World::place(case, cfg),
+            chain_out: vec![None; chains.len()],
+            chains,
+            world,
             act: Actuator::new(h0.dead_slots(), cfg.actuator.release_jerk_mps3),
             out: Outcome::start(h0.max_slots() as f64 * cfg.world.slot_s),
             sightings: Sightings::new(self.ring, self.sensors.len()),
@@ -194,6 +224,10 @@ struct Cohort {
     /// Contact, end and slot count, which the members share.
     out: Outcome,
     sightings: Sightings,
+    /// Each distinct CAM chain of the shared run, and what its on-board unit delivers in the
+    /// current slot.
+    chains: Vec<CaseChain>,
+    chain_out: Vec<Option<V2xObject<f32>>>,
     members: Vec<Member>,
     next: usize,
 }
@@ -233,11 +267,16 @@ impl Cohort {
                 let sensor = shared.sensor_of[m.c];
                 // would_idle on this member's inputs, without building them: its stages idle,
                 // nothing delivered from its sources, and the shared ego check.
-                let idle = ego_lets_idle && m.ecu.is_idle() && !delivered.to(h, sensor);
+                let chain = shared.chain_of[m.c].and_then(|i| self.chain_out[i]);
+                let idle =
+                    ego_lets_idle && m.ecu.is_idle() && chain.is_none() && !delivered.to(h, sensor);
                 let request = if idle {
                     m.ecu.idle_request()
                 } else {
                     fill(&mut inputs, &self.sightings, h, sensor, k);
+                    if let Some(o) = chain {
+                        let _ = inputs.v2x.push(o);
+                    }
                     let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
                     let (outputs, request) = m
                         .ecu
@@ -268,7 +307,15 @@ impl Cohort {
         let wants_v2x = self
             .members
             .iter()
-            .any(|m| shared.harnesses[m.c].uses_v2x());
+            .any(|m| shared.harnesses[m.c].uses_ideal_v2x());
+        for (i, chain) in self.chains.iter_mut().enumerate() {
+            let wanted = self.members.iter().any(|m| shared.chain_of[m.c] == Some(i));
+            self.chain_out[i] = if wanted {
+                chain.slot(stamp.micros(), w, obs)
+            } else {
+                None
+            };
+        }
         self.sightings.v2x[slot] =
             (wants_v2x && h0.v2x().sees(&w.ego, &w.opp, obs)).then(|| v2x_message(w, stamp, class));
         let row = slot * self.sightings.sensors;
@@ -303,6 +350,8 @@ impl Cohort {
                 act,
                 out: self.out,
                 sightings: self.sightings.clone(),
+                chains: self.chains.clone(),
+                chain_out: self.chain_out.clone(),
                 members: ms,
                 next: k + 1,
             });
@@ -328,7 +377,7 @@ const MAX_SENSORS: usize = 8;
 impl Delivered {
     /// Whether a configuration with onboard sensor `sensor` is delivered an object.
     fn to(&self, h: &Harness, sensor: usize) -> bool {
-        (h.uses_v2x() && self.v2x) || self.onboard.get(sensor).is_none_or(|&d| d)
+        (h.uses_ideal_v2x() && self.v2x) || self.onboard.get(sensor).is_none_or(|&d| d)
     }
 }
 
@@ -337,7 +386,7 @@ impl Delivered {
 fn fill(inputs: &mut Inputs<f32>, seen: &Sightings, h: &Harness, sensor: usize, k: usize) {
     inputs.v2x.clear();
     inputs.sensor.clear();
-    if h.uses_v2x() && k >= h.v2x_delay() {
+    if h.uses_ideal_v2x() && k >= h.v2x_delay() {
         if let Some(m) = seen.v2x(k - h.v2x_delay()) {
             let _ = inputs.v2x.push(m);
         }

@@ -1,0 +1,378 @@
+//! The chain of one case: the opponent's station (generation, GNSS, CAM), the channel to the
+//! ego, the ego's on-board unit. The SIL calls [`Chain::slot`] once per 10 ms slot with the
+//! opponent's true state and gets the V2X object the controller is handed in that slot.
+
+use crate::cam::{self, CamFields};
+use crate::channel::{Channel, Delivery, Path};
+use crate::generation::{CamGenerator, Kinematics};
+use crate::geo::LocalFrame;
+use crate::gnss::GnssError;
+use crate::profile::ChainConfig;
+use crate::receiver::{Arrival, Receiver};
+use crate::rng::{stream, Stream};
+use controller::io::V2xObject;
+use rand::RngExt as _;
+
+/// What the sending station is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Station {
+    /// TS 102 894-2 StationType: 5 passenger car, 2 cyclist.
+    pub station_type: u8,
+    /// Bounding box length (m).
+    pub length_m: f64,
+    /// Bounding box width (m).
+    pub width_m: f64,
+}
+
+/// The sender's true state in a slot (scenario frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Truth {
+    /// The CAM's reference point: the centre of the front of the bounding box (east, north; m).
+    pub reference: [f64; 2],
+    /// Heading (°, 0 north, clockwise).
+    pub heading_deg: f64,
+    /// Speed (m/s).
+    pub speed_mps: f64,
+    /// Longitudinal acceleration (m/s², braking negative).
+    pub accel_mps2: f64,
+}
+
+/// The radio path between sender and receiver when a CAM is sent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link {
+    /// Antenna to antenna (m).
+    pub distance_m: f64,
+    /// Line of sight, or what blocks it.
+    pub path: Path,
+}
+
+/// What happened to a CAM.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// Generated and handed to the radio.
+    Sent,
+    /// Not delivered by the channel.
+    Lost,
+    /// Delivered to the on-board unit and decoded.
+    Received,
+    /// Delivered, but did not decode (never for our own CAMs; counted as the unit does).
+    Malformed,
+}
+
+impl EventKind {
+    /// The name in the CAM log (`sent`, `lost`, `received`, `malformed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Sent => "sent",
+            EventKind::Lost => "lost",
+            EventKind::Received => "received",
+            EventKind::Malformed => "malformed",
+        }
+    }
+}
+
+/// One CAM event, for the timeline and the CAM log (kept only when logging).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// When (SIL µs): the generation for `sent` and `lost`, the slot it reached the unit
+    /// for `received`.
+    pub t_us: i64,
+    /// Station id.
+    pub station_id: u32,
+    /// What happened.
+    pub kind: EventKind,
+    /// Age on arrival (µs), `received` only.
+    pub age_us: Option<i64>,
+    /// The UPER bytes (the same for a CAM's `sent` and `received`).
+    pub bytes: Vec<u8>,
+    /// What was meant to be sent (`sent` only).
+    pub fields: Option<CamFields>,
+}
+
+/// Counters of one case's chain.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// CAMs generated.
+    pub sent: u32,
+    /// CAMs the channel lost.
+    pub lost: u32,
+    /// CAMs received and kept.
+    pub received: u32,
+    /// CAMs that arrived after a newer one of their station (dropped).
+    pub stale: u32,
+    /// CAMs that did not decode.
+    pub malformed: u32,
+}
+
+/// A CAM on its way.
+#[derive(Clone, Debug)]
+struct InFlight {
+    arrives_us: i64,
+    bytes: Vec<u8>,
+}
+
+/// The chain of one case.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    station: Station,
+    station_id: u32,
+    epoch_its_ms: u64,
+    equipped: bool,
+    frame: LocalFrame,
+    generator: CamGenerator,
+    check_ms: i64,
+    next_check_ms: i64,
+    gnss: GnssError,
+    channel: Channel,
+    in_flight: Vec<InFlight>,
+    receiver: Receiver,
+    counters: Counters,
+    log: Option<Vec<Event>>,
+}
+
+impl Chain {
+    /// The chain of a case whose draws come from `seed` (derive it with
+    /// [`crate::rng::case_seed`]). The first check falls on a 10 ms slot drawn uniformly
+    /// within the first check interval: stations are not synchronised with the scenario.
+    pub fn new(cfg: &ChainConfig, seed: u64, station: Station) -> Chain {
+        let equipped = stream(seed, Stream::Equipped).random::<f64>() < cfg.penetration;
+        let check_ms = i64::from(cfg.generation.check_interval_ms.max(10));
+        let phases = (check_ms / 10).max(1);
+        let first_check_ms = 10 * stream(seed, Stream::Phase).random_range(0..phases);
+        let frame = LocalFrame::new(cfg.anchor.lat_deg, cfg.anchor.lon_deg);
+        Chain {
+            station,
+            station_id: cfg.station_id,
+            epoch_its_ms: cfg.epoch_its_ms,
+            equipped,
+            frame,
+            generator: CamGenerator::new(cfg.generation, first_check_ms),
+            check_ms,
+            next_check_ms: first_check_ms,
+            gnss: GnssError::new(&cfg.gnss, stream(seed, Stream::Gnss)),
+            channel: Channel::new(&cfg.channel, stream(seed, Stream::Channel)),
+            in_flight: Vec::new(),
+            receiver: Receiver::new(frame, cfg.epoch_its_ms),
+            counters: Counters::default(),
+            log: None,
+        }
+    }
+
+    /// The same chain, keeping every CAM event (for `sil run`).
+    pub fn logging(mut self) -> Chain {
+        self.log = Some(Vec::new());
+        self
+    }
+
+    /// Whether the opponent is equipped in this case (penetration).
+    pub fn equipped(&self) -> bool {
+        self.equipped
+    }
+
+    /// Slot `now_us`: the station may send a CAM of `truth` over the link `link()` (asked
+    /// only then), CAMs due by now reach the unit, and the unit's object of the opponent is
+    /// returned (its newest CAM, however old: the controller judges the age).
+    pub fn slot(
+        &mut self,
+        now_us: i64,
+        truth: &Truth,
+        link: impl FnOnce() -> Link,
+    ) -> Option<V2xObject<f32>> {
+        if self.equipped {
+            self.send(now_us, truth, link);
+            self.arrive(now_us);
+        }
+        self.receiver.objects().next()
+    }
+
+    /// The events so far (empty unless logging).
+    pub fn events(&self) -> &[Event] {
+        self.log.as_deref().unwrap_or(&[])
+    }
+
+    /// The counters so far.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    fn send(&mut self, now_us: i64, truth: &Truth, link: impl FnOnce() -> Link) {
+        let now_ms = now_us.div_euclid(1000);
+        if now_ms < self.next_check_ms {
+            return;
+        }
+        while self.next_check_ms <= now_ms {
+            self.next_check_ms += self.check_ms;
+        }
+        let fix = self.gnss.at(now_us as f64 * 1e-6);
+        let believed = Kinematics {
+            position: [
+                truth.reference[0] + fix.offset_m[0],
+                truth.reference[1] + fix.offset_m[1],
+            ],
+            heading_deg: (truth.heading_deg + fix.heading_deg).rem_euclid(360.0),
+            speed_mps: (truth.speed_mps + fix.speed_mps).max(0.0),
+        };
+        let Some(generated) = self.generator.poll(now_ms, &believed) else {
+            return;
+        };
+        let fields = self.fields(now_ms, &believed, truth, generated.low_frequency);
+        let Ok(bytes) = cam::encode(&fields) else {
+            // Our own values are clamped into the standard's ranges: not reached.
+            return;
+        };
+        self.counters.sent += 1;
+        let l = link();
+        let delivery = self.channel.transmit(l.distance_m, l.path);
+        self.note(now_us, EventKind::Sent, None, &bytes, Some(fields));
+        match delivery {
+            Delivery::Lost => {
+                self.counters.lost += 1;
+                self.note(now_us, EventKind::Lost, None, &bytes, None);
+            }
+            Delivery::Received { latency_us } => self.in_flight.push(InFlight {
+                arrives_us: now_us + latency_us.max(0),
+                bytes,
+            }),
+        }
+    }
+
+    /// Delivers the CAMs due by `now_us`, oldest arrival first.
+    fn arrive(&mut self, now_us: i64) {
+        if self.in_flight.iter().all(|m| m.arrives_us > now_us) {
+            return;
+        }
+        self.in_flight.sort_by_key(|m| m.arrives_us);
+        let due = self.in_flight.partition_point(|m| m.arrives_us <= now_us);
+        let arrived: Vec<InFlight> = self.in_flight.drain(..due).collect();
+        for m in arrived {
+            match self.receiver.receive(now_us, &m.bytes) {
+                Arrival::Kept { age_us, .. } => {
+                    self.counters.received += 1;
+                    self.note(now_us, EventKind::Received, Some(age_us), &m.bytes, None);
+                }
+                Arrival::Stale { .. } => self.counters.stale += 1,
+                Arrival::Malformed | Arrival::Full => {
+                    self.counters.malformed += 1;
+                    self.note(now_us, EventKind::Malformed, None, &m.bytes, None);
+                }
+            }
+        }
+    }
+
+    fn note(
+        &mut self,
+        t_us: i64,
+        kind: EventKind,
+        age_us: Option<i64>,
+        bytes: &[u8],
+        fields: Option<CamFields>,
+    ) {
+        if let Some(log) = self.log.as_mut() {
+            log.push(Event {
+                t_us,
+                station_id: self.station_id,
+                kind,
+                age_us,
+                bytes: bytes.to_vec(),
+                fields,
+            });
+        }
+    }
+
+    /// The CAM of what the station believes at `now_ms`, with the confidences its GNSS
+    /// model states.
+    fn fields(&self, now_ms: i64, k: &Kinematics, truth: &Truth, low_frequency: bool) -> CamFields {
+        let (lat, lon) = self.frame.to_wgs84(k.position[0], k.position[1]);
+        let its = self.epoch_its_ms as i64 + now_ms;
+        fill(Filled {
+            station_id: self.station_id,
+            generation_delta_time: its.rem_euclid(65_536) as u16,
+            station: self.station,
+            wgs84: (lat, lon),
+            confidence: self.gnss.confidence(),
+            kinematics: *k,
+            accel_mps2: truth.accel_mps2,
+            low_frequency,
+        })
+    }
+}
+
+/// What a CAM is filled from, in SI units.
+#[derive(Clone, Copy, Debug)]
+pub struct Filled {
+    /// Station id.
+    pub station_id: u32,
+    /// TimestampIts mod 65 536 (ms).
+    pub generation_delta_time: u16,
+    /// The station.
+    pub station: Station,
+    /// Its reference point (°, WGS84).
+    pub wgs84: (f64, f64),
+    /// What its GNSS model states (95 %).
+    pub confidence: crate::gnss::Confidence,
+    /// Its believed heading and speed.
+    pub kinematics: Kinematics,
+    /// Its longitudinal acceleration (m/s²).
+    pub accel_mps2: f64,
+    /// Whether the low-frequency container goes along.
+    pub low_frequency: bool,
+}
+
+/// Rounds `x / unit` to the nearest integer and clamps it into `lo..=hi`.
+fn units(x: f64, unit: f64, lo: i64, hi: i64) -> i64 {
+    let v = (x / unit).round();
+    if v.is_nan() {
+        return hi;
+    }
+    (v as i64).clamp(lo, hi)
+}
+
+/// The CAM of `f`, every value in the units and ranges of TS 102 894-2 v1.3.1: a confidence
+/// larger than the largest value is `outOfRange`, not clamped down.
+pub fn fill(f: Filled) -> CamFields {
+    use crate::cam::{
+        CurvatureCalculationMode, CurvatureConfidence, DriveDirection, LowFrequency,
+        VehicleLengthConfidenceIndication, VehicleRole, YawRateConfidence,
+    };
+    let (lat, lon) = crate::geo::to_cam_units(f.wgs84.0, f.wgs84.1);
+    let c = f.confidence;
+    // SemiAxisLength: 1 cm units, 1..4093, 4094 outOfRange.
+    let axis = |m: f64| units(m, 0.01, 1, 4094) as u16;
+    // HeadingConfidence / SpeedConfidence: 0.1° / 1 cm/s, 1..125, 126 outOfRange.
+    let conf = |x: f64, unit: f64| units(x, unit, 1, 126) as u8;
+    let k = f.kinematics;
+    CamFields {
+        generation_delta_time: f.generation_delta_time,
+        latitude: lat,
+        longitude: lon,
+        semi_major_confidence: axis(c.semi_major_m),
+        semi_minor_confidence: axis(c.semi_minor_m),
+        semi_major_orientation: units(c.orientation_deg.rem_euclid(360.0), 0.1, 0, 3599) as u16,
+        // HeadingValue: 0.1°, 0..3599 (3600 would be north again).
+        heading_value: (units(k.heading_deg.rem_euclid(360.0), 0.1, 0, 3600) % 3600) as u16,
+        heading_confidence: conf(c.heading_deg, 0.1),
+        // SpeedValue: 0.01 m/s, 0..16382.
+        speed_value: units(k.speed_mps, 0.01, 0, 16382) as u16,
+        speed_confidence: conf(c.speed_mps, 0.01),
+        drive_direction: DriveDirection::Forward,
+        // VehicleLengthValue 0.1 m 1..1022; VehicleWidth 0.1 m 1..61.
+        vehicle_length_value: units(f.station.length_m, 0.1, 1, 1022) as u16,
+        vehicle_length_confidence_indication: VehicleLengthConfidenceIndication::NoTrailerPresent,
+        vehicle_width: units(f.station.width_m, 0.1, 1, 61) as u8,
+        // LongitudinalAccelerationValue 0.1 m/s², -160..160; the vehicle's own IMU: its
+        // confidence (0.1 m/s² units) is an assumed 0.5 m/s².
+        longitudinal_acceleration_value: units(f.accel_mps2, 0.1, -160, 160) as i16,
+        longitudinal_acceleration_confidence: 5,
+        // Straight paths: curvature and yaw rate 0, from the yaw rate sensor.
+        curvature_value: 0,
+        curvature_confidence: CurvatureConfidence::OnePerMeter0_0001,
+        curvature_calculation_mode: CurvatureCalculationMode::YawRateUsed,
+        yaw_rate_value: 0,
+        yaw_rate_confidence: YawRateConfidence::DegSec000_10,
+        low_frequency: f.low_frequency.then_some(LowFrequency {
+            vehicle_role: VehicleRole::Default,
+            exterior_lights: 0,
+        }),
+        ..CamFields::unavailable(f.station_id, f.station.station_type)
+    }
+}

@@ -126,6 +126,7 @@ pub struct Chain {
     channel: Channel,
     in_flight: Vec<InFlight>,
     receiver: Receiver,
+    relevance_m: f64,
     counters: Counters,
     log: Option<Vec<Event>>,
 }
@@ -136,7 +137,7 @@ impl Chain {
     /// within the first check interval: stations are not synchronised with the scenario.
     pub fn new(cfg: &ChainConfig, seed: u64, station: Station) -> Chain {
         let equipped = stream(seed, Stream::Equipped).random::<f64>() < cfg.penetration;
-        let check_ms = i64::from(cfg.generation.check_interval_ms.max(10));
+        let check_ms = cfg.generation.check_interval_ms.max(10);
         let phases = (check_ms / 10).max(1);
         let first_check_ms = 10 * stream(seed, Stream::Phase).random_range(0..phases);
         let frame = LocalFrame::new(cfg.anchor.lat_deg, cfg.anchor.lon_deg);
@@ -153,6 +154,7 @@ impl Chain {
             channel: Channel::new(&cfg.channel, stream(seed, Stream::Channel)),
             in_flight: Vec::new(),
             receiver: Receiver::new(frame, cfg.epoch_its_ms),
+            relevance_m: cfg.relevance_m,
             counters: Counters::default(),
             log: None,
         }
@@ -171,18 +173,25 @@ impl Chain {
 
     /// Slot `now_us`: the station may send a CAM of `truth` over the link `link()` (asked
     /// only then), CAMs due by now reach the unit, and the unit's object of the opponent is
-    /// returned (its newest CAM, however old: the controller judges the age).
+    /// returned: its newest CAM however old (the controller judges the age), if its position
+    /// lies within the relevance distance of the unit at `receiver_at` (the ego's centre).
     pub fn slot(
         &mut self,
         now_us: i64,
         truth: &Truth,
+        receiver_at: [f64; 2],
         link: impl FnOnce() -> Link,
     ) -> Option<V2xObject<f32>> {
         if self.equipped {
             self.send(now_us, truth, link);
             self.arrive(now_us);
         }
-        self.receiver.objects().next()
+        let o = self.receiver.objects().next()?;
+        let (dx, dy) = (
+            f64::from(o.position.x) - receiver_at[0],
+            f64::from(o.position.y) - receiver_at[1],
+        );
+        (dx * dx + dy * dy <= self.relevance_m * self.relevance_m).then_some(o)
     }
 
     /// The events so far (empty unless logging).

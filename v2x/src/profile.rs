@@ -75,6 +75,13 @@ impl Default for Anchor {
     }
 }
 
+/// The default relevance distance of the on-board unit (m). The intersection-collision
+/// application (ETSI TS 101 539-2) leaves its relevance area to the implementation; 150 m
+/// is 4.5 s of closing at 60 km/h each (the paper's top speeds): beyond it no object can
+/// reach the ego within stage 1's largest TTC threshold (2 s), so in the paper's mode the
+/// filter changes no decision, only what the controller has to compute.
+pub const RELEVANCE_M: f64 = 150.0;
+
 /// The parameters of the CAM chain.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -90,6 +97,9 @@ pub struct ChainConfig {
     pub epoch_its_ms: u64,
     /// The scenario's place on the earth.
     pub anchor: Anchor,
+    /// The on-board unit hands the controller only stations whose reported position lies
+    /// within this distance of the ego (m): the relevance area of its application.
+    pub relevance_m: f64,
     /// When the station sends.
     pub generation: GenerationConfig,
     /// The sender's GNSS error.
@@ -99,7 +109,7 @@ pub struct ChainConfig {
 }
 
 impl Default for ChainConfig {
-    /// Seed 1; every opponent equipped; station id 100 (the ideal V2X's object id);
+    /// Seed 1; every opponent equipped; relevance [`RELEVANCE_M`]; station id 100 (the ideal V2X's object id);
     /// epoch 2027-01-01 00:00 UTC as TimestampIts (8,401 days after 2004-01-01: an
     /// arbitrary instant, only its value mod 65 536 matters); the models' own defaults.
     fn default() -> ChainConfig {
@@ -109,6 +119,7 @@ impl Default for ChainConfig {
             station_id: 100,
             epoch_its_ms: 725_846_400_000,
             anchor: Anchor::default(),
+            relevance_m: RELEVANCE_M,
             generation: GenerationConfig::default(),
             gnss: GnssConfig::default(),
             channel: ChannelConfig::default(),
@@ -127,6 +138,9 @@ impl ChainConfig {
             || !(-180.0..=180.0).contains(&self.anchor.lon_deg)
         {
             return bad("chain.anchor outside the earth");
+        }
+        if !(self.relevance_m > 0.0) {
+            return bad("chain.relevance_m must be positive (m)");
         }
         if !(0.0..=3.0).contains(&self.gnss.sigma_m) {
             return bad("chain.gnss.sigma_m outside 0…3 m");

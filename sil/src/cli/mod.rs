@@ -136,9 +136,15 @@ pub struct ReproduceArgs {
     /// without V2X and classes it (attribution). Not with `--can`.
     #[arg(long, value_name = "PROFILE")]
     pub v2x: Option<String>,
-    /// Attribution under the ideal profile too (chain profiles always have it).
-    #[arg(long)]
+    /// Attribution under the ideal profile too (chain profiles have it by default).
+    #[arg(long, conflicts_with = "no_attribution")]
     pub attribution: bool,
+    /// No attribution under a chain profile (Table V alone: what `--v2x` itself costs).
+    #[arg(long)]
+    pub no_attribution: bool,
+    /// Draw the attribution of the medium set per scenario as SVG (with attribution only).
+    #[arg(long, value_name = "F")]
+    pub attribution_plot: Option<PathBuf>,
 }
 
 /// Arguments of `sil run`.

@@ -24,19 +24,25 @@ pub fn reproduce(args: &ReproduceArgs) -> CliResult {
         None => None,
     };
     let chain = profile.as_ref().is_some_and(|p| p.chain().is_some());
+    let attribute = (chain && !args.no_attribution) || args.attribution;
     if (chain || args.attribution) && args.can {
         return Err(CliError::Usage(
             "--can runs the ideal V2X only: it does not go with a CAM-chain --v2x profile or --attribution",
         ));
     }
+    if args.attribution_plot.is_some() && !attribute {
+        return Err(CliError::Usage(
+            "--attribution-plot needs the attribution: a CAM-chain --v2x profile or --attribution",
+        ));
+    }
     reset_saturations();
     let passes = if args.can { 2 } else { 1 };
-    let twins = if chain || args.attribution { 2 } else { 1 };
+    let twins = if attribute { 2 } else { 1 };
     let total = (cases(&cfg).len() * cfg.configurations.len() * passes * twins) as u64;
     let bar = progress_bar(total);
     let progress = |n| bar.inc(n);
-    let report = match (&profile, chain || args.attribution) {
-        (Some(p), true) => reproduce_v2x(&cfg, p, true, &progress)?.report,
+    let report = match (&profile, chain || attribute) {
+        (Some(p), true) => reproduce_v2x(&cfg, p, attribute, &progress)?.report,
         (None, true) => {
             let ideal = sil::v2x::load_profile("ideal")?;
             reproduce_v2x(&cfg, &ideal, true, &progress)?.report
@@ -60,6 +66,7 @@ pub fn reproduce(args: &ReproduceArgs) -> CliResult {
     }
     if let Some(a) = &report.attribution {
         println!("{}", a.table());
+        println!("{}", a.scenario_table());
     }
     println!("{}", report.timing_table());
     println!("{}", defaults_in_force(&cfg, &cfg.configurations));
@@ -68,6 +75,9 @@ pub fn reproduce(args: &ReproduceArgs) -> CliResult {
     }
     if let Some(p) = &args.plot {
         plot::scenario_bars(&report, p).map_err(|e| CliError::plot(p, e))?;
+    }
+    if let (Some(p), Some(a)) = (&args.attribution_plot, &report.attribution) {
+        a.draw(p).map_err(|e| CliError::plot(p, e))?;
     }
     Ok(())
 }

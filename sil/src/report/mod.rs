@@ -429,6 +429,13 @@ impl Report {
         for r in &self.rows {
             let _ = writeln!(s, "{}", row_line(r));
         }
+        if let Some(p) = self.v2x.as_deref().filter(|p| *p != "ideal") {
+            let _ = writeln!(
+                s,
+                "(2-stage rows under V2X profile {p}: `tol` compares with the paper's ideal V2X, \
+                 OUT is the difference V2X as it arrives makes)"
+            );
+        }
         if let Some(t) = &self.timing {
             let _ = writeln!(
                 s,

@@ -1,11 +1,14 @@
 //! Which crashes V2X avoids: every 2-stage case run twice, with its V2X and without any
 //! (same case, same seed, same everything else), and classed by the two outcomes.
 
-use crate::config::{System, SystemConfig};
+use crate::config::{SensorSet, System, SystemConfig};
+use crate::report::plot::PlotError;
 use crate::run::ConfigRun;
+use plotters::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// A case by its two outcomes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -169,6 +172,110 @@ impl Attribution {
             );
         }
         s
+    }
+}
+
+impl Attribution {
+    /// The rows of the medium sensor set (the README's and the drawing's).
+    pub fn medium_rows(&self) -> impl Iterator<Item = &Row> {
+        self.rows
+            .iter()
+            .filter(|r| r.sensor_set == SensorSet::Mid.name())
+    }
+
+    /// Per scenario, the medium set's rows: cases avoided only with V2X / crashed either way
+    /// / crashed only with V2X.
+    pub fn scenario_table(&self) -> String {
+        let rows: Vec<&Row> = self.medium_rows().collect();
+        let mut s = String::from("Attribution per scenario (medium set): avoided only with V2X / crashed either way / crashed only with V2X\n| scenario |");
+        for r in &rows {
+            let _ = write!(s, " {} |", r.configuration);
+        }
+        s.push_str("\n|---|");
+        s.push_str(&"---|".repeat(rows.len()));
+        s.push('\n');
+        let ids: Vec<u32> = rows
+            .first()
+            .map(|r| r.per_scenario.keys().copied().collect())
+            .unwrap_or_default();
+        for id in ids {
+            let _ = write!(s, "| {id} |");
+            for r in &rows {
+                let c = r.per_scenario.get(&id).copied().unwrap_or_default();
+                let _ = write!(
+                    s,
+                    " {} / {} / {} |",
+                    c.avoided_only_with_v2x, c.crashed_either_way, c.crashed_only_with_v2x
+                );
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Draws the medium set's rows per scenario as stacked bars of the four classes (% of
+    /// the scenario's cases), one panel per row.
+    pub fn draw(&self, path: &Path) -> Result<(), PlotError> {
+        let rows: Vec<&Row> = self.medium_rows().collect();
+        if rows.is_empty() {
+            return Err(PlotError::NoMediumRows);
+        }
+        let root = SVGBackend::new(path, (1100, 320 * rows.len() as u32)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((rows.len(), 1));
+        let classes: [(&str, RGBColor, fn(&Counts) -> u32); 4] = [
+            ("avoided only with V2X", RGBColor(46, 139, 87), |c| c.avoided_only_with_v2x),
+            ("avoided either way", RGBColor(170, 200, 230), |c| c.avoided_either_way),
+            ("crashed either way", RGBColor(200, 200, 200), |c| c.crashed_either_way),
+            ("crashed only with V2X", RGBColor(220, 20, 60), |c| c.crashed_only_with_v2x),
+        ];
+        for (panel, r) in panels.iter().zip(&rows) {
+            let n = r.per_scenario.len();
+            let mut chart = ChartBuilder::on(panel)
+                .caption(
+                    format!("{} under V2X profile {}: cases per scenario", r.configuration, self.profile),
+                    ("sans-serif", 15),
+                )
+                .margin(8)
+                .x_label_area_size(28)
+                .y_label_area_size(45)
+                .build_cartesian_2d(0.0..n as f64, 0.0..100.0)?;
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(n.min(35))
+                .x_label_formatter(&|x| {
+                    r.per_scenario
+                        .keys()
+                        .nth(*x as usize)
+                        .map(|id| id.to_string())
+                        .unwrap_or_default()
+                })
+                .y_desc("% of the scenario's cases")
+                .draw()?;
+            for (k, (name, colour, count)) in classes.iter().enumerate() {
+                let bars = r.per_scenario.values().enumerate().map(|(i, c)| {
+                    let total = f64::from(c.total().max(1));
+                    let below: u32 = classes[..k].iter().map(|(_, _, f)| f(c)).sum();
+                    let lo = 100.0 * f64::from(below) / total;
+                    let hi = lo + 100.0 * f64::from(count(c)) / total;
+                    Rectangle::new([(i as f64 + 0.1, lo), (i as f64 + 0.9, hi)], colour.filled())
+                });
+                let colour = *colour;
+                chart
+                    .draw_series(bars)?
+                    .label(*name)
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()?;
+        Ok(())
     }
 }
 

@@ -184,8 +184,9 @@ impl CaseChain {
             accel_mps2: accel,
         };
         let blocked = self.path_when_blocked;
+        let ego = [world.ego.center.x, world.ego.center.y];
         self.chain
-            .slot(now_us, &truth, || link(world, obstructions, blocked))
+            .slot(now_us, &truth, ego, || link(world, obstructions, blocked))
     }
 }
 

@@ -385,3 +385,167 @@ pub fn fill(f: Filled) -> CamFields {
         ..CamFields::unavailable(f.station_id, f.station.station_type)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::channel::{ChannelConfig, Jitter, Latency, Mode};
+    use crate::gnss::GnssConfig;
+
+    const CAR: Station = Station {
+        station_type: crate::cam::station_type::PASSENGER_CAR,
+        length_m: 4.6,
+        width_m: 1.8,
+    };
+
+    fn etsi() -> ChainConfig {
+        ChainConfig {
+            channel: ChannelConfig {
+                mode: Mode::Perfect,
+                latency: Latency {
+                    fixed_ms: 300.0,
+                    jitter: Jitter::None,
+                },
+            },
+            ..ChainConfig::default()
+        }
+    }
+
+    /// A car driving west along y = 0 at `v` m/s, its front at x = 100 − v·t.
+    fn truth(t_us: i64, v: f64) -> Truth {
+        Truth {
+            reference: [100.0 - v * t_us as f64 * 1e-6, 0.0],
+            heading_deg: 270.0,
+            speed_mps: v,
+            accel_mps2: 0.0,
+        }
+    }
+
+    fn link() -> Link {
+        Link {
+            distance_m: 50.0,
+            path: Path::Los,
+        }
+    }
+
+    /// Runs `slots` 10 ms slots; the objects delivered per slot.
+    fn run(chain: &mut Chain, slots: i64, v: f64) -> Vec<(i64, Option<V2xObject<f32>>)> {
+        (0..slots)
+            .map(|k| {
+                let t = k * 10_000;
+                (t, chain.slot(t, &truth(t, v), [0.0, -20.0], link))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_perfect_chain_delivers_the_cams_true_state_one_latency_late() {
+        let mut chain = Chain::new(&etsi(), 7, CAR).logging();
+        let v = 50.0 / 3.6;
+        let out = run(&mut chain, 300, v);
+        let c = chain.counters();
+        assert!(chain.equipped());
+        // 13.9 m/s: 4 m in 0.29 s, so a CAM at every third check (300 ms); the last one is
+        // still on its way at 3 s.
+        assert_eq!((c.sent, c.lost, c.received, c.malformed), (10, 0, 9, 0));
+        let first = out.iter().position(|(_, o)| o.is_some()).unwrap();
+        let sent = chain
+            .events()
+            .iter()
+            .find(|e| e.kind == EventKind::Sent)
+            .unwrap();
+        assert_eq!(
+            out[first].0,
+            sent.t_us + 300_000,
+            "delivered one latency late"
+        );
+        for (t, o) in out.iter().skip(first) {
+            let o = o.expect("held between CAMs");
+            let gen = o.timestamp.micros();
+            assert!(t - gen >= 300_000 && t - gen < 600_000, "{t} {gen}");
+            // The centre, half a length behind the reference point, at the generation time.
+            let centre = truth(gen, v).reference[0] + 2.3;
+            assert!((f64::from(o.position.x) - centre).abs() < 0.01, "{o:?}");
+            assert!(f64::from(o.position.y).abs() < 0.01, "{o:?}");
+            assert!((f64::from(o.velocity.x) + v).abs() < 0.01 && o.velocity.y.abs() < 0.02);
+            assert_eq!((o.length, o.width, o.id), (4.6, 1.8, 100));
+        }
+        let kinds: Vec<&str> = chain.events().iter().map(|e| e.kind.name()).collect();
+        assert_eq!(kinds.iter().filter(|k| **k == "sent").count(), 10);
+        let sent: Vec<&Event> = chain
+            .events()
+            .iter()
+            .filter(|e| e.kind == EventKind::Sent)
+            .collect();
+        let got: Vec<&Event> = chain
+            .events()
+            .iter()
+            .filter(|e| e.kind == EventKind::Received)
+            .collect();
+        for (s, r) in sent.iter().zip(&got) {
+            assert_eq!(s.bytes, r.bytes, "the same bytes sent and received");
+            assert_eq!(r.age_us, Some(300_000));
+            assert!(s.fields.is_some() && r.fields.is_none());
+        }
+    }
+
+    #[test]
+    fn the_same_seed_draws_the_same_and_streams_stay_apart() {
+        let mut urban = etsi();
+        urban.gnss = GnssConfig::urban();
+        urban.channel.mode = Mode::Loss { p: 0.5 };
+        let objects = |cfg: &ChainConfig, seed| run(&mut Chain::new(cfg, seed, CAR), 500, 10.0);
+        assert_eq!(objects(&urban, 3), objects(&urban, 3));
+        assert_ne!(objects(&urban, 3), objects(&urban, 4));
+        // Changing the loss does not move the GNSS errors or the phase: with no loss every
+        // CAM of the lossy run arrives with the same bytes.
+        let mut lossless = urban;
+        lossless.channel.mode = Mode::Perfect;
+        let (mut a, mut b) = (
+            Chain::new(&urban, 3, CAR).logging(),
+            Chain::new(&lossless, 3, CAR).logging(),
+        );
+        run(&mut a, 500, 10.0);
+        run(&mut b, 500, 10.0);
+        let sent = |c: &Chain| -> Vec<Vec<u8>> {
+            c.events()
+                .iter()
+                .filter(|e| e.kind == EventKind::Sent)
+                .map(|e| e.bytes.clone())
+                .collect()
+        };
+        assert_eq!(sent(&a), sent(&b));
+        assert!(a.counters().lost > 0 && b.counters().lost == 0);
+    }
+
+    #[test]
+    fn an_unequipped_opponent_sends_nothing() {
+        let mut none = etsi();
+        none.penetration = 0.0;
+        let mut chain = Chain::new(&none, 1, CAR);
+        assert!(!chain.equipped());
+        assert!(run(&mut chain, 200, 10.0).iter().all(|(_, o)| o.is_none()));
+        assert_eq!(chain.counters(), Counters::default());
+        let mut all = etsi();
+        all.penetration = 1.0;
+        assert!(Chain::new(&all, 1, CAR).equipped());
+    }
+
+    #[test]
+    fn the_unit_hands_over_only_stations_within_its_relevance_area() {
+        let mut near = etsi();
+        near.relevance_m = 50.0;
+        let mut chain = Chain::new(&near, 7, CAR);
+        let v = 10.0;
+        for (t, o) in run(&mut chain, 900, v) {
+            if let Some(o) = o {
+                let d = f64::from(o.position.x).hypot(f64::from(o.position.y) + 20.0);
+                assert!(d <= 50.0, "{t}: {d}");
+            }
+        }
+        // The car's centre, 100 m east at first, comes within 50 m of (0, −20) after ~5 s.
+        let late = run(&mut Chain::new(&near, 7, CAR), 900, v);
+        assert!(late[..400].iter().all(|(_, o)| o.is_none()));
+        assert!(late[700..].iter().all(|(_, o)| o.is_some()));
+    }
+}

@@ -139,7 +139,7 @@ impl ChainConfig {
         {
             return bad("chain.anchor outside the earth");
         }
-        if !(self.relevance_m > 0.0) {
+        if self.relevance_m.is_nan() || self.relevance_m <= 0.0 {
             return bad("chain.relevance_m must be positive (m)");
         }
         if !(0.0..=3.0).contains(&self.gnss.sigma_m) {

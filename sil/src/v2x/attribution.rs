@@ -223,17 +223,28 @@ impl Attribution {
         let root = SVGBackend::new(path, (1100, 320 * rows.len() as u32)).into_drawing_area();
         root.fill(&WHITE)?;
         let panels = root.split_evenly((rows.len(), 1));
-        let classes: [(&str, RGBColor, fn(&Counts) -> u32); 4] = [
-            ("avoided only with V2X", RGBColor(46, 139, 87), |c| c.avoided_only_with_v2x),
-            ("avoided either way", RGBColor(170, 200, 230), |c| c.avoided_either_way),
-            ("crashed either way", RGBColor(200, 200, 200), |c| c.crashed_either_way),
-            ("crashed only with V2X", RGBColor(220, 20, 60), |c| c.crashed_only_with_v2x),
+        let classes: [ClassBar; 4] = [
+            ("avoided only with V2X", RGBColor(46, 139, 87), |c| {
+                c.avoided_only_with_v2x
+            }),
+            ("avoided either way", RGBColor(170, 200, 230), |c| {
+                c.avoided_either_way
+            }),
+            ("crashed either way", RGBColor(200, 200, 200), |c| {
+                c.crashed_either_way
+            }),
+            ("crashed only with V2X", RGBColor(220, 20, 60), |c| {
+                c.crashed_only_with_v2x
+            }),
         ];
         for (panel, r) in panels.iter().zip(&rows) {
             let n = r.per_scenario.len();
             let mut chart = ChartBuilder::on(panel)
                 .caption(
-                    format!("{} under V2X profile {}: cases per scenario", r.configuration, self.profile),
+                    format!(
+                        "{} under V2X profile {}: cases per scenario",
+                        r.configuration, self.profile
+                    ),
                     ("sans-serif", 15),
                 )
                 .margin(8)
@@ -259,13 +270,15 @@ impl Attribution {
                     let below: u32 = classes[..k].iter().map(|(_, _, f)| f(c)).sum();
                     let lo = 100.0 * f64::from(below) / total;
                     let hi = lo + 100.0 * f64::from(count(c)) / total;
-                    Rectangle::new([(i as f64 + 0.1, lo), (i as f64 + 0.9, hi)], colour.filled())
+                    Rectangle::new(
+                        [(i as f64 + 0.1, lo), (i as f64 + 0.9, hi)],
+                        colour.filled(),
+                    )
                 });
                 let colour = *colour;
-                chart
-                    .draw_series(bars)?
-                    .label(*name)
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()));
+                chart.draw_series(bars)?.label(*name).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled())
+                });
             }
             chart
                 .configure_series_labels()
@@ -278,6 +291,9 @@ impl Attribution {
         Ok(())
     }
 }
+
+/// A class on the drawing: its name, colour and count.
+type ClassBar = (&'static str, RGBColor, fn(&Counts) -> u32);
 
 fn row(with: &ConfigRun, without: &ConfigRun) -> Row {
     debug_assert_eq!(with.sys, without.sys);

@@ -84,10 +84,12 @@ pub struct Curve {
     pub points: Vec<Point>,
 }
 
+/// Each axis value's (by its bits) KPIs, one per seed.
+type BySeed = BTreeMap<u64, Vec<[f64; 3]>>;
+
 /// The curves of every 2-stage configuration of `columns`.
 pub fn curves(tally: &Tally, columns: &[Column]) -> Vec<Curve> {
-    let mut groups: BTreeMap<(String, &'static str), BTreeMap<u64, Vec<[f64; 3]>>> =
-        BTreeMap::new();
+    let mut groups: BTreeMap<(String, &'static str), BySeed> = BTreeMap::new();
     for (i, c) in columns.iter().enumerate() {
         if c.sys.system != System::TwoStage {
             continue;

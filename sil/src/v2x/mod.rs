@@ -209,3 +209,83 @@ fn link(world: &World, obstructions: &[Aabb], blocked: Path) -> Link {
         path,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{system_config, Config, SensorSet, System};
+    use crate::run::{run_case, run_harnesses, Harness, NoObserver};
+    use crate::world::scenarios::cases;
+
+    fn sample(cfg: &Config) -> Vec<Case> {
+        cases(cfg).into_iter().step_by(41).collect()
+    }
+
+    #[test]
+    fn the_shipped_profiles_load_and_ideal_is_the_papers() {
+        for (name, _) in PROFILES {
+            let p = load_profile(name).unwrap();
+            assert_eq!(p.name, name);
+        }
+        assert_eq!(
+            V2xSource::of(&load_profile("ideal").unwrap()),
+            V2xSource::Ideal
+        );
+        let urban = load_profile("urban").unwrap();
+        let c = urban.chain().expect("a chain");
+        assert_eq!(c.gnss.sigma_m, 1.5);
+        let e = load_profile("no/such/profile.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("ideal, etsi, urban"), "{e}");
+    }
+
+    #[test]
+    fn shared_worlds_give_each_configuration_exactly_its_own_run_under_a_chain() {
+        // Configurations of different V2X (ideal, urban, off, an AEB) share one world per
+        // case until their requests differ: each must end as it does alone, slot by slot.
+        let cfg = Config::default();
+        let urban = V2xSource::of(&load_profile("urban").unwrap());
+        let two = system_config(SensorSet::Mid, System::TwoStage, Some(1.25));
+        let harnesses = vec![
+            Harness::new(&cfg, two).unwrap().with_v2x(urban.clone()),
+            Harness::new(&cfg, two).unwrap(),
+            Harness::new(&cfg, two).unwrap().with_v2x(V2xSource::Off),
+            Harness::new(&cfg, system_config(SensorSet::Min, System::Aeb, None))
+                .unwrap()
+                .with_v2x(urban),
+        ];
+        let few = sample(&cfg);
+        let shared = run_harnesses(&harnesses, &few, &|_| {}).unwrap();
+        let alone_cfg = cfg.clone().every_slot();
+        for (h, run) in harnesses.iter().zip(&shared) {
+            let h = Harness::new(&alone_cfg, *h.sys())
+                .unwrap()
+                .with_v2x(h.v2x_source().clone());
+            for r in &run.results {
+                let alone = run_case(&h, &r.case, None, &mut NoObserver).unwrap();
+                assert_eq!(alone, r.outcome, "{:?} {:?}", h.v2x_source(), r.case);
+            }
+        }
+    }
+
+    #[test]
+    fn without_v2x_no_case_is_avoided_that_v2x_crashes() {
+        let cfg = Config::default();
+        let urban = V2xSource::of(&load_profile("urban").unwrap());
+        let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.5));
+        let harnesses = vec![
+            Harness::new(&cfg, sys).unwrap().with_v2x(urban),
+            Harness::new(&cfg, sys).unwrap().with_v2x(V2xSource::Off),
+        ];
+        let few = sample(&cfg);
+        let mut runs = run_harnesses(&harnesses, &few, &|_| {}).unwrap();
+        let without = runs.split_off(1);
+        let a = attribution::Attribution::new("urban", &runs, &without);
+        let t = a.rows[0].total;
+        assert_eq!(t.total() as usize, few.len());
+        assert_eq!(t.crashed_only_with_v2x, 0);
+        assert!(t.avoided_only_with_v2x > 10, "{t:?}");
+        assert!(t.crashed_either_way > 0, "{t:?}");
+    }
+}

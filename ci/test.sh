@@ -12,7 +12,8 @@ source ci/lib.sh
 
 echo "ci/test.sh: installs if missing: rustup rustfmt clippy + target thumbv7em-none-eabihf;" \
     "Debian qemu-system-arm (apt-get, needs root or sudo); cargo defmt-print;" \
-    "Python cantools in target/ci-venv, dask + distributed in target/dask-venv (PyPI)"
+    "Python cantools in target/ci-venv, dask + distributed in target/dask-venv," \
+    "asn1tools in target/asn1-venv (PyPI)"
 
 ci_step "toolchain components and targets"
 rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
@@ -38,6 +39,14 @@ cargo test -p controller --release --features fixed
 
 ci_step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh
+
+ci_step "asn1tools cross-check of the CAMs (both ways, and every CAM of a sil run --v2x urban)"
+cams="target/ci-cams"
+mkdir -p "$cams"
+cargo run -q --release -p sil -- run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
+    --sensor min --system two_stage --ttc 1.25 --v2x urban \
+    --cam-log "$cams/urban.csv" --json "$cams/urban.json" >/dev/null
+ci/cam_check.sh "$cams/urban.csv" "$cams/urban.json"
 
 ci_step "sharded sweep on Dask (8 shards, 2 workers, one shard failing once) = single-process sweep"
 ci/dask_test.sh

@@ -151,6 +151,11 @@ impl GaussMarkov {
 /// circular Gaussian n of per-axis σ: the quantile of the Rice distribution. With k = 0 it
 /// is sqrt(−2 ln 0.05) = 2.4477; for k ≫ 1 it tends to k + 1.645.
 fn rice_95(k: f64) -> f64 {
+    if k == 0.0 {
+        // The Rayleigh quantile in closed form (and no quadrature per case: this runs for
+        // every case of a sweep).
+        return (-2.0 * 0.05_f64.ln()).sqrt();
+    }
     // Density in u = r/σ: u·exp(−(u−k)²/2)·I0e(u·k), with I0e(x) = e^{−x} I0(x) (no overflow).
     let pdf = |u: f64| u * (-(u - k) * (u - k) / 2.0).exp() * bessel_i0e(u * k);
     let (lo, hi) = ((k - 12.0).max(0.0), k + 12.0);

@@ -284,6 +284,10 @@ pub struct ControllerConfig {
     /// The improved mode's stop-aware prediction (`controller::params::StopAware`): off is
     /// the paper's controller.
     pub stop_aware: bool,
+    /// The controller's `max_object_age` (s) when set: objects older than this are
+    /// rejected. Absent: the controller's default (1.0 s), which the paper's runs use.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_object_age_s: Option<f64>,
 }
 
 /// Which slots step the controller.

@@ -263,3 +263,129 @@ mod tests {
         assert!(out.contact.is_some() && out.emergency_trigger_s.is_some());
     }
 }
+
+#[cfg(test)]
+mod v2x_tests {
+    use crate::cli::{main_with, Cli, CliError};
+    use clap::Parser;
+    use std::path::PathBuf;
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("sil-v2x-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn sil(args: &[&str]) -> Result<(), CliError> {
+        main_with(Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied())).unwrap())
+    }
+
+    const CASE: [&str; 14] = [
+        "run",
+        "--scenario",
+        "2",
+        "--ego-kph",
+        "50",
+        "--opp-kph",
+        "30",
+        "--impact-pct",
+        "50",
+        "--sensor",
+        "mid",
+        "--system",
+        "two_stage",
+        "--ttc=1.25",
+    ];
+
+    #[test]
+    fn the_cam_log_has_a_row_per_cam_event_and_the_same_bytes_sent_and_received() {
+        let d = dir("camlog");
+        let (csv, json) = (d.join("cams.csv"), d.join("case.json"));
+        let mut args = CASE.to_vec();
+        let (c, j) = (csv.to_str().unwrap(), json.to_str().unwrap());
+        args.extend(["--v2x", "urban", "--cam-log", c, "--json", j]);
+        sil(&args).unwrap();
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let record: sil::schema::RunRecord =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let _ = std::fs::remove_dir_all(&d);
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("t_s,station_id,event,uper_hex"));
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), record.cams.len());
+        assert_eq!(record.v2x.as_deref(), Some("urban"));
+        let sent: Vec<&str> = rows
+            .iter()
+            .filter(|r| r[2] == "sent")
+            .map(|r| r[3])
+            .collect();
+        let received: Vec<&Vec<&str>> = rows.iter().filter(|r| r[2] == "received").collect();
+        let lost = rows.iter().filter(|r| r[2] == "lost").count();
+        // Scenario 2 is behind a building: the urban channel loses some CAMs there.
+        assert!(
+            sent.len() > 15 && lost > 0 && !received.is_empty(),
+            "{text}"
+        );
+        assert_eq!(sent.len(), lost + received.len() + in_flight(&record));
+        for r in &received {
+            assert!(
+                sent.contains(&r[3]),
+                "a received CAM is one that was sent: {r:?}"
+            );
+        }
+        assert!(rows.iter().all(|r| r[1] == "100"
+            && !r[3].is_empty()
+            && r[3]
+                .bytes()
+                .all(|b| b.is_ascii_hexdigit() && !b.is_ascii_uppercase())));
+        for (row, cam) in rows.iter().zip(&record.cams) {
+            assert_eq!(
+                (row[2], row[3]),
+                (cam.event.as_str(), cam.uper_hex.as_str())
+            );
+            assert_eq!(cam.fields.is_some(), cam.event == "sent");
+            assert_eq!(cam.age_s.is_some(), cam.event == "received");
+        }
+        let timeline = record
+            .events
+            .iter()
+            .filter(|e| e.what.starts_with("CAM "))
+            .count();
+        assert_eq!(timeline, rows.len(), "every CAM event on the timeline");
+    }
+
+    /// CAMs sent but neither lost nor received when the case ended.
+    fn in_flight(record: &sil::schema::RunRecord) -> usize {
+        let end = record.outcome.end_s;
+        record
+            .cams
+            .iter()
+            .filter(|c| c.event == "sent" && c.t_s > end - 0.4)
+            .filter(|c| {
+                !record
+                    .cams
+                    .iter()
+                    .any(|o| o.event != "sent" && o.uper_hex == c.uper_hex)
+            })
+            .count()
+    }
+
+    #[test]
+    fn a_cam_log_needs_a_chain_profile_and_profiles_must_exist() {
+        let mut args = CASE.to_vec();
+        args.extend(["--cam-log", "never.csv"]);
+        let e = sil(&args).unwrap_err().report();
+        assert!(
+            e.starts_with("--cam-log needs a CAM-chain --v2x profile"),
+            "{e}"
+        );
+        let mut args = CASE.to_vec();
+        args.extend(["--v2x", "rural"]);
+        let e = sil(&args).unwrap_err().report();
+        assert!(
+            e.starts_with("V2X profile rural: neither a shipped profile (ideal, etsi, urban)"),
+            "{e}"
+        );
+        assert!(!std::path::Path::new("never.csv").exists());
+    }
+}

@@ -313,3 +313,54 @@ fn spill_path(out: &Path, config: usize) -> PathBuf {
     name.push(format!(".config-{config}.part"));
     PathBuf::from(name)
 }
+
+#[cfg(test)]
+mod v2x_tests {
+    use super::*;
+
+    #[test]
+    fn a_v2x_sweep_writes_a_row_per_case_column_and_seed_and_its_curves() {
+        let d = std::env::temp_dir().join(format!("sil-v2x-sweep-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let (out, svg) = (d.join("v2x.csv"), d.join("v2x.svg"));
+        let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sweep_v2x_test.toml");
+        sweep(&config, &out, None, Scalar::F32, false, Some(&svg)).unwrap();
+        let mut rows = csv::Reader::from_path(&out).unwrap();
+        let header: Vec<String> = rows.headers().unwrap().iter().map(str::to_owned).collect();
+        let records: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+        let curves: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(svg.with_extension("json")).unwrap())
+                .unwrap();
+        assert!(std::fs::metadata(&svg).unwrap().len() > 1000);
+        let _ = std::fs::remove_dir_all(&d);
+        assert_eq!(
+            header[header.len() - 4..],
+            ["v2x_profile", "v2x_axis", "v2x_value", "seed"]
+        );
+        // 20 cases; AEB: one column per seed (2); 2-stage: 4 axes × 2 values × 2 seeds.
+        assert_eq!(records.len(), 20 * (2 + 16));
+        let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+        let (axis, value, crashed) = (col("v2x_axis"), col("v2x_value"), col("crashed"));
+        let crashes = |a: &str, v: &str| {
+            records
+                .iter()
+                .filter(|r| &r[axis] == a && &r[value] == v)
+                .filter(|r| &r[crashed] == "true")
+                .count()
+        };
+        // Nobody equipped is no V2X: at least as many crashes as everyone equipped; a 90 %
+        // loss likewise against none.
+        assert!(crashes("penetration", "0.0") > crashes("penetration", "1.0"));
+        assert!(crashes("loss_p", "0.9") >= crashes("loss_p", "0.0"));
+        // Unequipped opponents send nothing: the seeds do not matter.
+        let curves = curves.as_array().unwrap();
+        assert_eq!(
+            curves.len(),
+            4,
+            "one curve per axis for the one 2-stage configuration"
+        );
+        let pen = curves.iter().find(|c| c["axis"] == "penetration").unwrap();
+        assert_eq!(pen["points"][0]["ci95"][0], 0.0);
+        assert_eq!(pen["points"][0]["seeds"], 2);
+    }
+}

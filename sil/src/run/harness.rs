@@ -62,6 +62,9 @@ impl Harness {
     pub fn new(cfg: &Config, sys: SystemConfig) -> Result<Harness, HarnessError> {
         let mut p = controller_params(&sys);
         p.stop_aware.enabled = cfg.controller.stop_aware;
+        if let Some(age) = cfg.controller.max_object_age_s {
+            p.max_object_age = age as f32;
+        }
         Harness::with_params(cfg, sys, p)
     }
 

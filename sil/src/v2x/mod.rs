@@ -270,6 +270,30 @@ mod tests {
     }
 
     #[test]
+    fn a_chain_run_is_the_same_on_any_number_of_threads() {
+        let cfg = Config::default();
+        let urban = V2xSource::of(&load_profile("urban").unwrap());
+        let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
+        let harnesses = vec![Harness::new(&cfg, sys).unwrap().with_v2x(urban)];
+        let few = sample(&cfg);
+        let runs = run_harnesses(&harnesses, &few, &|_| {}).unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let alone = one.install(|| run_harnesses(&harnesses, &few, &|_| {}).unwrap());
+        assert_eq!(runs[0].results, alone[0].results);
+        // And the seed matters: another base seed moves some outcome.
+        let mut other = *load_profile("urban").unwrap().chain().unwrap();
+        other.seed = 2;
+        let h2 = vec![Harness::new(&cfg, sys)
+            .unwrap()
+            .with_v2x(V2xSource::Chain(Arc::new(other)))];
+        let moved = run_harnesses(&h2, &few, &|_| {}).unwrap();
+        assert_ne!(runs[0].results, moved[0].results);
+    }
+
+    #[test]
     fn without_v2x_no_case_is_avoided_that_v2x_crashes() {
         let cfg = Config::default();
         let urban = V2xSource::of(&load_profile("urban").unwrap());

@@ -250,7 +250,7 @@ impl Attribution {
                 .margin(8)
                 .x_label_area_size(28)
                 .y_label_area_size(45)
-                .build_cartesian_2d(0.0..n as f64, 0.0..100.0)?;
+                .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..125.0)?;
             chart
                 .configure_mesh()
                 .disable_x_mesh()
@@ -258,7 +258,7 @@ impl Attribution {
                 .x_label_formatter(&|x| {
                     r.per_scenario
                         .keys()
-                        .nth(*x as usize)
+                        .nth(x.round().max(0.0) as usize)
                         .map(|id| id.to_string())
                         .unwrap_or_default()
                 })
@@ -282,7 +282,7 @@ impl Attribution {
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
+                .position(SeriesLabelPosition::UpperRight)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .draw()?;

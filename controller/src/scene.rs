@@ -192,7 +192,24 @@ pub fn v2x_rect<S: Real>(
     now: Instant,
     params: &ValidParams<S>,
 ) -> Result<MovingRect<S>, Rejection> {
-    v2x_rect_checked(obj, now, params, false)
+    v2x_rect_checked(obj, now, params, false, east())
+}
+
+/// The heading of a V2X object too slow to have one of its own in the paper's mode: east.
+fn east<S: Real>() -> Vec2<S> {
+    Vec2::new(S::from_f32(1.0), S::zero())
+}
+
+/// The heading given to a V2X object too slow to have one of its own (the V2X list carries
+/// no heading): east in the paper's mode; in the stop-aware mode the ego's heading, as for a
+/// sensor object, since a standing car near the ego's road (parked, queued) lies along it far
+/// more often than across it.
+fn standing_v2x_heading<S: Real>(ego: &EgoState<S>, params: &ValidParams<S>) -> Vec2<S> {
+    if crate::stopping::BUILT && params.raw.stop_aware.enabled {
+        ego.heading
+    } else {
+        east()
+    }
 }
 
 /// [`v2x_rect`] for an object already known to have been non-finite before conversion.
@@ -201,14 +218,14 @@ fn v2x_rect_checked<S: Real>(
     now: Instant,
     params: &ValidParams<S>,
     non_finite: bool,
+    standing: Vec2<S>,
 ) -> Result<MovingRect<S>, Rejection> {
     let age = check_age(obj.timestamp, now, params)?;
     let reach = (MAX_LOCAL_COORD, MAX_SPEED);
     let fields = (obj.position, obj.velocity, obj.length, obj.width);
     check_fields(fields, non_finite, reach)?;
     let center = obj.position + obj.velocity * age;
-    let heading = unit_or_none(obj.velocity, S::from_f32(MIN_HEADING_SPEED))
-        .unwrap_or(Vec2::new(S::from_f32(1.0), S::zero()));
+    let heading = unit_or_none(obj.velocity, S::from_f32(MIN_HEADING_SPEED)).unwrap_or(standing);
     Ok(rect(center, heading, obj.length, obj.width, obj.velocity))
 }
 
@@ -366,7 +383,8 @@ pub(crate) fn understand_checked<S: Real>(
         tracks: Vec::new(),
         confirmed: Vec::new(),
     };
-    let v2x_states = validate_v2x(now, v2x, v2x_non_finite, params, counters);
+    let standing = standing_v2x_heading(ego, params);
+    let v2x_states = validate_v2x(now, v2x, v2x_non_finite, params, standing, counters);
     let sensor_ids = sensor.iter().map(|o| o.id);
     for (i, obj) in sensor.iter().take(MAX_SENSOR_OBJECTS).enumerate() {
         let confirmed = if is_duplicate(sensor_ids.clone(), i, obj.id) {
@@ -435,6 +453,7 @@ fn validate_v2x<S: Real>(
     v2x: &[V2xObject<S>],
     non_finite: &[bool],
     params: &ValidParams<S>,
+    standing: Vec2<S>,
     counters: &mut Counters,
 ) -> Vec<V2xState<S>, MAX_V2X_OBJECTS> {
     let mut out = Vec::new();
@@ -444,7 +463,7 @@ fn validate_v2x<S: Real>(
             Err(Rejection::DuplicateId)
         } else {
             let bad = non_finite.get(i).copied().unwrap_or(false);
-            v2x_rect_checked(obj, now, params, bad)
+            v2x_rect_checked(obj, now, params, bad, standing)
         };
         match r {
             Ok(rect) => {

@@ -1303,3 +1303,26 @@ proptest! {
         }
     }
 }
+
+#[test]
+#[cfg(feature = "stop-aware")]
+fn a_parked_car_beside_the_lane_is_no_threat_in_the_stop_aware_mode_only() {
+    // A standing car reported over V2X alone, its centre 2.85 m east of the ego's path
+    // (parked at the kerb, 1.05 m clear of the ego's side) and 30 m ahead. The V2X list has
+    // no heading: the paper's mode lays it east–west, across the lane, and brakes for it.
+    let run = |aware: bool| {
+        let mut c = controller_with(|p| p.stop_aware.enabled = aware);
+        let mut worst = 0u8;
+        for k in 0..250i64 {
+            let t = k as f32 * 0.01;
+            let ego = ego_north(-30.0 + 12.0 * t, 12.0);
+            let now = ms(k * CYCLE_MS);
+            let parked = v2x_at(7, now, Vec2::new(2.85, 0.0), Vec2::new(0.0, 0.0));
+            let i = inputs(ego, &[parked], &[]);
+            worst = worst.max(c.step(now, &i).request.level as u8);
+        }
+        worst
+    };
+    assert_eq!(run(false), BrakeLevel::Partial as u8);
+    assert_eq!(run(true), BrakeLevel::None as u8);
+}

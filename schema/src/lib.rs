@@ -100,6 +100,14 @@ pub enum Encounter {
         /// Gap between its front and the ego's lane edge at standstill (m).
         stop_gap_m: f64,
     },
+    /// V2X clutter: the opponent crosses `pet_s` ahead of the ego (as [`Encounter::Gap`]
+    /// with that positive PET: a crossing car that has already passed), and V2X-equipped road
+    /// users that are no conflict send CAMs too: cars parked along the ego's road and a car
+    /// following the ego. Only a CAM chain's V2X has them; under the ideal V2X it is the gap.
+    Clutter {
+        /// The opponent's post-encroachment time (s, > 0).
+        pet_s: f64,
+    },
 }
 
 impl Encounter {
@@ -114,6 +122,7 @@ impl Encounter {
             Encounter::Paper => "paper",
             Encounter::Gap { .. } => "gap",
             Encounter::Yield { .. } => "yield",
+            Encounter::Clutter { .. } => "v2x_clutter",
         }
     }
 }

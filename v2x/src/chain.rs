@@ -199,6 +199,11 @@ impl Chain {
         self.log.as_deref().unwrap_or(&[])
     }
 
+    /// The events since the last call, handed over (empty unless logging).
+    pub fn take_events(&mut self) -> Vec<Event> {
+        self.log.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
     /// The counters so far.
     pub fn counters(&self) -> Counters {
         self.counters

@@ -6,21 +6,52 @@ use sil::config::Config;
 use sil::families::report::{row, table, trade, trade_table, Report, Row};
 use sil::families::{default_config, Family};
 use sil::report::kpi::{aggregate, CaseKpi};
-use sil::run::run_all;
+use sil::run::{run_harnesses, Harness};
+use sil::v2x::{load_profile, V2xSource};
 use sil::world::scenarios::cases;
 use std::path::Path;
+use std::sync::Arc;
 
 /// The two modes: the paper's controller, and with the stop-aware prediction.
 const MODES: [(&str, bool); 2] = [("paper", false), ("improved", true)];
 
+/// The V2X of the run and its name in the rows: a profile, its GNSS σ replaced when given.
+fn v2x_source(v2x: Option<&str>, sigma: Option<f64>) -> Result<(V2xSource, String), CliError> {
+    let profile = load_profile(v2x.unwrap_or("ideal"))?;
+    match (profile.chain(), sigma) {
+        (_, None) => Ok((V2xSource::of(&profile), profile.name)),
+        (None, Some(_)) => Err(CliError::Usage(
+            "--gnss-sigma-m needs a CAM-chain --v2x profile (etsi, urban or a file)",
+        )),
+        (Some(_), Some(s)) if !(0.0..=3.0).contains(&s) => Err(CliError::Usage(
+            "--gnss-sigma-m: the GNSS σ per axis must be a number of metres in 0…3",
+        )),
+        (Some(c), Some(s)) => {
+            let mut c = *c;
+            c.gnss.sigma_m = s;
+            Ok((
+                V2xSource::Chain(Arc::new(c)),
+                format!("{} (GNSS σ {s} m)", profile.name),
+            ))
+        }
+    }
+}
+
 /// Runs every family of `config` (default: the shipped `config/families.toml`) and Table V
-/// under the configurations of Table V, in both modes; prints the tables, writes the rows and
-/// the trade as JSON to `json`.
-pub fn false_activations(config: Option<&Path>, json: Option<&Path>) -> CliResult {
+/// under the configurations of Table V, in both modes, the 2-stage systems with the V2X of
+/// `v2x` (default `ideal`; `sigma` replaces a chain profile's GNSS σ); prints the tables,
+/// writes the rows and the trade as JSON to `json`.
+pub fn false_activations(
+    config: Option<&Path>,
+    json: Option<&Path>,
+    v2x: Option<&str>,
+    sigma: Option<f64>,
+) -> CliResult {
     let base = match config {
         Some(p) => Config::load(p)?,
         None => default_config(),
     };
+    let (source, v2x_name) = v2x_source(v2x, sigma)?;
     let families = base.families.clone().ok_or(CliError::Usage(
         "the configuration has no [families] table: start from sil/config/families.toml",
     ))?;
@@ -28,6 +59,7 @@ pub fn false_activations(config: Option<&Path>, json: Option<&Path>) -> CliResul
     let lists: Vec<_> = Family::ALL
         .iter()
         .map(|&f| (f, families.cases(&base, f)))
+        .filter(|(_, c)| !c.is_empty())
         .collect();
     let table_v = cases(&base);
     let per_mode: usize = lists.iter().map(|(_, c)| c.len()).sum::<usize>() + table_v.len();
@@ -38,19 +70,24 @@ pub fn false_activations(config: Option<&Path>, json: Option<&Path>) -> CliResul
     for (mode, stop_aware) in MODES {
         let mut cfg = base.clone();
         cfg.controller.stop_aware = stop_aware;
+        let harnesses = systems
+            .iter()
+            .map(|s| Ok(Harness::new(&cfg, *s)?.with_v2x(source.clone())))
+            .collect::<Result<Vec<_>, CliError>>()?;
         for (family, list) in &lists {
-            let runs = run_all(&cfg, &systems, list, &|n| bar.inc(n))?;
+            let runs = run_harnesses(&harnesses, list, &|n| bar.inc(n))?;
             for run in &runs {
-                rows.push(row(
-                    mode,
-                    family.name(),
-                    &run.sys,
-                    &run.results,
-                    cfg.world.slot_s,
-                ));
+                let mut r = row(mode, family.name(), &run.sys, &run.results, cfg.world.slot_s);
+                r.v2x.clone_from(&v2x_name);
+                if let Some(p) = v2x.filter(|_| v2x_name != "ideal") {
+                    for w in &mut r.worst {
+                        w.command.push_str(&format!(" --v2x {p}"));
+                    }
+                }
+                rows.push(r);
             }
         }
-        let runs = run_all(&cfg, &systems, &table_v, &|n| bar.inc(n))?;
+        let runs = run_harnesses(&harnesses, &table_v, &|n| bar.inc(n))?;
         for run in &runs {
             let k: Vec<CaseKpi> = run.results.iter().map(CaseKpi::from).collect();
             kpis.push((mode, run.sys, aggregate(&k)));
@@ -72,6 +109,7 @@ pub fn false_activations(config: Option<&Path>, json: Option<&Path>) -> CliResul
             }
         }
     }
+    println!("V2X of the 2-stage systems: {v2x_name}");
     print!("{}", table(&rows));
     println!(
         "\nthe trade, paper (p) beside improved (i): false activations over all families, Table V"

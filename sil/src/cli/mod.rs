@@ -91,6 +91,12 @@ pub enum Command {
         /// Write the rows (and each row's worst encounters) as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// The 2-stage systems' V2X (as for `reproduce`; default `ideal`).
+        #[arg(long, value_name = "PROFILE")]
+        v2x: Option<String>,
+        /// The GNSS σ per axis (m, 0…3) of a CAM-chain `--v2x` profile instead of its own.
+        #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = number)]
+        gnss_sigma_m: Option<f64>,
     },
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
@@ -313,9 +319,17 @@ pub fn main_with(cli: Cli) -> CliResult {
             list,
         } => b2b::b2b(config.as_deref(), json.as_deref(), can, list),
         Command::Merge { out, shards } => merge::merge(&out, &shards),
-        Command::FalseActivations { config, json } => {
-            false_activations::false_activations(config.as_deref(), json.as_deref())
-        }
+        Command::FalseActivations {
+            config,
+            json,
+            v2x,
+            gnss_sigma_m,
+        } => false_activations::false_activations(
+            config.as_deref(),
+            json.as_deref(),
+            v2x.as_deref(),
+            gnss_sigma_m,
+        ),
     }
 }
 

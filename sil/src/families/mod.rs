@@ -36,6 +36,9 @@ pub struct FamiliesConfig {
     /// Yielding opponents.
     #[serde(rename = "yield")]
     pub yielding: YieldFamily,
+    /// V2X clutter (absent: the family is not run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v2x_clutter: Option<GapFamily>,
 }
 
 /// Ego and opponent speeds (km/h).
@@ -75,17 +78,20 @@ pub enum Family {
     Gap,
     /// Yielding opponent.
     Yield,
+    /// V2X clutter: parked and following equipped cars, a crossing car that has passed.
+    Clutter,
 }
 
 impl Family {
     /// Every family, in report order.
-    pub const ALL: [Family; 2] = [Family::Gap, Family::Yield];
+    pub const ALL: [Family; 3] = [Family::Gap, Family::Yield, Family::Clutter];
 
     /// Its name (`gap`, `yield`), as in [`Encounter::family`].
     pub fn name(self) -> &'static str {
         match self {
             Family::Gap => "gap",
             Family::Yield => "yield",
+            Family::Clutter => "v2x_clutter",
         }
     }
 }
@@ -99,6 +105,12 @@ impl FamiliesConfig {
                 .pet_s
                 .iter()
                 .map(|&pet_s| (Encounter::Gap { pet_s }, 50.0))
+                .collect(),
+            Family::Clutter => self
+                .v2x_clutter
+                .iter()
+                .flat_map(|c| c.pet_s.iter())
+                .map(|&pet_s| (Encounter::Clutter { pet_s }, 50.0))
                 .collect(),
             Family::Yield => {
                 let y = &self.yielding;

@@ -40,6 +40,8 @@ pub struct Row {
     pub mode: &'static str,
     /// `gap`, `yield`.
     pub family: &'static str,
+    /// The 2-stage systems' V2X profile (`ideal`, `urban`, `urban (GNSS σ 0.5 m)`, …).
+    pub v2x: String,
     /// `min`, `mid`, `prem`.
     pub sensor_set: &'static str,
     /// `aeb`, `two_stage`.
@@ -79,6 +81,7 @@ pub fn replay_command(case: &Case, sys: &SystemConfig) -> String {
             decel_mps2,
             stop_gap_m,
         } => format!("yield:{decel_mps2}:{stop_gap_m}"),
+        Encounter::Clutter { pet_s } => format!("clutter:{pet_s}"),
     };
     let mut cmd = format!(
         "sil run --scenario {} --ego-kph {} --opp-kph {} --impact-pct {} --encounter {encounter} --sensor {} --system {}",
@@ -141,6 +144,7 @@ pub fn row(
     Row {
         mode,
         family,
+        v2x: "ideal".to_owned(),
         sensor_set: sys.sensor_set.name(),
         system: sys.system.name(),
         ttc_threshold_s: sys.ttc_threshold_s,

@@ -137,12 +137,20 @@ impl Timeline {
         let crit = d
             .critical
             .map_or((f32::NAN, f32::NAN), |c| (c.ttc, c.x_crash));
+        let on = d.critical.map_or(String::new(), |c| {
+            let from = match (c.sources.v2x, c.sources.sensor) {
+                (true, true) => "V2X + sensors",
+                (true, false) => "V2X",
+                _ => "sensors",
+            };
+            format!(" on object {} ({from})", c.id)
+        });
         if d.partial.triggered && !self.partial_fired {
             self.partial_fired = true;
             self.note(
                 v.time,
                 format!(
-                    "stage 1 (partial) triggers: TTC {:.3} s, x_crash {:.2} m, x_stop {:.2} m",
+                    "stage 1 (partial) triggers{on}: TTC {:.3} s, x_crash {:.2} m, x_stop {:.2} m",
                     crit.0, crit.1, d.partial.x_stop
                 ),
             );
@@ -153,7 +161,7 @@ impl Timeline {
             self.note(
                 v.time,
                 format!(
-                    "stage 2 (AEB) triggers: TTC {:.3} s, x_crash {:.2} m, x_stop {:.2} m",
+                    "stage 2 (AEB) triggers{on}: TTC {:.3} s, x_crash {:.2} m, x_stop {:.2} m",
                     crit.0, crit.1, d.emergency.x_stop
                 ),
             );

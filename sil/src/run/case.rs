@@ -185,8 +185,6 @@ pub(super) struct CaseRun<'h> {
     pub(super) reports: Reports,
     /// The CAM chain, for a configuration whose V2X is one.
     pub(super) chain: Option<CaseChain>,
-    /// CAM events already shown to the observer.
-    cams_shown: usize,
     pub(super) inputs: Inputs<f32>,
     pub(super) out: Outcome,
     /// Skip the controller in slots where it provably idles.
@@ -219,7 +217,6 @@ impl<'h> CaseRun<'h> {
             ecu: Ecu::new(h),
             reports: Reports::new(h),
             chain,
-            cams_shown: 0,
             inputs: Inputs::default(),
             out: Outcome::start(h.max_slots() as f64 * cfg.world.slot_s),
             fast_forward,
@@ -240,9 +237,10 @@ impl<'h> CaseRun<'h> {
         if let Some(chain) = self.chain.as_mut() {
             // The chain's object is what the on-board unit holds now: no delay line.
             let v2x = chain.slot(stamp.micros(), w, &self.obstructions);
+            let seen = !v2x.is_empty();
             self.reports.record(k, None, sensor);
             self.reports.set_v2x_now(v2x);
-            return (v2x.is_some(), seen_sensor);
+            return (seen, seen_sensor);
         }
         let seen_v2x = h.uses_ideal_v2x() && h.v2x().sees(&w.ego, &w.opp, &self.obstructions);
         self.reports.record(
@@ -255,14 +253,12 @@ impl<'h> CaseRun<'h> {
 
     /// Shows the observer the CAM events of the slot just sensed.
     fn show_cams<O: Observer>(&mut self, observer: &mut O) {
-        let Some(chain) = self.chain.as_ref() else {
+        let Some(chain) = self.chain.as_mut() else {
             return;
         };
-        let events = chain.chain().events();
-        for e in &events[self.cams_shown..] {
-            observer.cam(e);
+        for e in chain.take_events() {
+            observer.cam(&e);
         }
-        self.cams_shown = events.len();
     }
 
     /// Slot `k` at time `t` after the world moved: see, report, step, brake, show.

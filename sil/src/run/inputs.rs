@@ -27,8 +27,8 @@ pub(crate) struct Reports {
     ring: Vec<Seen>,
     v2x_delay: usize,
     sensor_delay: usize,
-    /// The CAM chain's object of this slot (chain profiles: the on-board unit's, undelayed).
-    v2x_now: Option<V2xObject<f32>>,
+    /// The CAM chain's objects of this slot (chain profiles: the on-board unit's, undelayed).
+    v2x_now: crate::v2x::V2xList,
 }
 
 impl Reports {
@@ -38,7 +38,7 @@ impl Reports {
             ring: vec![Seen::default(); len],
             v2x_delay: h.v2x_delay(),
             sensor_delay: h.sensor_delay(),
-            v2x_now: None,
+            v2x_now: crate::v2x::V2xList::new(),
         }
     }
 
@@ -53,8 +53,8 @@ impl Reports {
         self.ring[k % n] = Seen { v2x, sensor };
     }
 
-    /// The CAM chain's object for the slot being filled next (delivered as it is).
-    pub(crate) fn set_v2x_now(&mut self, v2x: Option<V2xObject<f32>>) {
+    /// The CAM chain's objects for the slot being filled next (delivered as they are).
+    pub(crate) fn set_v2x_now(&mut self, v2x: crate::v2x::V2xList) {
         self.v2x_now = v2x;
     }
 
@@ -65,8 +65,8 @@ impl Reports {
         inputs.ego = ego_state(w, decel);
         inputs.v2x.clear();
         inputs.sensor.clear();
-        if let Some(m) = self.v2x_now {
-            let _ = inputs.v2x.push(m);
+        for m in &self.v2x_now {
+            let _ = inputs.v2x.push(*m);
         }
         if k >= self.v2x_delay {
             if let Some(m) = self.ring[(k - self.v2x_delay) % n].v2x {

@@ -16,7 +16,7 @@ use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::run::inputs::{class_of, ego_state, sensor_message, v2x_message};
 use crate::run::timing::Histogram;
-use crate::v2x::{CaseChain, V2xSource};
+use crate::v2x::{CaseChain, V2xList, V2xSource};
 use crate::world::actuator::Actuator;
 use crate::world::geometry::Aabb;
 use crate::world::scenarios::Case;
@@ -107,7 +107,7 @@ impl<'h> Shared<'h> {
             .map(|c| CaseChain::new(c, case, &world, cfg.world.slot_s))
             .collect();
         let first = Cohort {
-            chain_out: vec![None; chains.len()],
+            chain_out: vec![V2xList::new(); chains.len()],
             chains,
             world,
             act: Actuator::new(h0.dead_slots(), cfg.actuator.release_jerk_mps3),
@@ -227,7 +227,7 @@ struct Cohort {
     /// Each distinct CAM chain of the shared run, and what its on-board unit delivers in the
     /// current slot.
     chains: Vec<CaseChain>,
-    chain_out: Vec<Option<V2xObject<f32>>>,
+    chain_out: Vec<V2xList>,
     members: Vec<Member>,
     next: usize,
 }
@@ -267,15 +267,17 @@ impl Cohort {
                 let sensor = shared.sensor_of[m.c];
                 // would_idle on this member's inputs, without building them: its stages idle,
                 // nothing delivered from its sources, and the shared ego check.
-                let chain = shared.chain_of[m.c].and_then(|i| self.chain_out[i]);
-                let idle =
-                    ego_lets_idle && m.ecu.is_idle() && chain.is_none() && !delivered.to(h, sensor);
+                let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
+                let idle = ego_lets_idle
+                    && m.ecu.is_idle()
+                    && chain.is_none_or(|l| l.is_empty())
+                    && !delivered.to(h, sensor);
                 let request = if idle {
                     m.ecu.idle_request()
                 } else {
                     fill(&mut inputs, &self.sightings, h, sensor, k);
-                    if let Some(o) = chain {
-                        let _ = inputs.v2x.push(o);
+                    for o in chain.into_iter().flatten() {
+                        let _ = inputs.v2x.push(*o);
                     }
                     let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
                     let (outputs, request) = m
@@ -313,7 +315,7 @@ impl Cohort {
             self.chain_out[i] = if wanted {
                 chain.slot(stamp.micros(), w, obs)
             } else {
-                None
+                V2xList::new()
             };
         }
         self.sightings.v2x[slot] =

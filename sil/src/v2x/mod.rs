@@ -4,12 +4,14 @@
 //! it.
 
 pub mod attribution;
+pub mod clutter;
 pub mod curves;
 pub mod sweep;
 
 use crate::config::ObstructionKind;
 use crate::config::OpponentKind;
-use crate::world::geometry::{direction, Aabb};
+use crate::world::geometry::{direction, Aabb, Point2};
+use controller::MAX_V2X_OBJECTS;
 use crate::world::scenarios::{Case, Encounter};
 use crate::world::World;
 use controller::io::V2xObject;
@@ -103,6 +105,7 @@ pub fn case_seed(cfg: &ChainConfig, case: &Case) -> u64 {
             decel_mps2,
             stop_gap_m,
         } => (2, decel_mps2, stop_gap_m),
+        Encounter::Clutter { pet_s } => (3, pet_s, 0.0),
     };
     v2x::rng::case_seed(
         cfg.seed,
@@ -118,20 +121,41 @@ pub fn case_seed(cfg: &ChainConfig, case: &Case) -> u64 {
     )
 }
 
-/// One case's chain and what it needs of the world between slots.
+/// What the on-board unit hands the controller in one slot: one object per station.
+pub type V2xList = heapless::Vec<V2xObject<f32>, MAX_V2X_OBJECTS>;
+
+/// Where a sending station is in each slot.
+#[derive(Clone, Copy, Debug)]
+enum Mover {
+    /// The world's opponent.
+    Opponent,
+    /// A V2X-only road user of the clutter family.
+    Clutter(clutter::Station),
+}
+
+/// One sending station: its chain and what it needs between slots.
+#[derive(Clone, Debug)]
+struct Sender {
+    chain: Chain,
+    mover: Mover,
+    last_speed: Option<f64>,
+}
+
+/// One case's chains (the opponent's and, in the clutter family, every other station's) and
+/// what they need of the world between slots.
 #[derive(Clone, Debug)]
 pub struct CaseChain {
-    chain: Chain,
+    senders: Vec<Sender>,
     path_when_blocked: Path,
-    last_speed: Option<f64>,
     slot_s: f64,
 }
 
 impl CaseChain {
-    /// The chain of `case` under `cfg`, its opponent the sender.
+    /// The chains of `case` under `cfg`: the opponent, and the clutter family's stations.
+    /// Each station draws from its own seed (the case's, and its index).
     pub fn new(cfg: &ChainConfig, case: &Case, world: &World, slot_s: f64) -> CaseChain {
         let shape = world.opp.shape;
-        let station = Station {
+        let opponent = Station {
             station_type: match case.scenario.opponent {
                 OpponentKind::Car => 5,
                 OpponentKind::Bicycle => 2,
@@ -139,63 +163,92 @@ impl CaseChain {
             length_m: shape.length_m,
             width_m: shape.width_m,
         };
+        let seed = case_seed(cfg, case);
+        let mut senders = vec![Sender {
+            chain: Chain::new(cfg, seed, opponent),
+            mover: Mover::Opponent,
+            last_speed: None,
+        }];
+        if let Encounter::Clutter { .. } = case.encounter {
+            for (i, st) in clutter::stations(world).into_iter().enumerate() {
+                let mut own = *cfg;
+                own.station_id = cfg.station_id + 1 + i as u32;
+                let own_seed = v2x::rng::case_seed(seed, &[1 + i as u64]);
+                senders.push(Sender {
+                    chain: Chain::new(&own, own_seed, st.station()),
+                    mover: Mover::Clutter(st),
+                    last_speed: None,
+                });
+            }
+        }
         CaseChain {
-            chain: Chain::new(cfg, case_seed(cfg, case), station),
+            senders,
             path_when_blocked: match case.scenario.obstruction {
                 ObstructionKind::Building => Path::NlosBuilding,
                 ObstructionKind::ParkedCars | ObstructionKind::ParkedCarsEgoRow => {
                     Path::NlosVehicle
                 }
             },
-            last_speed: None,
             slot_s,
         }
     }
 
     /// The same, keeping every CAM event.
     pub fn logging(mut self) -> CaseChain {
-        self.chain = self.chain.logging();
+        for s in &mut self.senders {
+            s.chain = s.chain.clone().logging();
+        }
         self
     }
 
-    /// The chain itself (events, counters).
-    pub fn chain(&self) -> &Chain {
-        &self.chain
+    /// The CAM events since the last call, station by station.
+    pub fn take_events(&mut self) -> Vec<v2x::chain::Event> {
+        self.senders
+            .iter_mut()
+            .flat_map(|s| s.chain.take_events())
+            .collect()
     }
 
-    /// Slot `now_us` of `world`: the V2X object the on-board unit delivers.
-    pub fn slot(
-        &mut self,
-        now_us: i64,
-        world: &World,
-        obstructions: &[Aabb],
-    ) -> Option<V2xObject<f32>> {
-        let opp = &world.opp;
-        let accel = self
-            .last_speed
-            .map_or(0.0, |v| (opp.speed - v) / self.slot_s);
-        self.last_speed = Some(opp.speed);
-        let u = direction(&opp.heading);
-        let front = opp.front_center();
-        let truth = Truth {
-            reference: [front.x, front.y],
-            heading_deg: v2x::heading::etsi_heading_deg(u.x, u.y),
-            speed_mps: opp.speed,
-            accel_mps2: accel,
-        };
-        let blocked = self.path_when_blocked;
+    /// Slot `now_us` of `world`: the V2X objects the on-board unit delivers.
+    pub fn slot(&mut self, now_us: i64, world: &World, obstructions: &[Aabb]) -> V2xList {
+        let mut out = V2xList::new();
         let ego = [world.ego.center.x, world.ego.center.y];
-        self.chain
-            .slot(now_us, &truth, ego, || link(world, obstructions, blocked))
+        let t = now_us as f64 * 1e-6;
+        for s in &mut self.senders {
+            let (front, heading, speed, antenna) = match s.mover {
+                Mover::Opponent => {
+                    let opp = &world.opp;
+                    let antenna = opp.behind_front(opp.shape.antenna_behind_front_m);
+                    (opp.front_center(), direction(&opp.heading), opp.speed, antenna)
+                }
+                Mover::Clutter(st) => st.at(t),
+            };
+            let accel = s.last_speed.map_or(0.0, |v| (speed - v) / self.slot_s);
+            s.last_speed = Some(speed);
+            let truth = Truth {
+                reference: [front.x, front.y],
+                heading_deg: v2x::heading::etsi_heading_deg(heading.x, heading.y),
+                speed_mps: speed,
+                accel_mps2: accel,
+            };
+            let blocked = self.path_when_blocked;
+            let got = s.chain.slot(now_us, &truth, ego, || {
+                link(&antenna, world, obstructions, blocked)
+            });
+            if let Some(o) = got {
+                // As many stations as the controller's list holds at most (`clutter` keeps
+                // the family within it).
+                let _ = out.push(o);
+            }
+        }
+        out
     }
 }
 
 /// The radio path between the two antennas: line of sight unless an obstruction is in the
 /// way (a building, or a parked row: the scenario says which).
-fn link(world: &World, obstructions: &[Aabb], blocked: Path) -> Link {
-    let tx = world
-        .opp
-        .behind_front(world.opp.shape.antenna_behind_front_m);
+fn link(tx: &Point2<f64>, world: &World, obstructions: &[Aabb], blocked: Path) -> Link {
+    let tx = *tx;
     let rx = world
         .ego
         .behind_front(world.ego.shape.antenna_behind_front_m);
@@ -311,5 +364,24 @@ mod tests {
         assert_eq!(t.crashed_only_with_v2x, 0);
         assert!(t.avoided_only_with_v2x > 10, "{t:?}");
         assert!(t.crashed_either_way > 0, "{t:?}");
+    }
+}
+#[cfg(test)]
+mod debug_tmp {
+    use super::*;
+    use crate::config::Config;
+    use crate::world::scenarios::{paper_case, Variation};
+    #[test]
+    fn print_clutter() {
+        let cfg = Config::default();
+        let case = paper_case(&cfg, 2, Variation { ego_kph: 50.0, opp_kph: 30.0, impact_pct: 50.0 }).unwrap();
+        let case = Case { encounter: Encounter::Clutter { pet_s: 2.0 }, ..case };
+        let w = World::place(&case, &cfg);
+        let p = load_profile("etsi").unwrap();
+        let mut c = CaseChain::new(p.chain().unwrap(), &case, &w, 0.01);
+        for k in 0..640 {
+            let l = c.slot(k * 10_000, &w, &[]);
+            if k == 639 { for o in &l { println!("{o:?}"); } }
+        }
     }
 }

@@ -86,8 +86,8 @@ pub fn impact_pct(pct: f64) -> Result<f64, RangeError> {
 
 /// The encounters a case may have, in words (`sil run --encounter`).
 pub const ENCOUNTERS: &str = "paper, gap:PET (post-encroachment time in s, 0 < |PET| ≤ 10; \
-    > 0 the opponent passes first) or yield:DECEL:GAP (m/s², 0 < DECEL ≤ 10; stop gap in m, \
-    0 ≤ GAP ≤ 20)";
+    > 0 the opponent passes first), yield:DECEL:GAP (m/s², 0 < DECEL ≤ 10; stop gap in m, \
+    0 ≤ GAP ≤ 20) or clutter:PET (V2X clutter, the opponent PET ahead, 0 < PET ≤ 10)";
 
 /// `e` if its numbers are within their ranges: a gap's PET non-zero and at most 10 s either
 /// way (zero would be a touch), a yielding opponent's deceleration positive and at most
@@ -115,6 +115,13 @@ pub fn check_encounter(e: Encounter) -> Result<Encounter, RangeError> {
                 "post-encroachment time",
                 pet_s,
                 "a finite number of seconds, 0 < |PET| ≤ 10",
+            )
+        }
+        Encounter::Clutter { pet_s } if !(pet_s.is_finite() && pet_s > 0.0 && pet_s <= 10.0) => {
+            bad(
+                "clutter post-encroachment time",
+                pet_s,
+                "a finite number of seconds, 0 < PET ≤ 10 (the opponent passes first)",
             )
         }
         Encounter::Yield { decel_mps2, .. }
@@ -161,11 +168,12 @@ pub fn parse_encounter(s: &str) -> Result<Encounter, String> {
     let e = match parts.as_slice() {
         ["paper"] => Encounter::Paper,
         ["gap", pet] => Encounter::Gap { pet_s: num(pet)? },
+        ["clutter", pet] => Encounter::Clutter { pet_s: num(pet)? },
         ["yield", a, d] => Encounter::Yield {
             decel_mps2: num(a)?,
             stop_gap_m: num(d)?,
         },
-        [family, ..] if !["paper", "gap", "yield"].contains(family) => {
+        [family, ..] if !["paper", "gap", "yield", "clutter"].contains(family) => {
             return Err(format!(
                 "unknown encounter family `{family}`; an encounter is {ENCOUNTERS}"
             ))

@@ -159,12 +159,12 @@ impl World {
             |t_in: f64| s * (0.5 * ego_shape.width_m + 0.5 * opp_shape.length_m + v_o * t_in);
         let (opp_x, opp_stop) = match case.encounter {
             Encounter::Paper => (paper_x, None),
-            Encounter::Gap { pet_s } if pet_s > 0.0 => {
+            Encounter::Gap { pet_s } | Encounter::Clutter { pet_s } if pet_s > 0.0 => {
                 // Its rear leaves the far edge of the ego's path pet_s before t_c.
                 let cross = (ego_shape.width_m + opp_shape.length_m) / v_o;
                 (front_in(t_c - pet_s - cross), None)
             }
-            Encounter::Gap { pet_s } => {
+            Encounter::Gap { pet_s } | Encounter::Clutter { pet_s } => {
                 // Its front reaches the ego's path |pet_s| after the ego's rear has left its own.
                 let ego_clear = (opp_shape.width_m + ego_shape.length_m) / v_e;
                 (front_in(t_c + ego_clear - pet_s), None)

@@ -364,8 +364,8 @@ impl<S: Real> Controller<S> {
                 p,
             );
             if stop_aware {
-                self.sensor_seen.replace(sensor_now.into_iter());
-                self.v2x_seen.replace(v2x_now.into_iter());
+                self.sensor_seen.update(now, sensor_now.into_iter());
+                self.v2x_seen.update(now, v2x_now.into_iter());
             }
             let e2 = decision::emergency_brake_predicted(ego.speed, &sensor, p);
             partial.triggered = e1.triggered;

@@ -26,8 +26,10 @@ pub(crate) const V2X_HISTORY: usize = if BUILT { crate::MAX_V2X_OBJECTS } else {
 const MIN_SPEED: f32 = 0.1;
 
 /// Reports further apart than this are not compared (s): the object may have been out of
-/// sight in between.
-const MAX_GAP_S: f32 = 0.5;
+/// sight in between. CAMs of a slow or standing car come 1 s apart (T_GenCamMax, EN 302 637-2
+/// §6.1.3), and a lost one doubles that: at 0.5 s (the first choice, made for a report in
+/// every cycle) the deceleration of such a station was never known and the mode ignored it.
+const MAX_GAP_S: f32 = 2.5;
 
 /// One object's last report.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,6 +88,22 @@ impl<S: Real, const N: usize> History<S, N> {
             }
         }
     }
+
+    /// This cycle's reports at `now`, and then, as room allows, the earlier ones of objects
+    /// missing from this cycle whose report is at most [`MAX_GAP_S`] old: an object rejected
+    /// for a few cycles (a CAM past `max_object_age` until the next arrives) keeps its history,
+    /// so that its next report is compared rather than taken for a first one.
+    pub(crate) fn update(&mut self, now: Instant, current: impl Iterator<Item = Seen<S>>) {
+        let before = core::mem::take(&mut self.seen);
+        self.replace(current);
+        for old in before.iter() {
+            let missing = !self.seen.iter().any(|s| s.id == old.id);
+            let gap = now.seconds_since(old.stamp);
+            if missing && gap <= MAX_GAP_S && self.seen.push(*old).is_err() {
+                break;
+            }
+        }
+    }
 }
 
 /// Whether the stop-aware mode takes `obj` for no threat in this cycle: its deceleration is
@@ -134,6 +152,38 @@ pub(crate) fn stops_clear<S: Real>(
 #[cfg(all(test, feature = "stop-aware"))]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_object_missing_for_a_while_keeps_its_history_for_its_next_report() {
+        let seen = |id, ms, vx: f32| Seen {
+            id,
+            stamp: Instant::from_millis(ms),
+            velocity: Vec2::new(vx, 0.0),
+            decel: Some(0.0),
+        };
+        let mut h: History<f32, 4> = History::new();
+        h.update(
+            Instant::from_millis(0),
+            [seen(1, 0, -8.0), seen(2, 0, -5.0)].into_iter(),
+        );
+        // Object 1 rejected (too old) from 1.0 s to 1.3 s: its report of 0 s is kept.
+        h.update(
+            Instant::from_millis(1100),
+            [seen(2, 1000, -5.0)].into_iter(),
+        );
+        let d = h.decel_of(1, Instant::from_millis(1000), Vec2::new(-7.0, 0.0));
+        assert!(d.is_some_and(|d| (d - 1.0).abs() < 1e-4), "{d:?}");
+        // Past the longest gap compared, it is forgotten.
+        h.update(
+            Instant::from_millis(2600),
+            [seen(2, 2600, -5.0)].into_iter(),
+        );
+        assert_eq!(
+            h.decel_of(1, Instant::from_millis(2600), Vec2::new(-7.0, 0.0)),
+            None
+        );
+    }
+
     use crate::params::{Params, StopAware};
 
     fn params(enabled: bool) -> ValidParams<f32> {
@@ -196,8 +246,11 @@ mod tests {
         assert!((d - 3.0).abs() < 1e-4, "{d}");
         // A repeated report keeps the previous estimate; an unknown id or a long gap is 0.
         assert_eq!(h.decel_of(2, t1, Vec2::new(-7.7, 0.0)), None);
+        // A CAM 1 s later (T_GenCamMax) is still compared; one after a gap of 2.5 s is not.
+        let late = h.decel_of(1, Instant::from_millis(1000), Vec2::new(-7.0, 0.0));
+        assert!(late.is_some_and(|d| (d - 1.0).abs() < 1e-4), "{late:?}");
         assert_eq!(
-            h.decel_of(1, Instant::from_millis(900), Vec2::new(-1.0, 0.0)),
+            h.decel_of(1, Instant::from_millis(2600), Vec2::new(-1.0, 0.0)),
             None
         );
         h.replace(

@@ -549,7 +549,12 @@ impl Config {
                 limits::check_encounter(crate::world::scenarios::Encounter::Gap { pet_s })
                     .map_err(value(format!("families.gap.pet_s[{i}]")))?;
             }
-            for (i, &pet_s) in f.v2x_clutter.iter().flat_map(|c| c.pet_s.iter()).enumerate() {
+            for (i, &pet_s) in f
+                .v2x_clutter
+                .iter()
+                .flat_map(|c| c.pet_s.iter())
+                .enumerate()
+            {
                 limits::check_encounter(crate::world::scenarios::Encounter::Clutter { pet_s })
                     .map_err(value(format!("families.v2x_clutter.pet_s[{i}]")))?;
             }

@@ -15,8 +15,8 @@ use std::sync::Arc;
 /// The two modes: the paper's controller, and with the stop-aware prediction.
 const MODES: [(&str, bool); 2] = [("paper", false), ("improved", true)];
 
-/// The V2X of the run and its name in the rows: a profile, its GNSS σ replaced when given.
-fn v2x_source(v2x: Option<&str>, sigma: Option<f64>) -> Result<(V2xSource, String), CliError> {
+/// The V2X of a run and its name in the rows: a profile, its GNSS σ replaced when given.
+pub fn v2x_source(v2x: Option<&str>, sigma: Option<f64>) -> Result<(V2xSource, String), CliError> {
     let profile = load_profile(v2x.unwrap_or("ideal"))?;
     match (profile.chain(), sigma) {
         (_, None) => Ok((V2xSource::of(&profile), profile.name)),
@@ -77,11 +77,20 @@ pub fn false_activations(
         for (family, list) in &lists {
             let runs = run_harnesses(&harnesses, list, &|n| bar.inc(n))?;
             for run in &runs {
-                let mut r = row(mode, family.name(), &run.sys, &run.results, cfg.world.slot_s);
+                let mut r = row(
+                    mode,
+                    family.name(),
+                    &run.sys,
+                    &run.results,
+                    cfg.world.slot_s,
+                );
                 r.v2x.clone_from(&v2x_name);
                 if let Some(p) = v2x.filter(|_| v2x_name != "ideal") {
                     for w in &mut r.worst {
                         w.command.push_str(&format!(" --v2x {p}"));
+                        if let Some(s) = sigma {
+                            w.command.push_str(&format!(" --gnss-sigma-m {s}"));
+                        }
                     }
                 }
                 rows.push(r);
@@ -126,4 +135,72 @@ pub fn false_activations(
         std::fs::write(path, text + "\n").map_err(|e| CliError::write(path, e))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped families on two scenarios and two speeds, the clutter family included.
+    fn small() -> std::path::PathBuf {
+        let text = sil::families::FAMILIES_TOML
+            .replace("# scenarios = [1, 2, 21]", "scenarios = [2, 21]")
+            .lines()
+            .map(|l| match l {
+                l if l.starts_with("car = ") => {
+                    "car = { ego_kph = [40.0, 60.0], opp_kph = [30.0] }"
+                }
+                l if l.starts_with("bicycle = ") => {
+                    "bicycle = { ego_kph = [40.0], opp_kph = [15.0] }"
+                }
+                l => l,
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        let p = std::env::temp_dir().join(format!("sil-fa-{}.toml", std::process::id()));
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn v2x_clutter_fires_only_stage_1_and_only_with_a_gnss_error() {
+        let cfg = small();
+        let json = cfg.with_extension("json");
+        let rows = |v2x: Option<&str>, sigma: Option<f64>| {
+            false_activations(Some(&cfg), Some(&json), v2x, sigma).unwrap();
+            let r: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+            r["rows"].as_array().unwrap().clone()
+        };
+        let clutter = |rows: &[serde_json::Value], mode: &str| -> (u64, u64, u64) {
+            rows.iter()
+                .filter(|r| r["family"] == "v2x_clutter" && r["mode"] == mode)
+                .fold((0, 0, 0), |(n, p, a), r| {
+                    (
+                        n + r["encounters"].as_u64().unwrap(),
+                        p + r["partial_activations"].as_u64().unwrap(),
+                        a + r["aeb_activations"].as_u64().unwrap(),
+                    )
+                })
+        };
+        let ideal = rows(None, None);
+        let exact = rows(Some("etsi"), None);
+        let urban = rows(Some("urban"), Some(3.0));
+        let _ = std::fs::remove_file(&cfg);
+        let _ = std::fs::remove_file(&json);
+        assert!(urban.iter().all(|r| r["v2x"] == "urban (GNSS σ 3 m)"));
+        // 2 scenarios × 2 speeds × 2 PETs × 12 configurations.
+        assert_eq!(clutter(&ideal, "paper").0, 2 * 2 * 2 * 12);
+        // The ideal V2X has no clutter stations: the gap cases.
+        assert_eq!(clutter(&ideal, "paper").1, 0);
+        // Exact positions: the paper's mode lays standing cars across the lane, the improved
+        // one along it.
+        assert!(clutter(&exact, "paper").1 > 0);
+        assert_eq!(clutter(&exact, "improved").1, 0);
+        // A 3 m GNSS error puts parked cars in the lane for both modes; never the AEB.
+        assert!(clutter(&urban, "improved").1 > 0);
+        for rows in [&ideal, &exact, &urban] {
+            assert_eq!(clutter(rows, "paper").2 + clutter(rows, "improved").2, 0);
+        }
+    }
 }

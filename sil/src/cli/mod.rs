@@ -222,6 +222,10 @@ pub struct RunArgs {
     /// CAM-chain `--v2x` profile.
     #[arg(long, value_name = "F")]
     pub cam_log: Option<PathBuf>,
+    /// The GNSS σ per axis (m, 0…3) of a CAM-chain `--v2x` profile instead of its own (as
+    /// `sil false-activations --gnss-sigma-m` runs it).
+    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = number)]
+    pub gnss_sigma_m: Option<f64>,
 }
 
 impl RunArgs {

@@ -9,7 +9,6 @@ use sil::config::{system_config, Config, Scalar, SystemConfig};
 use sil::report::plot;
 use sil::report::timeline::{run_record, Event, Timeline};
 use sil::run::{run_case, Harness, Observer, SlotView, Transport};
-use sil::v2x::V2xSource;
 use sil::world::scenarios::{self, Case, Variation};
 use std::fs::File;
 use std::io::{BufWriter, Write as _};
@@ -118,7 +117,8 @@ pub fn run(args: &RunArgs) -> CliResult {
             "--cam-log needs a CAM-chain --v2x profile (etsi, urban or a file)",
         ));
     }
-    let source = profile.as_ref().map(V2xSource::of).unwrap_or_default();
+    let (source, _) =
+        crate::cli::false_activations::v2x_source(args.v2x.as_deref(), args.gnss_sigma_m)?;
     let harness = Harness::new(&cfg, sys)?.over(transport).with_v2x(source);
     let mut tl = Timeline::default();
     let candump = args.candump.as_deref();

@@ -11,10 +11,10 @@ pub mod sweep;
 use crate::config::ObstructionKind;
 use crate::config::OpponentKind;
 use crate::world::geometry::{direction, Aabb, Point2};
-use controller::MAX_V2X_OBJECTS;
 use crate::world::scenarios::{Case, Encounter};
 use crate::world::World;
 use controller::io::V2xObject;
+use controller::MAX_V2X_OBJECTS;
 use std::sync::Arc;
 use v2x::chain::{Chain, Link, Station, Truth};
 use v2x::channel::Path;
@@ -219,7 +219,12 @@ impl CaseChain {
                 Mover::Opponent => {
                     let opp = &world.opp;
                     let antenna = opp.behind_front(opp.shape.antenna_behind_front_m);
-                    (opp.front_center(), direction(&opp.heading), opp.speed, antenna)
+                    (
+                        opp.front_center(),
+                        direction(&opp.heading),
+                        opp.speed,
+                        antenna,
+                    )
                 }
                 Mover::Clutter(st) => st.at(t),
             };
@@ -364,24 +369,5 @@ mod tests {
         assert_eq!(t.crashed_only_with_v2x, 0);
         assert!(t.avoided_only_with_v2x > 10, "{t:?}");
         assert!(t.crashed_either_way > 0, "{t:?}");
-    }
-}
-#[cfg(test)]
-mod debug_tmp {
-    use super::*;
-    use crate::config::Config;
-    use crate::world::scenarios::{paper_case, Variation};
-    #[test]
-    fn print_clutter() {
-        let cfg = Config::default();
-        let case = paper_case(&cfg, 2, Variation { ego_kph: 50.0, opp_kph: 30.0, impact_pct: 50.0 }).unwrap();
-        let case = Case { encounter: Encounter::Clutter { pet_s: 2.0 }, ..case };
-        let w = World::place(&case, &cfg);
-        let p = load_profile("etsi").unwrap();
-        let mut c = CaseChain::new(p.chain().unwrap(), &case, &w, 0.01);
-        for k in 0..640 {
-            let l = c.slot(k * 10_000, &w, &[]);
-            if k == 639 { for o in &l { println!("{o:?}"); } }
-        }
     }
 }

@@ -60,6 +60,9 @@ pub fn false_activations(
         .iter()
         .map(|&f| (f, families.cases(&base, f)))
         .filter(|(_, c)| !c.is_empty())
+        // Clutter stations exist only in a CAM chain: under the ideal V2X its cases would be
+        // gap cases counted twice.
+        .filter(|(f, _)| *f != Family::Clutter || source.chain().is_some())
         .collect();
     let table_v = cases(&base);
     let per_mode: usize = lists.iter().map(|(_, c)| c.len()).sum::<usize>() + table_v.len();
@@ -189,10 +192,10 @@ mod tests {
         let _ = std::fs::remove_file(&cfg);
         let _ = std::fs::remove_file(&json);
         assert!(urban.iter().all(|r| r["v2x"] == "urban (GNSS σ 3 m)"));
+        // The ideal V2X has no clutter stations: the family is not run.
+        assert_eq!(clutter(&ideal, "paper").0, 0);
         // 2 scenarios × 2 speeds × 2 PETs × 12 configurations.
-        assert_eq!(clutter(&ideal, "paper").0, 2 * 2 * 2 * 12);
-        // The ideal V2X has no clutter stations: the gap cases.
-        assert_eq!(clutter(&ideal, "paper").1, 0);
+        assert_eq!(clutter(&exact, "paper").0, 2 * 2 * 2 * 12);
         // Exact positions: the paper's mode lays standing cars across the lane, the improved
         // one along it.
         assert!(clutter(&exact, "paper").1 > 0);

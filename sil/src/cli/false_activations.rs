@@ -159,7 +159,10 @@ mod tests {
                 l => l,
             })
             .collect::<Vec<_>>()
-            .join("\n");
+            .join("\n")
+            // Table V, which the command runs beside the families, on a few variations only.
+            + "\n[variations.car]\nopp_kph = [30.0]\nego_kph = [50.0]\nimpact_pct = [50.0]\n\
+               [variations.bicycle]\nopp_kph = [15.0]\nego_kph = [40.0]\nimpact_pct = [50.0]\n";
         let p = std::env::temp_dir().join(format!("sil-fa-{}.toml", std::process::id()));
         std::fs::write(&p, text).unwrap();
         p

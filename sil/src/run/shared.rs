@@ -246,13 +246,14 @@ impl Cohort {
         let dt = h0.cfg().world.slot_s;
         let mut inputs = Inputs::<f32>::default();
         let mut requests: Vec<(f64, f64)> = Vec::with_capacity(self.members.len());
+        let mut wanted = Wanted::of(&self.members, shared);
         for k in self.next..=h0.max_slots() {
             let t = k as f64 * dt;
             if k > 0 && advance_world(&mut self.world, &mut self.act, &mut self.out, t, dt) {
                 return Ok(());
             }
             let stamp = Instant::from_micros(k as i64 * h0.slot_us());
-            self.sense(shared, scene, k, stamp);
+            self.sense(shared, scene, &wanted, k, stamp);
             inputs.ego = ego_state(&self.world, self.act.decel());
             inputs.v2x.clear();
             inputs.sensor.clear();
@@ -294,6 +295,7 @@ impl Cohort {
             self.out.steps += 1;
             if !all_same {
                 self.split_off(&requests, k, pending);
+                wanted = Wanted::of(&self.members, shared);
             }
             let (decel, jerk) = requests[0];
             self.act.request(decel, jerk);
@@ -302,29 +304,31 @@ impl Cohort {
     }
 
     /// What every source of the members sees of the opponent in slot `k`.
-    fn sense(&mut self, shared: &Shared<'_>, scene: &Scene<'_>, k: usize, stamp: Instant) {
+    fn sense(
+        &mut self,
+        shared: &Shared<'_>,
+        scene: &Scene<'_>,
+        wanted: &Wanted,
+        k: usize,
+        stamp: Instant,
+    ) {
         let (w, obs, class) = (&self.world, &scene.obstructions[..], scene.class);
         let slot = self.sightings.at(k);
         let h0 = &shared.harnesses[0];
-        let wants_v2x = self
-            .members
-            .iter()
-            .any(|m| shared.harnesses[m.c].uses_ideal_v2x());
         for (i, chain) in self.chains.iter_mut().enumerate() {
-            let wanted = self.members.iter().any(|m| shared.chain_of[m.c] == Some(i));
-            self.chain_out[i] = if wanted {
+            self.chain_out[i] = if wanted.chains[i] {
                 chain.slot(stamp.micros(), w, obs)
             } else {
                 V2xList::new()
             };
         }
-        self.sightings.v2x[slot] =
-            (wants_v2x && h0.v2x().sees(&w.ego, &w.opp, obs)).then(|| v2x_message(w, stamp, class));
+        self.sightings.v2x[slot] = (wanted.ideal_v2x && h0.v2x().sees(&w.ego, &w.opp, obs))
+            .then(|| v2x_message(w, stamp, class));
         let row = slot * self.sightings.sensors;
         for (s, sensor) in shared.sensors.iter().enumerate() {
-            let wanted = self.members.iter().any(|m| shared.sensor_of[m.c] == s);
-            self.sightings.onboard[row + s] = (wanted && sensor.sees(&w.ego, &w.opp, obs))
-                .then(|| sensor_message(w, stamp, class));
+            self.sightings.onboard[row + s] = (wanted.sensors[s]
+                && sensor.sees(&w.ego, &w.opp, obs))
+            .then(|| sensor_message(w, stamp, class));
         }
     }
 
@@ -358,6 +362,32 @@ impl Cohort {
                 next: k + 1,
             });
         }
+    }
+}
+
+/// Which sources a cohort's members read: worked out when its membership changes, not in
+/// every slot (a sweep's cohort starts with hundreds of members and chains).
+struct Wanted {
+    ideal_v2x: bool,
+    chains: Vec<bool>,
+    sensors: Vec<bool>,
+}
+
+impl Wanted {
+    fn of(members: &[Member], shared: &Shared<'_>) -> Wanted {
+        let mut w = Wanted {
+            ideal_v2x: false,
+            chains: vec![false; shared.chains.len()],
+            sensors: vec![false; shared.sensors.len()],
+        };
+        for m in members {
+            w.ideal_v2x |= shared.harnesses[m.c].uses_ideal_v2x();
+            if let Some(i) = shared.chain_of[m.c] {
+                w.chains[i] = true;
+            }
+            w.sensors[shared.sensor_of[m.c]] = true;
+        }
+        w
     }
 }
 

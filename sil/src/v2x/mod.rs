@@ -238,7 +238,7 @@ impl CaseChain {
             };
             let blocked = self.path_when_blocked;
             let got = s.chain.slot(now_us, &truth, ego, || {
-                link(&antenna, world, obstructions, blocked)
+                link(antenna, world, obstructions, blocked)
             });
             if let Some(o) = got {
                 // As many stations as the controller's list holds at most (`clutter` keeps
@@ -252,8 +252,7 @@ impl CaseChain {
 
 /// The radio path between the two antennas: line of sight unless an obstruction is in the
 /// way (a building, or a parked row: the scenario says which).
-fn link(tx: &Point2<f64>, world: &World, obstructions: &[Aabb], blocked: Path) -> Link {
-    let tx = *tx;
+fn link(tx: Point2<f64>, world: &World, obstructions: &[Aabb], blocked: Path) -> Link {
     let rx = world
         .ego
         .behind_front(world.ego.shape.antenna_behind_front_m);

@@ -158,6 +158,9 @@ pub struct Inputs<S = f32> {
     pub v2x: Vec<V2xObject<S>, MAX_V2X_OBJECTS>,
     /// Objects from the onboard sensors.
     pub sensor: Vec<SensorObject<S>, MAX_SENSOR_OBJECTS>,
+    /// Which lists did not arrive in time: a timed-out list is ignored, whatever it holds.
+    #[serde(default)]
+    pub timeouts: Timeouts,
 }
 
 impl Default for Inputs<f32> {
@@ -167,8 +170,30 @@ impl Default for Inputs<f32> {
             driver: DriverInputs::default(),
             v2x: Vec::new(),
             sensor: Vec::new(),
+            timeouts: Timeouts::default(),
         }
     }
+}
+
+/// Object lists whose receivers timed out this cycle (set by the producer, e.g. the CAN
+/// adapter; the ego state and driver inputs time out as NaN instead).
+///
+/// A timed-out list is not an empty one: it says nothing about the objects it would carry.
+/// The controller ignores its objects and reacts as [`crate::fail_safe`] describes.
+///
+/// ```
+/// use controller::io::{Inputs, Timeouts};
+/// let mut inputs = Inputs::default();
+/// assert_eq!(inputs.timeouts, Timeouts { sensor: false, v2x: false });
+/// inputs.timeouts.sensor = true; // the sensor fusion's list stayed away
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Timeouts {
+    /// The onboard sensor object list.
+    pub sensor: bool,
+    /// The V2X object list.
+    pub v2x: bool,
 }
 
 /// The brake request's level.
@@ -333,6 +358,65 @@ pub struct Diagnostics<S = f32> {
     pub sensor_objects: u8,
     /// Rejection counters.
     pub counters: Counters,
+    /// What failed this cycle; [`Faults::health`] sums it up.
+    #[serde(default)]
+    pub faults: Faults,
+}
+
+/// The controller's health: what the brake request's `FaultState` reports.
+///
+/// ```
+/// use controller::io::Health;
+/// assert!(Health::Ok < Health::Degraded && Health::Degraded < Health::Fault);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Health {
+    /// Every function available.
+    #[default]
+    Ok,
+    /// Stage 1 works with less than it should: no V2X list, or no usable driver inputs (no
+    /// override possible). The AEB is fully available.
+    Degraded,
+    /// The AEB is not available (no usable ego state, no sensor list) or the brake actuator
+    /// does not answer: the driver must be warned.
+    Fault,
+}
+
+/// What failed in one cycle (see [`crate::fail_safe`]).
+///
+/// ```
+/// use controller::io::{Faults, Health};
+/// assert_eq!(Faults::default().health(), Health::Ok);
+/// assert_eq!(Faults { v2x: true, ..Faults::default() }.health(), Health::Degraded);
+/// assert_eq!(Faults { sensor: true, ..Faults::default() }.health(), Health::Fault);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Faults {
+    /// The ego state is unusable (timed out, NaN or implausible).
+    pub ego: bool,
+    /// The sensor object list timed out.
+    pub sensor: bool,
+    /// The V2X object list timed out.
+    pub v2x: bool,
+    /// The driver inputs are unusable.
+    pub driver: bool,
+    /// The brake actuator did not answer a request (latched until [`crate::Controller::reset`]).
+    pub actuator: bool,
+}
+
+impl Faults {
+    /// The health these faults leave.
+    pub fn health(&self) -> Health {
+        if self.ego || self.sensor || self.actuator {
+            Health::Fault
+        } else if self.v2x || self.driver {
+            Health::Degraded
+        } else {
+            Health::Ok
+        }
+    }
 }
 
 /// Everything one step writes.
@@ -343,6 +427,28 @@ pub struct Outputs<S = f32> {
     pub request: BrakeRequest<S>,
     /// Diagnostics.
     pub diagnostics: Diagnostics<S>,
+}
+
+impl<S> Outputs<S> {
+    /// Whether the driver's warning lamp is on: while a request is out, while either stage's
+    /// TTC condition holds (a crash near enough to matter, before or while the brake acts),
+    /// and while the health is [`Health::Fault`] (the AEB cannot help, or the brake does not
+    /// answer).
+    ///
+    /// ```
+    /// use controller::io::{BrakeRequest, Diagnostics, Outputs};
+    /// let mut out = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
+    /// assert!(!out.warning_lamp());
+    /// out.diagnostics.faults.sensor = true;
+    /// assert!(out.warning_lamp());
+    /// ```
+    pub fn warning_lamp(&self) -> bool {
+        let d = &self.diagnostics;
+        self.request.level != BrakeLevel::None
+            || d.partial.ttc_condition
+            || d.emergency.ttc_condition
+            || d.faults.health() == Health::Fault
+    }
 }
 
 /// Which inputs carried a NaN or an infinity before they were converted to the step's scalar.
@@ -425,6 +531,7 @@ impl<S: Real> CheckedInputs<S> {
             },
             v2x: heapless::Vec::new(),
             sensor: heapless::Vec::new(),
+            timeouts: wire.timeouts,
         };
         // A loop of pushes, not `collect`: heapless's `FromIterator` keeps a panic path for
         // overflow. The capacities are the wire's, so no push can fail.

@@ -40,6 +40,7 @@
 
 pub mod decision;
 pub mod driver_override;
+pub mod fail_safe;
 pub mod geometry;
 pub mod io;
 pub mod manager;
@@ -54,10 +55,11 @@ pub mod time;
 #[cfg(test)]
 mod step_tests;
 
+use fail_safe::{ActuatorMonitor, LossHold, Response};
 use geometry::{MovingRect, Vec2};
 use io::{
-    BrakeRequest, CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Inputs,
-    NonFinite, Outputs, Sources, StageDiagnostics,
+    BrakeRequest, CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Faults, Inputs,
+    NonFinite, Outputs, SensorObject, Sources, StageDiagnostics, V2xObject,
 };
 use manager::{HoldRules, Phase, StageInput};
 use params::ValidParams;
@@ -104,6 +106,13 @@ pub struct Controller<S: Real = f32> {
     sensor_seen: stopping::History<S, { stopping::SENSOR_HISTORY }>,
     /// Its last V2X reports of V2X-only tracks (empty with the mode off).
     v2x_seen: stopping::History<S, { stopping::V2X_HISTORY }>,
+    /// The fail-safe rules' times (µs): the AEB's hold through a loss, the actuator's response.
+    lost_hold_us: i64,
+    actuator_response_us: i64,
+    /// How long the braking AEB has been blind.
+    loss: LossHold,
+    /// Whether the actuator answers.
+    actuator: ActuatorMonitor,
 }
 
 impl<S: Real> Controller<S> {
@@ -122,6 +131,10 @@ impl<S: Real> Controller<S> {
             sensor_seen: stopping::History::new(),
             v2x_seen: stopping::History::new(),
             counters: Counters::default(),
+            lost_hold_us: to_us(params.raw.fail_safe.lost_input_hold),
+            actuator_response_us: to_us(params.raw.fail_safe.actuator_response_time),
+            loss: LossHold::default(),
+            actuator: ActuatorMonitor::default(),
         }
     }
 
@@ -148,6 +161,8 @@ impl<S: Real> Controller<S> {
         self.partial = Phase::Idle;
         self.emergency = Phase::Idle;
         self.counters = Counters::default();
+        self.loss = LossHold::default();
+        self.actuator = ActuatorMonitor::default();
     }
 
     /// The phases of stage 1 and stage 2.
@@ -272,7 +287,8 @@ impl<S: Real> Controller<S> {
             self.v2x_seen.clear();
         }
         let driver_finite = !non_finite.driver;
-        if !(driver_finite && driver_override::is_plausible(&inputs.driver)) {
+        let driver_usable = driver_finite && driver_override::is_plausible(&inputs.driver);
+        if !driver_usable {
             self.counters.driver_invalid = self.counters.driver_invalid.saturating_add(1);
         }
         let overridden = driver_finite && driver_override::overrides(&inputs.driver, &p.raw);
@@ -292,14 +308,27 @@ impl<S: Real> Controller<S> {
             overridden: false,
         };
         let mut standstill = false;
+        // A timed-out list is ignored whatever it holds ([`io::Timeouts`]).
+        let (no_v2x, no_sensor) = (heapless::Vec::new(), heapless::Vec::new());
+        let v2x_in: &heapless::Vec<V2xObject<S>, MAX_V2X_OBJECTS> = if inputs.timeouts.v2x {
+            &no_v2x
+        } else {
+            &inputs.v2x
+        };
+        let sensor_in: &heapless::Vec<SensorObject<S>, MAX_SENSOR_OBJECTS> =
+            if inputs.timeouts.sensor {
+                &no_sensor
+            } else {
+                &inputs.sensor
+            };
 
         if let Some(ego) = ego {
             standstill = ego.speed <= S::from_f32(p.raw.standstill_speed);
             let scene = scene::understand_checked(
                 now,
                 &ego,
-                (&inputs.v2x, &non_finite.v2x),
-                (&inputs.sensor, &non_finite.sensor),
+                (v2x_in, &non_finite.v2x),
+                (sensor_in, &non_finite.sensor),
                 p,
                 &mut self.counters,
             );
@@ -321,8 +350,7 @@ impl<S: Real> Controller<S> {
                 heapless::Vec::new();
             for c in scene.confirmed.iter() {
                 let prediction = if stop_aware {
-                    let stamp = inputs
-                        .sensor
+                    let stamp = sensor_in
                         .iter()
                         .find(|o| o.id == c.id())
                         .map(|o| o.timestamp);
@@ -352,11 +380,7 @@ impl<S: Real> Controller<S> {
                     if !stop_aware || t.sources.sensor {
                         return false;
                     }
-                    let stamp = inputs
-                        .v2x
-                        .iter()
-                        .find(|o| o.id == t.id)
-                        .map(|o| o.timestamp);
+                    let stamp = v2x_in.iter().find(|o| o.id == t.id).map(|o| o.timestamp);
                     let seen = report(t.id, stamp, t.rect.velocity, v2x_seen);
                     let _ = v2x_now.push(seen);
                     stopping::no_threat(&ego_rect, &t.rect, seen.decel, p)
@@ -379,13 +403,44 @@ impl<S: Real> Controller<S> {
             diagnostics.sensor_objects = scene.confirmed.len() as u8;
         }
 
+        // Fail-safe: a braking AEB does not release because its input vanished.
+        let blind = ego.is_none() || inputs.timeouts.sensor;
+        let braking = self.emergency.is_braking();
+        if self.loss.holds(braking, blind, now, self.lost_hold_us) {
+            emergency.threat = true;
+        }
+
         self.partial = manager::advance(self.partial, partial, standstill, now, &self.rules);
         self.emergency = manager::advance(self.emergency, emergency, standstill, now, &self.rules);
+        if !self.emergency.is_braking() {
+            // Idle cycles must leave the state as it is (`would_idle`).
+            self.loss = LossHold::default();
+        }
+        let request = manager::arbitrate(self.partial, self.emergency, p);
+        let moving_brake = |ph: Phase| matches!(ph, Phase::Braking { .. });
+        self.actuator.observe(
+            Response {
+                braking: moving_brake(self.partial) || moving_brake(self.emergency),
+                target_decel: request.target_decel,
+                ego: ego.map(|e| (e.speed, e.accel)),
+            },
+            S::from_f32(p.raw.standstill_speed),
+            S::from_f32(p.raw.fail_safe.actuator_min_share),
+            self.actuator_response_us,
+            now,
+        );
         diagnostics.partial.active = self.partial.is_braking();
         diagnostics.emergency.active = self.emergency.is_braking();
         diagnostics.counters = self.counters;
+        diagnostics.faults = Faults {
+            ego: ego.is_none(),
+            sensor: inputs.timeouts.sensor,
+            v2x: inputs.timeouts.v2x,
+            driver: !driver_usable,
+            actuator: self.actuator.failed,
+        };
         Outputs {
-            request: manager::arbitrate(self.partial, self.emergency, p),
+            request,
             diagnostics,
         }
     }

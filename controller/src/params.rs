@@ -97,6 +97,45 @@ pub struct Params {
     pub standstill_hold: f32,
     /// The improved mode's stop-aware prediction; off in the paper's configuration.
     pub stop_aware: StopAware,
+    /// What the controller does when its inputs or its actuator fail ([`crate::fail_safe`]).
+    pub fail_safe: FailSafe,
+}
+
+/// The fail-safe behaviour's parameters (see [`crate::fail_safe`] for the rules).
+///
+/// ```
+/// use controller::params::FailSafe;
+/// let f = FailSafe::default();
+/// assert_eq!((f.lost_input_hold, f.actuator_response_time), (3.0, 0.5));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[serde(default)]
+pub struct FailSafe {
+    /// An AEB that is braking keeps braking for up to this long (s) while its sensor input
+    /// or the ego state is lost, then releases after the release time: 3.0 s, a 9 m/s² stop
+    /// from 80 km/h (2.5 s, the highest speed of Euro NCAP's AEB car-to-car tests) plus the
+    /// 45 m/s³ ramp (0.2 s), rounded up.
+    pub lost_input_hold: f32,
+    /// The actuator counts as not answering once the ego has decelerated by less than
+    /// [`FailSafe::actuator_min_share`] of the request for this long (s) while a stage
+    /// brakes above standstill: 0.5 s, three times what the SIL's actuator needs to reach
+    /// half the partial brake (0.12 s dead time + 2 m/s² at 45 m/s³ = 0.16 s) and above the
+    /// 0.2–0.3 s a hydraulic brake takes to build pressure.
+    pub actuator_response_time: f32,
+    /// Share of the requested deceleration (0…1] below which the actuator is not answering:
+    /// 0.25 (1 m/s² of the partial brake), far below what any working brake delivers.
+    pub actuator_min_share: f32,
+}
+
+impl Default for FailSafe {
+    fn default() -> Self {
+        FailSafe {
+            lost_input_hold: 3.0,
+            actuator_response_time: 0.5,
+            actuator_min_share: 0.25,
+        }
+    }
 }
 
 /// The improved mode: an object that is braking hard enough to stop outside the ego's
@@ -157,6 +196,7 @@ impl Default for Params {
             standstill_speed: 0.05,
             standstill_hold: 1.0,
             stop_aware: StopAware::default(),
+            fail_safe: FailSafe::default(),
         }
     }
 }
@@ -202,6 +242,9 @@ pub enum ParamError {
     StopAware,
     /// The stop-aware mode enabled in a build without it (the `stop-aware` feature).
     StopAwareNotBuilt,
+    /// The fail-safe hold outside [0, 10] s, response time outside (0, 5] s or share
+    /// outside (0, 1].
+    FailSafe,
 }
 
 impl fmt::Display for ParamError {
@@ -243,6 +286,10 @@ impl fmt::Display for ParamError {
             }
             ParamError::StopAwareNotBuilt => {
                 "stop_aware.enabled in a controller built without the stop-aware feature"
+            }
+            ParamError::FailSafe => {
+                "fail_safe.lost_input_hold outside [0, 10] s, fail_safe.actuator_response_time \
+                 outside (0, 5] s or fail_safe.actuator_min_share outside (0, 1]"
             }
         })
     }
@@ -384,6 +431,12 @@ impl Params {
                 !self.stop_aware.enabled || cfg!(feature = "stop-aware"),
                 ParamError::StopAwareNotBuilt,
             ),
+            (
+                within_incl(self.fail_safe.lost_input_hold, 0.0, 10.0)
+                    && within(self.fail_safe.actuator_response_time, 0.0, 5.0)
+                    && within(self.fail_safe.actuator_min_share, 0.0, 1.0),
+                ParamError::FailSafe,
+            ),
         ])?;
         let gp = S::from_f32(self.association_gate_position);
         let gv = S::from_f32(self.association_gate_velocity);
@@ -519,7 +572,16 @@ mod tests {
     #[test]
     fn each_side_of_every_combined_check_is_required() {
         type Mutation = fn(&mut Params);
-        let cases: [(Mutation, ParamError); 12] = [
+        let cases: [(Mutation, ParamError); 15] = [
+            (|p| p.fail_safe.lost_input_hold = 10.5, ParamError::FailSafe),
+            (
+                |p| p.fail_safe.actuator_response_time = 0.0,
+                ParamError::FailSafe,
+            ),
+            (
+                |p| p.fail_safe.actuator_min_share = 1.5,
+                ParamError::FailSafe,
+            ),
             (|p| p.ego_length = 20.5, ParamError::EgoSize),
             (|p| p.ego_width = 5.5, ParamError::EgoSize),
             (|p| p.max_object_age = 0.0, ParamError::ObjectAge),
@@ -552,7 +614,9 @@ mod tests {
     #[test]
     fn range_limits_are_inclusive_where_documented() {
         type Mutation = fn(&mut Params);
-        let at_limits: [Mutation; 6] = [
+        let at_limits: [Mutation; 8] = [
+            |p| p.fail_safe.lost_input_hold = 0.0,
+            |p| p.fail_safe.actuator_min_share = 1.0,
             |p| p.ego_length = 20.0,
             |p| p.ego_width = 5.0,
             |p| p.max_object_age = 5.0,

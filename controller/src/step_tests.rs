@@ -534,6 +534,7 @@ fn full_lists_keep_the_nearest_objects_and_count_the_rest() {
             driver: DriverInputs::default(),
             v2x,
             sensor: far,
+            timeouts: Default::default(),
         },
     );
     assert_eq!(out.diagnostics.tracks as usize, MAX_TRACKS);
@@ -695,6 +696,7 @@ fn a_sensor_object_dropped_from_a_full_track_list_can_still_be_critical() {
             driver: DriverInputs::default(),
             v2x,
             sensor: heapless::Vec::from_slice(&[oncoming]).unwrap(),
+            timeouts: Default::default(),
         },
     );
     assert_eq!(out.diagnostics.counters.dropped_at_capacity, 1);
@@ -1325,4 +1327,167 @@ fn a_parked_car_beside_the_lane_is_no_threat_in_the_stop_aware_mode_only() {
     };
     assert_eq!(run(false), BrakeLevel::Partial as u8);
     assert_eq!(run(true), BrakeLevel::None as u8);
+}
+
+// --- fail-safe ---------------------------------------------------------------------------------
+
+/// An AEB braking on a sensor car 7 m ahead of an ego at 10 m/s (it decelerates as asked).
+fn braking_aeb() -> (Controller, EgoState) {
+    let mut ctl = controller_with(|_| {});
+    let mut ego = ego_north(0.0, 10.0);
+    ego.accel = -9.0;
+    let pos = standing_car_ahead(&ego, 7.0);
+    let car = sensor_at(5, ms(0), &ego, pos, Vec2::zero());
+    let out = ctl.step(ms(0), &inputs(ego, &[], &[car]));
+    assert_eq!(out.request.level, BrakeLevel::Emergency);
+    assert_eq!(out.diagnostics.faults.health(), Health::Ok);
+    (ctl, ego)
+}
+
+/// The cycle at which the request first falls below the AEB, stepping `cycle` from 10 ms on.
+fn aeb_released_at(ctl: &mut Controller, cycle: impl Fn(i64) -> Inputs) -> Option<i64> {
+    (1..1000).map(|k| k * CYCLE_MS).find(|&t| {
+        let out = ctl.step(ms(t), &cycle(t));
+        out.request.level != BrakeLevel::Emergency
+    })
+}
+
+#[test]
+fn an_empty_sensor_list_releases_the_aeb_after_the_release_time_but_a_lost_one_holds_it() {
+    let (mut ctl, ego) = braking_aeb();
+    assert_eq!(
+        aeb_released_at(&mut ctl, |_| inputs(ego, &[], &[])),
+        Some(500),
+        "an empty list: the threat has gone"
+    );
+    let (mut ctl, ego) = braking_aeb();
+    let lost = |_| Inputs {
+        timeouts: Timeouts {
+            sensor: true,
+            v2x: false,
+        },
+        ..inputs(ego, &[], &[])
+    };
+    let out = ctl.step(ms(10), &lost(10));
+    assert_eq!(out.diagnostics.faults.health(), Health::Fault);
+    assert!(out.warning_lamp());
+    // Blind from 10 ms: held 3 s, then the 0.5 s release time.
+    assert_eq!(aeb_released_at(&mut ctl, lost), Some(3500));
+}
+
+#[test]
+fn the_aeb_holds_through_a_short_loss_and_releases_on_evidence_after_it() {
+    let (mut ctl, ego) = braking_aeb();
+    let cycle = |t: i64| {
+        let mut i = inputs(ego, &[], &[]);
+        // Sensor list lost from 10 to 1000 ms, then back (and empty: the car has gone).
+        i.timeouts.sensor = t < 1000;
+        i
+    };
+    assert_eq!(aeb_released_at(&mut ctl, cycle), Some(1490));
+}
+
+#[test]
+fn an_unusable_ego_state_holds_a_braking_aeb_but_lets_stage_1_go() {
+    let (mut ctl, ego) = braking_aeb();
+    let no_ego = |_| {
+        let mut e = ego;
+        e.speed = f32::NAN;
+        inputs(e, &[], &[])
+    };
+    let out = ctl.step(ms(10), &no_ego(10));
+    assert!(out.diagnostics.faults.ego && out.warning_lamp());
+    assert_eq!(aeb_released_at(&mut ctl, no_ego), Some(3500));
+
+    let mut ctl = controller_with(|_| {});
+    let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    assert_eq!(
+        ctl.step(ms(0), &inputs(ego, &[car], &[])).request.level,
+        BrakeLevel::Partial
+    );
+    let released = (1..100)
+        .map(|k| k * CYCLE_MS)
+        .find(|&t| ctl.step(ms(t), &no_ego(t)).request.level == BrakeLevel::None);
+    assert_eq!(released, Some(500), "stage 1 is not held");
+}
+
+#[test]
+fn stage_1_losing_v2x_releases_after_the_release_time_and_reports_degraded() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let car = v2x_at(1, ms(0), standing_car_ahead(&ego, 12.0), Vec2::zero());
+    assert_eq!(
+        ctl.step(ms(0), &inputs(ego, &[car], &[])).request.level,
+        BrakeLevel::Partial
+    );
+    // The V2X list times out; its last object would still be a threat: it is ignored.
+    let lost = |t: i64| {
+        let car = v2x_at(1, ms(t), standing_car_ahead(&ego, 12.0), Vec2::zero());
+        let mut i = inputs(ego, &[car], &[]);
+        i.timeouts.v2x = true;
+        i
+    };
+    for k in 1..50 {
+        let out = ctl.step(ms(k * CYCLE_MS), &lost(k * CYCLE_MS));
+        assert_eq!(out.request.level, BrakeLevel::Partial, "early at {k}");
+        assert_eq!(out.diagnostics.faults.health(), Health::Degraded);
+        assert!(
+            !out.diagnostics.partial.threat,
+            "a timed-out list is ignored"
+        );
+    }
+    assert_eq!(
+        ctl.step(ms(500), &lost(500)).request.level,
+        BrakeLevel::None
+    );
+}
+
+#[test]
+fn a_timed_out_sensor_list_never_triggers_the_aeb() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let car = sensor_at(5, ms(0), &ego, standing_car_ahead(&ego, 7.0), Vec2::zero());
+    let mut i = inputs(ego, &[], &[car]);
+    i.timeouts.sensor = true;
+    let out = ctl.step(ms(0), &i);
+    assert_eq!(out.request.level, BrakeLevel::None);
+    assert_eq!(out.diagnostics.sensor_objects, 0);
+}
+
+#[test]
+fn a_brake_that_does_not_answer_is_latched_as_a_fault_and_the_request_stays() {
+    let (mut ctl, mut ego) = braking_aeb();
+    ego.accel = 0.0; // the brake does not act
+    let pos = standing_car_ahead(&ego, 7.0);
+    let mut first_fault = None;
+    for k in 1..80 {
+        let t = k * CYCLE_MS;
+        let car = sensor_at(5, ms(t), &ego, pos, Vec2::zero());
+        let out = ctl.step(ms(t), &inputs(ego, &[], &[car]));
+        assert_eq!(out.request.level, BrakeLevel::Emergency);
+        if out.diagnostics.faults.actuator && first_fault.is_none() {
+            first_fault = Some(t);
+            assert!(out.warning_lamp());
+            assert_eq!(out.diagnostics.faults.health(), Health::Fault);
+        }
+    }
+    // Unanswered from 10 ms: 0.5 s later.
+    assert_eq!(first_fault, Some(510));
+    let quiet = ctl.step(ms(5000), &inputs(ego_north(0.0, 10.0), &[], &[]));
+    assert!(quiet.diagnostics.faults.actuator, "latched");
+    ctl.reset();
+    let out = ctl.step(ms(5010), &inputs(ego_north(0.0, 10.0), &[], &[]));
+    assert!(!out.diagnostics.faults.actuator, "until reset");
+}
+
+#[test]
+fn a_decelerating_ego_keeps_the_actuator_healthy() {
+    let (mut ctl, ego) = braking_aeb();
+    let pos = standing_car_ahead(&ego, 7.0);
+    for k in 1..200 {
+        let t = k * CYCLE_MS;
+        let car = sensor_at(5, ms(t), &ego, pos, Vec2::zero());
+        let out = ctl.step(ms(t), &inputs(ego, &[], &[car]));
+        assert!(!out.diagnostics.faults.actuator);
+    }
 }

@@ -36,8 +36,9 @@ impl Enc {
 }
 
 /// `cycles` cycles of the ego at 15 m/s heading north towards a car standing 30 m ahead,
-/// reported over V2X (local frame) and, if `sensor`, by the sensors (ego frame).
-fn approach(cycles: usize, sensor: bool) -> Vec<u8> {
+/// reported over V2X (local frame) and, if `sensor`, by the sensors (ego frame); the sensor
+/// list times out from cycle `sensor_lost_from` on.
+fn approach(cycles: usize, sensor: bool, sensor_lost_from: usize) -> Vec<u8> {
     let mut e = Enc::default();
     for k in 0..cycles {
         let y = 15.0 * 0.01 * k as f32;
@@ -50,6 +51,7 @@ fn approach(cycles: usize, sensor: bool) -> Vec<u8> {
         if sensor {
             e.object(2, [30.0 - y, 0.0], [-15.0, 0.0]);
         }
+        e.0.push(u8::from(k >= sensor_lost_from)); // the timeouts byte
     }
     e.0
 }
@@ -81,24 +83,29 @@ fn hostile(cycles: usize) -> Vec<u8> {
             ]);
             e.0.push(1);
         }
+        e.0.push([0, 1, 8, 9][k % 4]); // no list, the sensor's, the V2X's, both timed out
     }
     e.0
 }
 
 fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     vec![
-        ("approach-v2x-and-sensor", approach(160, true)),
-        ("approach-v2x-only", approach(160, false)),
+        ("approach-v2x-and-sensor", approach(160, true, usize::MAX)),
+        ("approach-v2x-only", approach(160, false, usize::MAX)),
+        ("approach-sensor-lost", approach(160, true, 120)),
         ("hostile-full-lists", hostile(40)),
     ]
 }
 
 #[test]
 fn the_seeds_reach_both_stages_and_v2x_alone_reaches_only_stage_1() {
-    let both = run(&approach(160, true), u64::MAX).unwrap();
+    let both = run(&approach(160, true, usize::MAX), u64::MAX).unwrap();
     assert_eq!(both.cycles, 160);
     assert!(both.partial > 0 && both.emergency > 0, "{both:?}");
-    let v2x = run(&approach(160, false), u64::MAX).unwrap();
+    // The AEB holds through the loss of its sensor list: as many AEB cycles as without it.
+    let lost = run(&approach(160, true, 120), u64::MAX).unwrap();
+    assert_eq!(lost.emergency, both.emergency, "{lost:?} vs {both:?}");
+    let v2x = run(&approach(160, false, usize::MAX), u64::MAX).unwrap();
     assert!(v2x.partial > 0, "{v2x:?}");
     assert_eq!(v2x.emergency, 0, "{v2x:?}");
     let hostile = run(&hostile(40), u64::MAX).unwrap();

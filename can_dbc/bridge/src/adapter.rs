@@ -16,7 +16,7 @@ use crate::messages::{
 use crate::signal::DecodeError;
 use controller::geometry::Vec2;
 use controller::io::{
-    DriverInputs as Driver, EgoState, Inputs, ObjectClass, SensorObject, V2xObject,
+    DriverInputs as Driver, EgoState, Inputs, ObjectClass, SensorObject, Timeouts, V2xObject,
 };
 use controller::time::Instant;
 use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
@@ -123,17 +123,36 @@ impl RejectCounters {
     }
 }
 
-/// What the brake request reports about the controller's inputs (`FaultState`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// What the brake request reports about the controller (`FaultState`): the worse of the
+/// adapter's view of its input messages ([`Adapter::fault_state`]) and the controller's own
+/// health (`controller::io::Health`, see `controller::fail_safe`).
+///
+/// ```
+/// use brake_can_bridge::FaultState;
+/// use controller::io::Health;
+/// assert_eq!(FaultState::from(Health::Fault), FaultState::Fault);
+/// assert_eq!(FaultState::Degraded.max(FaultState::Ok), FaultState::Degraded);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
 #[repr(u8)]
 pub enum FaultState {
-    /// All inputs fresh.
+    /// All inputs fresh, every function available.
     #[default]
     Ok = 0,
-    /// At least one input message missing or timed out.
+    /// An input message missing or timed out; stage 1 reduced (no V2X list, no driver inputs).
     Degraded = 1,
-    /// The controller itself is faulty.
+    /// The AEB is not available (no ego state, no sensor list) or the brake does not answer.
     Fault = 2,
+}
+
+impl From<controller::io::Health> for FaultState {
+    fn from(h: controller::io::Health) -> Self {
+        match h {
+            controller::io::Health::Ok => FaultState::Ok,
+            controller::io::Health::Degraded => FaultState::Degraded,
+            controller::io::Health::Fault => FaultState::Fault,
+        }
+    }
 }
 
 /// Adapter settings.
@@ -439,18 +458,21 @@ impl<K: ListKind> ListRx<K> {
 
     /// The published list into `out` (left empty when the list is not fresh): written in
     /// place, so the caller's `Inputs` is not assembled from by-value copies (stack).
+    /// `false` when the list has timed out (or never arrived).
     fn poll_into(
         &mut self,
         now: Instant,
         timeout_us: i64,
         counters: &mut RejectCounters,
         out: &mut Vec<K::Object, LIST_CAPACITY>,
-    ) {
+    ) -> bool {
         out.clear();
-        if self.complete.poll(now, timeout_us, counters) {
+        let fresh = self.complete.poll(now, timeout_us, counters);
+        if fresh {
             // Same capacity: cannot fail.
             let _ = out.extend_from_slice(&self.published);
         }
+        fresh
     }
 }
 
@@ -575,7 +597,8 @@ impl Adapter {
 
     /// The inputs of the step at `now`, from the latest accepted frames.
     ///
-    /// Timed-out or invalid ego and driver signals are NaN; a timed-out object list is empty.
+    /// Timed-out or invalid ego and driver signals are NaN; a timed-out object list is empty
+    /// and flagged in [`Inputs::timeouts`] (the controller then knows it is lost, not empty).
     /// Object timestamps are the list cycle (header reception) minus each object's age.
     pub fn inputs(&mut self, now: Instant) -> Inputs {
         let cfg = self.cfg;
@@ -599,11 +622,12 @@ impl Adapter {
             driver: driver_inputs(driver.as_ref()),
             v2x: Vec::new(),
             sensor: Vec::new(),
+            timeouts: Timeouts::default(),
         };
         let t = self.cfg.timeout_us(V2xListHeader::CYCLE_TIME_MS);
-        self.v2x.poll_into(now, t, c, &mut inputs.v2x);
+        inputs.timeouts.v2x = !self.v2x.poll_into(now, t, c, &mut inputs.v2x);
         let t = self.cfg.timeout_us(SensorListHeader::CYCLE_TIME_MS);
-        self.sensor.poll_into(now, t, c, &mut inputs.sensor);
+        inputs.timeouts.sensor = !self.sensor.poll_into(now, t, c, &mut inputs.sensor);
         inputs
     }
 

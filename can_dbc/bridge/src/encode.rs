@@ -290,6 +290,7 @@ fn encode_status(out: &Outputs, counter: u8) -> Result<ControllerStatus, RangeEr
         );
     }
     s.set_trigger_cause(trigger_cause(out))?;
+    s.set_warning_lamp(u8::from(out.warning_lamp()))?;
     s.seal(counter);
     Ok(s)
 }
@@ -297,7 +298,8 @@ fn encode_status(out: &Outputs, counter: u8) -> Result<ControllerStatus, RangeEr
 /// `BrakeRequest` and `ControllerStatus` for one step's outputs.
 ///
 /// A request the database cannot carry (deceleration > 20 m/s², jerk > 100 m/s³, NaN) is an
-/// error: the caller must not send a request other than the one decided.
+/// error: the caller must not send a request other than the one decided. `FaultState` is the
+/// worse of `fault` (the adapter's) and the controller's own health in `out`.
 ///
 /// ```
 /// use brake_can_bridge::{adapter::FaultState, encode::encode_outputs, messages::BrakeRequest};
@@ -323,7 +325,7 @@ pub fn encode_outputs(
         BrakeLevel::Emergency => 2,
     };
     m.set_stage(stage)?
-        .set_fault_state(fault as u8)?
+        .set_fault_state(fault.max(out.diagnostics.faults.health().into()) as u8)?
         .set_target_decel(r.target_decel)?
         .set_jerk(r.jerk)?
         .seal(counter);

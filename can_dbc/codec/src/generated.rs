@@ -131,7 +131,7 @@ impl BrakeRequest {
         self
     }
 
-    /// Controller input health: Degraded when an input message timed out. `FaultState`: [0, 2], LSB 1, invalid raw 3; 0 = Ok; 1 = Degraded; 2 = Fault; 3 = Invalid; `None` when invalid.
+    /// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost) or the brake does not answer. `FaultState`: [0, 2], LSB 1, invalid raw 3; 0 = Ok; 1 = Degraded; 2 = Fault; 3 = Invalid; `None` when invalid.
     #[allow(clippy::let_and_return, unused_variables)]
     pub fn fault_state(&self) -> Option<u8> {
         let sig = &Self::SIG_FAULT_STATE;
@@ -2073,6 +2073,7 @@ impl ControllerStatus {
     const SIG_X_STOP_EMERGENCY: SignalMeta = SignalMeta { name: "XStopEmergency", start: 45, len: 11, signed: false, factor: 0.05_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(20.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 100.0_f32, raw_min: 0, raw_max: 2000, invalid: Some(2047), unit: "m", choices: &[] };
     const SIG_TRIGGER_CAUSE: SignalMeta = SignalMeta { name: "TriggerCause", start: 56, len: 3, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 5.0_f32, raw_min: 0, raw_max: 5, invalid: Some(7), unit: "", choices: &[(0, "None"), (1, "Partial"), (2, "Emergency"), (3, "PartialAndEmergency"), (4, "Holding"), (5, "DriverOverride"), (7, "Invalid")] };
     const SIG_CRITICAL_SOURCES: SignalMeta = SignalMeta { name: "CriticalSources", start: 59, len: 3, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 3.0_f32, raw_min: 0, raw_max: 3, invalid: Some(7), unit: "", choices: &[] };
+    const SIG_WARNING_LAMP: SignalMeta = SignalMeta { name: "WarningLamp", start: 62, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: Some(3), unit: "", choices: &[(0, "Off"), (1, "On"), (3, "Invalid")] };
     /// The DBC's description of this message.
     pub const META: &'static MessageMeta = &MessageMeta {
         name: "ControllerStatus", id: 1024, dlc: 8, cycle_ms: 10, e2e: true, sender: "BrakeCtrl", comment: "Controller status: diagnostics of the cycle's critical object.",
@@ -2085,6 +2086,7 @@ impl ControllerStatus {
             Self::SIG_X_STOP_EMERGENCY,
             Self::SIG_TRIGGER_CAUSE,
             Self::SIG_CRITICAL_SOURCES,
+            Self::SIG_WARNING_LAMP,
         ],
     };
     /// A message with every signal at its invalid value (counters and CRC at 0).
@@ -2307,6 +2309,31 @@ impl ControllerStatus {
     /// Marks `CriticalSources` as not available.
     pub fn set_critical_sources_invalid(&mut self) -> &mut Self {
         Self::SIG_CRITICAL_SOURCES.write_invalid(&mut self.data);
+        self
+    }
+
+    /// Driver warning lamp: on while a request is out, a TTC condition holds or FaultState is Fault. `WarningLamp`: [0, 1], LSB 1, invalid raw 3; 0 = Off; 1 = On; 3 = Invalid; `None` when invalid.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn warning_lamp(&self) -> Option<u8> {
+        let sig = &Self::SIG_WARNING_LAMP;
+        let raw = sig.read_raw(&self.data);
+        if sig.is_invalid(raw) { None } else { Some(raw as u8) }
+    }
+
+    /// Raw value of `WarningLamp`.
+    pub fn warning_lamp_raw(&self) -> i64 {
+        Self::SIG_WARNING_LAMP.read_raw(&self.data)
+    }
+
+    /// Sets `WarningLamp`; an error, and no change, when `v` is outside [0, 1] or not finite.
+    pub fn set_warning_lamp(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_WARNING_LAMP.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// Marks `WarningLamp` as not available.
+    pub fn set_warning_lamp_invalid(&mut self) -> &mut Self {
+        Self::SIG_WARNING_LAMP.write_invalid(&mut self.data);
         self
     }
 

@@ -4,7 +4,8 @@
 //! The bytes are a sequence of cycles. Each cycle: a time step (1 byte, ms: 0 repeats a time,
 //! 255 jumps ahead), the ego state, the driver inputs, then a V2X and a sensor object list
 //! (1 count byte each, up to one past the capacity, so full lists and one too many are both
-//! reached; ids from a small range, so duplicates are common). Every number is 1 selector
+//! reached; ids from a small range, so duplicates are common), then 1 byte that may mark
+//! either list as timed out (1 in 8 each). Every number is 1 selector
 //! byte and then either 4 raw bytes (`f32` bits: NaN, infinities, subnormals, huge) or 1 byte
 //! mapped to a plausible value, so that the fuzzer also reaches valid scenes that brake.
 //!
@@ -17,7 +18,8 @@
 //! Every request must be a finite, non-negative deceleration of at most the AEB's.
 
 use controller::io::{
-    BrakeLevel, DriverInputs, EgoState, Inputs, ObjectClass, Outputs, SensorObject, V2xObject,
+    BrakeLevel, DriverInputs, EgoState, Inputs, ObjectClass, Outputs, SensorObject, Timeouts,
+    V2xObject,
 };
 use controller::params::Params;
 use controller::time::Instant;
@@ -125,6 +127,7 @@ fn cycle(b: &mut Bytes<'_>, now: i64) -> Inputs<f32> {
         },
         v2x: Default::default(),
         sensor: Default::default(),
+        timeouts: Timeouts::default(),
     };
     for _ in 0..usize::from(b.u8()) % (MAX_V2X_OBJECTS + 2) {
         let (id, timestamp, position, velocity, length, width, class) = object(b, now);
@@ -153,6 +156,11 @@ fn cycle(b: &mut Bytes<'_>, now: i64) -> Inputs<f32> {
         };
         let _ = i.sensor.push(o);
     }
+    let t = b.u8();
+    i.timeouts = Timeouts {
+        sensor: t % 8 == 1,
+        v2x: t / 8 % 8 == 1,
+    };
     i
 }
 

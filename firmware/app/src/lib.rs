@@ -68,8 +68,9 @@ pub struct LineError {
 pub struct LineLevels {
     /// High while a brake request (either stage) is out.
     pub brake_active: bool,
-    /// On while a request is out or a stage's TTC condition holds: the driver is warned as
-    /// soon as a crash is near enough to matter, before or while the brake acts.
+    /// On while a request is out or a stage's TTC condition holds (the driver is warned as
+    /// soon as a crash is near enough to matter, before or while the brake acts), and while
+    /// the controller's health is `Fault` (`Outputs::warning_lamp`).
     pub warning_lamp: bool,
 }
 
@@ -84,11 +85,9 @@ impl LineLevels {
     /// assert!(fw_app::LineLevels::of(&out).warning_lamp);
     /// ```
     pub fn of(outputs: &Outputs) -> Self {
-        let brake_active = outputs.request.level != BrakeLevel::None;
-        let d = &outputs.diagnostics;
         LineLevels {
-            brake_active,
-            warning_lamp: brake_active || d.partial.ttc_condition || d.emergency.ttc_condition,
+            brake_active: outputs.request.level != BrakeLevel::None,
+            warning_lamp: outputs.warning_lamp(),
         }
     }
 }
@@ -156,6 +155,7 @@ pub fn wire_outputs<S: Real>(outputs: &Outputs<S>) -> Outputs {
             tracks: d.tracks,
             sensor_objects: d.sensor_objects,
             counters: d.counters,
+            faults: d.faults,
         },
     }
 }

@@ -163,10 +163,12 @@ fn decoded_inputs_are_the_world_within_one_lsb() {
 
 #[test]
 fn a_corrupted_frame_is_rejected_counted_and_the_request_still_goes_out() {
+    // The corrupted frame is the cycle's only EgoMotion: no ego state, so the AEB is not
+    // available — FaultState Fault and the warning lamp on.
     let mut task = Task::new(
         params(),
         Pin::new(&[T::set(State::Low)]),
-        Pin::new(&[T::set(State::Low)]),
+        Pin::new(&[T::set(State::High)]),
     );
     let mut codec = DbcCodec::new(AdapterConfig::default());
     let (mut link, mut ctl) = (
@@ -191,6 +193,12 @@ fn a_corrupted_frame_is_rejected_counted_and_the_request_still_goes_out() {
     assert_eq!(result.unwrap().request.level, BrakeLevel::None);
     let ids: Vec<u32> = bus.tx.iter().map(CanFrame::raw_id).collect();
     assert_eq!(ids, [0x100, 0x400]);
+    assert_eq!(
+        input[0].id(),
+        embedded_can::StandardId::new(0x110).unwrap().into()
+    );
+    let request = brake_can_bridge::actuator::decode(&bus.tx[0]).unwrap();
+    assert_eq!(request.fault, brake_can_bridge::FaultState::Fault);
     let (mut b, mut l) = task.release();
     b.done();
     l.done();

@@ -131,6 +131,7 @@ pub fn outputs_f32<S: Real>(out: &Outputs<S>) -> Outputs<f32> {
             tracks: d.tracks,
             sensor_objects: d.sensor_objects,
             counters: d.counters,
+            faults: d.faults,
         },
     }
 }

@@ -199,14 +199,12 @@ impl Freshness {
             .is_some_and(|t| now.micros().saturating_sub(t.micros()) <= timeout_us)
     }
 
-    /// Alive-counter check; a skipped counter re-synchronises the reference.
-    fn check(&mut self, now: Instant, counter: u8, timeout_us: i64, max_jump: u8) -> bool {
-        let reference = if self.fresh(now, timeout_us) {
-            self.counter
-        } else {
-            None
-        };
-        match check_counter(reference, counter, max_jump) {
+    /// Alive-counter check; a skipped counter re-synchronises the reference. The reference
+    /// outlives a timeout: a sender whose counter is stuck stays refused (and timed out)
+    /// instead of being taken afresh once per timeout; one that comes back after an outage
+    /// loses one frame to the re-synchronisation, as after a lost frame.
+    fn check(&mut self, counter: u8, max_jump: u8) -> bool {
+        match check_counter(self.counter, counter, max_jump) {
             CounterCheck::Initial | CounterCheck::Ok => true,
             CounterCheck::Repeated => false,
             CounterCheck::Skipped => {
@@ -384,10 +382,11 @@ impl<K: ListKind> ListRx<K> {
         counters: &mut RejectCounters,
     ) -> Result<(), RejectReason> {
         let count = count.ok_or(RejectReason::Range)?;
-        if !self
-            .header
-            .check(now, counter, cfg.timeout_us, cfg.max_jump)
-        {
+        // A repeat of the open list's header (a duplicated frame) leaves that list alone.
+        if self.open.as_ref().is_some_and(|o| o.counter == counter) {
+            return Err(RejectReason::Counter);
+        }
+        if !self.header.check(counter, cfg.max_jump) {
             self.abandon(counters);
             return Err(RejectReason::Counter);
         }
@@ -484,7 +483,6 @@ const OWN_MESSAGES: [u16; 2] = [
 
 /// Settings resolved for one message's cycle.
 struct Ctx {
-    timeout_us: i64,
     max_jump: u8,
 }
 
@@ -545,9 +543,8 @@ impl Adapter {
         result
     }
 
-    fn ctx(&self, cycle_ms: u32) -> Ctx {
+    fn ctx(&self) -> Ctx {
         Ctx {
-            timeout_us: self.cfg.timeout_us(cycle_ms),
             max_jump: self.cfg.max_counter_jump,
         }
     }
@@ -574,7 +571,7 @@ impl Adapter {
             DecodeError::WrongLength => RejectReason::WrongLength,
             DecodeError::Range { .. } => RejectReason::Range,
         })?;
-        let ctx = self.ctx(meta.cycle_ms);
+        let ctx = self.ctx();
         let counter = e2e::counter(&raw);
         let c = &mut self.counters;
         match msg {
@@ -660,7 +657,7 @@ fn accept_single<M: Copy>(
     counter: u8,
     ctx: &Ctx,
 ) -> Result<(), RejectReason> {
-    if !slot.rx.check(now, counter, ctx.timeout_us, ctx.max_jump) {
+    if !slot.rx.check(counter, ctx.max_jump) {
         return Err(RejectReason::Counter);
     }
     slot.rx.accept(now, counter);

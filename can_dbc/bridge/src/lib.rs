@@ -48,6 +48,7 @@ pub mod adapter;
 #[cfg(feature = "std")]
 pub mod candump;
 pub mod encode;
+pub mod fault;
 pub mod fuzzing;
 pub mod link;
 

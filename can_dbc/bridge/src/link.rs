@@ -5,6 +5,7 @@
 use crate::actuator::{self, Command};
 use crate::adapter::{Adapter, AdapterConfig, RejectCounters, RejectReason};
 use crate::encode::{OutputEncoder, VehicleEncoder};
+use crate::fault::{Fault, FaultStats, Injector};
 use crate::frame::CanFrame;
 use crate::signal::RangeError;
 use controller::io::{BrakeRequest, Inputs, Outputs};
@@ -61,6 +62,8 @@ pub struct CanLink {
     adapter: Adapter,
     tx: OutputEncoder,
     brake: actuator::Receiver,
+    /// The fault injector between the vehicle and the adapter, if any.
+    faults: Option<Injector>,
 }
 
 impl CanLink {
@@ -71,7 +74,33 @@ impl CanLink {
             adapter: Adapter::new(cfg),
             tx: OutputEncoder::new(),
             brake: actuator::Receiver::new(cfg.timeout_cycles),
+            faults: None,
         }
+    }
+
+    /// A link whose vehicle side is broken by `fault` ([`crate::fault`]), its random choices
+    /// from `seed`. Frames the adapter rejects are then expected: they are counted
+    /// ([`CanLink::counters`]), not errors.
+    ///
+    /// ```
+    /// use brake_can_bridge::{fault::Fault, AdapterConfig, CanLink};
+    /// use controller::{io::Inputs, time::Instant};
+    /// let mut link = CanLink::with_faults(AdapterConfig::default(), Fault::BitFlip { p: 1.0 }, 1);
+    /// let read = link.inputs(Instant::from_millis(0), &Inputs::default(), |_| ()).unwrap();
+    /// assert!(read.timeouts.sensor, "every frame corrupted: nothing arrives");
+    /// let flipped = link.fault_stats().unwrap().flipped;
+    /// assert_eq!(u64::from(link.counters().crc), u64::from(flipped));
+    /// ```
+    pub fn with_faults(cfg: AdapterConfig, fault: Fault, seed: u64) -> Self {
+        CanLink {
+            faults: Some(Injector::new(fault, seed)),
+            ..CanLink::new(cfg)
+        }
+    }
+
+    /// What the fault injector did (`None` without one).
+    pub fn fault_stats(&self) -> Option<&FaultStats> {
+        self.faults.as_ref().map(Injector::stats)
     }
 
     /// Encodes the world's view of slot `now`, passes every frame to `sink` and the adapter,
@@ -82,14 +111,29 @@ impl CanLink {
         world: &Inputs,
         mut sink: impl FnMut(&CanFrame),
     ) -> Result<Inputs, LinkError> {
+        let Some(injector) = self.faults.as_mut() else {
+            let frames = self
+                .vehicle
+                .encode_cycle(now, world)
+                .map_err(LinkError::Encode)?;
+            for f in &frames {
+                sink(f);
+                self.adapter.receive(now, f).map_err(LinkError::Rejected)?;
+            }
+            return Ok(self.adapter.inputs(now));
+        };
+        let mut seen = world.clone();
+        injector.world(now, &mut seen);
         let frames = self
             .vehicle
-            .encode_cycle(now, world)
+            .encode_cycle(now, &seen)
             .map_err(LinkError::Encode)?;
-        for f in &frames {
+        let adapter = &mut self.adapter;
+        injector.pass(now, &frames, |f| {
             sink(f);
-            self.adapter.receive(now, f).map_err(LinkError::Rejected)?;
-        }
+            // Counted by the adapter; expected under faults.
+            let _ = adapter.receive(now, f);
+        });
         Ok(self.adapter.inputs(now))
     }
 
@@ -109,7 +153,17 @@ impl CanLink {
             .brake
             .receive(now, &frames.brake_request)
             .map_err(LinkError::Rejected)?;
-        Ok(cmd.request)
+        match self.faults.as_mut() {
+            Some(inj) => {
+                inj.observe_request(now, cmd.request.level);
+                Ok(if inj.actuator_answers(now, cmd.request.level) {
+                    cmd.request
+                } else {
+                    BrakeRequest::none()
+                })
+            }
+            None => Ok(cmd.request),
+        }
     }
 
     /// The adapter's rejection counters.

@@ -405,8 +405,16 @@ fn a_silent_bus_times_out_every_input_once() {
         "counted once per outage, not per cycle"
     );
     assert_eq!(rig.adapter.fault_state(at(19)), FaultState::Degraded);
-    // The bus comes back with any counter: accepted, re-synchronised.
-    let (results, inputs, level) = rig.cycle(at(20), &frames(at(20), &v2x_threat(at(20)), 11));
+    // The bus comes back with another counter: its first frames re-synchronise (refused, as
+    // after a lost frame: a stuck counter must not be taken afresh after each timeout), the
+    // next are accepted.
+    let (results, inputs, _) = rig.cycle(at(20), &frames(at(20), &v2x_threat(at(20)), 11));
+    let resync = |r: &Result<(), RejectReason>| {
+        matches!(r, Err(RejectReason::Counter | RejectReason::Inconsistent))
+    };
+    assert!(results.iter().all(resync), "{results:?}");
+    assert!(inputs.ego.speed.is_nan());
+    let (results, inputs, level) = rig.cycle(at(21), &frames(at(21), &v2x_threat(at(21)), 12));
     assert!(results.iter().all(Result::is_ok));
     assert_eq!((inputs.v2x.len(), level), (1, BrakeLevel::Partial));
 }

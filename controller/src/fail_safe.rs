@@ -17,10 +17,13 @@
 //!   releases after the usual release time. With the ego state usable, standstill ends the
 //!   intervention as usual (hold, then release). One lost frame cannot release it: the adapter's
 //!   timeout is three cycles and the release time 0.5 s on top.
-//! - **Stage 1 is not held.** It is QM and may act on V2X data alone: a partial brake without
-//!   evidence must not go on. When its object disappears (V2X list lost, ego state lost) it
-//!   releases after the release time, as when the threat clears; the AEB remains the safety
-//!   net, and the driver can override stage 1 throughout.
+//! - **Stage 1 is held only through a lost ego state.** It is QM and may act on V2X data
+//!   alone: when its objects disappear (V2X or sensor list lost) a partial brake without
+//!   evidence must not go on, and it releases after the release time, as when the threat
+//!   clears — the AEB remains the safety net. A lost ego state is different: the objects are
+//!   still reported, only nothing can be predicted, and the AEB cannot take over either; so
+//!   stage 1 holds as the AEB does, for up to the same time. The driver can override stage 1
+//!   throughout (the driver inputs are a message of their own).
 //! - **The brake actuator is watched.** While a stage brakes above standstill, an ego that
 //!   decelerates by less than [`FailSafe::actuator_min_share`] of the request for
 //!   [`FailSafe::actuator_response_time`] means the actuator is not answering: the fault is

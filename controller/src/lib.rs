@@ -109,8 +109,9 @@ pub struct Controller<S: Real = f32> {
     /// The fail-safe rules' times (µs): the AEB's hold through a loss, the actuator's response.
     lost_hold_us: i64,
     actuator_response_us: i64,
-    /// How long the braking AEB has been blind.
+    /// How long the braking AEB has been blind; how long braking stage 1 has had no ego state.
     loss: LossHold,
+    partial_loss: LossHold,
     /// Whether the actuator answers.
     actuator: ActuatorMonitor,
 }
@@ -134,6 +135,7 @@ impl<S: Real> Controller<S> {
             lost_hold_us: to_us(params.raw.fail_safe.lost_input_hold),
             actuator_response_us: to_us(params.raw.fail_safe.actuator_response_time),
             loss: LossHold::default(),
+            partial_loss: LossHold::default(),
             actuator: ActuatorMonitor::default(),
         }
     }
@@ -162,6 +164,7 @@ impl<S: Real> Controller<S> {
         self.emergency = Phase::Idle;
         self.counters = Counters::default();
         self.loss = LossHold::default();
+        self.partial_loss = LossHold::default();
         self.actuator = ActuatorMonitor::default();
     }
 
@@ -403,18 +406,29 @@ impl<S: Real> Controller<S> {
             diagnostics.sensor_objects = scene.confirmed.len() as u8;
         }
 
-        // Fail-safe: a braking AEB does not release because its input vanished.
+        // Fail-safe: a braking stage does not release because its inputs vanished — the AEB
+        // through a lost sensor list or ego state, stage 1 through a lost ego state only.
         let blind = ego.is_none() || inputs.timeouts.sensor;
         let braking = self.emergency.is_braking();
         if self.loss.holds(braking, blind, now, self.lost_hold_us) {
             emergency.threat = true;
         }
+        let braking = self.partial.is_braking();
+        if self
+            .partial_loss
+            .holds(braking, ego.is_none(), now, self.lost_hold_us)
+        {
+            partial.threat = true;
+        }
 
         self.partial = manager::advance(self.partial, partial, standstill, now, &self.rules);
         self.emergency = manager::advance(self.emergency, emergency, standstill, now, &self.rules);
+        // Idle cycles must leave the state as it is (`would_idle`).
         if !self.emergency.is_braking() {
-            // Idle cycles must leave the state as it is (`would_idle`).
             self.loss = LossHold::default();
+        }
+        if !self.partial.is_braking() {
+            self.partial_loss = LossHold::default();
         }
         let request = manager::arbitrate(self.partial, self.emergency, p);
         let moving_brake = |ph: Phase| matches!(ph, Phase::Braking { .. });

@@ -1388,7 +1388,7 @@ fn the_aeb_holds_through_a_short_loss_and_releases_on_evidence_after_it() {
 }
 
 #[test]
-fn an_unusable_ego_state_holds_a_braking_aeb_but_lets_stage_1_go() {
+fn an_unusable_ego_state_holds_either_braking_stage_but_a_lost_v2x_list_does_not() {
     let (mut ctl, ego) = braking_aeb();
     let no_ego = |_| {
         let mut e = ego;
@@ -1405,10 +1405,20 @@ fn an_unusable_ego_state_holds_a_braking_aeb_but_lets_stage_1_go() {
         ctl.step(ms(0), &inputs(ego, &[car], &[])).request.level,
         BrakeLevel::Partial
     );
-    let released = (1..100)
+    let released = (1..1000)
         .map(|k| k * CYCLE_MS)
         .find(|&t| ctl.step(ms(t), &no_ego(t)).request.level == BrakeLevel::None);
-    assert_eq!(released, Some(500), "stage 1 is not held");
+    assert_eq!(
+        released,
+        Some(3500),
+        "stage 1 held 3 s, then the release time"
+    );
+    // The driver still overrides it.
+    let mut ctl = controller_with(|_| {});
+    ctl.step(ms(0), &inputs(ego, &[car], &[]));
+    let mut pedal = no_ego(10);
+    pedal.driver.accelerator = 0.5;
+    assert_eq!(ctl.step(ms(10), &pedal).request.level, BrakeLevel::None);
 }
 
 #[test]

@@ -49,6 +49,9 @@ pub struct Config {
     /// The encounter families of `sil false-activations` (`config/families.toml`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub families: Option<crate::families::FamiliesConfig>,
+    /// The fault sweep of `sil faults` (`config/faults.toml`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub faults: Option<crate::faults::FaultsConfig>,
     /// The scalar the controller computes with: a choice of the command line (`--scalar`),
     /// not a key of the file, and not part of the values in force it prints.
     #[serde(skip)]
@@ -476,6 +479,9 @@ impl Config {
         ];
         if let Some((_, rule)) = checks.iter().find(|(ok, _)| !ok) {
             return Err(ConfigError::Rule(rule));
+        }
+        if let Some(Err((key, why))) = self.faults.as_ref().map(|f| f.check()) {
+            return Err(ConfigError::Value { key, why });
         }
         self.check_cases()
     }

@@ -27,6 +27,7 @@ pub use sil_schema as schema;
 
 pub mod config;
 pub mod families;
+pub mod faults;
 pub mod report;
 pub mod run;
 pub mod v2x;

@@ -4,6 +4,7 @@
 mod b2b;
 mod error;
 mod false_activations;
+mod faults;
 mod merge;
 mod reproduce;
 mod run;
@@ -97,6 +98,20 @@ pub enum Command {
         /// The GNSS σ per axis (m, 0…3) of a CAM-chain `--v2x` profile instead of its own.
         #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = number)]
         gnss_sigma_m: Option<f64>,
+    },
+    /// The fault sweep: every fault of the CAN link's injector at its rates and durations,
+    /// on Table V's cases and the encounters that must not brake, beside the fault-free run.
+    ///
+    /// Exits non-zero when a corrupted frame got through the CRC or the AEB fired without a
+    /// sensor object.
+    Faults {
+        /// Configuration file with a `[faults]` table, on top of the shipped defaults
+        /// (default: `sil/config/faults.toml`).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the rows as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
@@ -334,6 +349,7 @@ pub fn main_with(cli: Cli) -> CliResult {
             v2x.as_deref(),
             gnss_sigma_m,
         ),
+        Command::Faults { config, json } => faults::faults(config.as_deref(), json.as_deref()),
     }
 }
 

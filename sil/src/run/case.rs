@@ -1,7 +1,7 @@
 //! One case, slot by slot: advance the world, detect contact, see, report to the
 //! controller, step it, and hand its request to the brake actuator.
 
-use crate::run::ecu::{BusStats, Ecu};
+use crate::run::ecu::{BusStats, Ecu, FaultOutcome};
 use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
 use crate::run::inputs::{class_of, sensor_message, v2x_message, Reports};
@@ -48,6 +48,9 @@ pub struct Outcome {
     /// both): what a false activation is blamed on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub partial_source: Option<Sources>,
+    /// What an injected fault did (over a faulty link only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultOutcome>,
 }
 
 impl Outcome {
@@ -87,6 +90,7 @@ impl Outcome {
             bus: None,
             braking_slots: 0,
             partial_source: None,
+            faults: None,
         }
     }
 
@@ -214,7 +218,7 @@ impl<'h> CaseRun<'h> {
             class: class_of(case.scenario.opponent),
             world,
             act: Actuator::new(h.dead_slots(), cfg.actuator.release_jerk_mps3),
-            ecu: Ecu::new(h),
+            ecu: Ecu::new(h, crate::faults::case_seed(h, case)),
             reports: Reports::new(h),
             chain,
             inputs: Inputs::default(),
@@ -324,6 +328,7 @@ impl<'h> CaseRun<'h> {
     /// The outcome: end speed, bus counters and severities.
     pub(super) fn finish(mut self) -> Outcome {
         self.out.bus = self.ecu.bus();
+        self.out.faults = self.ecu.fault_outcome();
         finish_outcome(self.out, &self.world, self.case, self.h)
     }
 }

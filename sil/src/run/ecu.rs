@@ -7,12 +7,14 @@ use crate::run::harness::Harness;
 use crate::run::timing::Histogram;
 use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
 use controller::io::{
-    BrakeRequest, CriticalObject, Diagnostics, Inputs, Outputs, StageDiagnostics,
+    BrakeLevel, BrakeRequest, CriticalObject, Diagnostics, Health, Inputs, Outputs,
+    StageDiagnostics,
 };
 use controller::manager::Phase;
 use controller::scalar::{Fixed, Real};
 use controller::time::Instant;
 use controller::Controller;
+use serde::Serialize;
 
 /// What connects the world and the controller.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -136,6 +138,41 @@ pub fn outputs_f32<S: Real>(out: &Outputs<S>) -> Outputs<f32> {
     }
 }
 
+/// What an injected fault did in one case, and what the controller made of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct FaultOutcome {
+    /// Frames the vehicle sent.
+    pub frames: u32,
+    /// Frames dropped, delayed, duplicated (extra copies), bit-flipped, silenced, sent with a
+    /// frozen counter.
+    pub dropped: u32,
+    /// See `dropped`.
+    pub delayed: u32,
+    /// See `dropped`.
+    pub duplicated: u32,
+    /// See `dropped`.
+    pub flipped: u32,
+    /// See `dropped`.
+    pub silenced: u32,
+    /// See `dropped`.
+    pub counter_frozen: u32,
+    /// Cycles with a frozen ego speed; brake requests the dead actuator ignored.
+    pub speed_frozen: u32,
+    /// See `speed_frozen`.
+    pub requests_ignored: u32,
+    /// Frames the adapter rejected for their CRC, and for any reason.
+    pub crc_rejected: u32,
+    /// See `crc_rejected`.
+    pub rejected: u32,
+    /// Cycles the controller reported `Fault` / `Degraded`.
+    pub fault_cycles: u32,
+    /// See `fault_cycles`.
+    pub degraded_cycles: u32,
+    /// Cycles in which the AEB triggered without a sensor object read from the bus (must be
+    /// 0: the AEB takes sensor objects only).
+    pub aeb_without_sensor: u32,
+}
+
 /// The controller and, over CAN, the link that is then its only connection to the world.
 pub(crate) struct Ecu {
     ctl: Ctl,
@@ -143,15 +180,23 @@ pub(crate) struct Ecu {
     /// What the adapter decoded in the last slot (over CAN).
     read: Inputs<f32>,
     frames: u64,
+    /// Over a faulty link: what the controller reported so far.
+    faults: Option<FaultOutcome>,
 }
 
 impl Ecu {
-    pub(crate) fn new(h: &Harness) -> Ecu {
+    /// The controller of `h`; over a faulty link its random choices come from `seed`.
+    pub(crate) fn new(h: &Harness, seed: u64) -> Ecu {
+        let link = (h.transport() == Transport::Can).then(|| match h.fault() {
+            Some((fault, _)) => CanLink::with_faults(AdapterConfig::default(), fault, seed),
+            None => CanLink::new(AdapterConfig::default()),
+        });
         Ecu {
             ctl: Ctl::new(h, h.scalar()),
-            link: (h.transport() == Transport::Can).then(|| CanLink::new(AdapterConfig::default())),
+            link,
             read: Inputs::default(),
             frames: 0,
+            faults: h.fault().map(|_| FaultOutcome::default()),
         }
     }
 
@@ -176,7 +221,29 @@ impl Ecu {
         self.read = link.inputs(now, inputs, &mut sink)?;
         let out = timed_step(&mut self.ctl, now, &self.read, timer);
         let request = link.request(now, &out, &mut sink)?;
+        if let Some(f) = self.faults.as_mut() {
+            note_health(f, &out, &self.read);
+        }
         Ok((out, request))
+    }
+
+    /// What the injected fault did in this case so far (over a faulty link only).
+    pub(crate) fn fault_outcome(&self) -> Option<FaultOutcome> {
+        let (mut f, link) = (self.faults?, self.link.as_ref()?);
+        let s = link.fault_stats()?;
+        let c = link.counters();
+        f.frames = s.frames;
+        f.dropped = s.dropped;
+        f.delayed = s.delayed;
+        f.duplicated = s.duplicated;
+        f.flipped = s.flipped;
+        f.silenced = s.silenced;
+        f.counter_frozen = s.counter_frozen;
+        f.speed_frozen = s.speed_frozen;
+        f.requests_ignored = s.requests_ignored;
+        f.crc_rejected = c.crc;
+        f.rejected = c.rejected_frames();
+        Some(f)
     }
 
     /// Whether stepping on the world's `inputs` provably changes nothing
@@ -210,6 +277,20 @@ impl Ecu {
         self.link
             .as_ref()
             .map(|l| bus_stats(self.frames, l.counters()))
+    }
+}
+
+/// Counts one cycle's health, and an AEB trigger without a sensor object read.
+fn note_health(f: &mut FaultOutcome, out: &Outputs<f32>, read: &Inputs<f32>) {
+    let d = &out.diagnostics;
+    match d.faults.health() {
+        Health::Fault => f.fault_cycles += 1,
+        Health::Degraded => f.degraded_cycles += 1,
+        Health::Ok => {}
+    }
+    let no_sensor = read.sensor.is_empty() || read.timeouts.sensor;
+    if d.emergency.triggered && no_sensor && out.request.level == BrakeLevel::Emergency {
+        f.aeb_without_sensor += 1;
     }
 }
 

@@ -7,6 +7,7 @@ use crate::run::ecu::Transport;
 use crate::run::error::HarnessError;
 use crate::v2x::V2xSource;
 use crate::world::sensors::Sensor;
+use brake_can_bridge::fault::Fault;
 use controller::params::{Params, ValidParams};
 use controller::scalar::Fixed;
 
@@ -48,6 +49,8 @@ pub struct Harness {
     v2x: Sensor,
     onboard: Sensor,
     transport: Transport,
+    /// The fault injected on the bus (over CAN only) and the seed its cases' seeds come from.
+    fault: Option<(Fault, u64)>,
     v2x_source: V2xSource,
     slot_us: i64,
     v2x_delay: usize,
@@ -93,6 +96,7 @@ impl Harness {
             v2x: Sensor::new(cfg.sensors.v2x),
             onboard: Sensor::new(*cfg.sensors.onboard(sys.sensor_set)),
             transport: Transport::Direct,
+            fault: None,
             v2x_source: V2xSource::Ideal,
             slot_us: (cfg.world.slot_s * 1e6).round() as i64,
             v2x_delay: cfg.slots(cfg.delays.v2x_s),
@@ -106,6 +110,20 @@ impl Harness {
     pub fn over(mut self, transport: Transport) -> Harness {
         self.transport = transport;
         self
+    }
+
+    /// The same harness over CAN with `fault` injected on the vehicle's side of the bus
+    /// (`brake_can_bridge::fault`); each case draws its own random choices from `seed` and
+    /// the case ([`crate::faults::case_seed`]).
+    pub fn with_fault(mut self, fault: Fault, seed: u64) -> Harness {
+        self.transport = Transport::Can;
+        self.fault = Some((fault, seed));
+        self
+    }
+
+    /// The injected fault and its seed, if any.
+    pub fn fault(&self) -> Option<(Fault, u64)> {
+        self.fault
     }
 
     /// The same harness, its controller computing in `scalar` (by default the

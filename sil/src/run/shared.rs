@@ -201,7 +201,8 @@ impl Member {
     fn new(c: usize, h: &Harness) -> Member {
         Member {
             c,
-            ecu: Ecu::new(h),
+            // A shared run is a direct one: no bus, no fault, no seed.
+            ecu: Ecu::new(h, 0),
             triggers: Outcome::start(0.0),
         }
     }

@@ -1,0 +1,324 @@
+//! The fault sweep (`sil faults`): every fault of `brake_can_bridge::fault` at each of its
+//! rates or durations, injected on the CAN link of the paper's cases and of the encounters
+//! that must not brake, and what it costs: the avoided share of Table V and the false
+//! activations, beside the same run without a fault. Each case draws its own faults from the
+//! sweep's seed and the case, so two configurations meet the same broken frames.
+//!
+//! The message faults (silence, frozen counter, frozen speed, dead actuator) begin at the
+//! brake system's first brake request: mid-intervention, where a fail-safe decision matters;
+//! a case without a request never meets them.
+
+pub mod report;
+
+use crate::config::Config;
+use crate::run::Harness;
+use crate::world::scenarios::Case;
+use brake_can_bridge::fault::{Fault, Message, Start};
+use serde::{Deserialize, Serialize};
+
+/// The shipped sweep (`config/faults.toml`), a file on top of the defaults.
+pub const FAULTS_TOML: &str = include_str!("../../config/faults.toml");
+
+/// The shipped sweep on the shipped defaults.
+///
+/// ```
+/// let cfg = sil::faults::default_config();
+/// assert!(cfg.faults.is_some() && cfg.families.is_some());
+/// ```
+pub fn default_config() -> Config {
+    Config::from_toml(FAULTS_TOML).expect("the shipped fault sweep is valid")
+}
+
+/// `[faults]`: which faults at which rates, on which sensor sets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultsConfig {
+    /// The seed every case's faults are drawn from.
+    pub seed: u64,
+    /// Sensor sets whose configurations of Table V are run (`min`, `mid`, `prem`).
+    pub sensor_sets: Vec<String>,
+    /// Frame loss probabilities.
+    #[serde(default)]
+    pub drop_p: Vec<f64>,
+    /// Delay probabilities, each frame held back 1…`delay_max_cycles` cycles.
+    #[serde(default)]
+    pub delay_p: Vec<f64>,
+    /// Longest delay (cycles).
+    #[serde(default = "one")]
+    pub delay_max_cycles: u8,
+    /// Duplication probabilities.
+    #[serde(default)]
+    pub duplicate_p: Vec<f64>,
+    /// Single-bit-flip probabilities.
+    #[serde(default)]
+    pub bit_flip_p: Vec<f64>,
+    /// Silences (ms) of each of `silence_messages`.
+    #[serde(default)]
+    pub silence_ms: Vec<u32>,
+    /// Messages that fall silent (`ego_motion`, `ego_pose`, `driver_inputs`, `sensor_list`,
+    /// `v2x_list`).
+    #[serde(default)]
+    pub silence_messages: Vec<String>,
+    /// Messages whose alive counter freezes.
+    #[serde(default)]
+    pub frozen_counter: Vec<String>,
+    /// Whether the ego speed freezes.
+    #[serde(default)]
+    pub frozen_speed: bool,
+    /// Whether the brake actuator stops answering.
+    #[serde(default)]
+    pub actuator_dead: bool,
+}
+
+fn one() -> u8 {
+    1
+}
+
+/// One fault of the sweep and its label (`drop 10 %`, `silence sensor_list 500 ms`, …).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setting {
+    /// The fault's kind (`none`, `drop`, `delay`, `duplicate`, `bit_flip`, `silence`,
+    /// `frozen_counter`, `frozen_speed`, `actuator_dead`).
+    pub kind: &'static str,
+    /// Its message, if it has one.
+    pub message: Option<Message>,
+    /// Its probability (frame faults) or duration in ms (silences).
+    pub value: Option<f64>,
+    /// The fault itself.
+    pub fault: Fault,
+}
+
+impl Setting {
+    /// Its label in tables.
+    pub fn label(&self) -> String {
+        let msg = self
+            .message
+            .map(|m| format!(" {}", m.name()))
+            .unwrap_or_default();
+        match (self.kind, self.value) {
+            ("silence", Some(ms)) => format!("silence{msg} {ms} ms"),
+            (k, Some(p)) => format!("{k}{msg} {} %", p * 100.0),
+            (k, None) => format!("{k}{msg}"),
+        }
+    }
+}
+
+/// The message of a configuration name.
+pub fn message(name: &str) -> Option<Message> {
+    Message::ALL.into_iter().find(|m| m.name() == name)
+}
+
+const FIRST_REQUEST: Start = Start::AfterFirstRequest { ms: 0 };
+
+impl FaultsConfig {
+    /// Every setting, the fault-free run first.
+    pub fn settings(&self) -> Vec<Setting> {
+        let mut out = vec![Setting {
+            kind: "none",
+            message: None,
+            value: None,
+            fault: Fault::None,
+        }];
+        let p = |v: f64| v as f32;
+        let mut rate = |kind, v: &[f64], f: &dyn Fn(f32) -> Fault| {
+            for &x in v {
+                out.push(Setting {
+                    kind,
+                    message: None,
+                    value: Some(x),
+                    fault: f(p(x)),
+                });
+            }
+        };
+        rate("drop", &self.drop_p, &|p| Fault::Drop { p });
+        let max_cycles = self.delay_max_cycles;
+        rate("delay", &self.delay_p, &|p| Fault::Delay { p, max_cycles });
+        rate("duplicate", &self.duplicate_p, &|p| Fault::Duplicate { p });
+        rate("bit_flip", &self.bit_flip_p, &|p| Fault::BitFlip { p });
+        for m in self.silence_messages.iter().filter_map(|m| message(m)) {
+            for &ms in &self.silence_ms {
+                out.push(Setting {
+                    kind: "silence",
+                    message: Some(m),
+                    value: Some(f64::from(ms)),
+                    fault: Fault::Silence {
+                        message: m,
+                        from: FIRST_REQUEST,
+                        duration_ms: ms,
+                    },
+                });
+            }
+        }
+        for m in self.frozen_counter.iter().filter_map(|m| message(m)) {
+            out.push(Setting {
+                kind: "frozen_counter",
+                message: Some(m),
+                value: None,
+                fault: Fault::FrozenCounter {
+                    message: m,
+                    from: FIRST_REQUEST,
+                },
+            });
+        }
+        let mut once = |on: bool, kind, fault| {
+            if on {
+                out.push(Setting {
+                    kind,
+                    message: None,
+                    value: None,
+                    fault,
+                });
+            }
+        };
+        once(
+            self.frozen_speed,
+            "frozen_speed",
+            Fault::FrozenSpeed {
+                from: FIRST_REQUEST,
+            },
+        );
+        once(
+            self.actuator_dead,
+            "actuator_dead",
+            Fault::ActuatorDead {
+                from: FIRST_REQUEST,
+            },
+        );
+        out
+    }
+
+    /// The first value the sweep cannot run, as `(key, message)`.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        let probs = [
+            ("drop_p", &self.drop_p),
+            ("delay_p", &self.delay_p),
+            ("duplicate_p", &self.duplicate_p),
+            ("bit_flip_p", &self.bit_flip_p),
+        ];
+        for (key, list) in probs {
+            if let Some((i, v)) = list
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(0.0..=1.0).contains(*v))
+            {
+                return Err((
+                    format!("faults.{key}[{i}]"),
+                    format!("{v} is not a probability in 0…1"),
+                ));
+            }
+        }
+        if self.delay_max_cycles == 0 {
+            return Err((
+                "faults.delay_max_cycles".into(),
+                "must be at least 1 cycle".into(),
+            ));
+        }
+        if let Some((i, v)) = self
+            .silence_ms
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(10..=60_000).contains(*v))
+        {
+            return Err((
+                format!("faults.silence_ms[{i}]"),
+                format!("{v} ms is not a silence in 10…60000 ms"),
+            ));
+        }
+        let names = [
+            ("silence_messages", &self.silence_messages),
+            ("frozen_counter", &self.frozen_counter),
+        ];
+        for (key, list) in names {
+            if let Some((i, v)) = list.iter().enumerate().find(|(_, v)| message(v).is_none()) {
+                return Err((
+                    format!("faults.{key}[{i}]"),
+                    format!(
+                        "{v:?} is not a message: ego_motion, ego_pose, driver_inputs, \
+                         sensor_list or v2x_list"
+                    ),
+                ));
+            }
+        }
+        for (i, s) in self.sensor_sets.iter().enumerate() {
+            if !["min", "mid", "prem"].contains(&s.as_str()) {
+                return Err((
+                    format!("faults.sensor_sets[{i}]"),
+                    format!("{s:?} is not a sensor set: min, mid or prem"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The seed of one case's faults: the harness's seed, the scenario, the variation and the
+/// encounter (0 without a fault).
+pub fn case_seed(h: &Harness, case: &Case) -> u64 {
+    let Some((_, base)) = h.fault() else {
+        return 0;
+    };
+    let v = &case.variation;
+    // The encounter by its printed form: every family and parameter, whatever families exist.
+    let encounter = format!("{:?}", case.encounter)
+        .bytes()
+        .fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3)
+        });
+    v2x::rng::case_seed(
+        base,
+        &[
+            u64::from(case.scenario.id),
+            v.ego_kph.to_bits(),
+            v.opp_kph.to_bits(),
+            v.impact_pct.to_bits(),
+            encounter,
+        ],
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_sweep_has_every_fault_kind_once_or_per_rate() {
+        let cfg = default_config();
+        let f = cfg.faults.unwrap();
+        f.check().unwrap();
+        let s = f.settings();
+        let kinds: Vec<&str> = s.iter().map(|s| s.kind).collect();
+        for k in [
+            "none",
+            "drop",
+            "delay",
+            "duplicate",
+            "bit_flip",
+            "silence",
+            "frozen_counter",
+            "frozen_speed",
+            "actuator_dead",
+        ] {
+            assert!(kinds.contains(&k), "{k}");
+        }
+        assert_eq!(s[0].fault, Fault::None);
+        let labels: Vec<String> = s.iter().map(Setting::label).collect();
+        assert!(labels.contains(&"drop 10 %".to_string()), "{labels:?}");
+        assert!(labels.contains(&"silence sensor_list 500 ms".to_string()));
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let mut f = default_config().faults.unwrap();
+        f.drop_p.push(1.5);
+        assert_eq!(
+            f.check().unwrap_err().0,
+            format!("faults.drop_p[{}]", f.drop_p.len() - 1)
+        );
+        let mut f = default_config().faults.unwrap();
+        f.frozen_counter = vec!["brake".into()];
+        assert_eq!(f.check().unwrap_err().0, "faults.frozen_counter[0]");
+        let mut f = default_config().faults.unwrap();
+        f.silence_ms = vec![5];
+        assert_eq!(f.check().unwrap_err().0, "faults.silence_ms[0]");
+    }
+}

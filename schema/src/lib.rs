@@ -108,6 +108,17 @@ pub enum Encounter {
         /// The opponent's post-encroachment time (s, > 0).
         pet_s: f64,
     },
+    /// Parked rows and oncoming traffic: the parked rows of the scenario are standing cars
+    /// the onboard sensors report, and a car comes the other way in the oncoming lane (none on
+    /// a one-way road) at the variation's opponent speed, its side `gap_m` from the ego's,
+    /// the two fronts level `meet_s` before the ego's front reaches the crossing. The
+    /// crossing road is empty: the opponent stands beyond every sensor's and V2X's range.
+    ParkedOncoming {
+        /// Side-to-side gap between the oncoming car and the ego (m).
+        gap_m: f64,
+        /// When the two fronts are level: this long before the ego reaches the crossing (s).
+        meet_s: f64,
+    },
 }
 
 impl Encounter {
@@ -123,6 +134,7 @@ impl Encounter {
             Encounter::Gap { .. } => "gap",
             Encounter::Yield { .. } => "yield",
             Encounter::Clutter { .. } => "v2x_clutter",
+            Encounter::ParkedOncoming { .. } => "parked_oncoming",
         }
     }
 }

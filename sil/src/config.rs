@@ -558,6 +558,20 @@ impl Config {
                 limits::check_encounter(crate::world::scenarios::Encounter::Clutter { pet_s })
                     .map_err(value(format!("families.v2x_clutter.pet_s[{i}]")))?;
             }
+            if let Some(p) = &f.parked_oncoming {
+                for (i, &gap_m) in p.gap_m.iter().enumerate() {
+                    let e =
+                        crate::world::scenarios::Encounter::ParkedOncoming { gap_m, meet_s: 0.0 };
+                    limits::check_encounter(e)
+                        .map_err(value(format!("families.parked_oncoming.gap_m[{i}]")))?;
+                }
+                for (i, &meet_s) in p.meet_s.iter().enumerate() {
+                    let e =
+                        crate::world::scenarios::Encounter::ParkedOncoming { gap_m: 1.0, meet_s };
+                    limits::check_encounter(e)
+                        .map_err(value(format!("families.parked_oncoming.meet_s[{i}]")))?;
+                }
+            }
             let y = &f.yielding;
             for (i, &decel_mps2) in y.decel_mps2.iter().enumerate() {
                 let e = crate::world::scenarios::Encounter::Yield {

@@ -6,6 +6,7 @@ use sil::config::Config;
 use sil::families::report::{row, table, trade, trade_table, Report, Row};
 use sil::families::{default_config, Family};
 use sil::report::kpi::{aggregate, CaseKpi};
+use sil::report::plot::false_activation_bars;
 use sil::run::{run_harnesses, Harness};
 use sil::v2x::{load_profile, V2xSource};
 use sil::world::scenarios::cases;
@@ -40,12 +41,13 @@ pub fn v2x_source(v2x: Option<&str>, sigma: Option<f64>) -> Result<(V2xSource, S
 /// Runs every family of `config` (default: the shipped `config/families.toml`) and Table V
 /// under the configurations of Table V, in both modes, the 2-stage systems with the V2X of
 /// `v2x` (default `ideal`; `sigma` replaces a chain profile's GNSS σ); prints the tables,
-/// writes the rows and the trade as JSON to `json`.
+/// writes the rows and the trade as JSON to `json`, draws the rows to `plot`.
 pub fn false_activations(
     config: Option<&Path>,
     json: Option<&Path>,
     v2x: Option<&str>,
     sigma: Option<f64>,
+    plot: Option<&Path>,
 ) -> CliResult {
     let base = match config {
         Some(p) => Config::load(p)?,
@@ -130,6 +132,9 @@ pub fn false_activations(
     println!(
         "\nEvery encounter is a near miss by construction: each activation is a false one. improved = [controller] stop_aware = true."
     );
+    if let Some(path) = plot {
+        false_activation_bars(&rows, path).map_err(|e| CliError::plot(path, e))?;
+    }
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&Report {
             rows,
@@ -173,7 +178,7 @@ mod tests {
         let cfg = small();
         let json = cfg.with_extension("json");
         let rows = |v2x: Option<&str>, sigma: Option<f64>| {
-            false_activations(Some(&cfg), Some(&json), v2x, sigma).unwrap();
+            false_activations(Some(&cfg), Some(&json), v2x, sigma, None).unwrap();
             let r: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
             r["rows"].as_array().unwrap().clone()
@@ -190,11 +195,26 @@ mod tests {
                 })
         };
         let ideal = rows(None, None);
+        // The parked-and-oncoming family runs under every V2X; its rows draw to the figure.
+        let svg = cfg.with_extension("svg");
+        false_activations(Some(&cfg), None, None, None, Some(&svg)).unwrap();
+        let drawn = std::fs::read_to_string(&svg).unwrap();
+        let _ = std::fs::remove_file(&svg);
+        assert!(drawn.contains("parked_oncoming: stage 1 per 1,000 encounters"));
         let exact = rows(Some("etsi"), None);
         let urban = rows(Some("urban"), Some(3.0));
         let _ = std::fs::remove_file(&cfg);
         let _ = std::fs::remove_file(&json);
         assert!(urban.iter().all(|r| r["v2x"] == "urban (GNSS σ 3 m)"));
+        // Scenario 2: 2 ego speeds × 2 gaps × 2 meeting times; the one-way 21: 2 ego speeds.
+        for rows in [&ideal, &exact, &urban] {
+            let po: Vec<_> = rows
+                .iter()
+                .filter(|r| r["family"] == "parked_oncoming")
+                .collect();
+            assert_eq!(po.len(), 2 * 12);
+            assert!(po.iter().all(|r| r["encounters"] == 10));
+        }
         // The ideal V2X has no clutter stations: the family is not run.
         assert_eq!(clutter(&ideal, "paper").0, 0);
         // 2 scenarios × 2 speeds × 2 PETs × 12 configurations.

@@ -97,6 +97,10 @@ pub enum Command {
         /// The GNSS σ per axis (m, 0…3) of a CAM-chain `--v2x` profile instead of its own.
         #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = number)]
         gnss_sigma_m: Option<f64>,
+        /// Draw stage 1's and the AEB's activations per 1,000 encounters, per family and
+        /// configuration, paper mode beside improved mode (SVG).
+        #[arg(long, value_name = "F.svg")]
+        plot: Option<PathBuf>,
     },
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
@@ -328,11 +332,13 @@ pub fn main_with(cli: Cli) -> CliResult {
             json,
             v2x,
             gnss_sigma_m,
+            plot,
         } => false_activations::false_activations(
             config.as_deref(),
             json.as_deref(),
             v2x.as_deref(),
             gnss_sigma_m,
+            plot.as_deref(),
         ),
     }
 }

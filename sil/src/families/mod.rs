@@ -5,6 +5,11 @@
 //!   ahead of the ego, or the ego passes first and the opponent arrives that long after it.
 //! - **Yielding** ([`Encounter::Yield`]): timed like the paper's case, the opponent brakes
 //!   and stops before the ego's lane.
+//! - **V2X clutter** ([`Encounter::Clutter`], CAM chains only): equipped parked and following
+//!   cars, a crossing car that has passed.
+//! - **Parked and oncoming** ([`Encounter::ParkedOncoming`]): the parked rows as standing cars
+//!   the sensors report, a car in the oncoming lane, an empty crossing road
+//!   (`crate::world::others`).
 //!
 //! Every case is a near miss by construction: unbraked, the two never touch (tested for
 //! every case of the shipped families). Any activation in them is a false one. The command
@@ -39,6 +44,19 @@ pub struct FamiliesConfig {
     /// V2X clutter (absent: the family is not run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v2x_clutter: Option<GapFamily>,
+    /// Parked rows and oncoming traffic (absent: the family is not run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parked_oncoming: Option<ParkedOncomingFamily>,
+}
+
+/// Parked rows and oncoming traffic: the oncoming car's side-to-side gaps and meeting times.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParkedOncomingFamily {
+    /// Side-to-side gaps between the oncoming car and the ego (m).
+    pub gap_m: Vec<f64>,
+    /// When the two fronts are level, before the ego's front reaches the crossing (s).
+    pub meet_s: Vec<f64>,
 }
 
 /// Ego and opponent speeds (km/h).
@@ -80,11 +98,18 @@ pub enum Family {
     Yield,
     /// V2X clutter: parked and following equipped cars, a crossing car that has passed.
     Clutter,
+    /// Parked rows the sensors report, a car in the oncoming lane, no crossing traffic.
+    ParkedOncoming,
 }
 
 impl Family {
     /// Every family, in report order.
-    pub const ALL: [Family; 3] = [Family::Gap, Family::Yield, Family::Clutter];
+    pub const ALL: [Family; 4] = [
+        Family::Gap,
+        Family::Yield,
+        Family::Clutter,
+        Family::ParkedOncoming,
+    ];
 
     /// Its name (`gap`, `yield`), as in [`Encounter::family`].
     pub fn name(self) -> &'static str {
@@ -92,6 +117,7 @@ impl Family {
             Family::Gap => "gap",
             Family::Yield => "yield",
             Family::Clutter => "v2x_clutter",
+            Family::ParkedOncoming => "parked_oncoming",
         }
     }
 }
@@ -112,6 +138,17 @@ impl FamiliesConfig {
                 .flat_map(|c| c.pet_s.iter())
                 .map(|&pet_s| (Encounter::Clutter { pet_s }, 50.0))
                 .collect(),
+            Family::ParkedOncoming => {
+                let mut out = Vec::new();
+                for p in self.parked_oncoming.iter() {
+                    for &meet_s in &p.meet_s {
+                        for &gap_m in &p.gap_m {
+                            out.push((Encounter::ParkedOncoming { gap_m, meet_s }, 50.0));
+                        }
+                    }
+                }
+                out
+            }
             Family::Yield => {
                 let y = &self.yielding;
                 let mut out = Vec::new();
@@ -144,13 +181,26 @@ impl FamiliesConfig {
             {
                 continue;
             }
-            let speeds = match scenario.opponent {
-                crate::config::OpponentKind::Car => &self.car,
-                crate::config::OpponentKind::Bicycle => &self.bicycle,
+            let speeds = match (family, scenario.opponent) {
+                // Its moving road user is the oncoming car, whatever crosses elsewhere.
+                (Family::ParkedOncoming, _) | (_, crate::config::OpponentKind::Car) => &self.car,
+                (_, crate::config::OpponentKind::Bicycle) => &self.bicycle,
             };
-            for &opp_kph in &speeds.opp_kph {
+            // A one-way road has no oncoming car: its speed and gap change nothing, so one
+            // encounter per ego speed (the lists' first) is all there is.
+            let one_way = family == Family::ParkedOncoming
+                && scenario.use_case == crate::config::UseCase::ScpLdOneWay;
+            let (opp_list, enc_list) = if one_way {
+                (
+                    &speeds.opp_kph[..speeds.opp_kph.len().min(1)],
+                    &encounters[..encounters.len().min(1)],
+                )
+            } else {
+                (&speeds.opp_kph[..], &encounters[..])
+            };
+            for &opp_kph in opp_list {
                 for &ego_kph in &speeds.ego_kph {
-                    for &(encounter, impact_pct) in &encounters {
+                    for &(encounter, impact_pct) in enc_list {
                         out.push(Case {
                             scenario,
                             variation: Variation {
@@ -217,10 +267,37 @@ mod tests {
             let cases = fam.cases(&cfg, family);
             assert!(cases.len() > 1000, "{}: {}", family.name(), cases.len());
             for case in &cases {
-                let (_, touched) = unbraked(case, &cfg);
+                let (states, touched) = unbraked(case, &cfg);
                 assert!(!touched, "{case:?}");
+                // The parked and oncoming cars: never nearer than 0.75 m (scenario 35's row,
+                // 1.65 m from the ego's path) to the ego's footprint, to its end at the
+                // crossing.
+                if let Encounter::ParkedOncoming { .. } = case.encounter {
+                    let last = states.last().unwrap();
+                    assert!(
+                        last.ego.center.y > 0.0,
+                        "{case:?}: ended before the crossing"
+                    );
+                    let margin = states
+                        .iter()
+                        .map(|w| w.others.unwrap().clearance(&w.ego))
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(margin >= 0.75 - 1e-9, "{case:?}: {margin}");
+                }
             }
         }
+        // The margin is measured: the oncoming car moved into the ego's lane touches it.
+        let mut near = fam.cases(&cfg, Family::ParkedOncoming)[0];
+        near.encounter = Encounter::ParkedOncoming {
+            gap_m: 0.05,
+            meet_s: 2.0,
+        };
+        let (states, _) = unbraked(&near, &cfg);
+        let margin = states
+            .iter()
+            .map(|w| w.others.unwrap().clearance(&w.ego))
+            .fold(f64::INFINITY, f64::min);
+        assert!((margin - 0.05).abs() < 1e-9, "{margin}");
         // The same placement as a paper case does touch: the check can fail.
         let mut paper = fam.cases(&cfg, Family::Yield)[0];
         paper.encounter = Encounter::Paper;
@@ -293,6 +370,122 @@ mod tests {
     }
 
     #[test]
+    fn the_oncoming_car_keeps_its_gap_and_meets_the_ego_when_it_says() {
+        let cfg = default_config();
+        let fam = cfg.families.clone().unwrap();
+        let mut checked = 0;
+        for case in fam.cases(&cfg, Family::ParkedOncoming).iter().step_by(7) {
+            let Encounter::ParkedOncoming { gap_m, meet_s } = case.encounter else {
+                unreachable!()
+            };
+            let (states, _) = unbraked(case, &cfg);
+            let one_way = case.scenario.use_case == crate::config::UseCase::ScpLdOneWay;
+            assert_eq!(states[0].others.unwrap().oncoming.is_none(), one_way);
+            if one_way {
+                continue;
+            }
+            let dt = cfg.world.slot_s;
+            let k_meet = ((cfg.world.contact_time_s - meet_s) / dt).round() as usize;
+            for (k, w) in states.iter().enumerate() {
+                let o = w.others.unwrap().oncoming.unwrap();
+                // Side to side: centre lines a car's width plus the gap apart, the oncoming
+                // car to the ego's west, both straight.
+                let side =
+                    (w.ego.center.x - o.center.x) - 0.5 * (w.ego.shape.width_m + o.shape.width_m);
+                assert!((side - gap_m).abs() < 1e-9, "{case:?} at {k}: {side}");
+                assert_eq!(o.heading, crate::world::geometry::heading(0.0, -1.0));
+                assert!((o.speed - case.variation.opp_kph / 3.6).abs() < 1e-12);
+                if k == k_meet {
+                    let level = o.front_center().y - w.ego.front_center().y;
+                    assert!(level.abs() < 1e-6, "{case:?}: fronts {level} m apart");
+                }
+            }
+            checked += 1;
+        }
+        assert!(checked > 100, "{checked}");
+    }
+
+    /// Watches which sensor and V2X objects the controller is given, slot by slot.
+    #[derive(Default)]
+    struct Ids {
+        sensor: Vec<Vec<u16>>,
+        v2x: Vec<Vec<u16>>,
+    }
+
+    impl crate::run::Observer for Ids {
+        fn slot(&mut self, view: &crate::run::SlotView<'_>) {
+            self.sensor
+                .push(view.inputs.sensor.iter().map(|o| o.id).collect());
+            self.v2x
+                .push(view.inputs.v2x.iter().map(|o| o.id).collect());
+        }
+    }
+
+    #[test]
+    fn parked_cars_and_the_oncoming_car_reach_the_controller_and_both_paths_agree() {
+        use crate::config::{system_config, SensorSet, System};
+        use crate::run::{run_case, run_harnesses, Harness, NoObserver};
+        use crate::world::others::{ONCOMING_SENSOR_ID, ONCOMING_V2X_ID, PARKED_SENSOR_ID};
+        let mut cfg = default_config();
+        let fam = cfg.families.as_mut().unwrap();
+        fam.scenarios = Some(vec![1, 2, 21, 35]);
+        fam.car.ego_kph = vec![30.0, 60.0];
+        fam.car.opp_kph = vec![50.0];
+        let fam = fam.clone();
+        let cases = fam.cases(&cfg, Family::ParkedOncoming);
+        // Scenarios 1, 2, 35: 2 ego speeds × 2 gaps × 2 meets; the one-way 21: 2 ego speeds.
+        assert_eq!(cases.len(), 3 * 8 + 2);
+        let two = system_config(SensorSet::Mid, System::TwoStage, Some(2.0));
+        let h = Harness::new(&cfg, two).unwrap();
+        let parked = |ids: &Ids| {
+            ids.sensor
+                .iter()
+                .filter(|l| l.iter().any(|&i| i >= PARKED_SENSOR_ID))
+                .count()
+        };
+        for case in &cases {
+            let mut ids = Ids::default();
+            run_case(&h, case, None, &mut ids).unwrap();
+            let n = parked(&ids);
+            match case.scenario.id {
+                // Parked rows: standing cars in the sensor list of some slots, not of all.
+                1 | 21 | 35 => assert!(n > 10 && n < ids.sensor.len(), "{case:?}: {n}"),
+                _ => assert_eq!(n, 0, "{case:?}: a building has no parked cars"),
+            }
+            assert!(ids
+                .sensor
+                .iter()
+                .all(|l| l.len() <= controller::MAX_SENSOR_OBJECTS));
+            let oncoming = ids.sensor.iter().any(|l| l.contains(&ONCOMING_SENSOR_ID));
+            let equipped = ids.v2x.iter().any(|l| l.contains(&ONCOMING_V2X_ID));
+            let one_way = case.scenario.id == 21;
+            assert_eq!((oncoming, equipped), (!one_way, !one_way), "{case:?}");
+        }
+        // The shared run of several configurations is each one's own run, in both modes.
+        let systems = [
+            two,
+            system_config(SensorSet::Prem, System::TwoStage, Some(1.25)),
+            system_config(SensorSet::Min, System::Aeb, None),
+        ];
+        for stop_aware in [false, true] {
+            cfg.controller.stop_aware = stop_aware;
+            let hs: Vec<Harness> = systems
+                .iter()
+                .map(|s| Harness::new(&cfg, *s).unwrap())
+                .collect();
+            let shared = run_harnesses(&hs, &cases, &|_| {}).unwrap();
+            let alone_cfg = cfg.clone().every_slot();
+            for (h, run) in hs.iter().zip(&shared) {
+                let alone = Harness::new(&alone_cfg, *h.sys()).unwrap();
+                for r in &run.results {
+                    let o = run_case(&alone, &r.case, None, &mut NoObserver).unwrap();
+                    assert_eq!(o, r.outcome, "{:?} {:?}", h.sys(), r.case);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_families_make_their_cases_in_order_and_the_paper_config_has_none() {
         assert!(Config::default().families.is_none());
         let cfg = default_config();
@@ -301,6 +494,15 @@ mod tests {
         // 35 scenarios × 5 × 5 speeds × 6 PETs.
         assert_eq!(gap.len(), 35 * 25 * 6);
         assert_eq!(fam.cases(&cfg, Family::Yield).len(), 35 * 25 * 9);
+        // 24 two-way scenarios × 5 × 5 speeds × 2 gaps × 2 meets; 11 one-way × 5 ego speeds.
+        let po = fam.cases(&cfg, Family::ParkedOncoming);
+        assert_eq!(po.len(), 24 * 25 * 4 + 11 * 5);
+        assert!(po.iter().all(|c| c.encounter.family() == "parked_oncoming"));
+        // Car speeds in every scenario, a bicycle scenario's included.
+        assert!(po
+            .iter()
+            .filter(|c| c.scenario.id == 31)
+            .all(|c| c.variation.opp_kph >= 20.0));
         assert!(gap.iter().all(|c| c.encounter.family() == "gap"));
         assert_eq!(gap[0].encounter, Encounter::Gap { pet_s: -3.0 });
         assert_eq!(gap[6].variation.ego_kph, 30.0);

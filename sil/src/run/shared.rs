@@ -14,7 +14,7 @@ use crate::run::case::{advance_world, finish_outcome, link_failure, NoObserver, 
 use crate::run::ecu::{Ctl, Ecu};
 use crate::run::error::HarnessError;
 use crate::run::harness::Harness;
-use crate::run::inputs::{class_of, ego_state, sensor_message, v2x_message};
+use crate::run::inputs::{class_of, ego_state, sensor_message, v2x_message, OthersSeen};
 use crate::run::timing::Histogram;
 use crate::v2x::{CaseChain, V2xList, V2xSource};
 use crate::world::actuator::Actuator;
@@ -112,7 +112,7 @@ impl<'h> Shared<'h> {
             world,
             act: Actuator::new(h0.dead_slots(), cfg.actuator.release_jerk_mps3),
             out: Outcome::start(h0.max_slots() as f64 * cfg.world.slot_s),
-            sightings: Sightings::new(self.ring, self.sensors.len()),
+            sightings: Sightings::new(self.ring, self.sensors.len(), world.others.is_some()),
             members,
             next: 0,
         };
@@ -146,17 +146,20 @@ struct Sightings {
     v2x: Vec<Option<V2xObject<f32>>>,
     onboard: Vec<Option<SensorObject<f32>>>,
     sensors: usize,
+    /// What they saw of the world's other road users, if it has some.
+    others: Option<OthersSeen>,
 }
 
 impl Sightings {
     /// Room for at least `ring` slots: a power of two, so that a slot's place is a mask
     /// rather than a division.
-    fn new(ring: usize, sensors: usize) -> Sightings {
+    fn new(ring: usize, sensors: usize, others: bool) -> Sightings {
         let ring = ring.next_power_of_two();
         Sightings {
             v2x: vec![None; ring],
             onboard: vec![None; ring * sensors],
             sensors,
+            others: others.then(|| OthersSeen::new(ring, sensors)),
         }
     }
 
@@ -184,6 +187,13 @@ impl Sightings {
             let row = self.at(k - h.sensor_delay()) * self.sensors;
             for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
                 *seen = self.onboard[row + s].is_some();
+            }
+        }
+        if let Some(o) = &self.others {
+            // Whether a member takes the ideal V2X is `Delivered::to`'s to say.
+            d.v2x |= o.delivers(k, Some(h.v2x_delay()), usize::MAX, 0);
+            for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
+                *seen |= o.delivers(k, None, h.sensor_delay(), s);
             }
         }
         d
@@ -330,6 +340,10 @@ impl Cohort {
                 && sensor.sees(&w.ego, &w.opp, obs))
             .then(|| sensor_message(w, stamp, class));
         }
+        if let (Some(seen), Some(others)) = (self.sightings.others.as_mut(), w.others.as_ref()) {
+            let v2x = wanted.ideal_v2x.then(|| h0.v2x());
+            seen.sense(k, stamp, w, others, v2x, &shared.sensors, &wanted.sensors);
+        }
     }
 
     /// Moves the members whose request in slot `k` differs from the first member's into new
@@ -427,5 +441,14 @@ fn fill(inputs: &mut Inputs<f32>, seen: &Sightings, h: &Harness, sensor: usize, 
         if let Some(m) = seen.onboard(k - h.sensor_delay(), sensor) {
             let _ = inputs.sensor.push(m);
         }
+    }
+    if let Some(o) = &seen.others {
+        // An ideal V2X only: a chain's oncoming car comes with the chain's objects.
+        let v2x_delay = if h.uses_ideal_v2x() {
+            h.v2x_delay()
+        } else {
+            usize::MAX
+        };
+        o.deliver(inputs, k, v2x_delay, h.sensor_delay(), sensor);
     }
 }

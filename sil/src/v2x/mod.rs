@@ -106,6 +106,7 @@ pub fn case_seed(cfg: &ChainConfig, case: &Case) -> u64 {
             stop_gap_m,
         } => (2, decel_mps2, stop_gap_m),
         Encounter::Clutter { pet_s } => (3, pet_s, 0.0),
+        Encounter::ParkedOncoming { gap_m, meet_s } => (4, gap_m, meet_s),
     };
     v2x::rng::case_seed(
         cfg.seed,
@@ -131,6 +132,8 @@ enum Mover {
     Opponent,
     /// A V2X-only road user of the clutter family.
     Clutter(clutter::Station),
+    /// The oncoming car of the parked-and-oncoming family (the world's).
+    Oncoming,
 }
 
 /// One sending station: its chain and what it needs between slots.
@@ -181,6 +184,24 @@ impl CaseChain {
                 });
             }
         }
+        if let Some(car) = world.others.and_then(|o| o.oncoming) {
+            // Equipped like the opponent, its own station with its own draws.
+            let mut own = *cfg;
+            own.station_id = cfg.station_id + 1;
+            senders.push(Sender {
+                chain: Chain::new(
+                    &own,
+                    v2x::rng::case_seed(seed, &[1]),
+                    Station {
+                        station_type: 5,
+                        length_m: car.shape.length_m,
+                        width_m: car.shape.width_m,
+                    },
+                ),
+                mover: Mover::Oncoming,
+                last_speed: None,
+            });
+        }
         CaseChain {
             senders,
             path_when_blocked: match case.scenario.obstruction {
@@ -227,6 +248,18 @@ impl CaseChain {
                     )
                 }
                 Mover::Clutter(st) => st.at(t),
+                Mover::Oncoming => {
+                    let Some(car) = world.others.and_then(|o| o.oncoming) else {
+                        continue;
+                    };
+                    let antenna = car.behind_front(car.shape.antenna_behind_front_m);
+                    (
+                        car.front_center(),
+                        direction(&car.heading),
+                        car.speed,
+                        antenna,
+                    )
+                }
             };
             let accel = s.last_speed.map_or(0.0, |v| (speed - v) / self.slot_s);
             s.last_speed = Some(speed);

@@ -87,7 +87,9 @@ pub fn impact_pct(pct: f64) -> Result<f64, RangeError> {
 /// The encounters a case may have, in words (`sil run --encounter`).
 pub const ENCOUNTERS: &str = "paper, gap:PET (post-encroachment time in s, 0 < |PET| ≤ 10; \
     > 0 the opponent passes first), yield:DECEL:GAP (m/s², 0 < DECEL ≤ 10; stop gap in m, \
-    0 ≤ GAP ≤ 20) or clutter:PET (V2X clutter, the opponent PET ahead, 0 < PET ≤ 10)";
+    0 ≤ GAP ≤ 20), clutter:PET (V2X clutter, the opponent PET ahead, 0 < PET ≤ 10) or \
+    parked_oncoming:GAP:MEET (parked rows and an oncoming car GAP m beside the ego, 0 < GAP ≤ 5, \
+    fronts level MEET s before the crossing, 0 ≤ MEET ≤ 10)";
 
 /// `e` if its numbers are within their ranges: a gap's PET non-zero and at most 10 s either
 /// way (zero would be a touch), a yielding opponent's deceleration positive and at most
@@ -142,6 +144,24 @@ pub fn check_encounter(e: Encounter) -> Result<Encounter, RangeError> {
                 "a finite number of metres, 0 ≤ d ≤ 20",
             )
         }
+        Encounter::ParkedOncoming { gap_m, .. }
+            if !(gap_m.is_finite() && gap_m > 0.0 && gap_m <= 5.0) =>
+        {
+            bad(
+                "oncoming side-to-side gap",
+                gap_m,
+                "a finite number of metres, 0 < d ≤ 5 (within the oncoming lane)",
+            )
+        }
+        Encounter::ParkedOncoming { meet_s, .. }
+            if !(meet_s.is_finite() && (0.0..=10.0).contains(&meet_s)) =>
+        {
+            bad(
+                "oncoming meeting time",
+                meet_s,
+                "a finite number of seconds before the crossing, 0 ≤ t ≤ 10",
+            )
+        }
         _ => Ok(e),
     }
 }
@@ -156,6 +176,11 @@ pub fn check_encounter(e: Encounter) -> Result<Encounter, RangeError> {
 ///     parse_encounter("yield:3:1.5"),
 ///     Ok(Encounter::Yield { decel_mps2: 3.0, stop_gap_m: 1.5 })
 /// );
+/// assert_eq!(
+///     parse_encounter("parked_oncoming:1.5:2"),
+///     Ok(Encounter::ParkedOncoming { gap_m: 1.5, meet_s: 2.0 })
+/// );
+/// assert!(parse_encounter("parked_oncoming:0:2").is_err());
 /// assert!(parse_encounter("overtake:2").unwrap_err().starts_with("unknown encounter family `overtake`"));
 /// ```
 pub fn parse_encounter(s: &str) -> Result<Encounter, String> {
@@ -169,11 +194,17 @@ pub fn parse_encounter(s: &str) -> Result<Encounter, String> {
         ["paper"] => Encounter::Paper,
         ["gap", pet] => Encounter::Gap { pet_s: num(pet)? },
         ["clutter", pet] => Encounter::Clutter { pet_s: num(pet)? },
+        ["parked_oncoming", gap, meet] => Encounter::ParkedOncoming {
+            gap_m: num(gap)?,
+            meet_s: num(meet)?,
+        },
         ["yield", a, d] => Encounter::Yield {
             decel_mps2: num(a)?,
             stop_gap_m: num(d)?,
         },
-        [family, ..] if !["paper", "gap", "yield", "clutter"].contains(family) => {
+        [family, ..]
+            if !["paper", "gap", "yield", "clutter", "parked_oncoming"].contains(family) =>
+        {
             return Err(format!(
                 "unknown encounter family `{family}`; an encounter is {ENCOUNTERS}"
             ))

@@ -6,6 +6,7 @@ pub mod actuator;
 pub mod geometry;
 pub mod injury;
 pub mod limits;
+pub mod others;
 pub mod scenarios;
 pub mod sensors;
 pub mod vehicle;
@@ -13,6 +14,7 @@ pub mod vehicle;
 use crate::config::{Config, OpponentKind, VehicleShape};
 use crate::world::actuator::SlotMotion;
 use crate::world::geometry::{direction, heading, overlaps, point, serialize_point, Point2, Rect};
+use crate::world::others::{Others, ABSENT_OPPONENT_M};
 use crate::world::scenarios::{Case, Encounter};
 use crate::world::vehicle::Vehicle;
 use serde::Serialize;
@@ -91,6 +93,8 @@ pub struct World {
     /// Where and how hard the opponent brakes to a stop, if it does (a yielding opponent);
     /// otherwise it keeps its speed.
     pub opp_stop: Option<Stop>,
+    /// The parked cars and the oncoming car of the parked-and-oncoming family.
+    pub others: Option<Others>,
 }
 
 /// Half the width of the ego's lane (m): a 3.5 m urban lane (the standard cross-sections of
@@ -179,11 +183,47 @@ impl World {
                 };
                 (paper_x, Some(stop))
             }
+            // The crossing road is empty: the opponent stands out of every source's reach.
+            Encounter::ParkedOncoming { .. } => (s * ABSENT_OPPONENT_M, None),
+        };
+        let ego = Vehicle::new(ego_shape, Point2::new(0.0, ego_y), heading(0.0, 1.0), v_e);
+        let (opp_v, others) = match case.encounter {
+            Encounter::ParkedOncoming { gap_m, meet_s } => {
+                let rows = match sc.obstruction {
+                    crate::config::ObstructionKind::Building => Vec::new(),
+                    _ => sc.obstructions(&cfg.obstruction),
+                };
+                let oncoming = (sc.use_case != crate::config::UseCase::ScpLdOneWay).then(|| {
+                    // Its front level with the ego's `meet_s` before the ego's front reaches
+                    // the crossing (at t_c), driving south at the variation's opponent speed.
+                    let t_m = t_c - meet_s;
+                    let y_meet = -0.5 * opp_shape.width_m - v_e * meet_s;
+                    let front_y = y_meet + v_o * t_m;
+                    let x = Others::oncoming_x(gap_m, ego_shape.width_m);
+                    let centre = Point2::new(x, front_y + 0.5 * ego_shape.length_m);
+                    Vehicle::new(ego_shape, centre, heading(0.0, -1.0), v_o)
+                });
+                let others = Others {
+                    oncoming,
+                    rows: [rows.first().copied(), rows.get(1).copied()],
+                };
+                (0.0, Some(others))
+            }
+            _ => (v_o, None),
         };
         World {
-            ego: Vehicle::new(ego_shape, Point2::new(0.0, ego_y), heading(0.0, 1.0), v_e),
-            opp: Vehicle::new(opp_shape, Point2::new(opp_x, 0.0), heading(-s, 0.0), v_o),
+            ego,
+            opp: Vehicle::new(opp_shape, Point2::new(opp_x, 0.0), heading(-s, 0.0), opp_v),
             opp_stop,
+            others,
+        }
+    }
+
+    /// Moves the oncoming car, if there is one, over `h` seconds at its speed.
+    fn move_others(&mut self, h: f64) {
+        if let Some(o) = self.others.as_mut().and_then(|o| o.oncoming.as_mut()) {
+            let d = o.speed * h;
+            o.drive(d);
         }
     }
 
@@ -211,6 +251,7 @@ impl World {
         w.ego.drive(ds);
         w.ego.speed = v;
         w.move_opponent(t);
+        w.move_others(t);
         w
     }
 
@@ -220,6 +261,7 @@ impl World {
         self.ego.drive(ds);
         self.ego.speed = v;
         self.move_opponent(h);
+        self.move_others(h);
     }
 
     /// Whether the rectangles overlap (touching counts).

@@ -44,6 +44,31 @@ impl Sensor {
         sector.contains(&p)
             && !(self.spec.occluded && obstructions.iter().any(|o| o.blocks(&sector.apex, &p)))
     }
+
+    /// Whether a standing object of footprint `b` is seen: the point of `b` nearest the
+    /// sensor is in the sector and in line of sight past every box of `occluders` but `b`.
+    pub fn sees_standing(&self, ego: &Vehicle, b: &Aabb, occluders: &[Aabb]) -> bool {
+        let sector = self.sector(ego);
+        let a = sector.apex;
+        let p = Point2::new(a.x.clamp(b.min.x, b.max.x), a.y.clamp(b.min.y, b.max.y));
+        if !sector.contains(&p) {
+            return false;
+        }
+        let (lo, hi) = (
+            Point2::new(a.x.min(p.x), a.y.min(p.y)),
+            Point2::new(a.x.max(p.x), a.y.max(p.y)),
+        );
+        !(self.spec.occluded
+            && occluders.iter().any(|o| {
+                // Only a box that overlaps the sight line's bounding box can block it.
+                o != b
+                    && o.min.x <= hi.x
+                    && o.max.x >= lo.x
+                    && o.min.y <= hi.y
+                    && o.max.y >= lo.y
+                    && o.blocks(&a, &p)
+            }))
+    }
 }
 
 /// The opponent's point a sensor must see.

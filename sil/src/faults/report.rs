@@ -230,3 +230,69 @@ pub fn table(rows: &[Row]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::faults::FAULTS_TOML;
+
+    /// The shipped sweep on two scenarios and a few speeds, with four of its faults.
+    fn small() -> Config {
+        let text = FAULTS_TOML
+            .lines()
+            .map(|l| match l {
+                l if l.starts_with("car = ") => "car = { ego_kph = [40.0], opp_kph = [30.0] }",
+                l if l.starts_with("bicycle = ") => {
+                    "bicycle = { ego_kph = [40.0], opp_kph = [15.0] }"
+                }
+                l if l.starts_with("[families]") => "[families]\nscenarios = [2, 21]",
+                l => l,
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+            + "\n[variations.car]\nopp_kph = [30.0]\nego_kph = [30.0, 50.0]\nimpact_pct = [25.0, 50.0]\n\
+               [variations.bicycle]\nopp_kph = [15.0]\nego_kph = [40.0]\nimpact_pct = [50.0]\n";
+        let mut cfg = Config::from_toml(&text).unwrap();
+        let f = cfg.faults.as_mut().unwrap();
+        f.drop_p.clear();
+        f.delay_p.clear();
+        f.duplicate_p.clear();
+        f.bit_flip_p = vec![0.1];
+        f.silence_ms = vec![2000];
+        f.silence_messages = vec!["sensor_list".into(), "ego_motion".into()];
+        f.frozen_counter.clear();
+        f.frozen_speed = false;
+        f.actuator_dead = true;
+        cfg
+    }
+
+    #[test]
+    fn each_fault_costs_what_the_fail_safe_rules_say_and_no_corrupted_frame_gets_through() {
+        let cfg = small();
+        let f = cfg.faults.clone().unwrap();
+        let report = run(&cfg, &f, &|_| ()).unwrap();
+        let rows = |fault: &str| -> Vec<&Row> {
+            report.rows.iter().filter(|r| r.fault == fault).collect()
+        };
+        let aeb = |fault: &str| *rows(fault).iter().find(|r| r.system == "aeb").unwrap();
+        assert_eq!(report.rows.len(), 5 * 4, "5 settings × the mid set's 4 configurations");
+        assert!(report.every_corrupted_frame_rejected && report.no_aeb_without_sensor);
+        for r in rows("none") {
+            assert_eq!((r.rejected, r.cases_with_fault_state), (0, 0), "{r:?}");
+            assert!(r.encounters > 0 && r.frames > 0);
+        }
+        let flips = rows("bit_flip 10 %");
+        assert!(flips.iter().all(|r| r.corrupted > 0 && r.corrupted == r.crc_rejected));
+        // A braking AEB holds through a 2 s loss of its sensor list or of the ego state: the
+        // AEB alone avoids what it avoids without the fault.
+        let clean = aeb("none").avoided_pct;
+        assert!(clean > 0.0);
+        assert_eq!(aeb("silence sensor_list 2000 ms").avoided_pct, clean);
+        assert_eq!(aeb("silence ego_motion 2000 ms").avoided_pct, clean);
+        // A dead actuator avoids nothing, and the controller says so.
+        for r in rows("actuator_dead") {
+            assert_eq!(r.avoided_pct, 0.0, "{r:?}");
+            assert!(r.cases_with_fault_state > 0);
+        }
+    }
+}

@@ -159,14 +159,17 @@ impl From<controller::io::Health> for FaultState {
 ///
 /// ```
 /// let cfg = brake_can_bridge::adapter::AdapterConfig::default();
-/// assert_eq!((cfg.timeout_cycles, cfg.max_counter_jump), (3, 1));
+/// assert_eq!((cfg.timeout_cycles, cfg.max_counter_jump), (3, 2));
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct AdapterConfig {
     /// A message times out once more than this many of its cycles pass without a valid frame.
     pub timeout_cycles: u32,
-    /// Largest accepted alive-counter step: 1 rejects the first frame after a lost one (the
-    /// one after it re-synchronises).
+    /// Largest accepted alive-counter step: 2 (the default) accepts the frame after one lost
+    /// frame; a larger step rejects that frame and re-synchronises on it. With 1, every lost
+    /// frame costs the next one too, and two losses two cycles apart make a four-cycle gap —
+    /// a timeout: under 1 % frame loss a quarter of the fault sweep's cases then saw a
+    /// `Fault` (`sil faults`).
     pub max_counter_jump: u8,
 }
 
@@ -174,7 +177,7 @@ impl Default for AdapterConfig {
     fn default() -> Self {
         AdapterConfig {
             timeout_cycles: 3,
-            max_counter_jump: 1,
+            max_counter_jump: 2,
         }
     }
 }

@@ -257,7 +257,11 @@ fn repeated_counter_is_rejected() {
 fn skipped_counter_is_rejected_then_resynchronises() {
     let mut rig = Rig::new();
     rig.cycle(at(0), &frames(at(0), &calm_world(), 0));
-    let (results, inputs, level) = rig.cycle(at(1), &frames(at(1), &v2x_threat(at(1)), 2));
+    // One lost frame (counter 0 → 2) is tolerated ...
+    let (results, _, _) = rig.cycle(at(1), &frames(at(1), &calm_world(), 2));
+    assert!(results.iter().all(Result::is_ok));
+    // ... two (2 → 5) are not.
+    let (results, inputs, level) = rig.cycle(at(2), &frames(at(2), &v2x_threat(at(2)), 5));
     assert_eq!(
         results
             .iter()
@@ -268,7 +272,7 @@ fn skipped_counter_is_rejected_then_resynchronises() {
     assert!(inputs.v2x.is_empty());
     assert_eq!(level, BrakeLevel::None);
     // The next frames in sequence with the skipped one are accepted again.
-    let (results, inputs, level) = rig.cycle(at(2), &frames(at(2), &v2x_threat(at(2)), 3));
+    let (results, inputs, level) = rig.cycle(at(3), &frames(at(3), &v2x_threat(at(3)), 6));
     assert!(results.iter().all(Result::is_ok));
     assert_eq!((inputs.v2x.len(), level), (1, BrakeLevel::Partial));
     assert_eq!(rig.counters().counter, 5);

@@ -312,18 +312,16 @@ impl<S: Real> Controller<S> {
         };
         let mut standstill = false;
         // A timed-out list is ignored whatever it holds ([`io::Timeouts`]).
-        let (no_v2x, no_sensor) = (heapless::Vec::new(), heapless::Vec::new());
-        let v2x_in: &heapless::Vec<V2xObject<S>, MAX_V2X_OBJECTS> = if inputs.timeouts.v2x {
-            &no_v2x
+        let v2x_in: &[V2xObject<S>] = if inputs.timeouts.v2x {
+            &[]
         } else {
             &inputs.v2x
         };
-        let sensor_in: &heapless::Vec<SensorObject<S>, MAX_SENSOR_OBJECTS> =
-            if inputs.timeouts.sensor {
-                &no_sensor
-            } else {
-                &inputs.sensor
-            };
+        let sensor_in: &[SensorObject<S>] = if inputs.timeouts.sensor {
+            &[]
+        } else {
+            &inputs.sensor
+        };
 
         if let Some(ego) = ego {
             standstill = ego.speed <= S::from_f32(p.raw.standstill_speed);

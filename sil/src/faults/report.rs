@@ -275,14 +275,20 @@ mod tests {
             report.rows.iter().filter(|r| r.fault == fault).collect()
         };
         let aeb = |fault: &str| *rows(fault).iter().find(|r| r.system == "aeb").unwrap();
-        assert_eq!(report.rows.len(), 5 * 4, "5 settings × the mid set's 4 configurations");
+        assert_eq!(
+            report.rows.len(),
+            5 * 4,
+            "5 settings × the mid set's 4 configurations"
+        );
         assert!(report.every_corrupted_frame_rejected && report.no_aeb_without_sensor);
         for r in rows("none") {
             assert_eq!((r.rejected, r.cases_with_fault_state), (0, 0), "{r:?}");
             assert!(r.encounters > 0 && r.frames > 0);
         }
         let flips = rows("bit_flip 10 %");
-        assert!(flips.iter().all(|r| r.corrupted > 0 && r.corrupted == r.crc_rejected));
+        assert!(flips
+            .iter()
+            .all(|r| r.corrupted > 0 && r.corrupted == r.crc_rejected));
         // A braking AEB holds through a 2 s loss of its sensor list or of the ego state: the
         // AEB alone avoids what it avoids without the fault.
         let clean = aeb("none").avoided_pct;

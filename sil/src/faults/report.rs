@@ -174,8 +174,8 @@ fn row_of(
         .chain(encounters)
         .filter_map(|c| c.outcome.faults)
     {
-        r.frames += u64::from(f.frames);
-        r.corrupted += u64::from(f.flipped);
+        r.frames += u64::from(f.injected.frames);
+        r.corrupted += u64::from(f.injected.flipped);
         r.crc_rejected += u64::from(f.crc_rejected);
         r.rejected += u64::from(f.rejected);
         r.cases_with_fault_state += u64::from(f.fault_cycles > 0);

@@ -5,6 +5,7 @@ use crate::config::Scalar;
 use crate::run::case::Observer;
 use crate::run::harness::Harness;
 use crate::run::timing::Histogram;
+use brake_can_bridge::fault::FaultStats;
 use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
 use controller::io::{
     BrakeLevel, BrakeRequest, CriticalObject, Diagnostics, Health, Inputs, Outputs,
@@ -141,25 +142,9 @@ pub fn outputs_f32<S: Real>(out: &Outputs<S>) -> Outputs<f32> {
 /// What an injected fault did in one case, and what the controller made of it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct FaultOutcome {
-    /// Frames the vehicle sent.
-    pub frames: u32,
-    /// Frames dropped, delayed, duplicated (extra copies), bit-flipped, silenced, sent with a
-    /// frozen counter.
-    pub dropped: u32,
-    /// See `dropped`.
-    pub delayed: u32,
-    /// See `dropped`.
-    pub duplicated: u32,
-    /// See `dropped`.
-    pub flipped: u32,
-    /// See `dropped`.
-    pub silenced: u32,
-    /// See `dropped`.
-    pub counter_frozen: u32,
-    /// Cycles with a frozen ego speed; brake requests the dead actuator ignored.
-    pub speed_frozen: u32,
-    /// See `speed_frozen`.
-    pub requests_ignored: u32,
+    /// What the injector did (frames sent, dropped, flipped, …).
+    #[serde(skip)]
+    pub injected: FaultStats,
     /// Frames the adapter rejected for their CRC, and for any reason.
     pub crc_rejected: u32,
     /// See `crc_rejected`.
@@ -230,17 +215,8 @@ impl Ecu {
     /// What the injected fault did in this case so far (over a faulty link only).
     pub(crate) fn fault_outcome(&self) -> Option<FaultOutcome> {
         let (mut f, link) = (self.faults?, self.link.as_ref()?);
-        let s = link.fault_stats()?;
         let c = link.counters();
-        f.frames = s.frames;
-        f.dropped = s.dropped;
-        f.delayed = s.delayed;
-        f.duplicated = s.duplicated;
-        f.flipped = s.flipped;
-        f.silenced = s.silenced;
-        f.counter_frozen = s.counter_frozen;
-        f.speed_frozen = s.speed_frozen;
-        f.requests_ignored = s.requests_ignored;
+        f.injected = *link.fault_stats()?;
         f.crc_rejected = c.crc;
         f.rejected = c.rejected_frames();
         Some(f)

@@ -437,7 +437,7 @@ impl<S> Outputs<S> {
     ///
     /// ```
     /// use controller::io::{BrakeRequest, Diagnostics, Outputs};
-    /// let mut out = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
+    /// let mut out: Outputs = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
     /// assert!(!out.warning_lamp());
     /// out.diagnostics.faults.sensor = true;
     /// assert!(out.warning_lamp());

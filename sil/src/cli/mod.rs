@@ -245,12 +245,21 @@ pub struct RunArgs {
     /// `sil false-activations --gnss-sigma-m` runs it).
     #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = number)]
     pub gnss_sigma_m: Option<f64>,
+    /// Inject a fault on the CAN link (implies --can), as `sil faults` does: `drop:P`,
+    /// `delay:P:MAX_CYCLES`, `duplicate:P`, `bit_flip:P`, `silence:MESSAGE:MS`,
+    /// `frozen_counter:MESSAGE`, `frozen_speed`, `actuator_dead`.
+    #[arg(long, value_name = "FAULT", value_parser = sil::faults::parse_fault)]
+    pub fault: Option<sil::faults::Setting>,
+    /// The seed the fault's random choices come from (the shipped sweep's by default, so a
+    /// case of `sil faults` replays as it ran there).
+    #[arg(long, value_name = "N", default_value_t = 2026)]
+    pub fault_seed: u64,
 }
 
 impl RunArgs {
-    /// Whether the case runs over CAN (`--can`, or implied by `--candump`).
+    /// Whether the case runs over CAN (`--can`, or implied by `--candump` or `--fault`).
     pub fn over_can(&self) -> bool {
-        self.can || self.candump.is_some()
+        self.can || self.candump.is_some() || self.fault.is_some()
     }
 }
 

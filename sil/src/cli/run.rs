@@ -92,6 +92,29 @@ fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
 }
 
 /// `sil run`.
+/// What the injected fault did and what the controller made of it.
+fn print_fault(label: &str, f: &sil::run::ecu::FaultOutcome) {
+    let s = &f.injected;
+    println!(
+        "fault {label}: {} frames sent; dropped {}, delayed {}, duplicated {}, bit-flipped {}, \
+         silenced {}, counter frozen {}; speed frozen {} cycles; requests ignored {}",
+        s.frames,
+        s.dropped,
+        s.delayed,
+        s.duplicated,
+        s.flipped,
+        s.silenced,
+        s.counter_frozen,
+        s.speed_frozen,
+        s.requests_ignored
+    );
+    println!(
+        "  the adapter rejected {} frames ({} for their CRC); the controller reported Fault in \
+         {} cycles, Degraded in {}; AEB triggers without a sensor object: {}",
+        f.rejected, f.crc_rejected, f.fault_cycles, f.degraded_cycles, f.aeb_without_sensor
+    );
+}
+
 pub fn run(args: &RunArgs) -> CliResult {
     if args.ttc.is_some() && matches!(args.system, SystemArg::Aeb) {
         return Err(CliError::Usage(
@@ -119,7 +142,10 @@ pub fn run(args: &RunArgs) -> CliResult {
     }
     let (source, _) =
         crate::cli::false_activations::v2x_source(args.v2x.as_deref(), args.gnss_sigma_m)?;
-    let harness = Harness::new(&cfg, sys)?.over(transport).with_v2x(source);
+    let mut harness = Harness::new(&cfg, sys)?.over(transport).with_v2x(source);
+    if let Some(f) = &args.fault {
+        harness = harness.with_fault(f.fault, args.fault_seed);
+    }
     let mut tl = Timeline::default();
     let candump = args.candump.as_deref();
     let dump_error = |e| CliError::write(candump.unwrap_or(Path::new("candump")), e);
@@ -133,6 +159,9 @@ pub fn run(args: &RunArgs) -> CliResult {
     let marks = std::mem::take(&mut tl.cam_marks);
     let (events, snapshots) = tl.finish(&outcome);
     print_timeline(&case, &sys, &events);
+    if let (Some(setting), Some(f)) = (&args.fault, outcome.faults) {
+        print_fault(&setting.label(), &f);
+    }
     if cfg.scalar == Scalar::Fixed {
         println!(
             "controller in fixed point (Q32.32): {} saturations {saturations:?}",
@@ -368,6 +397,33 @@ mod v2x_tests {
                     .any(|o| o.event != "sent" && o.uper_hex == c.uper_hex)
             })
             .count()
+    }
+
+    #[test]
+    fn a_fault_replays_over_can_and_a_dead_actuator_crashes_with_the_fault_reported() {
+        let d = dir("fault");
+        let json = d.join("case.json");
+        let clean = d.join("clean.json");
+        let outcome = |extra: &[&str], path: &std::path::Path| {
+            let mut args = CASE.to_vec();
+            args.extend(extra);
+            args.extend(["--json", path.to_str().unwrap()]);
+            sil(&args).unwrap();
+            let r: sil::schema::RunRecord =
+                serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+            r.outcome
+        };
+        let dead = outcome(&["--fault", "actuator_dead"], &json);
+        let fine = outcome(&["--can"], &clean);
+        let _ = std::fs::remove_dir_all(&d);
+        assert!(
+            fine.contact.is_none() && dead.contact.is_some(),
+            "{fine:?} {dead:?}"
+        );
+        assert!(dead.bus.is_some(), "over CAN");
+        let args = [&["sil"], &CASE[..], &["--fault", "drop:2"]].concat();
+        let e = Cli::try_parse_from(args).unwrap_err().to_string();
+        assert!(e.contains("`2` is not a probability in 0…1"), "{e}");
     }
 
     #[test]

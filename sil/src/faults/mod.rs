@@ -103,6 +103,71 @@ impl Setting {
     }
 }
 
+/// The forms `sil run --fault` takes.
+pub const FAULT_FORMS: &str = "none, drop:P, delay:P:MAX_CYCLES, duplicate:P, bit_flip:P, \
+    silence:MESSAGE:MS, frozen_counter:MESSAGE, frozen_speed or actuator_dead (P a probability \
+    in 0…1, MS in 10…60000; MESSAGE ego_motion, ego_pose, driver_inputs, sensor_list or \
+    v2x_list; message faults begin at the first brake request, as in `sil faults`)";
+
+/// One fault setting from its command-line form (`drop:0.1`, `silence:sensor_list:500`, …),
+/// as `sil faults` runs it.
+///
+/// ```
+/// use sil::faults::parse_fault;
+/// assert_eq!(parse_fault("silence:sensor_list:500").unwrap().label(), "silence sensor_list 500 ms");
+/// assert!(parse_fault("drop:1.5").unwrap_err().contains("0…1"));
+/// ```
+pub fn parse_fault(s: &str) -> Result<Setting, String> {
+    let parts: Vec<&str> = s.trim().split(':').map(str::trim).collect();
+    let bad = |why: String| format!("{why}; a fault is {FAULT_FORMS}");
+    let prob = |t: &str| match t.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(bad(format!("`{t}` is not a probability in 0…1"))),
+    };
+    let msg = |t: &str| message(t).ok_or_else(|| bad(format!("`{t}` is not a message")));
+    let mut f = FaultsConfig {
+        seed: 0,
+        sensor_sets: Vec::new(),
+        drop_p: Vec::new(),
+        delay_p: Vec::new(),
+        delay_max_cycles: 1,
+        duplicate_p: Vec::new(),
+        bit_flip_p: Vec::new(),
+        silence_ms: Vec::new(),
+        silence_messages: Vec::new(),
+        frozen_counter: Vec::new(),
+        frozen_speed: false,
+        actuator_dead: false,
+    };
+    match parts.as_slice() {
+        ["none"] => {}
+        ["drop", p] => f.drop_p.push(prob(p)?),
+        ["duplicate", p] => f.duplicate_p.push(prob(p)?),
+        ["bit_flip", p] => f.bit_flip_p.push(prob(p)?),
+        ["delay", p, n] => {
+            f.delay_p.push(prob(p)?);
+            f.delay_max_cycles = match n.parse::<u8>() {
+                Ok(n) if n >= 1 => n,
+                _ => return Err(bad(format!("`{n}` is not a number of cycles in 1…255"))),
+            };
+        }
+        ["silence", m, ms] => {
+            f.silence_messages.push(msg(m)?.name().into());
+            f.silence_ms.push(match ms.parse::<u32>() {
+                Ok(v) if (10..=60_000).contains(&v) => v,
+                _ => return Err(bad(format!("`{ms}` is not a silence in 10…60000 ms"))),
+            });
+        }
+        ["frozen_counter", m] => f.frozen_counter.push(msg(m)?.name().into()),
+        ["frozen_speed"] => f.frozen_speed = true,
+        ["actuator_dead"] => f.actuator_dead = true,
+        _ => return Err(bad(format!("`{s}` is not a fault"))),
+    }
+    // The fault-free setting comes first, then the one asked for (if any).
+    let all = f.settings();
+    Ok(all.last().copied().unwrap_or(all[0]))
+}
+
 /// The message of a configuration name.
 pub fn message(name: &str) -> Option<Message> {
     Message::ALL.into_iter().find(|m| m.name() == name)
@@ -304,6 +369,43 @@ mod tests {
         let labels: Vec<String> = s.iter().map(Setting::label).collect();
         assert!(labels.contains(&"drop 10 %".to_string()), "{labels:?}");
         assert!(labels.contains(&"silence sensor_list 500 ms".to_string()));
+    }
+
+    #[test]
+    fn every_form_of_a_fault_parses_and_bad_ones_say_why() {
+        for (s, label) in [
+            ("none", "none"),
+            ("drop:0.1", "drop 10 %"),
+            ("delay:0.5:3", "delay 50 %"),
+            ("duplicate:0.5", "duplicate 50 %"),
+            ("bit_flip:0.01", "bit_flip 1 %"),
+            ("silence:v2x_list:2000", "silence v2x_list 2000 ms"),
+            ("frozen_counter:ego_motion", "frozen_counter ego_motion"),
+            ("frozen_speed", "frozen_speed"),
+            ("actuator_dead", "actuator_dead"),
+        ] {
+            assert_eq!(parse_fault(s).unwrap().label(), label, "{s}");
+        }
+        assert_eq!(
+            parse_fault("delay:0.5:3").unwrap().fault,
+            Fault::Delay {
+                p: 0.5,
+                max_cycles: 3
+            }
+        );
+        for (s, why) in [
+            ("drop:-0.1", "`-0.1` is not a probability"),
+            ("delay:0.1:0", "`0` is not a number of cycles"),
+            ("silence:brake:500", "`brake` is not a message"),
+            ("silence:sensor_list:5", "`5` is not a silence"),
+            ("melt", "`melt` is not a fault"),
+        ] {
+            let e = parse_fault(s).unwrap_err();
+            assert!(
+                e.starts_with(why) && e.contains("a fault is none, drop:P"),
+                "{e}"
+            );
+        }
     }
 
     #[test]

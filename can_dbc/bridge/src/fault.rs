@@ -201,6 +201,15 @@ impl Rng {
     }
 }
 
+/// A frame's data as the 8-byte buffer the E2E functions take (zero-padded).
+fn payload(f: &CanFrame) -> [u8; 8] {
+    let mut data = [0u8; 8];
+    for (d, b) in data.iter_mut().zip(f.data()) {
+        *d = *b;
+    }
+    data
+}
+
 /// The injector of one case.
 ///
 /// ```
@@ -320,10 +329,7 @@ impl Injector {
             }
             Fault::BitFlip { p } if self.rng.chance(p) => {
                 let bit = self.rng.below(64) as usize;
-                let mut data = [0u8; 8];
-                for (d, b) in data.iter_mut().zip(f.data()) {
-                    *d = *b;
-                }
+                let mut data = payload(f);
                 if let Some(byte) = data.get_mut(bit / 8) {
                     *byte ^= 1 << (bit % 8);
                 }
@@ -340,10 +346,7 @@ impl Injector {
             Fault::FrozenCounter { message, from }
                 if message.carries(id) && self.started(from, now) =>
             {
-                let mut data = [0u8; 8];
-                for (d, b) in data.iter_mut().zip(f.data()) {
-                    *d = *b;
-                }
+                let mut data = payload(f);
                 let counter = match self.frozen_counters.iter().find(|(i, _)| *i == id) {
                     Some(&(_, c)) => c,
                     None => {

@@ -1,34 +1,32 @@
 //! Software-in-the-loop harness of the V2X-enhanced 2-stage brake: the simulated world,
-//! its case loop around the controller, and the reports.
+//! the link to the controller, the case loop, the reports and the studies built on them.
 //!
-//! The modules read like the flow of a run:
-//! - [`world`]: geometry, vehicles, the brake actuator, sensors with occlusion, the paper's
-//!   35 scenarios and 4175 variations, and the two vehicles at the crossing. The world
-//!   advances in fixed 10 ms slots: vehicles as rectangles on the kinematic bicycle model, a
-//!   brake actuator with dead time and jerk, buildings and parked-car rows that block the
-//!   onboard sensors' line of sight, V2X, detection delays.
-//! - [`run`]: a configuration prepared once ([`run::Harness`]), the controller behind its
-//!   direct or CAN link ([`run::ecu`]), the slot loop of one case ([`run::case`]), the
-//!   parallel run of whole configurations ([`run::batch`]) and the host timing of the step.
-//!   Each slot drives the `controller` crate once through its public API.
-//! - [`report`]: KPIs and severities, Table V beside the paper's, the timeline of one case,
-//!   and the SVG drawings.
-//!
-//! - [`v2x`]: which V2X a configuration gets: the paper's ideal one, none, or the `v2x`
-//!   crate's CAM chain (profiles in `config/v2x/`), and the attribution of each 2-stage
-//!   case to V2X.
+//! Six layers, each importing only those below it (`tests/layers.rs` fails the build
+//! otherwise; ARCHITECTURE.md has the code map):
+//! 1. [`model`]: the simulated world — geometry, vehicles, the brake actuator, sensors with
+//!    occlusion, the paper's 35 scenarios and their variations, injury risk, the input
+//!    limits, and [`model::config::SimConfig`], what a run needs.
+//! 2. [`link`]: what a configuration's controller is told and how — a configuration
+//!    prepared once ([`link::harness::Harness`]), its V2X (ideal, none, or the `v2x` crate's
+//!    CAM chain), the messages of a slot, the controller behind its direct or CAN link.
+//! 3. [`engine`]: the slot loop of a case, the cohort that runs one case for many
+//!    configurations at once, and the parallel executor.
+//! 4. [`report`]: KPIs and severities, the Table V report, the attribution of cases to V2X,
+//!    the timeline of one case and the drawings.
+//! 5. [`studies`]: Table V's reproduction, the encounter families, the fault sweep, sweeps
+//!    and their shards, the back-to-back run of both scalars: each owns its configuration
+//!    section, its checks, its cases and its rows.
+//! 6. [`config`]: a configuration file, composed of the run's and the studies' sections.
 //!
 //! [`schema`] (the `sil-schema` crate) holds the types of what `sil run --json` records.
-//! [`config`] holds every default, shipped as `config/default.toml`. The `sil` command line
-//! is the binary's own code and nothing here depends on it.
+//! The `sil` command line is the binary's own code and nothing here depends on it.
 #![deny(missing_docs)]
 
 pub use sil_schema as schema;
 
-pub mod config;
-pub mod families;
-pub mod faults;
+pub mod model;
+pub mod link;
+pub mod engine;
 pub mod report;
-pub mod run;
-pub mod v2x;
-pub mod world;
+pub mod studies;
+pub mod config;

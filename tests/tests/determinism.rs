@@ -3,8 +3,8 @@
 
 use sil::config::Config;
 use sil::report::Report;
-use sil::run::run_all;
-use sil::world::scenarios::cases;
+use sil::engine::run_all;
+use sil::model::scenarios::cases;
 
 fn report_json(threads: usize) -> String {
     let mut cfg = Config::default();

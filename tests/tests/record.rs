@@ -5,9 +5,9 @@
 
 use sil::config::{system_config, Config, SensorSet, System};
 use sil::report::timeline::{run_record, Timeline};
-use sil::run::{controller_params, run_case, with_ego_shape, Harness, Transport};
+use sil::engine::{controller_params, run_case, with_ego_shape, Harness, Transport};
 use sil::schema::RunRecord;
-use sil::world::scenarios::{scenarios, Case, Variation};
+use sil::model::scenarios::{scenarios, Case, Variation};
 
 fn recorded(transport: Transport, cfg: &Config) -> RunRecord {
     let case = Case {
@@ -17,7 +17,7 @@ fn recorded(transport: Transport, cfg: &Config) -> RunRecord {
             opp_kph: 40.0,
             impact_pct: 25.0,
         },
-        encounter: sil::world::scenarios::Encounter::Paper,
+        encounter: sil::model::scenarios::Encounter::Paper,
     };
     let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.25));
     let h = Harness::new(cfg, sys).unwrap().over(transport);

@@ -19,10 +19,10 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use sil::config::Config;
-use sil::report::{reproduce, Reproduction};
+use sil::studies::reproduce::{reproduce, Reproduction};
 use sil::report::{CanComparison, Report};
-use sil::run::{run_all_over, Transport};
-use sil::world::scenarios::cases;
+use sil::engine::{run_all_over, Transport};
+use sil::model::scenarios::cases;
 
 /// The largest KPI difference over CAN that still counts as "not material" (points).
 const CAN_TOLERANCE_PTS: f64 = 0.2;

@@ -2,8 +2,8 @@
 
 use sil::config::ConfigError;
 use sil::report::plot::PlotError;
-use sil::run::shard::MergeError;
-use sil::run::HarnessError;
+use sil::studies::shard::MergeError;
+use sil::engine::HarnessError;
 use std::error::Error;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -59,9 +59,9 @@ pub enum CliError {
     /// Shards do not fit together.
     Merge(MergeError),
     /// A V2X profile could not be loaded.
-    Profile(sil::v2x::ProfileLoadError),
+    Profile(sil::link::v2x_feed::ProfileLoadError),
     /// A sweep's V2X axes cannot be run.
-    SweepV2x(sil::v2x::sweep::SweepV2xError),
+    SweepV2x(sil::studies::sweep::SweepV2xError),
     /// A drawing could not be made.
     Plot {
         /// The file.
@@ -193,8 +193,8 @@ impl From<HarnessError> for CliError {
     }
 }
 
-impl From<sil::v2x::ProfileLoadError> for CliError {
-    fn from(e: sil::v2x::ProfileLoadError) -> CliError {
+impl From<sil::link::v2x_feed::ProfileLoadError> for CliError {
+    fn from(e: sil::link::v2x_feed::ProfileLoadError) -> CliError {
         CliError::Profile(e)
     }
 }

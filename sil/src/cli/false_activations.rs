@@ -3,13 +3,13 @@
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use sil::config::Config;
-use sil::families::report::{row, table, trade, trade_table, Report, Row};
-use sil::families::{default_config, Family};
+use sil::studies::families::report::{row, table, trade, trade_table, Report, Row};
+use sil::studies::families::Family;
 use sil::report::kpi::{aggregate, CaseKpi};
-use sil::report::plot::false_activation_bars;
-use sil::run::{run_harnesses, Harness};
-use sil::v2x::{load_profile, V2xSource};
-use sil::world::scenarios::cases;
+use sil::studies::families::plot::false_activation_bars;
+use sil::engine::{run_harnesses, Harness};
+use sil::link::v2x_feed::{load_profile, V2xSource};
+use sil::model::scenarios::cases;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -51,7 +51,7 @@ pub fn false_activations(
 ) -> CliResult {
     let base = match config {
         Some(p) => Config::load(p)?,
-        None => default_config(),
+        None => Config::families_default(),
     };
     let (source, v2x_name) = v2x_source(v2x, sigma)?;
     let families = base.families.clone().ok_or(CliError::Usage(
@@ -151,7 +151,7 @@ mod tests {
 
     /// The shipped families on two scenarios and two speeds, the clutter family included.
     fn small() -> std::path::PathBuf {
-        let text = sil::families::FAMILIES_TOML
+        let text = sil::studies::families::FAMILIES_TOML
             .replace("# scenarios = [1, 2, 21]", "scenarios = [2, 21]")
             .lines()
             .map(|l| match l {

@@ -1,10 +1,9 @@
-//! `sil faults`: the fault sweep ([`sil::faults`]) and its table.
+//! `sil faults`: the fault sweep ([`sil::studies::faults`]) and its table.
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use sil::config::Config;
-use sil::faults::default_config;
-use sil::faults::report::{encounters, run, systems, table};
-use sil::world::scenarios::cases;
+use sil::studies::faults::report::{encounters, run, systems, table};
+use sil::model::scenarios::cases;
 use std::path::Path;
 
 /// Runs the sweep of `config` (default: the shipped `config/faults.toml`), prints its table,
@@ -13,16 +12,16 @@ use std::path::Path;
 pub fn faults(config: Option<&Path>, json: Option<&Path>) -> CliResult {
     let cfg = match config {
         Some(p) => Config::load(p)?,
-        None => default_config(),
+        None => Config::faults_default(),
     };
     let f = cfg.faults.clone().ok_or(CliError::Usage(
         "the configuration has no [faults] table: start from sil/config/faults.toml",
     ))?;
     let per_setting = (cases(&cfg).len()
-        + encounters(&cfg).iter().map(|(_, c)| c.len()).sum::<usize>())
+        + encounters(&cfg, cfg.families.as_ref()).iter().map(|(_, c)| c.len()).sum::<usize>())
         * systems(&cfg, &f).len();
     let bar = progress_bar((per_setting * f.settings().len()) as u64);
-    let report = run(&cfg, &f, &|n| bar.inc(n))?;
+    let report = run(&cfg, &f, cfg.families.as_ref(), &|n| bar.inc(n))?;
     bar.finish_and_clear();
     print!("{}", table(&report.rows));
     println!(

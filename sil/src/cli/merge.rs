@@ -4,7 +4,7 @@
 use crate::cli::sweep::manifest_path;
 use crate::cli::{CliError, CliResult};
 use csv::{ByteRecord, Reader, Writer};
-use sil::run::shard::{merge_order, Manifest, MergeError};
+use sil::studies::shard::{merge_order, Manifest, MergeError};
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
@@ -83,7 +83,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> CliResult {
 fn write_merged(
     path: &Path,
     header: Option<ByteRecord>,
-    order: &[(usize, sil::run::shard::RowRange, usize)],
+    order: &[(usize, sil::studies::shard::RowRange, usize)],
     inputs: &mut [Input],
     named: &[(String, Manifest)],
 ) -> Result<usize, CliError> {
@@ -153,7 +153,7 @@ mod tests {
     use super::*;
     use crate::cli::sweep::sweep;
     use sil::config::Scalar;
-    use sil::run::shard::Shard;
+    use sil::studies::shard::Shard;
 
     /// A fresh directory for one test.
     fn dir(name: &str) -> PathBuf {

@@ -15,8 +15,8 @@ pub use error::CliError;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sil::config::{Config, Scalar, SensorSet, System};
-use sil::run::shard::Shard;
-use sil::world::limits;
+use sil::studies::shard::Shard;
+use sil::model::limits;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -190,7 +190,7 @@ pub struct RunArgs {
     /// How the opponent moves: `paper`, `gap:PET` or `yield:DECEL:GAP` (see `sil
     /// false-activations`).
     #[arg(long, default_value = "paper", allow_hyphen_values = true, value_parser = limits::parse_encounter)]
-    pub encounter: sil::world::scenarios::Encounter,
+    pub encounter: sil::model::scenarios::Encounter,
     /// Onboard sensor set.
     #[arg(long, value_enum)]
     pub sensor: SensorArg,
@@ -248,8 +248,8 @@ pub struct RunArgs {
     /// Inject a fault on the CAN link (implies --can), as `sil faults` does: `drop:P`,
     /// `delay:P:MAX_CYCLES`, `duplicate:P`, `bit_flip:P`, `silence:MESSAGE:MS`,
     /// `frozen_counter:MESSAGE`, `frozen_speed`, `actuator_dead`.
-    #[arg(long, value_name = "FAULT", value_parser = sil::faults::parse_fault)]
-    pub fault: Option<sil::faults::Setting>,
+    #[arg(long, value_name = "FAULT", value_parser = sil::studies::faults::parse_fault)]
+    pub fault: Option<sil::studies::faults::Setting>,
     /// The seed the fault's random choices come from (the shipped sweep's by default, so a
     /// case of `sil faults` replays as it ran there).
     #[arg(long, value_name = "N", default_value_t = 2026)]
@@ -658,7 +658,7 @@ mod tests {
         };
         assert_eq!(
             a.encounter,
-            sil::world::scenarios::Encounter::Gap { pet_s: -2.0 }
+            sil::model::scenarios::Encounter::Gap { pet_s: -2.0 }
         );
         for (bad, says) in [
             ("overtake", "unknown encounter family `overtake`"),

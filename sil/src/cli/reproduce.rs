@@ -2,11 +2,10 @@
 
 use crate::cli::{load_config, progress_bar, CliError, CliResult, ReproduceArgs};
 use sil::config::Scalar;
-use sil::report::reproduce as run_reproduction;
-use sil::report::reproduce::reproduce_v2x;
+use sil::studies::reproduce::{reproduce as run_reproduction, reproduce_v2x};
 use sil::report::{defaults_in_force, plot};
-use sil::run::b2b::{reset_saturations, take_saturations};
-use sil::world::scenarios::cases;
+use sil::studies::b2b::run::{reset_saturations, take_saturations};
+use sil::model::scenarios::cases;
 
 /// `sil reproduce`: prints the tables and the defaults in force, writes the JSON and the
 /// plot when asked. With `Scalar::Fixed` the controller computes in Q32.32 and its
@@ -20,7 +19,7 @@ pub fn reproduce(args: &ReproduceArgs) -> CliResult {
         cfg = cfg.every_slot();
     }
     let profile = match args.v2x.as_deref() {
-        Some(p) => Some(sil::v2x::load_profile(p)?),
+        Some(p) => Some(sil::link::v2x_feed::load_profile(p)?),
         None => None,
     };
     let chain = profile.as_ref().is_some_and(|p| p.chain().is_some());
@@ -44,7 +43,7 @@ pub fn reproduce(args: &ReproduceArgs) -> CliResult {
     let report = match (&profile, chain || attribute) {
         (Some(p), true) => reproduce_v2x(&cfg, p, attribute, &progress)?.report,
         (None, true) => {
-            let ideal = sil::v2x::load_profile("ideal")?;
+            let ideal = sil::link::v2x_feed::load_profile("ideal")?;
             reproduce_v2x(&cfg, &ideal, true, &progress)?.report
         }
         _ => run_reproduction(&cfg, args.can, &progress)?.report,
@@ -69,7 +68,7 @@ pub fn reproduce(args: &ReproduceArgs) -> CliResult {
         println!("{}", a.scenario_table());
     }
     println!("{}", report.timing_table());
-    println!("{}", defaults_in_force(&cfg, &cfg.configurations));
+    println!("{}", defaults_in_force(&cfg, &cfg.configurations)?);
     if let Some(p) = &args.json {
         std::fs::write(p, report.to_json()).map_err(|e| CliError::write(p, e))?;
     }

@@ -8,8 +8,8 @@ use controller::time::Instant;
 use sil::config::{system_config, Config, Scalar, SystemConfig};
 use sil::report::plot;
 use sil::report::timeline::{run_record, Event, Timeline};
-use sil::run::{run_case, Harness, Observer, SlotView, Transport};
-use sil::world::scenarios::{self, Case, Variation};
+use sil::engine::{run_case, Harness, Observer, SlotView, Transport};
+use sil::model::scenarios::{self, Case, Variation};
 use std::fs::File;
 use std::io::{BufWriter, Write as _};
 use std::path::Path;
@@ -93,7 +93,7 @@ fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
 
 /// `sil run`.
 /// What the injected fault did and what the controller made of it.
-fn print_fault(label: &str, f: &sil::run::ecu::FaultOutcome) {
+fn print_fault(label: &str, f: &sil::link::ecu::FaultOutcome) {
     let s = &f.injected;
     println!(
         "fault {label}: {} frames sent; dropped {}, delayed {}, duplicated {}, bit-flipped {}, \
@@ -131,7 +131,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         Transport::Direct
     };
     let profile = match args.v2x.as_deref() {
-        Some(p) => Some(sil::v2x::load_profile(p)?),
+        Some(p) => Some(sil::link::v2x_feed::load_profile(p)?),
         None => None,
     };
     let chain = profile.as_ref().is_some_and(|p| p.chain().is_some());
@@ -256,8 +256,8 @@ fn print_timeline(case: &Case, sys: &SystemConfig, events: &[Event]) {
 mod tests {
     use super::*;
     use sil::config::{system_config, SensorSet, System};
-    use sil::run::{run_case, Transport};
-    use sil::world::scenarios::Variation;
+    use sil::engine::{run_case, Transport};
+    use sil::model::scenarios::Variation;
 
     #[test]
     fn candump_holds_every_frame_of_the_case_in_time_order() {

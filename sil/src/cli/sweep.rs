@@ -1,17 +1,17 @@
 //! `sil sweep`: any set of cases from a configuration file, one CSV row per case; with
-//! `--shard K/N` the K-th of N parts of it (see `sil::run::shard`) and its manifest.
+//! `--shard K/N` the K-th of N parts of it (see `sil::studies::shard`) and its manifest.
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use serde::Serialize;
 use sil::config::{Config, OpponentKind, Scalar, SystemConfig};
-use sil::run::b2b::{reset_saturations, take_saturations};
-use sil::run::shard::{
+use sil::studies::b2b::run::{reset_saturations, take_saturations};
+use sil::studies::shard::{
     case_costs, rows_of_cases, run_harness_rows_of_cases, shard_cases, Manifest, Shard,
 };
-use sil::run::{CaseResult, Harness};
-use sil::v2x::curves::{self, Tally};
-use sil::v2x::sweep::Column;
-use sil::world::scenarios::{sweep_cases, Case};
+use sil::engine::{CaseResult, Harness};
+use sil::studies::curves::{self, Tally};
+use sil::studies::sweep::Column;
+use sil::model::scenarios::Case;
 use std::io::Write;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -139,7 +139,7 @@ pub fn sweep(
             "--plot draws the benefit curves of a whole sweep with V2X axes ([sweep.v2x]), not of a shard",
         ));
     }
-    let cases = sweep_cases(&cfg);
+    let cases = cfg.sweep_or_all().cases(&cfg);
     let costs = case_costs(&cfg, &cases);
     let mine = shard_cases(&costs, shard.unwrap_or(Shard::WHOLE));
     let rows = rows_of_cases(mine.clone(), harnesses.len(), cases.len());
@@ -180,7 +180,7 @@ pub fn sweep(
         ),
         Some(s) => {
             let cost = costs[mine.clone()].iter().sum::<u64>() * harnesses.len() as u64;
-            let m = Manifest::new(&cfg, s, harnesses.len(), cases.len(), &rows, cost);
+            let m = Manifest::new(cfg.hash()?, s, harnesses.len(), cases.len(), &rows, cost);
             let path = manifest_path(out);
             let json = serde_json::to_string_pretty(&m)?;
             std::fs::write(&path, json + "\n").map_err(|e| CliError::write(&path, e))?;

@@ -1,8 +1,8 @@
-//! KPIs: per-case results (severities from [`crate::world::injury`]; an avoided crash
+//! KPIs: per-case results (severities from [`crate::model::injury`]; an avoided crash
 //! counts 0) and both aggregations: avoided crashes pooled over all cases, severities as the
 //! mean of scenario means (as the paper does) and pooled.
 
-use crate::run::CaseResult;
+use crate::engine::CaseResult;
 use serde::Serialize;
 
 /// What aggregation needs of one case.

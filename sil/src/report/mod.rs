@@ -3,18 +3,15 @@
 //! ([`timeline`]), the SVG drawings ([`plot`]) and the fixed-point controller back to back
 //! with the `f32` one ([`b2b`]).
 
-pub mod b2b;
+pub mod attribution;
 pub mod kpi;
 pub mod plot;
-pub mod reproduce;
 pub mod timeline;
 
-pub use reproduce::{reproduce, Reproduction};
-
-use crate::config::{Config, SensorSet, System, SystemConfig};
+use crate::model::config::{ConfigError, SensorSet, SimConfig, System, SystemConfig};
 use crate::report::kpi::{aggregate, ScenarioKpi};
-use crate::run::timing::{Histogram, TimingSummary};
-use crate::run::{BusStats, ConfigRun};
+use crate::link::timing::{Histogram, TimingSummary};
+use crate::engine::{BusStats, ConfigRun};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -171,7 +168,7 @@ pub struct Report {
     pub v2x: Option<String>,
     /// Every 2-stage case with and without V2X (`reproduce --v2x` with attribution only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub attribution: Option<crate::v2x::attribution::Attribution>,
+    pub attribution: Option<crate::report::attribution::Attribution>,
 }
 
 /// One configuration over CAN: its KPIs and their differences to the direct run.
@@ -316,7 +313,7 @@ fn can_row(direct: &Row, direct_run: &ConfigRun, can_run: &ConfigRun) -> CanRow 
     }
 }
 
-fn row_of(run: &ConfigRun, timed: bool) -> Row {
+pub(crate) fn row_of(run: &ConfigRun, timed: bool) -> Row {
     let kpis: Vec<_> = run.results.iter().map(kpi::CaseKpi::from).collect();
     let a = aggregate(&kpis);
     Row {
@@ -341,7 +338,7 @@ fn row_of(run: &ConfigRun, timed: bool) -> Row {
 
 impl Report {
     /// Builds the report from the runs (in their order) and the wall time.
-    pub fn new(cfg: &Config, runs: &[ConfigRun], wall_s: f64) -> Report {
+    pub fn new(cfg: &SimConfig, runs: &[ConfigRun], wall_s: f64) -> Report {
         let timed = cfg.timing.enabled;
         let mut all = Histogram::sampling(cfg.timing.budget_ns, cfg.timing.sample_every);
         for r in runs {
@@ -537,13 +534,15 @@ fn row_line(r: &Row) -> String {
 
 /// The defaults in force: the SIL configuration (without its scenario and configuration
 /// lists, which the table shows) and the controller's parameters per system.
-pub fn defaults_in_force(cfg: &Config, systems: &[SystemConfig]) -> String {
+pub fn defaults_in_force(
+    cfg: &SimConfig,
+    systems: &[SystemConfig],
+) -> Result<String, ConfigError> {
     let mut shown = cfg.clone();
     shown.scenarios.clear();
     shown.configurations.clear();
-    shown.sweep = None;
     let mut s = String::from("SIL defaults in force (config/default.toml; none calibrated):\n");
-    for line in shown.to_toml().lines() {
+    for line in shown.to_toml()?.lines() {
         if line != "scenarios = []" && line != "configurations = []" {
             s.push_str(line);
             s.push('\n');
@@ -560,9 +559,9 @@ pub fn defaults_in_force(cfg: &Config, systems: &[SystemConfig]) -> String {
         "\ncontroller parameters: its defaults, except ego_length / ego_width = the car above, \
          partial.enabled = false for aeb rows and partial.ttc_threshold = the row's threshold \
          for two_stage rows:\n{}",
-        toml::to_string(&controller::params::Params::default()).unwrap_or_default()
+        toml::to_string(&controller::params::Params::default()).map_err(ConfigError::Write)?
     );
-    s
+    Ok(s)
 }
 
 #[cfg(test)]

@@ -2,10 +2,10 @@
 //! the controller, triggers, the brake's phases, and the end (contact or closest approach),
 //! with snapshots of both vehicles at the moments worth drawing.
 
-use crate::run::{Harness, Observer, Outcome, SlotView};
-use crate::world::geometry::{point, serialize_point, Point2};
-use crate::world::scenarios::Case;
-use crate::world::World;
+use crate::engine::{Harness, Observer, Outcome, SlotView};
+use crate::model::geometry::{point, serialize_point, Point2};
+use crate::model::scenarios::Case;
+use crate::model::World;
 use controller::io::BrakeLevel;
 use serde::Serialize;
 pub use sil_schema::Event;
@@ -319,8 +319,8 @@ pub fn run_record(
 mod tests {
     use super::*;
     use crate::config::{system_config, Config, SensorSet, System};
-    use crate::run::{run_case, Harness};
-    use crate::world::scenarios::{scenarios, Case, Variation};
+    use crate::engine::{run_case, Harness};
+    use crate::model::scenarios::{scenarios, Case, Variation};
 
     #[test]
     fn timeline_orders_sight_report_trigger_and_brake() {
@@ -332,7 +332,7 @@ mod tests {
                 opp_kph: 30.0,
                 impact_pct: 50.0,
             },
-            encounter: crate::world::scenarios::Encounter::Paper,
+            encounter: crate::model::scenarios::Encounter::Paper,
         };
         assert_eq!(case.scenario.id, 2);
         let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));

@@ -1,0 +1,533 @@
+//! One case, slot by slot: advance the world, detect contact, see, report to the
+//! controller, step it, and hand its request to the brake actuator.
+
+use crate::link::ecu::{BusStats, Ecu, FaultOutcome};
+use crate::link::error::HarnessError;
+use crate::link::harness::Harness;
+use crate::link::inputs::{class_of, sensor_message, v2x_message, Reports};
+use crate::link::timing::Histogram;
+use crate::link::v2x_feed::{CaseChain, V2xSource};
+use crate::model::actuator::{Actuator, Command};
+use crate::model::geometry::Aabb;
+use crate::model::injury;
+use crate::model::scenarios::Case;
+use crate::model::{Contact, World};
+use brake_can_bridge::{CanFrame, LinkError};
+use controller::io::{BrakeLevel, Inputs, ObjectClass, Outputs, Sources};
+use controller::time::Instant;
+use serde::Serialize;
+
+/// What one case ended with.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Outcome {
+    /// First contact, if any.
+    pub contact: Option<Contact>,
+    /// Ego occupants' severity probability (0…1).
+    pub sev_ego: f64,
+    /// Opponent's severity probability (0…1).
+    pub sev_opp: f64,
+    /// First slot time at which stage 1 fired (s).
+    pub partial_trigger_s: Option<f64>,
+    /// First slot time at which stage 2 fired (s).
+    pub emergency_trigger_s: Option<f64>,
+    /// When the case ended (s).
+    pub end_s: f64,
+    /// Slots (controller cycles) simulated, whether the controller was stepped in them or the
+    /// slot was skipped as idle.
+    pub steps: u32,
+    /// Ended by the time cap rather than by contact or settling.
+    pub capped: bool,
+    /// Ego speed at the end (m/s).
+    pub end_speed: f64,
+    /// The bus's counters (over CAN only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bus: Option<BusStats>,
+    /// Steps whose request was a brake (either stage): the time braked, in slots.
+    pub braking_slots: u32,
+    /// The sources of the critical object in the step stage 1 first fired (V2X, sensors or
+    /// both): what a false activation is blamed on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub partial_source: Option<Sources>,
+    /// What an injected fault did (over a faulty link only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultOutcome>,
+}
+
+impl Outcome {
+    /// Whether it crashed.
+    pub fn crashed(&self) -> bool {
+        self.contact.is_some()
+    }
+
+    /// The outcome as a recording holds it.
+    pub fn record(&self) -> sil_schema::Outcome {
+        sil_schema::Outcome {
+            contact: self.contact.map(|c| c.record()),
+            sev_ego: self.sev_ego,
+            sev_opp: self.sev_opp,
+            partial_trigger_s: self.partial_trigger_s,
+            emergency_trigger_s: self.emergency_trigger_s,
+            end_s: self.end_s,
+            steps: self.steps,
+            capped: self.capped,
+            end_speed: self.end_speed,
+            bus: self.bus,
+        }
+    }
+
+    /// Nothing happened yet; the end is the time cap until contact or settling.
+    pub(super) fn start(end_s: f64) -> Outcome {
+        Outcome {
+            contact: None,
+            sev_ego: 0.0,
+            sev_opp: 0.0,
+            partial_trigger_s: None,
+            emergency_trigger_s: None,
+            end_s,
+            steps: 0,
+            capped: true,
+            end_speed: 0.0,
+            bus: None,
+            braking_slots: 0,
+            partial_source: None,
+            faults: None,
+        }
+    }
+
+    /// The case ended at `t` (contact or settled), before the cap.
+    fn end_at(&mut self, t: f64) {
+        self.end_s = t;
+        self.capped = false;
+    }
+
+    /// Notes the first trigger of each stage.
+    pub(super) fn note_triggers(&mut self, outputs: &Outputs<f32>, t: f64) {
+        let d = &outputs.diagnostics;
+        if d.partial.triggered && self.partial_trigger_s.is_none() {
+            self.partial_trigger_s = Some(t);
+            self.partial_source = d.critical.map(|c| c.sources);
+        }
+        if outputs.request.level != BrakeLevel::None {
+            self.braking_slots += 1;
+        }
+        if d.emergency.triggered && self.emergency_trigger_s.is_none() {
+            self.emergency_trigger_s = Some(t);
+        }
+    }
+}
+
+/// What an observer sees of one slot (after the controller step).
+pub struct SlotView<'a> {
+    /// Slot number.
+    pub k: usize,
+    /// Its time (s).
+    pub time: f64,
+    /// Slot length (s).
+    pub slot_s: f64,
+    /// Both vehicles.
+    pub world: &'a World,
+    /// V2X saw the opponent in this slot.
+    pub seen_v2x: bool,
+    /// The onboard set saw it in this slot.
+    pub seen_sensor: bool,
+    /// What the controller received.
+    pub inputs: &'a Inputs<f32>,
+    /// What it answered.
+    pub outputs: &'a Outputs<f32>,
+    /// Current brake deceleration (m/s²).
+    pub decel: f64,
+    /// The actuator command in force.
+    pub in_force: Command,
+}
+
+/// Watches a case slot by slot (the timeline of `sil run`); the batch run uses
+/// [`NoObserver`].
+pub trait Observer {
+    /// One slot.
+    fn slot(&mut self, view: &SlotView<'_>);
+
+    /// Whether it must see every slot (the default). An observer that does not lets the case
+    /// skip slots in which the controller idles (`Controller::would_idle`): they are then not
+    /// shown to it.
+    fn every_slot(&self) -> bool {
+        true
+    }
+
+    /// One frame on the bus (over CAN only), in transmission order: the world's frames of
+    /// slot `now`, then the controller's `BrakeRequest` and `ControllerStatus`.
+    fn frame(&mut self, _now: Instant, _frame: &CanFrame) {}
+
+    /// One CAM event of the V2X chain (chain profiles only), as it happens.
+    fn cam(&mut self, _event: &v2x::chain::Event) {}
+
+    /// Whether it wants the CAM events (they are kept only then).
+    fn wants_cams(&self) -> bool {
+        false
+    }
+}
+
+/// Watches nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn slot(&mut self, _: &SlotView<'_>) {}
+
+    fn every_slot(&self) -> bool {
+        false
+    }
+}
+
+/// The state of one case between slots.
+pub(super) struct CaseRun<'h> {
+    pub(super) h: &'h Harness,
+    pub(super) case: &'h Case,
+    pub(super) obstructions: Vec<Aabb>,
+    pub(super) class: ObjectClass,
+    pub(super) world: World,
+    pub(super) act: Actuator,
+    pub(super) ecu: Ecu,
+    pub(super) reports: Reports,
+    /// The CAM chain, for a configuration whose V2X is one.
+    pub(super) chain: Option<CaseChain>,
+    pub(super) inputs: Inputs<f32>,
+    pub(super) out: Outcome,
+    /// Skip the controller in slots where it provably idles.
+    pub(super) fast_forward: bool,
+}
+
+impl<'h> CaseRun<'h> {
+    pub(super) fn new(
+        h: &'h Harness,
+        case: &'h Case,
+        fast_forward: bool,
+        log_cams: bool,
+    ) -> CaseRun<'h> {
+        let cfg = h.cfg();
+        let world = World::place(case, cfg);
+        let chain = match h.v2x_source() {
+            V2xSource::Chain(c) if h.uses_v2x() => {
+                let chain = CaseChain::new(c, case, &world, cfg.world.slot_s);
+                Some(if log_cams { chain.logging() } else { chain })
+            }
+            _ => None,
+        };
+        CaseRun {
+            h,
+            case,
+            obstructions: case.scenario.obstructions(&cfg.obstruction),
+            class: class_of(case.scenario.opponent),
+            world,
+            act: Actuator::new(h.dead_slots(), cfg.actuator.release_jerk_mps3),
+            ecu: Ecu::new(h, crate::link::harness::fault_seed(h, case)),
+            reports: Reports::new(h),
+            chain,
+            inputs: Inputs::default(),
+            out: Outcome::start(h.max_slots() as f64 * cfg.world.slot_s),
+            fast_forward,
+        }
+    }
+
+    /// Moves the world over the slot that ends at `t`; whether the case ended there (contact
+    /// or settled).
+    pub(super) fn advance(&mut self, t: f64, dt: f64) -> bool {
+        advance_world(&mut self.world, &mut self.act, &mut self.out, t, dt)
+    }
+
+    /// What each source sees of the opponent in slot `k`, kept for its delay.
+    fn sense(&mut self, k: usize, stamp: Instant) -> (bool, bool) {
+        let (h, w) = (self.h, &self.world);
+        let seen_sensor = h.onboard().sees(&w.ego, &w.opp, &self.obstructions);
+        let sensor = seen_sensor.then(|| sensor_message(w, stamp, self.class));
+        if let Some(chain) = self.chain.as_mut() {
+            // The chain's object is what the on-board unit holds now: no delay line.
+            let v2x = chain.slot(stamp.micros(), w, &self.obstructions);
+            let seen = !v2x.is_empty();
+            self.reports.record(k, None, sensor);
+            self.reports.set_v2x_now(v2x);
+            return (seen, seen_sensor);
+        }
+        let seen_v2x = h.uses_ideal_v2x() && h.v2x().sees(&w.ego, &w.opp, &self.obstructions);
+        self.reports.record(
+            k,
+            seen_v2x.then(|| v2x_message(w, stamp, self.class)),
+            sensor,
+        );
+        (seen_v2x, seen_sensor)
+    }
+
+    /// Shows the observer the CAM events of the slot just sensed.
+    fn show_cams<O: Observer>(&mut self, observer: &mut O) {
+        let Some(chain) = self.chain.as_mut() else {
+            return;
+        };
+        for e in chain.take_events() {
+            observer.cam(&e);
+        }
+    }
+
+    /// Slot `k` at time `t` after the world moved: see, report, step, brake, show.
+    pub(super) fn slot<O: Observer>(
+        &mut self,
+        k: usize,
+        t: f64,
+        dt: f64,
+        timer: Option<&mut Histogram>,
+        observer: &mut O,
+    ) -> Result<(), HarnessError> {
+        let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
+        let seen = self.sense(k, stamp);
+        self.show_cams(observer);
+        self.decide(k, t, dt, seen, timer, observer)
+    }
+
+    /// The rest of slot `k` once its sightings are recorded (`seen`: V2X, onboard): report,
+    /// step (unless the controller provably idles), brake, show.
+    pub(super) fn decide<O: Observer>(
+        &mut self,
+        k: usize,
+        t: f64,
+        dt: f64,
+        (seen_v2x, seen_sensor): (bool, bool),
+        timer: Option<&mut Histogram>,
+        observer: &mut O,
+    ) -> Result<(), HarnessError> {
+        let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
+        self.reports
+            .fill(&mut self.inputs, k, &self.world, self.act.decel());
+        self.out.steps += 1;
+        if self.fast_forward && self.ecu.would_idle(&self.inputs) {
+            // The step would trigger nothing, request `idle_request` and leave the controller
+            // as it is (Controller::would_idle's contract): the brake gets that request.
+            let idle = self.ecu.idle_request();
+            self.act
+                .request(f64::from(idle.target_decel), f64::from(idle.jerk));
+            return Ok(());
+        }
+        let (outputs, request) = self
+            .ecu
+            .step(stamp, &self.inputs, timer, &mut |f| observer.frame(stamp, f))
+            .map_err(|e| link_failure(self.case, t, e))?;
+        self.out.note_triggers(&outputs, t);
+        self.act
+            .request(f64::from(request.target_decel), f64::from(request.jerk));
+        observer.slot(&SlotView {
+            k,
+            time: t,
+            slot_s: dt,
+            world: &self.world,
+            seen_v2x,
+            seen_sensor,
+            inputs: self.ecu.read(&self.inputs),
+            outputs: &outputs,
+            decel: self.act.decel(),
+            in_force: self.act.in_force(),
+        });
+        Ok(())
+    }
+
+    /// The outcome: end speed, bus counters and severities.
+    pub(super) fn finish(mut self) -> Outcome {
+        self.out.bus = self.ecu.bus();
+        self.out.faults = self.ecu.fault_outcome();
+        finish_outcome(self.out, &self.world, self.case, self.h)
+    }
+}
+
+/// Moves `world` over the slot that ends at `t` under the brake `act`; whether the case
+/// ended there (contact, refined within the slot, or settled), noted in `out`.
+pub(super) fn advance_world(
+    world: &mut World,
+    act: &mut Actuator,
+    out: &mut Outcome,
+    t: f64,
+    dt: f64,
+) -> bool {
+    let motion = act.advance(world.ego.speed, dt);
+    let start = *world;
+    world.advance(&motion, dt);
+    if world.in_contact() {
+        out.contact = Some(World::refine_contact(&start, &motion, t - dt, dt));
+        out.end_at(t);
+        return true;
+    }
+    if world.settled() {
+        out.end_at(t);
+        return true;
+    }
+    false
+}
+
+/// `out` completed from the final `world`: end speed and severities.
+pub(super) fn finish_outcome(mut out: Outcome, world: &World, case: &Case, h: &Harness) -> Outcome {
+    out.end_speed = world.ego.speed;
+    let (e, o) = injury::severities(
+        out.contact.as_ref(),
+        case.scenario.opponent,
+        &h.cfg().severity,
+    );
+    out.sev_ego = e;
+    out.sev_opp = o;
+    out
+}
+
+/// Runs one case to its end, timing the controller steps into `timer` (when given; one in
+/// its `sample_every`). Unless the configuration or the observer asks for every slot, slots
+/// in which the controller provably idles are not stepped (the outcome is the same).
+/// Fails only over CAN, when a slot's values do not fit the database.
+pub fn run_case<O: Observer>(
+    h: &Harness,
+    case: &Case,
+    mut timer: Option<&mut Histogram>,
+    observer: &mut O,
+) -> Result<Outcome, HarnessError> {
+    let dt = h.cfg().world.slot_s;
+    let fast_forward = !h.cfg().stepping.every_slot && !observer.every_slot();
+    let mut run = CaseRun::new(h, case, fast_forward, observer.wants_cams());
+    for k in 0..=h.max_slots() {
+        let t = k as f64 * dt;
+        if k > 0 && run.advance(t, dt) {
+            break;
+        }
+        run.slot(k, t, dt, timer.as_deref_mut(), observer)?;
+    }
+    Ok(run.finish())
+}
+
+pub(super) fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
+    let v = &case.variation;
+    HarnessError::Bus {
+        scenario: case.scenario.id,
+        ego_kph: v.ego_kph,
+        opp_kph: v.opp_kph,
+        impact_pct: v.impact_pct,
+        time_s: t,
+        source: e,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{system_config, Config, SensorSet, System, SystemConfig};
+    use crate::link::harness::Transport;
+    use crate::link::harness::controller_params;
+    use crate::model::scenarios::{cases, paper_case, Variation};
+
+    fn one(scenario: u32, ego: f64, opp: f64, impact: f64, sys: SystemConfig) -> Outcome {
+        let cfg = Config::default();
+        let v = Variation {
+            ego_kph: ego,
+            opp_kph: opp,
+            impact_pct: impact,
+        };
+        let case = paper_case(&cfg, scenario, v).unwrap();
+        run_case(
+            &Harness::new(&cfg, sys).unwrap(),
+            &case,
+            None,
+            &mut NoObserver,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn without_braking_every_case_crashes_as_placed_through_the_whole_loop() {
+        let cfg = Config::default();
+        let sys = system_config(SensorSet::Prem, System::TwoStage, Some(2.0));
+        let mut never = controller_params(&sys);
+        never.partial.enabled = false;
+        never.emergency.enabled = false;
+        let h = Harness::with_params(&cfg, sys, never).unwrap();
+        for case in cases(&cfg) {
+            let o = run_case(&h, &case, None, &mut NoObserver).unwrap();
+            let c = o.contact.unwrap_or_else(|| panic!("no crash: {case:?}"));
+            let v = &case.variation;
+            assert!((c.time - 10.0).abs() < 1e-9, "{case:?}: {c:?}");
+            assert!(
+                (c.ego_speed - v.ego_kph / 3.6).abs() < 1e-12,
+                "{case:?}: {c:?}"
+            );
+            assert!(
+                (c.location - v.impact_pct / 100.0).abs() < 0.01,
+                "{case:?}: {c:?}"
+            );
+            assert_eq!(o.partial_trigger_s, None);
+        }
+    }
+
+    #[test]
+    fn a_late_sight_aeb_mitigates_and_v2x_avoids() {
+        // Scenario 2, ego 50 km/h, opponent 30 km/h, 50 %: the medium set sees the opponent
+        // at 9.02 s, the report arrives 0.2 s later and the AEB fires at once: too late.
+        let aeb = one(
+            2,
+            50.0,
+            30.0,
+            50.0,
+            system_config(SensorSet::Mid, System::Aeb, None),
+        );
+        assert_eq!(aeb.emergency_trigger_s, Some(9.22));
+        assert_eq!(aeb.partial_trigger_s, None);
+        let c = aeb.contact.expect("crash");
+        assert!(c.ego_speed * 3.6 > 20.0 && c.ego_speed * 3.6 < 50.0);
+        // With V2X the partial brake fires at TTC = 1.5 s exactly (unbraked contact at 10 s).
+        let two = one(
+            2,
+            50.0,
+            30.0,
+            50.0,
+            system_config(SensorSet::Mid, System::TwoStage, Some(1.5)),
+        );
+        assert_eq!(two.partial_trigger_s, Some(8.5));
+        assert!(two.contact.is_none());
+        assert!(!two.capped);
+    }
+
+    /// Frames as the observer is given them, per slot time.
+    #[derive(Default)]
+    struct Frames(Vec<(Instant, u32)>);
+
+    impl Observer for Frames {
+        fn slot(&mut self, _: &SlotView<'_>) {}
+        fn frame(&mut self, now: Instant, f: &CanFrame) {
+            self.0.push((now, f.raw_id()));
+        }
+    }
+
+    #[test]
+    fn over_can_each_slot_sends_the_world_then_request_and_status_at_the_slot_time() {
+        let cfg = Config::default();
+        let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
+        let case = cases(&cfg)
+            .into_iter()
+            .find(|c| c.scenario.id == 2)
+            .unwrap();
+        let h = Harness::new(&cfg, sys).unwrap().over(Transport::Can);
+        let mut seen = Frames::default();
+        let out = run_case(&h, &case, None, &mut seen).unwrap();
+        let bus = out.bus.expect("over CAN");
+        assert!(bus.clean(), "{bus:?}");
+        assert_eq!(bus.frames, seen.0.len() as u64);
+        let mut slots = 0;
+        for slot in seen.0.chunk_by(|a, b| a.0 == b.0) {
+            let ids: Vec<u32> = slot.iter().map(|f| f.1).collect();
+            assert_eq!(ids[..3], [0x110, 0x111, 0x120], "{ids:x?}");
+            assert_eq!(ids[ids.len() - 2..], [0x100, 0x400], "{ids:x?}");
+            assert_eq!((ids.len() - 7) % 2, 0, "A and B per object: {ids:x?}");
+            assert_eq!(slot[0].0.micros(), slots * 10_000);
+            slots += 1;
+        }
+        assert_eq!(slots, i64::from(out.steps));
+        assert!(
+            seen.0.iter().any(|f| f.1 == 0x301),
+            "V2X objects on the bus"
+        );
+        let direct = run_case(
+            &Harness::new(&cfg, sys).unwrap(),
+            &case,
+            None,
+            &mut NoObserver,
+        );
+        assert_eq!(direct.unwrap().bus, None);
+    }
+}

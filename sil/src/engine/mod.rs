@@ -1,0 +1,14 @@
+//! Running cases (layer 3 of 6, above [`crate::link`]): the slot loop of one case
+//! ([`case`]), one case for many configurations at once ([`cohort`]: configurations whose
+//! brake requests agree share one world), and the parallel run of whole configurations with
+//! its one chunk rule ([`batch`]).
+
+pub mod batch;
+pub mod case;
+pub(crate) mod cohort;
+
+pub use crate::link::ecu::{outputs_f32, BusStats};
+pub use crate::link::error::HarnessError;
+pub use crate::link::harness::{controller_params, with_ego_shape, Harness, Transport};
+pub use batch::{run_all, run_all_over, run_harnesses, CaseResult, ConfigRun};
+pub use case::{run_case, NoObserver, Observer, Outcome, SlotView};

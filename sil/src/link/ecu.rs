@@ -1,0 +1,282 @@
+//! The controller as the world sees it: called directly, or only through CAN frames, in
+//! `f32` or in fixed point, and the bus counters of a case.
+
+use crate::model::config::Scalar;
+use crate::link::harness::{Harness, Transport};
+use crate::link::timing::Histogram;
+use brake_can_bridge::fault::FaultStats;
+use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
+use controller::io::{
+    BrakeLevel, BrakeRequest, CriticalObject, Diagnostics, Health, Inputs, Outputs,
+    StageDiagnostics,
+};
+use controller::manager::Phase;
+use controller::scalar::{Fixed, Real};
+use controller::time::Instant;
+use controller::Controller;
+use serde::Serialize;
+
+
+/// What the bus of one case (or of many, summed) carried and refused: the recording's type.
+pub use sil_schema::BusStats;
+
+/// The bus figures of `frames` sent and the adapter's counters.
+fn bus_stats(frames: u64, c: &RejectCounters) -> BusStats {
+    BusStats {
+        frames,
+        rejected_frames: u64::from(c.rejected_frames()),
+        lost: [c.timeout, c.incomplete_lists, c.invalid_objects]
+            .iter()
+            .map(|&n| u64::from(n))
+            .sum(),
+    }
+}
+
+/// The controller in its scalar.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // One per configuration of a case, made once, never moved per slot.
+pub(crate) enum Ctl {
+    /// Steps on the world's `f32` inputs as they are.
+    F32(Controller<f32>),
+    /// Converts the `f32` inputs at its boundary (`step_f32`) and its outputs back to `f32`.
+    Fixed(Controller<Fixed>),
+}
+
+impl Ctl {
+    /// The harness's controller, in the harness's scalar.
+    pub(crate) fn new(h: &Harness, scalar: Scalar) -> Ctl {
+        match scalar {
+            Scalar::F32 => Ctl::F32(Controller::new(*h.params())),
+            Scalar::Fixed => Ctl::Fixed(Controller::new(*h.params_fixed())),
+        }
+    }
+
+    /// One cycle on `f32` inputs, with `f32` outputs.
+    #[inline]
+    pub(crate) fn step(&mut self, now: Instant, inputs: &Inputs<f32>) -> Outputs<f32> {
+        match self {
+            Ctl::F32(c) => c.step(now, inputs),
+            Ctl::Fixed(c) => outputs_f32(&c.step_f32(now, inputs)),
+        }
+    }
+
+    /// Whether a step on these `f32` inputs provably changes nothing
+    /// (`Controller::would_idle`, at the fixed-point controller's `f32` boundary).
+    pub(crate) fn would_idle(&self, inputs: &Inputs<f32>) -> bool {
+        match self {
+            Ctl::F32(c) => c.would_idle(inputs),
+            Ctl::Fixed(c) => c.would_idle_f32(inputs),
+        }
+    }
+
+    /// The phases of both stages.
+    pub(crate) fn phases(&self) -> (Phase, Phase) {
+        match self {
+            Ctl::F32(c) => c.phases(),
+            Ctl::Fixed(c) => c.phases(),
+        }
+    }
+
+    /// The request of a cycle in which both stages idle, in `f32`.
+    pub(crate) fn idle_request(&self) -> BrakeRequest<f32> {
+        match self {
+            Ctl::F32(c) => c.idle_request(),
+            Ctl::Fixed(c) => {
+                outputs_f32(&Outputs {
+                    request: c.idle_request(),
+                    diagnostics: Diagnostics::default(),
+                })
+                .request
+            }
+        }
+    }
+}
+
+/// Every number of `out` converted to `f32` ([`Real::to_f32`]), as the ECU puts it on the bus.
+pub fn outputs_f32<S: Real>(out: &Outputs<S>) -> Outputs<f32> {
+    let stage = |s: &StageDiagnostics<S>| StageDiagnostics {
+        x_stop: s.x_stop.to_f32(),
+        distance_condition: s.distance_condition,
+        ttc_condition: s.ttc_condition,
+        triggered: s.triggered,
+        active: s.active,
+        threat: s.threat,
+    };
+    let d = &out.diagnostics;
+    Outputs {
+        request: BrakeRequest {
+            level: out.request.level,
+            target_decel: out.request.target_decel.to_f32(),
+            jerk: out.request.jerk.to_f32(),
+        },
+        diagnostics: Diagnostics {
+            critical: d.critical.map(|c| CriticalObject {
+                id: c.id,
+                sources: c.sources,
+                class: c.class,
+                ttc: c.ttc.to_f32(),
+                x_crash: c.x_crash.to_f32(),
+            }),
+            partial: stage(&d.partial),
+            emergency: stage(&d.emergency),
+            driver_override: d.driver_override,
+            tracks: d.tracks,
+            sensor_objects: d.sensor_objects,
+            counters: d.counters,
+            faults: d.faults,
+        },
+    }
+}
+
+/// What an injected fault did in one case, and what the controller made of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct FaultOutcome {
+    /// What the injector did (frames sent, dropped, flipped, …).
+    #[serde(skip)]
+    pub injected: FaultStats,
+    /// Frames the adapter rejected for their CRC, and for any reason.
+    pub crc_rejected: u32,
+    /// See `crc_rejected`.
+    pub rejected: u32,
+    /// Cycles the controller reported `Fault` / `Degraded`.
+    pub fault_cycles: u32,
+    /// See `fault_cycles`.
+    pub degraded_cycles: u32,
+    /// Cycles in which the AEB triggered without a sensor object read from the bus (must be
+    /// 0: the AEB takes sensor objects only).
+    pub aeb_without_sensor: u32,
+}
+
+/// The controller and, over CAN, the link that is then its only connection to the world.
+pub(crate) struct Ecu {
+    ctl: Ctl,
+    link: Option<CanLink>,
+    /// What the adapter decoded in the last slot (over CAN).
+    read: Inputs<f32>,
+    frames: u64,
+    /// Over a faulty link: what the controller reported so far.
+    faults: Option<FaultOutcome>,
+}
+
+impl Ecu {
+    /// The controller of `h`; over a faulty link its random choices come from `seed`.
+    pub(crate) fn new(h: &Harness, seed: u64) -> Ecu {
+        let link = (h.transport() == Transport::Can).then(|| match h.fault() {
+            Some((fault, _)) => CanLink::with_faults(AdapterConfig::default(), fault, seed),
+            None => CanLink::new(AdapterConfig::default()),
+        });
+        Ecu {
+            ctl: Ctl::new(h, h.scalar()),
+            link,
+            read: Inputs::default(),
+            frames: 0,
+            faults: h.fault().map(|_| FaultOutcome::default()),
+        }
+    }
+
+    /// One slot: the controller's outputs for the world's `inputs`, and the request as the
+    /// brake system receives it. Every frame goes to `on_frame`, in transmission order.
+    pub(crate) fn step<F: FnMut(&CanFrame)>(
+        &mut self,
+        now: Instant,
+        inputs: &Inputs<f32>,
+        timer: Option<&mut Histogram>,
+        on_frame: &mut F,
+    ) -> Result<(Outputs<f32>, BrakeRequest<f32>), LinkError> {
+        let Some(link) = self.link.as_mut() else {
+            let out = timed_step(&mut self.ctl, now, inputs, timer);
+            return Ok((out, out.request));
+        };
+        let frames = &mut self.frames;
+        let mut sink = |f: &CanFrame| {
+            *frames += 1;
+            on_frame(f);
+        };
+        self.read = link.inputs(now, inputs, &mut sink)?;
+        let out = timed_step(&mut self.ctl, now, &self.read, timer);
+        let request = link.request(now, &out, &mut sink)?;
+        if let Some(f) = self.faults.as_mut() {
+            note_health(f, &out, &self.read);
+        }
+        Ok((out, request))
+    }
+
+    /// What the injected fault did in this case so far (over a faulty link only).
+    pub(crate) fn fault_outcome(&self) -> Option<FaultOutcome> {
+        let (mut f, link) = (self.faults?, self.link.as_ref()?);
+        let c = link.counters();
+        f.injected = *link.fault_stats()?;
+        f.crc_rejected = c.crc;
+        f.rejected = c.rejected_frames();
+        Some(f)
+    }
+
+    /// Whether stepping on the world's `inputs` provably changes nothing
+    /// ([`Controller::would_idle`]); never over CAN, whose frames are counted.
+    pub(crate) fn would_idle(&self, inputs: &Inputs<f32>) -> bool {
+        self.link.is_none() && self.ctl.would_idle(inputs)
+    }
+
+    /// Whether both stages are idle (the controller's part of `would_idle` that does not
+    /// read the inputs); never over CAN.
+    pub(crate) fn is_idle(&self) -> bool {
+        self.link.is_none() && self.ctl.phases() == (Phase::Idle, Phase::Idle)
+    }
+
+    /// The request of a slot in which the controller idles.
+    pub(crate) fn idle_request(&self) -> BrakeRequest<f32> {
+        self.ctl.idle_request()
+    }
+
+    /// What the controller read in the last slot, given what the world sent.
+    pub(crate) fn read<'a>(&'a self, world: &'a Inputs<f32>) -> &'a Inputs<f32> {
+        if self.link.is_some() {
+            &self.read
+        } else {
+            world
+        }
+    }
+
+    /// The bus's counters so far (over CAN only).
+    pub(crate) fn bus(&self) -> Option<BusStats> {
+        self.link
+            .as_ref()
+            .map(|l| bus_stats(self.frames, l.counters()))
+    }
+}
+
+/// Counts one cycle's health, and an AEB trigger without a sensor object read.
+fn note_health(f: &mut FaultOutcome, out: &Outputs<f32>, read: &Inputs<f32>) {
+    let d = &out.diagnostics;
+    match d.faults.health() {
+        Health::Fault => f.fault_cycles += 1,
+        Health::Degraded => f.degraded_cycles += 1,
+        Health::Ok => {}
+    }
+    let no_sensor = read.sensor.is_empty() || read.timeouts.sensor;
+    if d.emergency.triggered && no_sensor && out.request.level == BrakeLevel::Emergency {
+        f.aeb_without_sensor += 1;
+    }
+}
+
+/// One controller step, timed on the host when a histogram is given and this step is one of
+/// its sample.
+fn timed_step(
+    ctl: &mut Ctl,
+    now: Instant,
+    inputs: &Inputs<f32>,
+    timer: Option<&mut Histogram>,
+) -> Outputs<f32> {
+    match timer {
+        Some(hist) => {
+            if !hist.due() {
+                return ctl.step(now, inputs);
+            }
+            let t0 = std::time::Instant::now();
+            let out = ctl.step(now, inputs);
+            hist.record(t0.elapsed().as_nanos() as u64);
+            out
+        }
+        None => ctl.step(now, inputs),
+    }
+}

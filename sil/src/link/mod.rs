@@ -1,0 +1,13 @@
+//! What a configuration's controller is told, and how (layer 2 of 6, above [`crate::model`]):
+//! a configuration prepared once ([`harness`]), which V2X it gets and the glue from the world
+//! to the `v2x` crate's CAM chain ([`v2x_feed`], [`clutter`]), the messages of one slot
+//! ([`inputs`]), the controller behind its direct or CAN link ([`ecu`]), the host timing of
+//! its step ([`timing`]) and what can go wrong on the way ([`error`]).
+
+pub mod clutter;
+pub mod ecu;
+pub mod error;
+pub mod harness;
+pub mod inputs;
+pub mod timing;
+pub mod v2x_feed;

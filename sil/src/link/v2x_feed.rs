@@ -1,0 +1,401 @@
+//! V2X in the SIL: which V2X a configuration gets ([`V2xSource`]), the shipped profiles
+//! (`config/v2x/*.toml`), and the glue that feeds one case's world into the `v2x` crate's
+//! CAM chain ([`CaseChain`]). [`attribution`] classes each 2-stage case by what V2X did for
+//! it.
+
+use crate::link::clutter;
+use crate::model::config::ObstructionKind;
+use crate::model::config::OpponentKind;
+use crate::model::geometry::{direction, Aabb, Point2};
+use crate::model::scenarios::{Case, Encounter};
+use crate::model::World;
+use controller::io::V2xObject;
+use controller::MAX_V2X_OBJECTS;
+use std::sync::Arc;
+use v2x::chain::{Chain, Link, Station, Truth};
+use v2x::channel::Path;
+use v2x::profile::{ChainConfig, Profile};
+
+/// The profiles shipped in `config/v2x/`, by name.
+pub const PROFILES: [(&str, &str); 3] = [
+    ("ideal", include_str!("../../config/v2x/ideal.toml")),
+    ("etsi", include_str!("../../config/v2x/etsi.toml")),
+    ("urban", include_str!("../../config/v2x/urban.toml")),
+];
+
+/// A shipped profile by name, or a profile file by path.
+pub fn load_profile(name_or_path: &str) -> Result<Profile, ProfileLoadError> {
+    let text = match PROFILES.iter().find(|(n, _)| *n == name_or_path) {
+        Some((_, text)) => (*text).to_owned(),
+        None => std::fs::read_to_string(name_or_path).map_err(|e| ProfileLoadError {
+            what: name_or_path.to_owned(),
+            why: format!(
+                "neither a shipped profile ({}) nor a readable file: {e}",
+                PROFILES.map(|p| p.0).join(", ")
+            ),
+        })?,
+    };
+    Profile::from_toml(&text).map_err(|e| ProfileLoadError {
+        what: name_or_path.to_owned(),
+        why: e.to_string(),
+    })
+}
+
+/// A profile that could not be loaded.
+#[derive(Debug)]
+pub struct ProfileLoadError {
+    /// The name or path asked for.
+    pub what: String,
+    /// Why.
+    pub why: String,
+}
+
+impl std::fmt::Display for ProfileLoadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "V2X profile {}: {}", self.what, self.why)
+    }
+}
+
+impl std::error::Error for ProfileLoadError {}
+
+/// Which V2X a configuration's controller is given (the 2-stage system only; the AEB-only
+/// system never has V2X).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum V2xSource {
+    /// The paper's: the opponent's exact state in every slot in which the V2X sector sees
+    /// it, one fixed delay late (`[delays] v2x_s`).
+    #[default]
+    Ideal,
+    /// None at all: the attribution's twin of a 2-stage configuration.
+    Off,
+    /// The CAM chain of a profile; every case's draws from its seed and the case.
+    Chain(Arc<ChainConfig>),
+}
+
+impl V2xSource {
+    /// The source a profile describes.
+    pub fn of(profile: &Profile) -> V2xSource {
+        match profile.chain() {
+            None => V2xSource::Ideal,
+            Some(c) => V2xSource::Chain(Arc::new(*c)),
+        }
+    }
+
+    /// The chain's parameters, if it is one.
+    pub fn chain(&self) -> Option<&ChainConfig> {
+        match self {
+            V2xSource::Chain(c) => Some(c),
+            _ => None,
+        }
+    }
+}
+
+/// The seed of one case's chain: the profile's seed, the scenario, the variation and the
+/// encounter, so that every case draws its own numbers whatever runs beside it.
+pub fn chain_seed(cfg: &ChainConfig, case: &Case) -> u64 {
+    let v = &case.variation;
+    let (family, a, b) = match case.encounter {
+        Encounter::Paper => (0, 0.0, 0.0),
+        Encounter::Gap { pet_s } => (1, pet_s, 0.0),
+        Encounter::Yield {
+            decel_mps2,
+            stop_gap_m,
+        } => (2, decel_mps2, stop_gap_m),
+        Encounter::Clutter { pet_s } => (3, pet_s, 0.0),
+        Encounter::ParkedOncoming { gap_m, meet_s } => (4, gap_m, meet_s),
+    };
+    v2x::rng::case_seed(
+        cfg.seed,
+        &[
+            u64::from(case.scenario.id),
+            v.ego_kph.to_bits(),
+            v.opp_kph.to_bits(),
+            v.impact_pct.to_bits(),
+            family,
+            a.to_bits(),
+            b.to_bits(),
+        ],
+    )
+}
+
+/// What the on-board unit hands the controller in one slot: one object per station.
+pub type V2xList = heapless::Vec<V2xObject<f32>, MAX_V2X_OBJECTS>;
+
+/// Where a sending station is in each slot.
+#[derive(Clone, Copy, Debug)]
+enum Mover {
+    /// The world's opponent.
+    Opponent,
+    /// A V2X-only road user of the clutter family.
+    Clutter(clutter::Station),
+    /// The oncoming car of the parked-and-oncoming family (the world's).
+    Oncoming,
+}
+
+/// One sending station: its chain and what it needs between slots.
+#[derive(Clone, Debug)]
+struct Sender {
+    chain: Chain,
+    mover: Mover,
+    last_speed: Option<f64>,
+}
+
+/// One case's chains (the opponent's and, in the clutter family, every other station's) and
+/// what they need of the world between slots.
+#[derive(Clone, Debug)]
+pub struct CaseChain {
+    senders: Vec<Sender>,
+    path_when_blocked: Path,
+    slot_s: f64,
+}
+
+impl CaseChain {
+    /// The chains of `case` under `cfg`: the opponent, and the clutter family's stations.
+    /// Each station draws from its own seed (the case's, and its index).
+    pub fn new(cfg: &ChainConfig, case: &Case, world: &World, slot_s: f64) -> CaseChain {
+        let shape = world.opp.shape;
+        let opponent = Station {
+            station_type: match case.scenario.opponent {
+                OpponentKind::Car => 5,
+                OpponentKind::Bicycle => 2,
+            },
+            length_m: shape.length_m,
+            width_m: shape.width_m,
+        };
+        let seed = chain_seed(cfg, case);
+        let mut senders = vec![Sender {
+            chain: Chain::new(cfg, seed, opponent),
+            mover: Mover::Opponent,
+            last_speed: None,
+        }];
+        if let Encounter::Clutter { .. } = case.encounter {
+            for (i, st) in clutter::stations(world).into_iter().enumerate() {
+                let mut own = *cfg;
+                own.station_id = cfg.station_id + 1 + i as u32;
+                let own_seed = v2x::rng::case_seed(seed, &[1 + i as u64]);
+                senders.push(Sender {
+                    chain: Chain::new(&own, own_seed, st.station()),
+                    mover: Mover::Clutter(st),
+                    last_speed: None,
+                });
+            }
+        }
+        if let Some(car) = world.others.and_then(|o| o.oncoming) {
+            // Equipped like the opponent, its own station with its own draws.
+            let mut own = *cfg;
+            own.station_id = cfg.station_id + 1;
+            senders.push(Sender {
+                chain: Chain::new(
+                    &own,
+                    v2x::rng::case_seed(seed, &[1]),
+                    Station {
+                        station_type: 5,
+                        length_m: car.shape.length_m,
+                        width_m: car.shape.width_m,
+                    },
+                ),
+                mover: Mover::Oncoming,
+                last_speed: None,
+            });
+        }
+        CaseChain {
+            senders,
+            path_when_blocked: match case.scenario.obstruction {
+                ObstructionKind::Building => Path::NlosBuilding,
+                ObstructionKind::ParkedCars | ObstructionKind::ParkedCarsEgoRow => {
+                    Path::NlosVehicle
+                }
+            },
+            slot_s,
+        }
+    }
+
+    /// The same, keeping every CAM event.
+    pub fn logging(mut self) -> CaseChain {
+        for s in &mut self.senders {
+            s.chain = s.chain.clone().logging();
+        }
+        self
+    }
+
+    /// The CAM events since the last call, station by station.
+    pub fn take_events(&mut self) -> Vec<v2x::chain::Event> {
+        self.senders
+            .iter_mut()
+            .flat_map(|s| s.chain.take_events())
+            .collect()
+    }
+
+    /// Slot `now_us` of `world`: the V2X objects the on-board unit delivers.
+    pub fn slot(&mut self, now_us: i64, world: &World, obstructions: &[Aabb]) -> V2xList {
+        let mut out = V2xList::new();
+        let ego = [world.ego.center.x, world.ego.center.y];
+        let t = now_us as f64 * 1e-6;
+        for s in &mut self.senders {
+            let (front, heading, speed, antenna) = match s.mover {
+                Mover::Opponent => {
+                    let opp = &world.opp;
+                    let antenna = opp.behind_front(opp.shape.antenna_behind_front_m);
+                    (
+                        opp.front_center(),
+                        direction(&opp.heading),
+                        opp.speed,
+                        antenna,
+                    )
+                }
+                Mover::Clutter(st) => st.at(t),
+                Mover::Oncoming => {
+                    let Some(car) = world.others.and_then(|o| o.oncoming) else {
+                        continue;
+                    };
+                    let antenna = car.behind_front(car.shape.antenna_behind_front_m);
+                    (
+                        car.front_center(),
+                        direction(&car.heading),
+                        car.speed,
+                        antenna,
+                    )
+                }
+            };
+            let accel = s.last_speed.map_or(0.0, |v| (speed - v) / self.slot_s);
+            s.last_speed = Some(speed);
+            let truth = Truth {
+                reference: [front.x, front.y],
+                heading_deg: v2x::heading::etsi_heading_deg(heading.x, heading.y),
+                speed_mps: speed,
+                accel_mps2: accel,
+            };
+            let blocked = self.path_when_blocked;
+            let got = s.chain.slot(now_us, &truth, ego, || {
+                link(antenna, world, obstructions, blocked)
+            });
+            if let Some(o) = got {
+                // As many stations as the controller's list holds at most (`clutter` keeps
+                // the family within it).
+                let _ = out.push(o);
+            }
+        }
+        out
+    }
+}
+
+/// The radio path between the two antennas: line of sight unless an obstruction is in the
+/// way (a building, or a parked row: the scenario says which).
+fn link(tx: Point2<f64>, world: &World, obstructions: &[Aabb], blocked: Path) -> Link {
+    let rx = world
+        .ego
+        .behind_front(world.ego.shape.antenna_behind_front_m);
+    let path = if obstructions.iter().any(|o| o.blocks(&tx, &rx)) {
+        blocked
+    } else {
+        Path::Los
+    };
+    Link {
+        distance_m: (tx - rx).norm(),
+        path,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{system_config, Config, SensorSet, System};
+    use crate::engine::{run_case, run_harnesses, Harness, NoObserver};
+    use crate::model::scenarios::cases;
+
+    fn sample(cfg: &Config) -> Vec<Case> {
+        cases(cfg).into_iter().step_by(41).collect()
+    }
+
+    #[test]
+    fn the_shipped_profiles_load_and_ideal_is_the_papers() {
+        for (name, _) in PROFILES {
+            let p = load_profile(name).unwrap();
+            assert_eq!(p.name, name);
+        }
+        assert_eq!(
+            V2xSource::of(&load_profile("ideal").unwrap()),
+            V2xSource::Ideal
+        );
+        let urban = load_profile("urban").unwrap();
+        let c = urban.chain().expect("a chain");
+        assert_eq!(c.gnss.sigma_m, 1.5);
+        let e = load_profile("no/such/profile.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("ideal, etsi, urban"), "{e}");
+    }
+
+    #[test]
+    fn shared_worlds_give_each_configuration_exactly_its_own_run_under_a_chain() {
+        // Configurations of different V2X (ideal, urban, off, an AEB) share one world per
+        // case until their requests differ: each must end as it does alone, slot by slot.
+        let cfg = Config::default();
+        let urban = V2xSource::of(&load_profile("urban").unwrap());
+        let two = system_config(SensorSet::Mid, System::TwoStage, Some(1.25));
+        let harnesses = vec![
+            Harness::new(&cfg, two).unwrap().with_v2x(urban.clone()),
+            Harness::new(&cfg, two).unwrap(),
+            Harness::new(&cfg, two).unwrap().with_v2x(V2xSource::Off),
+            Harness::new(&cfg, system_config(SensorSet::Min, System::Aeb, None))
+                .unwrap()
+                .with_v2x(urban),
+        ];
+        let few = sample(&cfg);
+        let shared = run_harnesses(&harnesses, &few, &|_| {}).unwrap();
+        let alone_cfg = cfg.clone().every_slot();
+        for (h, run) in harnesses.iter().zip(&shared) {
+            let h = Harness::new(&alone_cfg, *h.sys())
+                .unwrap()
+                .with_v2x(h.v2x_source().clone());
+            for r in &run.results {
+                let alone = run_case(&h, &r.case, None, &mut NoObserver).unwrap();
+                assert_eq!(alone, r.outcome, "{:?} {:?}", h.v2x_source(), r.case);
+            }
+        }
+    }
+
+    #[test]
+    fn a_chain_run_is_the_same_on_any_number_of_threads() {
+        let cfg = Config::default();
+        let urban = V2xSource::of(&load_profile("urban").unwrap());
+        let sys = system_config(SensorSet::Mid, System::TwoStage, Some(1.5));
+        let harnesses = vec![Harness::new(&cfg, sys).unwrap().with_v2x(urban)];
+        let few = sample(&cfg);
+        let runs = run_harnesses(&harnesses, &few, &|_| {}).unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let alone = one.install(|| run_harnesses(&harnesses, &few, &|_| {}).unwrap());
+        assert_eq!(runs[0].results, alone[0].results);
+        // And the seed matters: another base seed moves some outcome.
+        let mut other = *load_profile("urban").unwrap().chain().unwrap();
+        other.seed = 2;
+        let h2 = vec![Harness::new(&cfg, sys)
+            .unwrap()
+            .with_v2x(V2xSource::Chain(Arc::new(other)))];
+        let moved = run_harnesses(&h2, &few, &|_| {}).unwrap();
+        assert_ne!(runs[0].results, moved[0].results);
+    }
+
+    #[test]
+    fn without_v2x_no_case_is_avoided_that_v2x_crashes() {
+        let cfg = Config::default();
+        let urban = V2xSource::of(&load_profile("urban").unwrap());
+        let sys = system_config(SensorSet::Min, System::TwoStage, Some(1.5));
+        let harnesses = vec![
+            Harness::new(&cfg, sys).unwrap().with_v2x(urban),
+            Harness::new(&cfg, sys).unwrap().with_v2x(V2xSource::Off),
+        ];
+        let few = sample(&cfg);
+        let mut runs = run_harnesses(&harnesses, &few, &|_| {}).unwrap();
+        let without = runs.split_off(1);
+        let a = crate::report::attribution::Attribution::new("urban", &runs, &without);
+        let t = a.rows[0].total;
+        assert_eq!(t.total() as usize, few.len());
+        assert_eq!(t.crashed_only_with_v2x, 0);
+        assert!(t.avoided_only_with_v2x > 10, "{t:?}");
+        assert!(t.crashed_either_way > 0, "{t:?}");
+    }
+}

@@ -1,0 +1,309 @@
+//! The fault sweep's run and its rows: per fault setting and configuration, Table V's avoided
+//! share and severities, the false activations over the encounter families, and what the bus
+//! and the controller made of the fault (frames corrupted and rejected, cases reported as
+//! `Fault`, AEB triggers without a sensor object).
+
+use crate::model::config::{SimConfig, SystemConfig};
+use crate::studies::families::{report::row, FamiliesConfig, Family};
+use crate::studies::faults::{FaultsConfig, Setting};
+use crate::report::kpi::{aggregate, CaseKpi};
+use crate::engine::{run_harnesses, CaseResult, Harness, HarnessError};
+use crate::model::scenarios::{cases, Case};
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// One fault setting × configuration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Row {
+    /// The setting's label (`drop 10 %`, `silence sensor_list 500 ms`, `none`).
+    pub fault: String,
+    /// Its kind (`none`, `drop`, …).
+    pub kind: &'static str,
+    /// Its message, if any.
+    pub message: Option<&'static str>,
+    /// Its probability or duration (ms), if any.
+    pub value: Option<f64>,
+    /// `min`, `mid`, `prem`.
+    pub sensor_set: &'static str,
+    /// `aeb`, `two_stage`.
+    pub system: &'static str,
+    /// Stage 1's threshold (s), `null` for the AEB alone.
+    pub ttc_threshold_s: Option<f64>,
+    /// Table V's cases run.
+    pub cases: usize,
+    /// Avoided crashes (%), as Table V.
+    pub avoided_pct: f64,
+    /// Mean ego / opponent severity (%), as Table V.
+    pub sev_ego_pct: f64,
+    /// See `sev_ego_pct`.
+    pub sev_opp_pct: f64,
+    /// Encounters that must not brake, over all families run.
+    pub encounters: u64,
+    /// Encounters in which stage 1 / the AEB fired.
+    pub partial_activations: u64,
+    /// See `partial_activations`.
+    pub aeb_activations: u64,
+    /// Stage 1's / the AEB's activations per 1,000 encounters.
+    pub partial_per_1000: f64,
+    /// See `partial_per_1000`.
+    pub aeb_per_1000: f64,
+    /// Frames the vehicle sent, over all cases.
+    pub frames: u64,
+    /// Frames the injector corrupted (bit flips).
+    pub corrupted: u64,
+    /// Frames the adapter rejected for their CRC.
+    pub crc_rejected: u64,
+    /// Frames the adapter rejected for any reason.
+    pub rejected: u64,
+    /// Cases (Table V and encounters) in which the controller reported `Fault` at least once.
+    pub cases_with_fault_state: u64,
+    /// Cycles in which the AEB triggered without a sensor object from the bus (must be 0).
+    pub aeb_without_sensor: u64,
+}
+
+/// The whole sweep's report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// Every row, the fault-free run first.
+    pub rows: Vec<Row>,
+    /// Whether every corrupted frame was rejected by the CRC and no AEB fired without a
+    /// sensor object, over the whole sweep.
+    pub every_corrupted_frame_rejected: bool,
+    /// See `every_corrupted_frame_rejected`.
+    pub no_aeb_without_sensor: bool,
+}
+
+/// The configurations the sweep runs: those of `cfg` on the sweep's sensor sets.
+pub fn systems(cfg: &SimConfig, f: &FaultsConfig) -> Vec<SystemConfig> {
+    cfg.configurations
+        .iter()
+        .filter(|s| f.sensor_sets.iter().any(|n| n == s.sensor_set.name()))
+        .copied()
+        .collect()
+}
+
+/// The encounters the sweep runs: every family of `cfg` but the V2X clutter (it needs a CAM
+/// chain; the sweep's V2X is the paper's ideal one).
+pub fn encounters(
+    cfg: &SimConfig,
+    families: Option<&FamiliesConfig>,
+) -> Vec<(Family, Vec<Case>)> {
+    let Some(families) = families else {
+        return Vec::new();
+    };
+    Family::ALL
+        .iter()
+        .filter(|f| **f != Family::Clutter)
+        .map(|&f| (f, families.cases(cfg, f)))
+        .filter(|(_, c)| !c.is_empty())
+        .collect()
+}
+
+/// Runs every setting of `f` over Table V's cases of `cfg` and the encounters of `families`;
+/// `progress` is told of every case done.
+pub fn run(
+    cfg: &SimConfig,
+    f: &FaultsConfig,
+    families: Option<&FamiliesConfig>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Report, HarnessError> {
+    let systems = systems(cfg, f);
+    let table_v = cases(cfg);
+    let families = encounters(cfg, families);
+    let mut rows = Vec::new();
+    for setting in f.settings() {
+        let harnesses = systems
+            .iter()
+            .map(|s| Ok(Harness::new(cfg, *s)?.with_fault(setting.fault, f.seed)))
+            .collect::<Result<Vec<_>, HarnessError>>()?;
+        let paper = run_harnesses(&harnesses, &table_v, progress)?;
+        let mut fam: Vec<Vec<CaseResult>> = vec![Vec::new(); systems.len()];
+        for (_, list) in &families {
+            for (i, r) in run_harnesses(&harnesses, list, progress)?
+                .into_iter()
+                .enumerate()
+            {
+                fam[i].extend(r.results);
+            }
+        }
+        for ((sys, run), encounters) in systems.iter().zip(&paper).zip(&fam) {
+            rows.push(row_of(&setting, sys, &run.results, encounters, cfg));
+        }
+    }
+    let every_corrupted_frame_rejected = rows.iter().all(|r| r.corrupted == r.crc_rejected);
+    let no_aeb_without_sensor = rows.iter().all(|r| r.aeb_without_sensor == 0);
+    Ok(Report {
+        rows,
+        every_corrupted_frame_rejected,
+        no_aeb_without_sensor,
+    })
+}
+
+fn row_of(
+    setting: &Setting,
+    sys: &SystemConfig,
+    paper: &[CaseResult],
+    encounters: &[CaseResult],
+    cfg: &SimConfig,
+) -> Row {
+    let k: Vec<CaseKpi> = paper.iter().map(CaseKpi::from).collect();
+    let a = aggregate(&k);
+    let fa = row("paper", "all", sys, encounters, cfg.world.slot_s);
+    let mut r = Row {
+        fault: setting.label(),
+        kind: setting.kind,
+        message: setting.message.map(|m| m.name()),
+        value: setting.value,
+        sensor_set: sys.sensor_set.name(),
+        system: sys.system.name(),
+        ttc_threshold_s: sys.ttc_threshold_s,
+        cases: paper.len(),
+        avoided_pct: a.avoided_pct,
+        sev_ego_pct: a.sev_ego_pct,
+        sev_opp_pct: a.sev_opp_pct,
+        encounters: fa.encounters,
+        partial_activations: fa.partial_activations,
+        aeb_activations: fa.aeb_activations,
+        partial_per_1000: fa.partial_per_1000,
+        aeb_per_1000: fa.aeb_per_1000,
+        frames: 0,
+        corrupted: 0,
+        crc_rejected: 0,
+        rejected: 0,
+        cases_with_fault_state: 0,
+        aeb_without_sensor: 0,
+    };
+    for f in paper
+        .iter()
+        .chain(encounters)
+        .filter_map(|c| c.outcome.faults)
+    {
+        r.frames += u64::from(f.injected.frames);
+        r.corrupted += u64::from(f.injected.flipped);
+        r.crc_rejected += u64::from(f.crc_rejected);
+        r.rejected += u64::from(f.rejected);
+        r.cases_with_fault_state += u64::from(f.fault_cycles > 0);
+        r.aeb_without_sensor += u64::from(f.aeb_without_sensor);
+    }
+    r
+}
+
+/// The rows as a table: avoided (and its change against the fault-free run of the same
+/// configuration), false activations per 1,000, what the bus rejected.
+pub fn table(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<32} {:<6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>10} {:>10} {:>8}",
+        "fault",
+        "config",
+        "ttc",
+        "avoided",
+        "Δ",
+        "FA st1",
+        "FA AEB",
+        "corrupted",
+        "rejected",
+        "Fault"
+    );
+    for r in rows {
+        let clean = rows.iter().find(|c| {
+            c.kind == "none"
+                && c.sensor_set == r.sensor_set
+                && c.system == r.system
+                && c.ttc_threshold_s == r.ttc_threshold_s
+        });
+        let delta = clean.map_or(0.0, |c| r.avoided_pct - c.avoided_pct);
+        let ttc = r
+            .ttc_threshold_s
+            .map_or("AEB".to_owned(), |t| format!("{t} s"));
+        let _ = writeln!(
+            s,
+            "{:<32} {:<6} {:>7} {:>8.2} {:>+8.2} {:>8.1} {:>8.1} {:>10} {:>10} {:>8}",
+            r.fault,
+            r.sensor_set,
+            ttc,
+            r.avoided_pct,
+            delta,
+            r.partial_per_1000,
+            r.aeb_per_1000,
+            r.corrupted,
+            r.rejected,
+            r.cases_with_fault_state
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::studies::faults::FAULTS_TOML;
+
+    /// The shipped sweep on two scenarios and a few speeds, with four of its faults.
+    fn small() -> Config {
+        let text = FAULTS_TOML
+            .lines()
+            .map(|l| match l {
+                l if l.starts_with("car = ") => "car = { ego_kph = [40.0], opp_kph = [30.0] }",
+                l if l.starts_with("bicycle = ") => {
+                    "bicycle = { ego_kph = [40.0], opp_kph = [15.0] }"
+                }
+                l if l.starts_with("[families]") => "[families]\nscenarios = [2, 21]",
+                l => l,
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+            + "\n[variations.car]\nopp_kph = [30.0]\nego_kph = [30.0, 50.0]\nimpact_pct = [25.0, 50.0]\n\
+               [variations.bicycle]\nopp_kph = [15.0]\nego_kph = [40.0]\nimpact_pct = [50.0]\n";
+        let mut cfg = Config::from_toml(&text).unwrap();
+        let f = cfg.faults.as_mut().unwrap();
+        f.drop_p.clear();
+        f.delay_p.clear();
+        f.duplicate_p.clear();
+        f.bit_flip_p = vec![0.1];
+        f.silence_ms = vec![2000];
+        f.silence_messages = vec!["sensor_list".into(), "ego_motion".into()];
+        f.frozen_counter.clear();
+        f.frozen_speed = false;
+        f.actuator_dead = true;
+        cfg
+    }
+
+    #[test]
+    fn each_fault_costs_what_the_fail_safe_rules_say_and_no_corrupted_frame_gets_through() {
+        let cfg = small();
+        let f = cfg.faults.clone().unwrap();
+        let report = run(&cfg, &f, cfg.families.as_ref(), &|_| ()).unwrap();
+        let rows = |fault: &str| -> Vec<&Row> {
+            report.rows.iter().filter(|r| r.fault == fault).collect()
+        };
+        let aeb = |fault: &str| *rows(fault).iter().find(|r| r.system == "aeb").unwrap();
+        assert_eq!(
+            report.rows.len(),
+            5 * 4,
+            "5 settings × the mid set's 4 configurations"
+        );
+        assert!(report.every_corrupted_frame_rejected && report.no_aeb_without_sensor);
+        for r in rows("none") {
+            assert_eq!((r.rejected, r.cases_with_fault_state), (0, 0), "{r:?}");
+            assert!(r.encounters > 0 && r.frames > 0);
+        }
+        let flips = rows("bit_flip 10 %");
+        assert!(flips
+            .iter()
+            .all(|r| r.corrupted > 0 && r.corrupted == r.crc_rejected));
+        // A braking AEB holds through a 2 s loss of its sensor list or of the ego state: the
+        // AEB alone avoids what it avoids without the fault.
+        let clean = aeb("none").avoided_pct;
+        assert!(clean > 0.0);
+        assert_eq!(aeb("silence sensor_list 2000 ms").avoided_pct, clean);
+        assert_eq!(aeb("silence ego_motion 2000 ms").avoided_pct, clean);
+        // A dead actuator avoids nothing, and the controller says so.
+        for r in rows("actuator_dead") {
+            assert_eq!(r.avoided_pct, 0.0, "{r:?}");
+            assert!(r.cases_with_fault_state > 0);
+        }
+    }
+}

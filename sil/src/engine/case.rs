@@ -1,19 +1,19 @@
-//! One case, slot by slot: advance the world, detect contact, see, report to the
-//! controller, step it, and hand its request to the brake actuator.
+//! One case of one configuration, watched slot by slot (`sil run`): a cohort of one
+//! ([`crate::engine::cohort`] holds the slot loop every run goes through). Here are what a
+//! case ends with ([`Outcome`]), what an observer is shown ([`SlotView`], [`Observer`]) and
+//! the steps of a slot that do not depend on how many configurations share it.
 
-use crate::link::ecu::{BusStats, Ecu, FaultOutcome};
+use crate::engine::cohort::Shared;
+use crate::link::ecu::{BusStats, FaultOutcome};
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
-use crate::link::inputs::{class_of, sensor_message, v2x_message, Reports};
 use crate::link::timing::Histogram;
-use crate::link::v2x_feed::{CaseChain, V2xSource};
 use crate::model::actuator::{Actuator, Command};
-use crate::model::geometry::Aabb;
 use crate::model::injury;
 use crate::model::scenarios::Case;
 use crate::model::{Contact, World};
 use brake_can_bridge::{CanFrame, LinkError};
-use controller::io::{BrakeLevel, Inputs, ObjectClass, Outputs, Sources};
+use controller::io::{BrakeLevel, Inputs, Outputs, Sources};
 use controller::time::Instant;
 use serde::Serialize;
 
@@ -164,6 +164,11 @@ pub trait Observer {
     fn wants_cams(&self) -> bool {
         false
     }
+
+    /// Whether it watches at all: [`NoObserver`] does not, so a run copies nothing for it.
+    fn watches(&self) -> bool {
+        true
+    }
 }
 
 /// Watches nothing.
@@ -175,161 +180,9 @@ impl Observer for NoObserver {
     fn every_slot(&self) -> bool {
         false
     }
-}
 
-/// The state of one case between slots.
-pub(super) struct CaseRun<'h> {
-    pub(super) h: &'h Harness,
-    pub(super) case: &'h Case,
-    pub(super) obstructions: Vec<Aabb>,
-    pub(super) class: ObjectClass,
-    pub(super) world: World,
-    pub(super) act: Actuator,
-    pub(super) ecu: Ecu,
-    pub(super) reports: Reports,
-    /// The CAM chain, for a configuration whose V2X is one.
-    pub(super) chain: Option<CaseChain>,
-    pub(super) inputs: Inputs<f32>,
-    pub(super) out: Outcome,
-    /// Skip the controller in slots where it provably idles.
-    pub(super) fast_forward: bool,
-}
-
-impl<'h> CaseRun<'h> {
-    pub(super) fn new(
-        h: &'h Harness,
-        case: &'h Case,
-        fast_forward: bool,
-        log_cams: bool,
-    ) -> CaseRun<'h> {
-        let cfg = h.cfg();
-        let world = World::place(case, cfg);
-        let chain = match h.v2x_source() {
-            V2xSource::Chain(c) if h.uses_v2x() => {
-                let chain = CaseChain::new(c, case, &world, cfg.world.slot_s);
-                Some(if log_cams { chain.logging() } else { chain })
-            }
-            _ => None,
-        };
-        CaseRun {
-            h,
-            case,
-            obstructions: case.scenario.obstructions(&cfg.obstruction),
-            class: class_of(case.scenario.opponent),
-            world,
-            act: Actuator::new(h.dead_slots(), cfg.actuator.release_jerk_mps3),
-            ecu: Ecu::new(h, crate::link::harness::fault_seed(h, case)),
-            reports: Reports::new(h),
-            chain,
-            inputs: Inputs::default(),
-            out: Outcome::start(h.max_slots() as f64 * cfg.world.slot_s),
-            fast_forward,
-        }
-    }
-
-    /// Moves the world over the slot that ends at `t`; whether the case ended there (contact
-    /// or settled).
-    pub(super) fn advance(&mut self, t: f64, dt: f64) -> bool {
-        advance_world(&mut self.world, &mut self.act, &mut self.out, t, dt)
-    }
-
-    /// What each source sees of the opponent in slot `k`, kept for its delay.
-    fn sense(&mut self, k: usize, stamp: Instant) -> (bool, bool) {
-        let (h, w) = (self.h, &self.world);
-        let seen_sensor = h.onboard().sees(&w.ego, &w.opp, &self.obstructions);
-        let sensor = seen_sensor.then(|| sensor_message(w, stamp, self.class));
-        if let Some(chain) = self.chain.as_mut() {
-            // The chain's object is what the on-board unit holds now: no delay line.
-            let v2x = chain.slot(stamp.micros(), w, &self.obstructions);
-            let seen = !v2x.is_empty();
-            self.reports.record(k, None, sensor);
-            self.reports.set_v2x_now(v2x);
-            return (seen, seen_sensor);
-        }
-        let seen_v2x = h.uses_ideal_v2x() && h.v2x().sees(&w.ego, &w.opp, &self.obstructions);
-        self.reports.record(
-            k,
-            seen_v2x.then(|| v2x_message(w, stamp, self.class)),
-            sensor,
-        );
-        (seen_v2x, seen_sensor)
-    }
-
-    /// Shows the observer the CAM events of the slot just sensed.
-    fn show_cams<O: Observer>(&mut self, observer: &mut O) {
-        let Some(chain) = self.chain.as_mut() else {
-            return;
-        };
-        for e in chain.take_events() {
-            observer.cam(&e);
-        }
-    }
-
-    /// Slot `k` at time `t` after the world moved: see, report, step, brake, show.
-    pub(super) fn slot<O: Observer>(
-        &mut self,
-        k: usize,
-        t: f64,
-        dt: f64,
-        timer: Option<&mut Histogram>,
-        observer: &mut O,
-    ) -> Result<(), HarnessError> {
-        let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
-        let seen = self.sense(k, stamp);
-        self.show_cams(observer);
-        self.decide(k, t, dt, seen, timer, observer)
-    }
-
-    /// The rest of slot `k` once its sightings are recorded (`seen`: V2X, onboard): report,
-    /// step (unless the controller provably idles), brake, show.
-    pub(super) fn decide<O: Observer>(
-        &mut self,
-        k: usize,
-        t: f64,
-        dt: f64,
-        (seen_v2x, seen_sensor): (bool, bool),
-        timer: Option<&mut Histogram>,
-        observer: &mut O,
-    ) -> Result<(), HarnessError> {
-        let stamp = Instant::from_micros(k as i64 * self.h.slot_us());
-        self.reports
-            .fill(&mut self.inputs, k, &self.world, self.act.decel());
-        self.out.steps += 1;
-        if self.fast_forward && self.ecu.would_idle(&self.inputs) {
-            // The step would trigger nothing, request `idle_request` and leave the controller
-            // as it is (Controller::would_idle's contract): the brake gets that request.
-            let idle = self.ecu.idle_request();
-            self.act
-                .request(f64::from(idle.target_decel), f64::from(idle.jerk));
-            return Ok(());
-        }
-        let (outputs, request) = self
-            .ecu
-            .step(stamp, &self.inputs, timer, &mut |f| observer.frame(stamp, f))
-            .map_err(|e| link_failure(self.case, t, e))?;
-        self.out.note_triggers(&outputs, t);
-        self.act
-            .request(f64::from(request.target_decel), f64::from(request.jerk));
-        observer.slot(&SlotView {
-            k,
-            time: t,
-            slot_s: dt,
-            world: &self.world,
-            seen_v2x,
-            seen_sensor,
-            inputs: self.ecu.read(&self.inputs),
-            outputs: &outputs,
-            decel: self.act.decel(),
-            in_force: self.act.in_force(),
-        });
-        Ok(())
-    }
-
-    /// The outcome: end speed, bus counters and severities.
-    pub(super) fn finish(mut self) -> Outcome {
-        self.out.bus = self.ecu.bus();
-        self.out.faults = self.ecu.fault_outcome();
-        finish_outcome(self.out, &self.world, self.case, self.h)
+    fn watches(&self) -> bool {
+        false
     }
 }
 
@@ -377,20 +230,17 @@ pub(super) fn finish_outcome(mut out: Outcome, world: &World, case: &Case, h: &H
 pub fn run_case<O: Observer>(
     h: &Harness,
     case: &Case,
-    mut timer: Option<&mut Histogram>,
+    timer: Option<&mut Histogram>,
     observer: &mut O,
 ) -> Result<Outcome, HarnessError> {
-    let dt = h.cfg().world.slot_s;
     let fast_forward = !h.cfg().stepping.every_slot && !observer.every_slot();
-    let mut run = CaseRun::new(h, case, fast_forward, observer.wants_cams());
-    for k in 0..=h.max_slots() {
-        let t = k as f64 * dt;
-        if k > 0 && run.advance(t, dt) {
-            break;
-        }
-        run.slot(k, t, dt, timer.as_deref_mut(), observer)?;
-    }
-    Ok(run.finish())
+    let alone = Shared::one(h);
+    let mut timers = [timer];
+    let outcomes = alone.run_watched(case, &mut timers, observer, fast_forward)?;
+    Ok(outcomes
+        .into_iter()
+        .next()
+        .expect("a run of one configuration has one outcome"))
 }
 
 pub(super) fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {

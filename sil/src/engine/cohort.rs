@@ -5,16 +5,21 @@
 //! sources and is stepped (or skipped where it provably idles); when their requests differ,
 //! the cohort splits and each part goes on with a copy of the world.
 //!
+//! This is the one slot loop of the SIL: `sil run` ([`crate::engine::run_case`]) is a cohort
+//! of one configuration, watched by an observer; `reproduce` and `sweep` run cohorts of many.
 //! Exact by construction: a member sees exactly the world, the reports and the brake a run
 //! of its own would have (same operations on the same values, in the same order), so its
 //! outcome is the same to the last bit. `tests/tests/reproduce.rs` checks every case against
-//! the slot-by-slot run of each configuration alone.
+//! the slot-by-slot run of each configuration alone, and a sample of them against `sil run`'s
+//! path.
 
-use crate::engine::case::{advance_world, finish_outcome, link_failure, Outcome};
+use crate::engine::case::{
+    advance_world, finish_outcome, link_failure, NoObserver, Observer, Outcome, SlotView,
+};
 use crate::link::ecu::{Ctl, Ecu};
 use crate::link::error::HarnessError;
-use crate::link::harness::Harness;
-use crate::link::inputs::{class_of, ego_state, sensor_message, v2x_message, OthersSeen};
+use crate::link::harness::{fault_seed, Harness};
+use crate::link::inputs::{class_of, ego_state, fill, sensor_message, v2x_message, Sightings};
 use crate::link::timing::Histogram;
 use crate::link::v2x_feed::{CaseChain, V2xList, V2xSource};
 use crate::model::actuator::Actuator;
@@ -22,7 +27,7 @@ use crate::model::geometry::Aabb;
 use crate::model::scenarios::Case;
 use crate::model::sensors::Sensor;
 use crate::model::World;
-use controller::io::{Inputs, ObjectClass, SensorObject, V2xObject};
+use controller::io::{Inputs, ObjectClass, Outputs};
 use controller::time::Instant;
 use std::sync::Arc;
 use v2x::profile::ChainConfig;
@@ -48,7 +53,15 @@ impl<'h> Shared<'h> {
     /// For `harnesses`, which must come from one world configuration and connect directly
     /// (`None` when there are none).
     pub(crate) fn new(harnesses: &'h [Harness]) -> Option<Shared<'h>> {
-        let first = harnesses.first()?;
+        harnesses.first().map(|first| Shared::with_first(first, harnesses))
+    }
+
+    /// For the one configuration `h` (which may connect over CAN, or with faults).
+    pub(crate) fn one(h: &'h Harness) -> Shared<'h> {
+        Shared::with_first(h, std::slice::from_ref(h))
+    }
+
+    fn with_first(first: &'h Harness, harnesses: &'h [Harness]) -> Shared<'h> {
         let mut sensors: Vec<Sensor> = Vec::new();
         let mut sensor_of = Vec::with_capacity(harnesses.len());
         for h in harnesses {
@@ -74,7 +87,7 @@ impl<'h> Shared<'h> {
                 _ => None,
             })
             .collect();
-        Some(Shared {
+        Shared {
             harnesses,
             sensors,
             sensor_of,
@@ -82,15 +95,28 @@ impl<'h> Shared<'h> {
             chain_of,
             ring: first.v2x_delay().max(first.sensor_delay()) + 1,
             probe: Ctl::new(first, first.scalar()),
-        })
+        }
     }
 
     /// Runs `case` for every configuration; outcomes in the harnesses' order, each
-    /// configuration's steps timed into its histogram (when given).
+    /// configuration's steps timed into its histogram (when given). Slots in which a
+    /// controller provably idles are skipped.
     pub(crate) fn run(
         &self,
         case: &Case,
         timers: &mut [Option<&mut Histogram>],
+    ) -> Result<Vec<Outcome>, HarnessError> {
+        self.run_watched(case, timers, &mut NoObserver, true)
+    }
+
+    /// [`Shared::run`], the first configuration watched by `observer` (its slots, frames and
+    /// CAM events); slots are skipped only when `fast_forward` says so.
+    pub(crate) fn run_watched<O: Observer>(
+        &self,
+        case: &Case,
+        timers: &mut [Option<&mut Histogram>],
+        observer: &mut O,
+        fast_forward: bool,
     ) -> Result<Vec<Outcome>, HarnessError> {
         let h0 = &self.harnesses[0];
         let cfg = h0.cfg();
@@ -98,13 +124,21 @@ impl<'h> Shared<'h> {
             .harnesses
             .iter()
             .enumerate()
-            .map(|(c, h)| Member::new(c, h))
+            .map(|(c, h)| Member::new(c, h, fault_seed(h, case)))
             .collect();
         let world = World::place(case, cfg);
+        let log_cams = observer.wants_cams();
         let chains: Vec<CaseChain> = self
             .chains
             .iter()
-            .map(|c| CaseChain::new(c, case, &world, cfg.world.slot_s))
+            .map(|c| {
+                let chain = CaseChain::new(c, case, &world, cfg.world.slot_s);
+                if log_cams {
+                    chain.logging()
+                } else {
+                    chain
+                }
+            })
             .collect();
         let first = Cohort {
             chain_out: vec![V2xList::new(); chains.len()],
@@ -124,7 +158,11 @@ impl<'h> Shared<'h> {
         let mut outcomes: Vec<Option<Outcome>> = vec![None; self.harnesses.len()];
         let mut pending = vec![first];
         while let Some(mut cohort) = pending.pop() {
-            cohort.run(self, &scene, timers, &mut pending)?;
+            let watch = Watch {
+                observer: &mut *observer,
+                fast_forward,
+            };
+            cohort.run(self, &scene, timers, &mut pending, watch)?;
             for m in &cohort.members {
                 outcomes[m.c] = Some(m.outcome(&cohort, &scene, &self.harnesses[m.c]));
             }
@@ -140,64 +178,10 @@ struct Scene<'h> {
     class: ObjectClass,
 }
 
-/// What every source saw over the delay line: V2X and each distinct onboard sensor.
-#[derive(Clone, Debug)]
-struct Sightings {
-    v2x: Vec<Option<V2xObject<f32>>>,
-    onboard: Vec<Option<SensorObject<f32>>>,
-    sensors: usize,
-    /// What they saw of the world's other road users, if it has some.
-    others: Option<OthersSeen>,
-}
-
-impl Sightings {
-    /// Room for at least `ring` slots: a power of two, so that a slot's place is a mask
-    /// rather than a division.
-    fn new(ring: usize, sensors: usize, others: bool) -> Sightings {
-        let ring = ring.next_power_of_two();
-        Sightings {
-            v2x: vec![None; ring],
-            onboard: vec![None; ring * sensors],
-            sensors,
-            others: others.then(|| OthersSeen::new(ring, sensors)),
-        }
-    }
-
-    /// Slot `k`'s place in the ring.
-    fn at(&self, k: usize) -> usize {
-        k & (self.v2x.len() - 1)
-    }
-
-    fn v2x(&self, k: usize) -> Option<V2xObject<f32>> {
-        self.v2x[self.at(k)]
-    }
-
-    fn onboard(&self, k: usize, s: usize) -> Option<SensorObject<f32>> {
-        self.onboard[self.at(k) * self.sensors + s]
-    }
-
-    /// What each source delivers in slot `k` (what [`fill`] would put in the lists; the
-    /// delays are the world's, the same for every configuration).
-    fn delivered(&self, h: &Harness, k: usize) -> Delivered {
-        let mut d = Delivered {
-            v2x: k >= h.v2x_delay() && self.v2x(k - h.v2x_delay()).is_some(),
-            onboard: [false; MAX_SENSORS],
-        };
-        if k >= h.sensor_delay() {
-            let row = self.at(k - h.sensor_delay()) * self.sensors;
-            for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
-                *seen = self.onboard[row + s].is_some();
-            }
-        }
-        if let Some(o) = &self.others {
-            // Whether a member takes the ideal V2X is `Delivered::to`'s to say.
-            d.v2x |= o.delivers(k, Some(h.v2x_delay()), usize::MAX, 0);
-            for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
-                *seen |= o.delivers(k, None, h.sensor_delay(), s);
-            }
-        }
-        d
-    }
+/// Who watches the first configuration, and whether idle slots may be skipped.
+struct Watch<'o, O> {
+    observer: &'o mut O,
+    fast_forward: bool,
 }
 
 /// One configuration in a cohort: its controller and its triggers so far.
@@ -208,11 +192,10 @@ struct Member {
 }
 
 impl Member {
-    fn new(c: usize, h: &Harness) -> Member {
+    fn new(c: usize, h: &Harness, fault_seed: u64) -> Member {
         Member {
             c,
-            // A shared run is a direct one: no bus, no fault, no seed.
-            ecu: Ecu::new(h, 0),
+            ecu: Ecu::new(h, fault_seed),
             triggers: Outcome::start(0.0),
         }
     }
@@ -224,6 +207,8 @@ impl Member {
         out.emergency_trigger_s = self.triggers.emergency_trigger_s;
         out.partial_source = self.triggers.partial_source;
         out.braking_slots = self.triggers.braking_slots;
+        out.bus = self.ecu.bus();
+        out.faults = self.ecu.fault_outcome();
         finish_outcome(out, &cohort.world, scene.case, h)
     }
 }
@@ -246,12 +231,13 @@ struct Cohort {
 impl Cohort {
     /// Runs to the case's end, or to a slot whose requests differ: then the members that
     /// asked for something else leave in new cohorts, pushed onto `pending`.
-    fn run(
+    fn run<O: Observer>(
         &mut self,
         shared: &Shared<'_>,
         scene: &Scene<'_>,
         timers: &mut [Option<&mut Histogram>],
         pending: &mut Vec<Cohort>,
+        mut watch: Watch<'_, O>,
     ) -> Result<(), HarnessError> {
         let h0 = &shared.harnesses[0];
         let dt = h0.cfg().world.slot_s;
@@ -265,53 +251,134 @@ impl Cohort {
             }
             let stamp = Instant::from_micros(k as i64 * h0.slot_us());
             self.sense(shared, scene, &wanted, k, stamp);
-            inputs.ego = ego_state(&self.world, self.act.decel());
-            inputs.v2x.clear();
-            inputs.sensor.clear();
-            // The part of `Controller::would_idle` that is the same for every member: the
-            // ego state and the (default) driver inputs, with no object.
-            let ego_lets_idle = shared.probe.would_idle(&inputs);
-            let delivered = self.sightings.delivered(h0, k);
-            requests.clear();
-            let mut all_same = true;
-            for m in &mut self.members {
-                let h = &shared.harnesses[m.c];
-                let sensor = shared.sensor_of[m.c];
-                // would_idle on this member's inputs, without building them: its stages idle,
-                // nothing delivered from its sources, and the shared ego check.
-                let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
-                let idle = ego_lets_idle
-                    && m.ecu.is_idle()
-                    && chain.is_none_or(|l| l.is_empty())
-                    && !delivered.to(h, sensor);
-                let request = if idle {
-                    m.ecu.idle_request()
-                } else {
-                    fill(&mut inputs, &self.sightings, h, sensor, k);
-                    for o in chain.into_iter().flatten() {
-                        let _ = inputs.v2x.push(*o);
-                    }
-                    let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
-                    let (outputs, request) = m
-                        .ecu
-                        .step(stamp, &inputs, timer, &mut |_| {})
-                        .map_err(|e| link_failure(scene.case, t, e))?;
-                    m.triggers.note_triggers(&outputs, t);
-                    request
-                };
-                let r = (f64::from(request.target_decel), f64::from(request.jerk));
-                all_same &= requests.first().is_none_or(|&first| same(first, r));
-                requests.push(r);
+            if watch.observer.wants_cams() {
+                self.show_cams(watch.observer);
             }
+            let watched = self.slot(
+                shared,
+                scene,
+                (&mut inputs, &mut requests),
+                (k, t, stamp),
+                timers,
+                &mut watch,
+            )?;
             self.out.steps += 1;
-            if !all_same {
+            if requests.iter().any(|&r| !same(requests[0], r)) {
                 self.split_off(&requests, k, pending);
                 wanted = Wanted::of(&self.members, shared);
             }
             let (decel, jerk) = requests[0];
             self.act.request(decel, jerk);
+            if let Some((outputs, read)) = watched {
+                self.show_slot(shared, k, t, dt, &outputs, &read, watch.observer);
+            }
         }
         Ok(())
+    }
+
+    /// The slot step: every member's controller reads its own sources of slot `k` and is
+    /// stepped (or, where it provably idles, skipped); their requests go into `requests`, in
+    /// member order. Returns what the watched member (the first configuration) was told and
+    /// answered, when it was stepped and someone watches.
+    fn slot<O: Observer>(
+        &mut self,
+        shared: &Shared<'_>,
+        scene: &Scene<'_>,
+        (inputs, requests): (&mut Inputs<f32>, &mut Vec<(f64, f64)>),
+        (k, t, stamp): (usize, f64, Instant),
+        timers: &mut [Option<&mut Histogram>],
+        watch: &mut Watch<'_, O>,
+    ) -> Result<Option<(Outputs<f32>, Inputs<f32>)>, HarnessError> {
+        let h0 = &shared.harnesses[0];
+        inputs.ego = ego_state(&self.world, self.act.decel());
+        inputs.v2x.clear();
+        inputs.sensor.clear();
+        // The part of `Controller::would_idle` that is the same for every member: the ego
+        // state and the (default) driver inputs, with no object.
+        let ego_lets_idle = watch.fast_forward && shared.probe.would_idle(inputs);
+        let delivered = self.sightings.delivered(h0, k);
+        let observer = &mut *watch.observer;
+        let mut watched = None;
+        requests.clear();
+        for m in &mut self.members {
+            let h = &shared.harnesses[m.c];
+            let sensor = shared.sensor_of[m.c];
+            // would_idle on this member's inputs, without building them: its stages idle,
+            // nothing delivered from its sources, and the shared ego check.
+            let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
+            let idle = ego_lets_idle
+                && m.ecu.is_idle()
+                && chain.is_none_or(|l| l.is_empty())
+                && !delivered.to(h, sensor);
+            let request = if idle {
+                m.ecu.idle_request()
+            } else {
+                fill(inputs, &self.sightings, h, sensor, k);
+                for o in chain.into_iter().flatten() {
+                    let _ = inputs.v2x.push(*o);
+                }
+                let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
+                let watching = m.c == 0 && observer.watches();
+                let (outputs, request) = m
+                    .ecu
+                    .step(stamp, inputs, timer, &mut |f| {
+                        if watching {
+                            observer.frame(stamp, f);
+                        }
+                    })
+                    .map_err(|e| link_failure(scene.case, t, e))?;
+                m.triggers.note_triggers(&outputs, t);
+                if watching {
+                    watched = Some((outputs, m.ecu.read(inputs).clone()));
+                }
+                request
+            };
+            requests.push((f64::from(request.target_decel), f64::from(request.jerk)));
+        }
+        Ok(watched)
+    }
+
+    /// Shows the observer the CAM events of the slot just sensed (kept only when it wants
+    /// them).
+    fn show_cams<O: Observer>(&mut self, observer: &mut O) {
+        for chain in &mut self.chains {
+            for e in chain.take_events() {
+                observer.cam(&e);
+            }
+        }
+    }
+
+    /// Shows the observer slot `k` of the watched member, once its request is in force.
+    #[allow(clippy::too_many_arguments)] // The parts of one view, each from its own place.
+    fn show_slot<O: Observer>(
+        &self,
+        shared: &Shared<'_>,
+        k: usize,
+        t: f64,
+        dt: f64,
+        outputs: &Outputs<f32>,
+        read: &Inputs<f32>,
+        observer: &mut O,
+    ) {
+        let slot = self.sightings.at(k);
+        let seen_v2x = match shared.chain_of[0] {
+            Some(i) => !self.chain_out[i].is_empty(),
+            None => self.sightings.v2x[slot].is_some(),
+        };
+        let seen_sensor = self.sightings.onboard[slot * self.sightings.sensors + shared.sensor_of[0]]
+            .is_some();
+        observer.slot(&SlotView {
+            k,
+            time: t,
+            slot_s: dt,
+            world: &self.world,
+            seen_v2x,
+            seen_sensor,
+            inputs: read,
+            outputs,
+            decel: self.act.decel(),
+            in_force: self.act.in_force(),
+        });
     }
 
     /// What every source of the members sees of the opponent in slot `k`.
@@ -411,45 +478,3 @@ fn same(a: (f64, f64), b: (f64, f64)) -> bool {
     a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
 }
 
-/// Which sources deliver an object in one slot: V2X, and each distinct onboard sensor (up to
-/// [`MAX_SENSORS`]; beyond, a sensor counts as delivering, which only costs a step).
-struct Delivered {
-    v2x: bool,
-    onboard: [bool; MAX_SENSORS],
-}
-
-/// Distinct onboard sensors whose deliveries are precomputed per slot (the paper has three).
-const MAX_SENSORS: usize = 8;
-
-impl Delivered {
-    /// Whether a configuration with onboard sensor `sensor` is delivered an object.
-    fn to(&self, h: &Harness, sensor: usize) -> bool {
-        (h.uses_ideal_v2x() && self.v2x) || self.onboard.get(sensor).is_none_or(|&d| d)
-    }
-}
-
-/// A member's inputs of slot `k`: the ego (already in `inputs`), and what its own sources saw
-/// one delay ago, exactly as `Reports::fill` delivers them to a run of its own.
-fn fill(inputs: &mut Inputs<f32>, seen: &Sightings, h: &Harness, sensor: usize, k: usize) {
-    inputs.v2x.clear();
-    inputs.sensor.clear();
-    if h.uses_ideal_v2x() && k >= h.v2x_delay() {
-        if let Some(m) = seen.v2x(k - h.v2x_delay()) {
-            let _ = inputs.v2x.push(m);
-        }
-    }
-    if k >= h.sensor_delay() {
-        if let Some(m) = seen.onboard(k - h.sensor_delay(), sensor) {
-            let _ = inputs.sensor.push(m);
-        }
-    }
-    if let Some(o) = &seen.others {
-        // An ideal V2X only: a chain's oncoming car comes with the chain's objects.
-        let v2x_delay = if h.uses_ideal_v2x() {
-            h.v2x_delay()
-        } else {
-            usize::MAX
-        };
-        o.deliver(inputs, k, v2x_delay, h.sensor_delay(), sensor);
-    }
-}

@@ -211,12 +211,6 @@ impl Ecu {
         Some(f)
     }
 
-    /// Whether stepping on the world's `inputs` provably changes nothing
-    /// ([`Controller::would_idle`]); never over CAN, whose frames are counted.
-    pub(crate) fn would_idle(&self, inputs: &Inputs<f32>) -> bool {
-        self.link.is_none() && self.ctl.would_idle(inputs)
-    }
-
     /// Whether both stages are idle (the controller's part of `would_idle` that does not
     /// read the inputs); never over CAN.
     pub(crate) fn is_idle(&self) -> bool {

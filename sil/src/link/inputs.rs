@@ -1,5 +1,6 @@
 //! What the controller is told each slot: the ego's state now, and the V2X and sensor
-//! reports of what was seen one detection delay ago.
+//! reports of what was seen one detection delay ago. The delay line (`Sightings`) holds
+//! what each distinct source saw, so that the configurations of a cohort read it together.
 
 use crate::model::config::OpponentKind;
 use crate::link::harness::Harness;
@@ -18,98 +19,106 @@ pub const V2X_ID: u16 = 100;
 /// Id of the opponent in the sensor list (the fusion unit's track id).
 pub const SENSOR_ID: u16 = 1;
 
-/// The reports of one slot, kept until their delay has passed.
-#[derive(Clone, Copy, Debug, Default)]
-struct Seen {
-    v2x: Option<V2xObject<f32>>,
-    sensor: Option<SensorObject<f32>>,
-}
-
-/// The reports of the last slots, long enough for the longer of the two delays.
+/// What every source saw over the delay line: V2X and each distinct onboard sensor.
 #[derive(Clone, Debug)]
-pub(crate) struct Reports {
-    ring: Vec<Seen>,
-    v2x_delay: usize,
-    sensor_delay: usize,
-    /// The CAM chain's objects of this slot (chain profiles: the on-board unit's, undelayed).
-    v2x_now: crate::link::v2x_feed::V2xList,
-    /// What the sources saw of the world's other road users (when it has some), and what
-    /// senses them: the onboard set, and the V2X sector for an ideal V2X.
-    others: Option<OthersSeen>,
-    onboard: Sensor,
-    ideal_v2x: Option<Sensor>,
-    slot_us: i64,
+pub(crate) struct Sightings {
+    pub(crate) v2x: Vec<Option<V2xObject<f32>>>,
+    pub(crate) onboard: Vec<Option<SensorObject<f32>>>,
+    pub(crate) sensors: usize,
+    /// What they saw of the world's other road users, if it has some.
+    pub(crate) others: Option<OthersSeen>,
 }
 
-impl Reports {
-    pub(crate) fn new(h: &Harness) -> Reports {
-        let len = h.v2x_delay().max(h.sensor_delay()) + 1;
-        Reports {
-            ring: vec![Seen::default(); len],
-            v2x_delay: h.v2x_delay(),
-            sensor_delay: h.sensor_delay(),
-            v2x_now: crate::link::v2x_feed::V2xList::new(),
-            others: None,
-            onboard: *h.onboard(),
-            ideal_v2x: h.uses_ideal_v2x().then(|| *h.v2x()),
-            slot_us: h.slot_us(),
+impl Sightings {
+    /// Room for at least `ring` slots: a power of two, so that a slot's place is a mask
+    /// rather than a division.
+    pub(crate) fn new(ring: usize, sensors: usize, others: bool) -> Sightings {
+        let ring = ring.next_power_of_two();
+        Sightings {
+            v2x: vec![None; ring],
+            onboard: vec![None; ring * sensors],
+            sensors,
+            others: others.then(|| OthersSeen::new(ring, sensors)),
         }
     }
 
-    /// Keeps the messages of what each source saw of the opponent in slot `k`.
-    pub(crate) fn record(
-        &mut self,
-        k: usize,
-        v2x: Option<V2xObject<f32>>,
-        sensor: Option<SensorObject<f32>>,
-    ) {
-        let n = self.ring.len();
-        self.ring[k % n] = Seen { v2x, sensor };
+    /// Slot `k`'s place in the ring.
+    pub(crate) fn at(&self, k: usize) -> usize {
+        k & (self.v2x.len() - 1)
     }
 
-    /// The CAM chain's objects for the slot being filled next (delivered as they are).
-    pub(crate) fn set_v2x_now(&mut self, v2x: crate::link::v2x_feed::V2xList) {
-        self.v2x_now = v2x;
+    pub(crate) fn v2x(&self, k: usize) -> Option<V2xObject<f32>> {
+        self.v2x[self.at(k)]
     }
 
-    /// Slot `k`'s inputs: the ego now, and what was seen one delay ago (the chain's object
-    /// as the on-board unit holds it now). The world's other road users, if any, are sensed
-    /// here, in the slot's world `w`, and delivered after the opponent.
-    pub(crate) fn fill(&mut self, inputs: &mut Inputs<f32>, k: usize, w: &World, decel: f64) {
-        if let Some(others) = &w.others {
-            let ring = self.ring.len();
-            let seen = self.others.get_or_insert_with(|| OthersSeen::new(ring, 1));
-            let stamp = Instant::from_micros(k as i64 * self.slot_us);
-            seen.sense(
-                k,
-                stamp,
-                w,
-                others,
-                self.ideal_v2x.as_ref(),
-                std::slice::from_ref(&self.onboard),
-                &[true],
-            );
-        }
-        let n = self.ring.len();
-        inputs.ego = ego_state(w, decel);
-        inputs.v2x.clear();
-        inputs.sensor.clear();
-        for m in &self.v2x_now {
-            let _ = inputs.v2x.push(*m);
-        }
-        if k >= self.v2x_delay {
-            if let Some(m) = self.ring[(k - self.v2x_delay) % n].v2x {
-                let _ = inputs.v2x.push(m);
+    pub(crate) fn onboard(&self, k: usize, s: usize) -> Option<SensorObject<f32>> {
+        self.onboard[self.at(k) * self.sensors + s]
+    }
+
+    /// What each source delivers in slot `k` (what [`fill`] would put in the lists; the
+    /// delays are the world's, the same for every configuration).
+    pub(crate) fn delivered(&self, h: &Harness, k: usize) -> Delivered {
+        let mut d = Delivered {
+            v2x: k >= h.v2x_delay() && self.v2x(k - h.v2x_delay()).is_some(),
+            onboard: [false; MAX_SENSORS],
+        };
+        if k >= h.sensor_delay() {
+            let row = self.at(k - h.sensor_delay()) * self.sensors;
+            for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
+                *seen = self.onboard[row + s].is_some();
             }
         }
-        if k >= self.sensor_delay {
-            if let Some(m) = self.ring[(k - self.sensor_delay) % n].sensor {
-                let _ = inputs.sensor.push(m);
+        if let Some(o) = &self.others {
+            // Whether a member takes the ideal V2X is `Delivered::to`'s to say.
+            d.v2x |= o.delivers(k, Some(h.v2x_delay()), usize::MAX, 0);
+            for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
+                *seen |= o.delivers(k, None, h.sensor_delay(), s);
             }
         }
-        if let Some(seen) = &self.others {
-            seen.deliver(inputs, k, self.v2x_delay, self.sensor_delay, 0);
+        d
+    }
+}
+
+/// Which sources deliver an object in one slot: V2X, and each distinct onboard sensor (up to
+/// [`MAX_SENSORS`]; beyond, a sensor counts as delivering, which only costs a step).
+pub(crate) struct Delivered {
+    v2x: bool,
+    onboard: [bool; MAX_SENSORS],
+}
+
+/// Distinct onboard sensors whose deliveries are precomputed per slot (the paper has three).
+pub(crate) const MAX_SENSORS: usize = 8;
+
+impl Delivered {
+    /// Whether a configuration with onboard sensor `sensor` is delivered an object.
+    pub(crate) fn to(&self, h: &Harness, sensor: usize) -> bool {
+        (h.uses_ideal_v2x() && self.v2x) || self.onboard.get(sensor).is_none_or(|&d| d)
+    }
+}
+
+/// A member's inputs of slot `k`: the ego (already in `inputs`), and what its own sources saw
+/// one delay ago.
+pub(crate) fn fill(inputs: &mut Inputs<f32>, seen: &Sightings, h: &Harness, sensor: usize, k: usize) {
+    inputs.v2x.clear();
+    inputs.sensor.clear();
+    if h.uses_ideal_v2x() && k >= h.v2x_delay() {
+        if let Some(m) = seen.v2x(k - h.v2x_delay()) {
+            let _ = inputs.v2x.push(m);
         }
+    }
+    if k >= h.sensor_delay() {
+        if let Some(m) = seen.onboard(k - h.sensor_delay(), sensor) {
+            let _ = inputs.sensor.push(m);
+        }
+    }
+    if let Some(o) = &seen.others {
+        // An ideal V2X only: a chain's oncoming car comes with the chain's objects.
+        let v2x_delay = if h.uses_ideal_v2x() {
+            h.v2x_delay()
+        } else {
+            usize::MAX
+        };
+        o.deliver(inputs, k, v2x_delay, h.sensor_delay(), sensor);
     }
 }
 

@@ -21,7 +21,8 @@ use std::sync::OnceLock;
 use sil::config::Config;
 use sil::studies::reproduce::{reproduce, Reproduction};
 use sil::report::{CanComparison, Report};
-use sil::engine::{run_all_over, Transport};
+use sil::engine::{run_all_over, run_case, CaseResult, ConfigRun, Harness, Transport};
+use sil::report::timeline::Timeline;
 use sil::model::scenarios::cases;
 
 /// The largest KPI difference over CAN that still counts as "not material" (points).
@@ -169,5 +170,74 @@ fn fast_forward_gives_exactly_the_slot_by_slot_results() {
     assert_eq!(
         Report::new(&cfg, &slow, 0.0).golden_json(),
         direct().report.golden_json()
+    );
+}
+
+/// `sil run`'s path (one configuration, watched by the timeline, every slot stepped) and
+/// `reproduce`'s (cohorts of all configurations, idle slots skipped) are the same slot loop:
+/// a seeded sample of Table V's cases gives identical outcomes (contact, trigger times, slots,
+/// end speed) and identical KPIs both ways.
+#[test]
+fn sil_run_gives_exactly_what_reproduce_gave_for_a_sample_of_cases() {
+    let cfg = config();
+    let all = cases(&cfg);
+    let fast = &direct().direct;
+    assert_eq!(fast.len(), 12);
+    // xorshift64, fixed seed: the same 97 cases on every machine.
+    let mut x = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut sample: Vec<usize> = (0..97)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x % all.len() as u64) as usize
+        })
+        .collect();
+    sample.sort_unstable();
+    sample.dedup();
+    assert!(sample.len() > 90, "{} distinct cases", sample.len());
+    let mut watched_runs = Vec::new();
+    let mut batch_runs = Vec::new();
+    for run in fast {
+        assert_eq!(run.results.len(), all.len());
+        let h = Harness::new(&cfg, run.sys).expect("harness");
+        let mut watched = Vec::new();
+        let mut batch = Vec::new();
+        for &i in &sample {
+            let mut timeline = Timeline::default();
+            let outcome = run_case(&h, &all[i], None, &mut timeline).expect("case");
+            assert!(!timeline.events.is_empty(), "the timeline saw case {i}");
+            let from_batch = run.results[i];
+            assert_eq!(from_batch.case, all[i]);
+            assert_eq!(outcome, from_batch.outcome, "{:?} case {i}", run.sys);
+            watched.push(CaseResult {
+                case: all[i],
+                outcome,
+            });
+            batch.push(from_batch);
+        }
+        let empty = ConfigRun {
+            sys: run.sys,
+            results: Vec::new(),
+            timing: run.timing.clone(),
+        };
+        watched_runs.push(ConfigRun {
+            results: watched,
+            ..empty.clone()
+        });
+        batch_runs.push(ConfigRun {
+            results: batch,
+            ..empty
+        });
+    }
+    let triggered = batch_runs
+        .iter()
+        .flat_map(|r| &r.results)
+        .filter(|r| r.outcome.partial_trigger_s.is_some() || r.outcome.emergency_trigger_s.is_some())
+        .count();
+    assert!(triggered > 100, "the sample brakes: {triggered} triggered cases");
+    assert_eq!(
+        Report::new(&cfg, &watched_runs, 0.0).golden_json(),
+        Report::new(&cfg, &batch_runs, 0.0).golden_json()
     );
 }

@@ -62,7 +62,7 @@ impl Outcome {
     /// The outcome as a recording holds it.
     pub fn record(&self) -> sil_schema::Outcome {
         sil_schema::Outcome {
-            contact: self.contact.map(|c| c.record()),
+            contact: self.contact,
             sev_ego: self.sev_ego,
             sev_opp: self.sev_opp,
             partial_trigger_s: self.partial_trigger_s,

@@ -25,6 +25,7 @@ use crate::link::v2x_feed::{CaseChain, V2xList, V2xSource};
 use crate::model::actuator::Actuator;
 use crate::model::geometry::Aabb;
 use crate::model::scenarios::Case;
+use crate::model::scenarios::ScenarioGeometry;
 use crate::model::sensors::Sensor;
 use crate::model::World;
 use controller::io::{Inputs, ObjectClass, Outputs};

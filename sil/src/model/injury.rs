@@ -51,9 +51,9 @@ mod tests {
             time: 10.0,
             ego_speed: kph / 3.6,
             location,
-            zone: Zone::of(location),
-            ego_center: crate::model::geometry::Point2::origin(),
-            opp_center: crate::model::geometry::Point2::origin(),
+            zone: crate::model::zone_of(location),
+            ego_center: sil_schema::Point::default(),
+            opp_center: sil_schema::Point::default(),
         }
     }
 

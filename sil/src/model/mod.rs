@@ -14,75 +14,28 @@ pub mod vehicle;
 
 use crate::model::config::{SimConfig, OpponentKind, VehicleShape};
 use crate::model::actuator::SlotMotion;
-use crate::model::geometry::{direction, heading, overlaps, point, serialize_point, Point2, Rect};
+use crate::model::geometry::{direction, heading, overlaps, point, Point2, Rect};
 use crate::model::others::{Others, ABSENT_OPPONENT_M};
 use crate::model::scenarios::{Case, Encounter};
+use crate::model::scenarios::ScenarioGeometry;
 use crate::model::vehicle::Vehicle;
-use serde::Serialize;
 
 /// Bisection steps of the contact refinement (a slot of 10 ms resolved to < 1e-14 s).
 const REFINE_STEPS: usize = 40;
 
-/// Impact zone along the opponent's side.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub enum Zone {
-    /// Front third.
-    A,
-    /// Middle third.
-    B,
-    /// Rear third.
-    C,
-}
+pub use sil_schema::{Contact, Zone};
 
-impl Zone {
-    /// The zone of a location given as a fraction of the length from the front.
-    pub fn of(location: f64) -> Zone {
-        if location < 1.0 / 3.0 {
-            Zone::A
-        } else if location <= 2.0 / 3.0 {
-            Zone::B
-        } else {
-            Zone::C
-        }
+/// The zone of a location given as a fraction of the opponent's length from its front.
+pub fn zone_of(location: f64) -> Zone {
+    if location < 1.0 / 3.0 {
+        Zone::A
+    } else if location <= 2.0 / 3.0 {
+        Zone::B
+    } else {
+        Zone::C
     }
 }
 
-/// First contact of the two rectangles.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Contact {
-    /// Time since the start (s).
-    pub time: f64,
-    /// Ego speed at that instant (m/s).
-    pub ego_speed: f64,
-    /// Ego front-centre offset from the opponent's front over its length, in [0, 1].
-    pub location: f64,
-    /// Zone of the location.
-    pub zone: Zone,
-    /// Ego centre at contact.
-    #[serde(serialize_with = "serialize_point")]
-    pub ego_center: Point2<f64>,
-    /// Opponent centre at contact.
-    #[serde(serialize_with = "serialize_point")]
-    pub opp_center: Point2<f64>,
-}
-
-impl Contact {
-    /// The contact as a recording holds it.
-    pub fn record(&self) -> sil_schema::Contact {
-        sil_schema::Contact {
-            time: self.time,
-            ego_speed: self.ego_speed,
-            location: self.location,
-            zone: match self.zone {
-                Zone::A => sil_schema::Zone::A,
-                Zone::B => sil_schema::Zone::B,
-                Zone::C => sil_schema::Zone::C,
-            },
-            ego_center: point(&self.ego_center),
-            opp_center: point(&self.opp_center),
-        }
-    }
-}
 
 /// The two vehicles (the obstructions stay with the scenario: they never move).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -288,9 +241,9 @@ impl World {
             time,
             ego_speed: self.ego.speed,
             location,
-            zone: Zone::of(location),
-            ego_center: self.ego.center,
-            opp_center: self.opp.center,
+            zone: zone_of(location),
+            ego_center: point(&self.ego.center),
+            opp_center: point(&self.opp.center),
         }
     }
 
@@ -397,11 +350,11 @@ mod tests {
 
     #[test]
     fn zones_split_the_side_in_thirds() {
-        assert_eq!(Zone::of(0.0), Zone::A);
-        assert_eq!(Zone::of(0.25), Zone::A);
-        assert_eq!(Zone::of(0.5), Zone::B);
-        assert_eq!(Zone::of(0.75), Zone::C);
-        assert_eq!(Zone::of(1.0), Zone::C);
+        assert_eq!(zone_of(0.0), Zone::A);
+        assert_eq!(zone_of(0.25), Zone::A);
+        assert_eq!(zone_of(0.5), Zone::B);
+        assert_eq!(zone_of(0.75), Zone::C);
+        assert_eq!(zone_of(1.0), Zone::C);
     }
 
     #[test]

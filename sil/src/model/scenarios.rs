@@ -4,50 +4,27 @@ use crate::model::config::{
     SimConfig, ObstructionConfig, ObstructionKind, OpponentKind, UseCase, VariationLists,
 };
 use crate::model::geometry::{Aabb, Point2};
-use serde::Serialize;
-pub use sil_schema::{Encounter, Variation};
+pub use sil_schema::{Case, Encounter, Scenario, Variation};
 
-/// One scenario.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Scenario {
-    /// Number, 1…35.
-    pub id: u32,
-    /// Use case.
-    pub use_case: UseCase,
-    /// Opponent kind.
-    pub opponent: OpponentKind,
-    /// Obstruction kind.
-    pub obstruction: ObstructionKind,
-    /// Distance of the ego path to the obstruction (m).
-    pub d_ego: f64,
-    /// Distance of the opponent path to the obstruction (m).
-    pub d_opp: f64,
+/// What a scenario means on the ground: the side its opponent comes from, and the
+/// rectangles that block the sensors' sight.
+pub trait ScenarioGeometry {
+    /// `+1` when the opponent comes from the right (east), `−1` from the left.
+    fn side(&self) -> f64;
+
+    /// The obstructions of the scenario (building or parked rows), as rectangles.
+    fn obstructions(&self, o: &ObstructionConfig) -> Vec<Aabb>;
 }
 
-impl Scenario {
-    /// The scenario as a recording holds it.
-    pub fn record(&self) -> sil_schema::Scenario {
-        sil_schema::Scenario {
-            id: self.id,
-            use_case: self.use_case,
-            opponent: self.opponent,
-            obstruction: self.obstruction,
-            d_ego: self.d_ego,
-            d_opp: self.d_opp,
-        }
-    }
-
-    /// `+1` when the opponent comes from the right (east), `−1` from the left.
-    pub fn side(&self) -> f64 {
+impl ScenarioGeometry for Scenario {
+    fn side(&self) -> f64 {
         match self.use_case {
             UseCase::ScpRd => 1.0,
             UseCase::ScpLd | UseCase::ScpLdOneWay => -1.0,
         }
     }
 
-    /// The obstructions, in the quadrant between the ego's approach (y < 0) and the
-    /// opponent's (s·x > 0).
-    pub fn obstructions(&self, o: &ObstructionConfig) -> Vec<Aabb> {
+    fn obstructions(&self, o: &ObstructionConfig) -> Vec<Aabb> {
         let s = self.side();
         let (de, dp) = (self.d_ego, self.d_opp);
         let ego_row = || {
@@ -120,28 +97,6 @@ pub fn variations(lists: &VariationLists) -> Vec<Variation> {
     out
 }
 
-/// One simulated case: a scenario, a variation and how the opponent moves.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Case {
-    /// Scenario.
-    pub scenario: Scenario,
-    /// Variation.
-    pub variation: Variation,
-    /// The paper's encounter, or a family that must not brake.
-    #[serde(skip_serializing_if = "Encounter::is_paper")]
-    pub encounter: Encounter,
-}
-
-impl Case {
-    /// The case as a recording holds it.
-    pub fn record(&self) -> sil_schema::Case {
-        sil_schema::Case {
-            scenario: self.scenario.record(),
-            variation: self.variation,
-            encounter: self.encounter,
-        }
-    }
-}
 
 /// The paper's case of scenario `id` with `variation`, if the configuration has the scenario.
 ///

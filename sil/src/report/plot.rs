@@ -6,6 +6,7 @@ use crate::report::{Report, Row};
 use crate::engine::Harness;
 use crate::model::geometry::{Aabb, Point2};
 use crate::model::scenarios::Case;
+use crate::model::scenarios::ScenarioGeometry;
 use crate::model::vehicle::Vehicle;
 use crate::model::{opponent_shape, World};
 use plotters::drawing::DrawingAreaErrorKind;

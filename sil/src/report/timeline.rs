@@ -303,7 +303,7 @@ pub fn run_record(
     snapshots: &[Snapshot],
 ) -> RunRecord {
     RunRecord {
-        case: case.record(),
+        case: *case,
         configuration: *h.sys(),
         params: *h.params().params(),
         events: events.to_vec(),

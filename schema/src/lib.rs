@@ -170,12 +170,16 @@ pub struct Variation {
 /// Onboard sensor set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum SensorSet {
     /// Minimal.
+    #[cfg_attr(feature = "clap", value(help = "Minimal"))]
     Min,
     /// Medium class.
+    #[cfg_attr(feature = "clap", value(help = "Medium"))]
     Mid,
     /// Premium class.
+    #[cfg_attr(feature = "clap", value(help = "Premium"))]
     Prem,
 }
 
@@ -227,10 +231,13 @@ pub enum ObstructionKind {
 /// Braking system under test.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum System {
     /// Stage 2 alone.
+    #[cfg_attr(feature = "clap", value(help = "AEB only"))]
     Aeb,
     /// Stage 1 (V2X + sensors) and stage 2.
+    #[cfg_attr(feature = "clap", value(name = "two_stage", help = "2-stage brake"))]
     TwoStage,
 }
 

@@ -277,4 +277,46 @@ mod tests {
             .downcast_ref::<std::io::Error>()
             .is_some());
     }
+
+    #[test]
+    fn a_study_section_is_checked_when_the_file_is_read() {
+        let refused = |text: &str| Config::from_toml(text).unwrap_err().to_string();
+        let v2x = "[sweep.v2x]\nprofile = \"urban\"\nseeds = 1\n";
+        assert!(Config::from_toml(v2x).unwrap().sweep.unwrap().v2x.is_some());
+        assert_eq!(
+            refused("[sweep.v2x]\nprofile = \"ideal\"\nseeds = 1\nloss_p = [0.1]\n"),
+            "invalid configuration: sweep.v2x.profile = \"ideal\" is the ideal V2X: the axes need \
+             a CAM-chain profile"
+        );
+        assert_eq!(
+            refused("[sweep.v2x]\nprofile = \"urban\"\nseeds = 1\nloss_p = [1.5]\n"),
+            "invalid configuration: sweep.v2x.loss_p[0]: 1.5 is outside 0…1"
+        );
+        assert!(refused("[sweep.v2x]\nprofile = \"nowhere\"\nseeds = 1\n")
+            .starts_with("invalid configuration: "));
+        // An axis that does not exist is an unknown key, not an axis ignored.
+        assert!(Config::from_toml("[sweep.v2x]\nprofile = \"urban\"\nseeds = 1\njitter_s = [0.1]\n").is_err());
+        // A sensor set of the fault sweep is one of the three, or the file does not parse.
+        let faults = crate::studies::faults::FAULTS_TOML;
+        assert!(faults.contains("sensor_sets = [\"mid\"]"));
+        let typo = faults.replace("sensor_sets = [\"mid\"]", "sensor_sets = [\"mdi\"]");
+        assert!(Config::from_toml(&typo).is_err());
+    }
+
+    #[test]
+    fn the_written_configuration_keeps_the_sections_and_their_order() {
+        let c = Config::from_toml("[sweep]\nscenarios = [2]\n").unwrap();
+        let text = c.to_toml().unwrap();
+        let at = |key: &str| text.find(key).unwrap_or_else(|| panic!("{key} in {text}"));
+        assert!(at("[world]") < at("[sweep]") && at("[sweep]") < at("[controller]"));
+        assert_eq!(Config::from_toml(&text).unwrap(), c);
+        let f = Config::faults_default();
+        let text = f.to_toml().unwrap();
+        assert!(at_in(&text, "[families") < at_in(&text, "[faults]"));
+        assert_eq!(Config::from_toml(&text).unwrap(), f);
+    }
+
+    fn at_in(text: &str, key: &str) -> usize {
+        text.find(key).unwrap_or_else(|| panic!("{key} in {text}"))
+    }
 }

@@ -49,7 +49,7 @@ pub enum Command {
         every_slot: bool,
         /// The controller's scalar (as for `reproduce`).
         #[arg(long, value_enum, default_value = "f32")]
-        scalar: ScalarArg,
+        scalar: Scalar,
         /// Run only shard K of N (1 ≤ K ≤ N) and write its manifest beside the CSV
         /// (`OUT.manifest.json`).
         ///
@@ -155,7 +155,7 @@ pub struct ReproduceArgs {
     /// The controller's scalar: `f32`, or `fixed` (Q32.32, inputs converted at the
     /// controller's boundary, outputs back to `f32`; prints its saturations).
     #[arg(long, value_enum, default_value = "f32")]
-    pub scalar: ScalarArg,
+    pub scalar: Scalar,
     /// The 2-stage rows' V2X: a shipped profile (`ideal`, the default and the paper's;
     /// `etsi`; `urban`) or a profile file. A CAM-chain profile also runs every 2-stage case
     /// without V2X and classes it (attribution). Not with `--can`.
@@ -193,10 +193,10 @@ pub struct RunArgs {
     pub encounter: sil::model::scenarios::Encounter,
     /// Onboard sensor set.
     #[arg(long, value_enum)]
-    pub sensor: SensorArg,
+    pub sensor: SensorSet,
     /// System.
     #[arg(long, value_enum)]
-    pub system: SystemArg,
+    pub system: System,
     /// Stage 1's TTC threshold (s), two_stage only (default 1.5), 0 < t ≤ the prediction
     /// horizon.
     #[arg(long, allow_negative_numbers = true, value_parser = ttc_s)]
@@ -230,7 +230,7 @@ pub struct RunArgs {
     pub candump: Option<PathBuf>,
     /// The controller's scalar (as for `reproduce`).
     #[arg(long, value_enum, default_value = "f32")]
-    pub scalar: ScalarArg,
+    pub scalar: Scalar,
     /// The V2X (two_stage): a shipped profile (`ideal`, the default; `etsi`; `urban`) or a
     /// profile file. With a CAM-chain profile every CAM sent, lost or received is on the
     /// timeline, in the JSON (`cams`) and on the drawing.
@@ -263,64 +263,6 @@ impl RunArgs {
     }
 }
 
-/// Sensor set on the command line.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum SensorArg {
-    /// Minimal.
-    Min,
-    /// Medium.
-    Mid,
-    /// Premium.
-    Prem,
-}
-
-impl From<SensorArg> for SensorSet {
-    fn from(s: SensorArg) -> SensorSet {
-        match s {
-            SensorArg::Min => SensorSet::Min,
-            SensorArg::Mid => SensorSet::Mid,
-            SensorArg::Prem => SensorSet::Prem,
-        }
-    }
-}
-
-/// The controller's scalar on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ScalarArg {
-    /// `Controller<f32>` (the default).
-    F32,
-    /// `Controller<Fixed>`, Q32.32.
-    Fixed,
-}
-
-impl From<ScalarArg> for Scalar {
-    fn from(s: ScalarArg) -> Scalar {
-        match s {
-            ScalarArg::F32 => Scalar::F32,
-            ScalarArg::Fixed => Scalar::Fixed,
-        }
-    }
-}
-
-/// System on the command line.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum SystemArg {
-    /// AEB only.
-    Aeb,
-    /// 2-stage brake.
-    #[value(name = "two_stage")]
-    TwoStage,
-}
-
-impl From<SystemArg> for System {
-    fn from(s: SystemArg) -> System {
-        match s {
-            SystemArg::Aeb => System::Aeb,
-            SystemArg::TwoStage => System::TwoStage,
-        }
-    }
-}
-
 /// What a command ends with.
 pub type CliResult = Result<(), CliError>;
 
@@ -340,7 +282,7 @@ pub fn main_with(cli: Cli) -> CliResult {
             &config,
             &out,
             shard,
-            scalar.into(),
+            scalar,
             every_slot,
             plot.as_deref(),
         ),
@@ -395,7 +337,7 @@ fn impact_pct(s: &str) -> Result<f64, String> {
 /// controller parameters' to check.
 fn ttc_s(s: &str) -> Result<f64, String> {
     let t = number(s)?;
-    if t.is_finite() && t > 0.0 {
+    if limits::ttc_threshold(System::TwoStage, Some(t)).is_ok() {
         Ok(t)
     } else {
         Err(format!(
@@ -458,7 +400,7 @@ mod tests {
         .unwrap()
         .command
         {
-            Command::Sweep { scalar, .. } => assert_eq!(scalar, ScalarArg::Fixed),
+            Command::Sweep { scalar, .. } => assert_eq!(scalar, Scalar::Fixed),
             c => panic!("{c:?}"),
         }
         let run = [
@@ -477,12 +419,12 @@ mod tests {
             "two_stage",
         ];
         match parse(&run).unwrap().command {
-            Command::Run(a) => assert_eq!(a.scalar, ScalarArg::F32),
+            Command::Run(a) => assert_eq!(a.scalar, Scalar::F32),
             c => panic!("{c:?}"),
         }
         let fixed: Vec<&str> = run.iter().copied().chain(["--scalar", "fixed"]).collect();
         match parse(&fixed).unwrap().command {
-            Command::Run(a) => assert_eq!(a.scalar, ScalarArg::Fixed),
+            Command::Run(a) => assert_eq!(a.scalar, Scalar::Fixed),
             c => panic!("{c:?}"),
         }
         match parse(&["b2b", "--can", "--list", "3"]).unwrap().command {

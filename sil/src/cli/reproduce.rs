@@ -13,7 +13,7 @@ use sil::model::scenarios::cases;
 /// `--attribution`), the 2-stage rows get that V2X and the attribution table follows.
 pub fn reproduce(args: &ReproduceArgs) -> CliResult {
     let mut cfg = load_config(args.config.as_deref())?;
-    let scalar: Scalar = args.scalar.into();
+    let scalar: Scalar = args.scalar;
     cfg.scalar = scalar;
     if args.every_slot {
         cfg = cfg.every_slot();

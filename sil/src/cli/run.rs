@@ -1,11 +1,12 @@
 //! `sil run`: one case with its timeline, its bus traffic as a candump log, its JSON and
 //! its drawing.
 
-use crate::cli::{load_config, CliError, CliResult, RunArgs, SystemArg};
+use crate::cli::{load_config, CliError, CliResult, RunArgs};
 use brake_can_bridge::{candump, CanFrame};
 use controller::scalar::saturation;
 use controller::time::Instant;
 use sil::config::{system_config, Config, Scalar, SystemConfig};
+use sil::model::limits::{self, TtcError};
 use sil::report::plot;
 use sil::report::timeline::{run_record, Event, Timeline};
 use sil::engine::{run_case, Harness, Observer, SlotView, Transport};
@@ -116,15 +117,15 @@ fn print_fault(label: &str, f: &sil::link::ecu::FaultOutcome) {
 }
 
 pub fn run(args: &RunArgs) -> CliResult {
-    if args.ttc.is_some() && matches!(args.system, SystemArg::Aeb) {
+    if let Err(TtcError::WithoutStage1(_)) = limits::ttc_threshold(args.system, args.ttc) {
         return Err(CliError::Usage(
             "--ttc is stage 1's TTC threshold: it needs --system two_stage (--system aeb has no stage 1)",
         ));
     }
     let mut cfg = load_config(args.config.as_deref())?;
-    cfg.scalar = args.scalar.into();
+    cfg.scalar = args.scalar;
     let case = case_of(&cfg, args)?;
-    let sys = system_config(args.sensor.into(), args.system.into(), args.ttc);
+    let sys = system_config(args.sensor, args.system, args.ttc);
     let transport = if args.over_can() {
         Transport::Can
     } else {

@@ -51,16 +51,18 @@ pub struct SimConfig {
     pub scalar: Scalar,
 }
 
-/// The controller's scalar in the SIL.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+/// The controller's scalar in the SIL (`--scalar` on the command line).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Scalar {
     /// `Controller<f32>`, stepped with `Inputs<f32>` as the world gives them (the default).
     #[default]
+    #[value(help = "`Controller<f32>` (the default)")]
     F32,
     /// `Controller<Fixed>` (Q32.32), stepped through `step_f32`: the `f32` inputs are
     /// converted at the controller's boundary and its outputs converted back to `f32`, as an
     /// ECU's CAN signals would carry them.
+    #[value(help = "`Controller<Fixed>`, Q32.32")]
     Fixed,
 }
 
@@ -332,6 +334,8 @@ pub enum ConfigError {
         /// Why.
         source: std::io::Error,
     },
+    /// A study's section breaks one of its rules (the study's error says which).
+    Study(Box<dyn std::error::Error + Send + Sync>),
     /// The configuration could not be written as TOML.
     Write(toml::ser::Error),
     /// A configuration file is not a valid configuration.
@@ -352,6 +356,7 @@ impl fmt::Display for ConfigError {
             ConfigError::Value { key, why } => write!(f, "invalid configuration: {key}: {why}"),
             ConfigError::Read { path, .. } => write!(f, "cannot read {}", path.display()),
             ConfigError::Write(_) => f.write_str("cannot write the configuration as TOML"),
+            ConfigError::Study(e) => write!(f, "invalid configuration: {e}"),
             ConfigError::File { path, .. } => write!(f, "{}", path.display()),
         }
     }
@@ -364,6 +369,7 @@ impl std::error::Error for ConfigError {
             ConfigError::Rule(_) | ConfigError::Value { .. } => None,
             ConfigError::Read { source, .. } => Some(source),
             ConfigError::Write(e) => Some(e),
+            ConfigError::Study(_) => None,
             ConfigError::File { source, .. } => Some(source.as_ref()),
         }
     }
@@ -488,14 +494,14 @@ pub fn check_impacts(key: &str, list: &[f64]) -> Result<(), ConfigError> {
 /// bound, the prediction horizon, is the controller parameters' to check).
 pub fn check_systems(key: &str, systems: &[SystemConfig]) -> Result<(), ConfigError> {
     for (i, s) in systems.iter().enumerate() {
-        let why = match (s.system, s.ttc_threshold_s) {
-            (System::Aeb, Some(t)) => format!(
+        let why = match limits::ttc_threshold(s.system, s.ttc_threshold_s) {
+            Err(limits::TtcError::WithoutStage1(t)) => format!(
                 "ttc_threshold_s = {t} with system = \"aeb\": the threshold is stage 1's, and the AEB alone has no stage 1"
             ),
-            (System::TwoStage, Some(t)) if !(t.is_finite() && t > 0.0) => format!(
+            Err(limits::TtcError::NotPositive(t)) => format!(
                 "ttc_threshold_s = {t}: a finite number of seconds, 0 < t ≤ the prediction horizon"
             ),
-            _ => continue,
+            Ok(()) => continue,
         };
         return Err(ConfigError::Value {
             key: format!("{key}[{i}]"),

@@ -80,7 +80,7 @@ impl Rect {
 /// Whether two rectangles overlap; touching counts (separating axes).
 ///
 /// ```
-/// use sil::world::geometry::{heading, overlaps, Point2, Rect};
+/// use sil::model::geometry::{heading, overlaps, Point2, Rect};
 /// let a = Rect { center: Point2::new(0.0, 0.0), heading: heading(0.0, 1.0), half_length: 2.0, half_width: 1.0 };
 /// let touching = Rect { center: Point2::new(2.0, 0.0), ..a };
 /// assert!(overlaps(&a, &touching));
@@ -118,7 +118,7 @@ impl Aabb {
     /// sight that grazes an obstruction is blocked.
     ///
     /// ```
-    /// use sil::world::geometry::{Aabb, Point2};
+    /// use sil::model::geometry::{Aabb, Point2};
     /// let b = Aabb::from_corners(Point2::new(1.0, 1.0), Point2::new(2.0, 2.0));
     /// assert!(b.blocks(&Point2::new(0.0, 0.0), &Point2::new(3.0, 3.0)));
     /// assert!(!b.blocks(&Point2::new(0.0, 0.0), &Point2::new(3.0, 0.9)));
@@ -183,7 +183,7 @@ impl Sector {
     /// Whether `p` lies in the closed sector.
     ///
     /// ```
-    /// use sil::world::geometry::{heading, Point2, Sector};
+    /// use sil::model::geometry::{heading, Point2, Sector};
     /// let s = Sector::new(Point2::new(0.0, 0.0), heading(0.0, 1.0), 50.0, 90.0);
     /// assert!(s.contains(&Point2::new(10.0, 10.0 + 1e-9)));
     /// assert!(!s.contains(&Point2::new(10.0, 10.0 - 1e-6)));

@@ -10,7 +10,7 @@ use crate::model::{Contact, Zone};
 /// ```
 /// use sil::config::Logistic;
 /// let bike = Logistic { a: -0.066, b: 2.64 };
-/// assert!((sil::world::injury::probability(&bike, 20.0) - 0.21082).abs() < 1e-4);
+/// assert!((sil::model::injury::probability(&bike, 20.0) - 0.21082).abs() < 1e-4);
 /// ```
 pub fn probability(m: &Logistic, v_kph: f64) -> f64 {
     1.0 / (1.0 + (m.a * v_kph + m.b).exp())

@@ -3,6 +3,7 @@
 //! standing vehicle that never reaches the crossing, or an impact point off the opponent.
 
 use crate::model::scenarios::Encounter;
+use sil_schema::System;
 use std::fmt;
 
 /// Largest speed of either vehicle (km/h): the controller's plausibility limit for the ego
@@ -40,10 +41,39 @@ pub const SPEED_RANGE: &str = "a speed is a finite number of km/h, 0 < v ≤ 360
 /// The allowed range of an impact location, in words.
 pub const IMPACT_RANGE: &str = "an impact location is a finite percentage, 0 ≤ p ≤ 100";
 
+/// Why a stage-1 TTC threshold does not fit its configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TtcError {
+    /// A threshold for the AEB alone, which has no stage 1.
+    WithoutStage1(f64),
+    /// Not a positive, finite number of seconds.
+    NotPositive(f64),
+}
+
+/// The one rule of a threshold: only where the system has a stage 1, and then positive and
+/// finite (its upper bound, the prediction horizon, is the controller parameters' to check).
+/// The command line and the configuration files word its breaches in their own terms.
+///
+/// ```
+/// use sil::config::System;
+/// use sil::model::limits::{ttc_threshold, TtcError};
+/// assert_eq!(ttc_threshold(System::TwoStage, Some(1.5)), Ok(()));
+/// assert_eq!(ttc_threshold(System::Aeb, None), Ok(()));
+/// assert_eq!(ttc_threshold(System::Aeb, Some(2.0)), Err(TtcError::WithoutStage1(2.0)));
+/// assert_eq!(ttc_threshold(System::TwoStage, Some(-1.0)), Err(TtcError::NotPositive(-1.0)));
+/// ```
+pub fn ttc_threshold(system: System, ttc: Option<f64>) -> Result<(), TtcError> {
+    match (system, ttc) {
+        (System::Aeb, Some(t)) => Err(TtcError::WithoutStage1(t)),
+        (System::TwoStage, Some(t)) if !(t.is_finite() && t > 0.0) => Err(TtcError::NotPositive(t)),
+        _ => Ok(()),
+    }
+}
+
 /// `kph` as the speed `what`, if it is one: finite, positive, at most [`MAX_KPH`].
 ///
 /// ```
-/// use sil::world::limits::speed_kph;
+/// use sil::model::limits::speed_kph;
 /// assert_eq!(speed_kph("ego speed", 60.0), Ok(60.0));
 /// assert!(speed_kph("ego speed", 0.0).is_err());
 /// assert!(speed_kph("ego speed", f64::NAN).is_err());
@@ -67,7 +97,7 @@ pub fn speed_kph(what: &'static str, kph: f64) -> Result<f64, RangeError> {
 /// `pct` as an impact location, if it is one: finite, 0–100 % of the opponent's length.
 ///
 /// ```
-/// use sil::world::limits::impact_pct;
+/// use sil::model::limits::impact_pct;
 /// assert_eq!(impact_pct(100.0), Ok(100.0));
 /// assert!(impact_pct(100.5).is_err());
 /// assert!(impact_pct(f64::INFINITY).is_err());
@@ -96,8 +126,8 @@ pub const ENCOUNTERS: &str = "paper, gap:PET (post-encroachment time in s, 0 < |
 /// 10 m/s² (a car's full braking on dry asphalt), its stop gap 0–20 m.
 ///
 /// ```
-/// use sil::world::limits::check_encounter;
-/// use sil::world::scenarios::Encounter;
+/// use sil::model::limits::check_encounter;
+/// use sil::model::scenarios::Encounter;
 /// assert!(check_encounter(Encounter::Gap { pet_s: -2.0 }).is_ok());
 /// assert!(check_encounter(Encounter::Gap { pet_s: 0.0 }).is_err());
 /// assert!(check_encounter(Encounter::Yield { decel_mps2: 3.0, stop_gap_m: -1.0 }).is_err());
@@ -169,8 +199,8 @@ pub fn check_encounter(e: Encounter) -> Result<Encounter, RangeError> {
 /// An encounter as `sil run --encounter` takes it: `paper`, `gap:PET`, `yield:DECEL:GAP`.
 ///
 /// ```
-/// use sil::world::limits::parse_encounter;
-/// use sil::world::scenarios::Encounter;
+/// use sil::model::limits::parse_encounter;
+/// use sil::model::scenarios::Encounter;
 /// assert_eq!(parse_encounter("gap:-1.5"), Ok(Encounter::Gap { pet_s: -1.5 }));
 /// assert_eq!(
 ///     parse_encounter("yield:3:1.5"),

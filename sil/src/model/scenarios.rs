@@ -102,7 +102,7 @@ pub fn variations(lists: &VariationLists) -> Vec<Variation> {
 ///
 /// ```
 /// use sil::config::SimConfig;
-/// use sil::world::scenarios::{paper_case, Variation};
+/// use sil::model::scenarios::{paper_case, Variation};
 /// let v = Variation { ego_kph: 50.0, opp_kph: 30.0, impact_pct: 50.0 };
 /// assert_eq!(paper_case(&SimConfig::default(), 2, v).unwrap().scenario.id, 2);
 /// assert!(paper_case(&SimConfig::default(), 99, v).is_none());

@@ -3,7 +3,7 @@
 
 use crate::model::config::{SensorSet, System};
 use crate::engine::CaseResult;
-use crate::studies::sweep::{Column, AXES};
+use crate::studies::sweep::{Axis, Column};
 use plotters::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -118,7 +118,7 @@ pub fn curves(tally: &Tally, columns: &[Column]) -> Vec<Curve> {
             }
         })
         .collect();
-    out.sort_by_key(|c| AXES.iter().position(|a| *a == c.axis));
+    out.sort_by_key(|c| Axis::ALL.iter().position(|a| a.name() == c.axis));
     out
 }
 
@@ -175,9 +175,9 @@ pub fn draw(curves: &[Curve], path: &Path) -> Result<(), crate::report::plot::Pl
         .iter()
         .filter(|c| c.configuration.starts_with(mid))
         .collect();
-    let axes: Vec<&str> = AXES
+    let axes: Vec<&str> = Axis::ALL
         .iter()
-        .copied()
+        .map(|a| a.name())
         .filter(|a| shown.iter().any(|c| c.axis == *a))
         .collect();
     let root = SVGBackend::new(path, (1200, 300 * axes.len().max(1) as u32)).into_drawing_area();

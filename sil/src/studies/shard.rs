@@ -135,7 +135,7 @@ pub fn shard_cases(costs: &[u64], shard: Shard) -> Range<usize> {
 /// `n_cases` cases: one range per configuration, ascending (none when `cases` is empty).
 ///
 /// ```
-/// use sil::run::shard::rows_of_cases;
+/// use sil::studies::shard::rows_of_cases;
 /// assert_eq!(rows_of_cases(2..5, 3, 10), vec![2..5, 12..15, 22..25]);
 /// assert!(rows_of_cases(4..4, 3, 10).is_empty());
 /// ```

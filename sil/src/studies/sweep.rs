@@ -54,7 +54,11 @@ impl SweepConfig {
         check_systems(
             "sweep.configurations",
             self.configurations.as_deref().unwrap_or(&[]),
-        )
+        )?;
+        match &self.v2x {
+            Some(v) => v.check().map_err(|e| ConfigError::Study(Box::new(e))),
+            None => Ok(()),
+        }
     }
 
     /// The cases it selects, in the order of [`cases`].
@@ -116,8 +120,48 @@ pub struct Column {
     pub seed: u32,
 }
 
-/// The axes' names, in the order of the columns.
-pub const AXES: [&str; 4] = ["loss_p", "latency_s", "gnss_sigma_m", "penetration"];
+/// One V2X axis of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// The channel's loss probability (0…1).
+    LossP,
+    /// A fixed latency (s, 0…5).
+    LatencyS,
+    /// The GNSS σ per axis (m, 0…3).
+    GnssSigmaM,
+    /// The penetration rate (0…1).
+    Penetration,
+}
+
+impl Axis {
+    /// Every axis, in the order of the columns.
+    pub const ALL: [Axis; 4] = [
+        Axis::LossP,
+        Axis::LatencyS,
+        Axis::GnssSigmaM,
+        Axis::Penetration,
+    ];
+
+    /// Its key in `[sweep.v2x]` and its name in the CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::LossP => "loss_p",
+            Axis::LatencyS => "latency_s",
+            Axis::GnssSigmaM => "gnss_sigma_m",
+            Axis::Penetration => "penetration",
+        }
+    }
+
+    /// The values it may take.
+    fn range(self) -> (f64, f64) {
+        match self {
+            Axis::LossP | Axis::Penetration => (0.0, 1.0),
+            Axis::LatencyS => (0.0, 5.0),
+            Axis::GnssSigmaM => (0.0, 3.0),
+        }
+    }
+}
+
 
 /// Why the V2X axes cannot be run.
 #[derive(Debug)]
@@ -147,12 +191,12 @@ impl std::error::Error for SweepV2xError {}
 
 impl SweepV2x {
     /// The values of an axis.
-    fn values(&self, axis: &str) -> &[f64] {
+    fn values(&self, axis: Axis) -> &[f64] {
         match axis {
-            "loss_p" => &self.loss_p,
-            "latency_s" => &self.latency_s,
-            "gnss_sigma_m" => &self.gnss_sigma_m,
-            _ => &self.penetration,
+            Axis::LossP => &self.loss_p,
+            Axis::LatencyS => &self.latency_s,
+            Axis::GnssSigmaM => &self.gnss_sigma_m,
+            Axis::Penetration => &self.penetration,
         }
     }
 
@@ -163,17 +207,22 @@ impl SweepV2x {
                 "sweep.v2x.seeds must be at least 1".into(),
             ));
         }
-        let ranges = [(0.0, 1.0), (0.0, 5.0), (0.0, 3.0), (0.0, 1.0)];
-        for (axis, (lo, hi)) in AXES.iter().zip(ranges) {
+        for axis in Axis::ALL {
+            let (lo, hi) = axis.range();
             for (i, v) in self.values(axis).iter().enumerate() {
                 if !(lo..=hi).contains(v) {
                     return Err(SweepV2xError::Value(format!(
-                        "sweep.v2x.{axis}[{i}]: {v} is outside {lo}…{hi}"
+                        "sweep.v2x.{}[{i}]: {v} is outside {lo}…{hi}",
+                        axis.name()
                     )));
                 }
             }
         }
-        Ok(())
+        let profile = load_profile(&self.profile).map_err(SweepV2xError::Profile)?;
+        match profile.chain() {
+            Some(_) => Ok(()),
+            None => Err(SweepV2xError::Ideal(self.profile.clone())),
+        }
     }
 
     /// The columns: per configuration, per axis, per value, per seed (in that order). The
@@ -200,10 +249,11 @@ impl SweepV2x {
                 }
                 continue;
             }
-            for axis in AXES {
+            for axis in Axis::ALL {
                 for &v in self.values(axis) {
                     for s in 0..self.seeds {
-                        out.push(column(axis, v, s, with_axis(seeded(base, s), axis, v)));
+                        let cfg = with_axis(seeded(base, s), axis, v);
+                        out.push(column(axis.name(), v, s, cfg));
                     }
                 }
             }
@@ -218,13 +268,12 @@ fn seeded(mut c: ChainConfig, s: u32) -> ChainConfig {
 }
 
 /// `c` with one axis set to `v`.
-pub fn with_axis(mut c: ChainConfig, axis: &str, v: f64) -> ChainConfig {
+pub fn with_axis(mut c: ChainConfig, axis: Axis, v: f64) -> ChainConfig {
     match axis {
-        "loss_p" => c.channel.mode = Mode::Loss { p: v },
-        "latency_s" => c.channel.latency.fixed_ms = v * 1e3,
-        "gnss_sigma_m" => c.gnss.sigma_m = v,
-        "penetration" => c.penetration = v,
-        _ => {}
+        Axis::LossP => c.channel.mode = Mode::Loss { p: v },
+        Axis::LatencyS => c.channel.latency.fixed_ms = v * 1e3,
+        Axis::GnssSigmaM => c.gnss.sigma_m = v,
+        Axis::Penetration => c.penetration = v,
     }
     c
 }

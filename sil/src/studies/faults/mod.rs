@@ -10,7 +10,7 @@
 
 pub mod report;
 
-use crate::model::config::ConfigError;
+use crate::model::config::{ConfigError, SensorSet};
 use brake_can_bridge::fault::{Fault, Message, Start};
 use serde::{Deserialize, Serialize};
 
@@ -23,8 +23,9 @@ pub const FAULTS_TOML: &str = include_str!("../../../config/faults.toml");
 pub struct FaultsConfig {
     /// The seed every case's faults are drawn from.
     pub seed: u64,
-    /// Sensor sets whose configurations of Table V are run (`min`, `mid`, `prem`).
-    pub sensor_sets: Vec<String>,
+    /// Sensor sets whose configurations of Table V are run (`min`, `mid`, `prem`; another
+    /// name fails to parse).
+    pub sensor_sets: Vec<SensorSet>,
     /// Frame loss probabilities.
     #[serde(default)]
     pub drop_p: Vec<f64>,
@@ -101,7 +102,7 @@ pub const FAULT_FORMS: &str = "none, drop:P, delay:P:MAX_CYCLES, duplicate:P, bi
 /// as `sil faults` runs it.
 ///
 /// ```
-/// use sil::faults::parse_fault;
+/// use sil::studies::faults::parse_fault;
 /// assert_eq!(parse_fault("silence:sensor_list:500").unwrap().label(), "silence sensor_list 500 ms");
 /// assert!(parse_fault("drop:1.5").unwrap_err().contains("0…1"));
 /// ```
@@ -295,14 +296,6 @@ impl FaultsConfig {
                         "{v:?} is not a message: ego_motion, ego_pose, driver_inputs, \
                          sensor_list or v2x_list"
                     ),
-                ));
-            }
-        }
-        for (i, s) in self.sensor_sets.iter().enumerate() {
-            if !["min", "mid", "prem"].contains(&s.as_str()) {
-                return Err((
-                    format!("faults.sensor_sets[{i}]"),
-                    format!("{s:?} is not a sensor set: min, mid or prem"),
                 ));
             }
         }

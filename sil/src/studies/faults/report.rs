@@ -77,7 +77,7 @@ pub struct Report {
 pub fn systems(cfg: &SimConfig, f: &FaultsConfig) -> Vec<SystemConfig> {
     cfg.configurations
         .iter()
-        .filter(|s| f.sensor_sets.iter().any(|n| n == s.sensor_set.name()))
+        .filter(|s| f.sensor_sets.contains(&s.sensor_set))
         .copied()
         .collect()
 }

@@ -3,7 +3,7 @@
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use sil::config::Config;
-use sil::studies::families::report::{row, table, trade, trade_table, Report, Row};
+use sil::studies::families::report::{row, table, trade, trade_table, FamilyReport, FamilyRow};
 use sil::studies::families::Family;
 use sil::report::kpi::{aggregate, CaseKpi};
 use sil::studies::families::plot::false_activation_bars;
@@ -69,7 +69,7 @@ pub fn false_activations(
     let table_v = cases(&base);
     let per_mode: usize = lists.iter().map(|(_, c)| c.len()).sum::<usize>() + table_v.len();
     let bar = progress_bar((2 * per_mode * systems.len()) as u64);
-    let mut rows: Vec<Row> = Vec::new();
+    let mut rows: Vec<FamilyRow> = Vec::new();
     let mut trades = Vec::new();
     let mut kpis = Vec::new();
     for (mode, stop_aware) in MODES {
@@ -111,7 +111,7 @@ pub fn false_activations(
     // Paper beside improved, configuration by configuration.
     for sys in &systems {
         for (mode, _) in MODES {
-            let mine: Vec<&Row> = rows
+            let mine: Vec<&FamilyRow> = rows
                 .iter()
                 .filter(|r| r.mode == mode && r.sensor_set == sys.sensor_set.name())
                 .filter(|r| {
@@ -136,7 +136,7 @@ pub fn false_activations(
         false_activation_bars(&rows, path).map_err(|e| CliError::plot(path, e))?;
     }
     if let Some(path) = json {
-        let text = serde_json::to_string_pretty(&Report {
+        let text = serde_json::to_string_pretty(&FamilyReport {
             rows,
             trade: trades,
         })?;

@@ -57,11 +57,13 @@ impl ConfigRun {
 }
 
 /// Cases per unit of parallel work at most: large enough that merging histograms is cheap.
-const CHUNK: usize = 25;
+pub const CHUNK: usize = 25;
 
-/// Cases per unit of parallel work for `cases` cases: [`CHUNK`], or fewer when that would
-/// leave a core without work (a small sweep); at least 1. The results do not depend on it.
-fn chunk_len(cases: usize) -> usize {
+/// Items (cases, rows) per unit of parallel work for `cases` items: [`CHUNK`], or fewer when
+/// that would leave a core without work (a small sweep); at least 1. The one chunk rule of
+/// every parallel run of the SIL (batches, shards, back to back); the results do not depend
+/// on it.
+pub fn chunk_len(cases: usize) -> usize {
     let units_wanted = 8 * rayon::current_num_threads().max(1);
     cases.div_ceil(units_wanted).clamp(1, CHUNK)
 }

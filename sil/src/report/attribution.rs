@@ -83,7 +83,7 @@ pub struct Harmed {
 
 /// One 2-stage configuration's attribution.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Row {
+pub struct AttributionRow {
     /// Its label (`mid - 1.5 s`).
     pub configuration: String,
     /// Its sensor set.
@@ -107,7 +107,7 @@ pub struct Attribution {
     /// The V2X profile of the runs with V2X.
     pub profile: String,
     /// One per 2-stage configuration, in the run's order.
-    pub rows: Vec<Row>,
+    pub rows: Vec<AttributionRow>,
 }
 
 /// The 2-stage configurations of `systems`: the ones that get a twin without V2X.
@@ -177,7 +177,7 @@ impl Attribution {
 
 impl Attribution {
     /// The rows of the medium sensor set (the README's and the drawing's).
-    pub fn medium_rows(&self) -> impl Iterator<Item = &Row> {
+    pub fn medium_rows(&self) -> impl Iterator<Item = &AttributionRow> {
         self.rows
             .iter()
             .filter(|r| r.sensor_set == SensorSet::Mid.name())
@@ -186,7 +186,7 @@ impl Attribution {
     /// Per scenario, the medium set's rows: cases avoided only with V2X / crashed either way
     /// / crashed only with V2X.
     pub fn scenario_table(&self) -> String {
-        let rows: Vec<&Row> = self.medium_rows().collect();
+        let rows: Vec<&AttributionRow> = self.medium_rows().collect();
         let mut s = String::from("Attribution per scenario (medium set): avoided only with V2X / crashed either way / crashed only with V2X\n| scenario |");
         for r in &rows {
             let _ = write!(s, " {} |", r.configuration);
@@ -216,7 +216,7 @@ impl Attribution {
     /// Draws the medium set's rows per scenario as stacked bars of the four classes (% of
     /// the scenario's cases), one panel per row.
     pub fn draw(&self, path: &Path) -> Result<(), PlotError> {
-        let rows: Vec<&Row> = self.medium_rows().collect();
+        let rows: Vec<&AttributionRow> = self.medium_rows().collect();
         if rows.is_empty() {
             return Err(PlotError::NoMediumRows);
         }
@@ -295,7 +295,7 @@ impl Attribution {
 /// A class on the drawing: its name, colour and count.
 type ClassBar = (&'static str, RGBColor, fn(&Counts) -> u32);
 
-fn row(with: &ConfigRun, without: &ConfigRun) -> Row {
+fn row(with: &ConfigRun, without: &ConfigRun) -> AttributionRow {
     debug_assert_eq!(with.sys, without.sys);
     let mut total = Counts::default();
     let mut per_scenario: BTreeMap<u32, Counts> = BTreeMap::new();
@@ -318,7 +318,7 @@ fn row(with: &ConfigRun, without: &ConfigRun) -> Row {
             });
         }
     }
-    Row {
+    AttributionRow {
         configuration: with.sys.label(),
         sensor_set: with.sys.sensor_set.name(),
         ttc_threshold_s: with.sys.ttc_threshold_s,

@@ -15,6 +15,7 @@ use crate::engine::case::{run_case, NoObserver};
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
 use crate::engine::cohort::Shared;
+use crate::engine::batch::chunk_len;
 use crate::engine::CaseResult;
 use crate::model::scenarios::Case;
 use rayon::prelude::*;
@@ -238,7 +239,7 @@ pub fn run_harness_rows_of_cases(
         .into_iter()
         .filter_map(|r| Shared::new(&harnesses[r.clone()]).map(|s| (r, s)))
         .collect();
-    let chunk = chunk_len(spans.len(), rayon::current_num_threads());
+    let chunk = chunk_len(spans.len());
     let done: Vec<Vec<(usize, RowResult)>> = spans
         .par_chunks(chunk)
         .map(|chunk| {
@@ -285,7 +286,7 @@ fn run_rows_one_by_one(
             lo..hi.max(lo)
         })
         .collect();
-    let chunk = chunk_len(selected.len(), rayon::current_num_threads());
+    let chunk = chunk_len(selected.len());
     let done: Vec<Vec<RowResult>> = selected
         .par_chunks(chunk)
         .map(|part| {
@@ -309,11 +310,6 @@ fn run_rows_one_by_one(
         })
         .collect::<Result<_, HarnessError>>()?;
     Ok(done.into_iter().flatten().collect())
-}
-
-/// Rows per unit of parallel work: 25, or fewer so that there are at least 4 units per thread.
-fn chunk_len(rows: usize, threads: usize) -> usize {
-    rows.div_ceil(4 * threads.max(1)).clamp(1, 25)
 }
 
 /// FNV-1a, 128 bits, of `bytes`, as 32 hex digits. Defined in a few lines, so no dependency;
@@ -842,13 +838,6 @@ mod tests {
             let joined: Vec<RowResult> = by_config.into_iter().flatten().collect();
             assert_eq!(joined, whole, "every_slot = {}", cfg.stepping.every_slot);
         }
-    }
-
-    #[test]
-    fn small_ranges_are_cut_for_both_cores() {
-        assert_eq!(chunk_len(10, 2), 2);
-        assert_eq!(chunk_len(1, 2), 1);
-        assert_eq!(chunk_len(100_000, 2), 25);
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! (`controller::scalar::saturation`, per thread: a case runs on one thread).
 
 use crate::model::config::{SimConfig, Scalar, SystemConfig};
+use crate::engine::batch::chunk_len;
 use crate::engine::case::{run_case, NoObserver, Observer, Outcome, SlotView};
 use crate::link::ecu::outputs_f32;
 use crate::link::harness::Transport;
@@ -183,9 +184,6 @@ pub fn run_case_b2b(
     })
 }
 
-/// Cases per unit of parallel work.
-const CHUNK: usize = 25;
-
 /// Every case of every configuration back to back, in parallel; results in input order.
 /// `progress` is called once per finished chunk with the number of cases in it.
 pub fn run_all_b2b(
@@ -208,7 +206,7 @@ pub fn run_all_b2b(
         })
         .collect::<Result<_, HarnessError>>()?;
     let units: Vec<(usize, &[Case])> = (0..pairs.len())
-        .flat_map(|i| cases.chunks(CHUNK).map(move |c| (i, c)))
+        .flat_map(|i| cases.chunks(chunk_len(cases.len())).map(move |c| (i, c)))
         .collect();
     let done: Vec<(usize, Vec<B2bCase>)> = units
         .par_iter()

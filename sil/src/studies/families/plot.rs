@@ -2,7 +2,7 @@
 //! per family and configuration, the paper's mode beside the improved one.
 
 use crate::report::plot::{PlotError, PlotResult};
-use crate::studies::families::report::Row;
+use crate::studies::families::report::FamilyRow;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -23,7 +23,7 @@ fn config_label(set: &str, ttc: Option<f64>) -> String {
 /// The false activations of `sil false-activations`: a line of two panels per family (stage 1
 /// and the AEB, per 1,000 encounters), in each a pair of bars per configuration, the paper's
 /// mode beside the improved one. Families and configurations in the order of `rows`.
-pub fn false_activation_bars(rows: &[Row], path: &Path) -> PlotResult {
+pub fn false_activation_bars(rows: &[FamilyRow], path: &Path) -> PlotResult {
     type Cfg<'a> = (&'a str, &'a str, Option<f64>);
     let mut families: Vec<&str> = Vec::new();
     let mut configs: Vec<Cfg<'_>> = Vec::new();
@@ -60,7 +60,7 @@ pub fn false_activation_bars(rows: &[Row], path: &Path) -> PlotResult {
     ))?;
     let n = configs.len();
     let lines = body.split_evenly((families.len(), 2));
-    type Value = fn(&Row) -> f64;
+    type Value = fn(&FamilyRow) -> f64;
     let stages: [(&str, Value); 2] = [
         ("stage 1", |r| r.partial_per_1000),
         ("AEB", |r| r.aeb_per_1000),
@@ -130,8 +130,8 @@ mod tests {
         ttc: Option<f64>,
         partial: u64,
         aeb: u64,
-    ) -> Row {
-        Row {
+    ) -> FamilyRow {
+        FamilyRow {
             mode,
             family,
             v2x: "ideal".to_owned(),

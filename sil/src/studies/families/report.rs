@@ -35,7 +35,7 @@ pub struct Worst {
 
 /// One family × configuration.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Row {
+pub struct FamilyRow {
     /// `paper`: the paper's controller; `improved`: with the stop-aware prediction.
     pub mode: &'static str,
     /// `gap`, `yield`.
@@ -106,7 +106,7 @@ pub fn row(
     sys: &SystemConfig,
     results: &[CaseResult],
     slot_s: f64,
-) -> Row {
+) -> FamilyRow {
     let n = results.len() as u64;
     let mut by = BySource::default();
     let (mut partial, mut aeb, mut contacts) = (0u64, 0u64, 0u64);
@@ -142,7 +142,7 @@ pub fn row(
             1000.0 * k as f64 / n as f64
         }
     };
-    Row {
+    FamilyRow {
         mode,
         family,
         v2x: "ideal".to_owned(),
@@ -196,7 +196,7 @@ pub struct Trade {
 pub fn trade(
     mode: &'static str,
     sys: &SystemConfig,
-    rows: &[&Row],
+    rows: &[&FamilyRow],
     table_v: &crate::report::kpi::Aggregate,
 ) -> Trade {
     let n: u64 = rows.iter().map(|r| r.encounters).sum();
@@ -256,15 +256,15 @@ pub fn trade_table(trades: &[Trade]) -> String {
 
 /// The JSON of `sil false-activations --json`.
 #[derive(Debug, Serialize)]
-pub struct Report {
+pub struct FamilyReport {
     /// Every mode × family × configuration.
-    pub rows: Vec<Row>,
+    pub rows: Vec<FamilyRow>,
     /// Per mode and configuration, the false activations beside Table V.
     pub trade: Vec<Trade>,
 }
 
 /// The table `sil false-activations` prints, one line per row, then each row's worst case.
-pub fn table(rows: &[Row]) -> String {
+pub fn table(rows: &[FamilyRow]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -305,7 +305,7 @@ pub fn table(rows: &[Row]) -> String {
             f(r.mean_speed_lost_kph)
         );
     }
-    let worst: Vec<&Row> = rows.iter().filter(|r| !r.worst.is_empty()).collect();
+    let worst: Vec<&FamilyRow> = rows.iter().filter(|r| !r.worst.is_empty()).collect();
     if !worst.is_empty() {
         let _ = writeln!(out, "\nworst encounter per row (speed lost, time braked):");
         for r in worst {
@@ -326,7 +326,7 @@ pub fn table(rows: &[Row]) -> String {
 }
 
 /// A row's configuration as Table V labels it (`min - 1.5 s`, `mid - AEB`).
-struct SystemConfigLabel<'a>(&'a Row);
+struct SystemConfigLabel<'a>(&'a FamilyRow);
 
 impl std::fmt::Display for SystemConfigLabel<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -393,7 +393,7 @@ mod tests {
         let a = row("paper", "yield", &aeb, &runs[1].results, cfg.world.slot_s);
         assert_eq!(a.partial_activations, 0, "the AEB alone has no stage 1");
         assert_eq!(a.ttc_threshold_s, None);
-        let json = serde_json::to_value(Report {
+        let json = serde_json::to_value(FamilyReport {
             rows: vec![r, a],
             trade: Vec::new(),
         })
@@ -414,7 +414,7 @@ mod tests {
         assert!(table(&[]).starts_with("mode     family"));
         // The trade: false activations over the rows given, Table V beside them.
         let kpi = crate::report::kpi::aggregate(&[]);
-        let none: Vec<&Row> = Vec::new();
+        let none: Vec<&FamilyRow> = Vec::new();
         let t = trade("paper", &two_stage, &none, &kpi);
         assert_eq!(
             (t.encounters, t.partial_per_1000, t.configuration.as_str()),

@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 
 /// One fault setting × configuration.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Row {
+pub struct FaultRow {
     /// The setting's label (`drop 10 %`, `silence sensor_list 500 ms`, `none`).
     pub fault: String,
     /// Its kind (`none`, `drop`, …).
@@ -63,9 +63,9 @@ pub struct Row {
 
 /// The whole sweep's report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Report {
+pub struct FaultReport {
     /// Every row, the fault-free run first.
-    pub rows: Vec<Row>,
+    pub rows: Vec<FaultRow>,
     /// Whether every corrupted frame was rejected by the CRC and no AEB fired without a
     /// sensor object, over the whole sweep.
     pub every_corrupted_frame_rejected: bool,
@@ -106,7 +106,7 @@ pub fn run(
     f: &FaultsConfig,
     families: Option<&FamiliesConfig>,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Report, HarnessError> {
+) -> Result<FaultReport, HarnessError> {
     let systems = systems(cfg, f);
     let table_v = cases(cfg);
     let families = encounters(cfg, families);
@@ -132,7 +132,7 @@ pub fn run(
     }
     let every_corrupted_frame_rejected = rows.iter().all(|r| r.corrupted == r.crc_rejected);
     let no_aeb_without_sensor = rows.iter().all(|r| r.aeb_without_sensor == 0);
-    Ok(Report {
+    Ok(FaultReport {
         rows,
         every_corrupted_frame_rejected,
         no_aeb_without_sensor,
@@ -145,11 +145,11 @@ fn row_of(
     paper: &[CaseResult],
     encounters: &[CaseResult],
     cfg: &SimConfig,
-) -> Row {
+) -> FaultRow {
     let k: Vec<CaseKpi> = paper.iter().map(CaseKpi::from).collect();
     let a = aggregate(&k);
     let fa = row("paper", "all", sys, encounters, cfg.world.slot_s);
-    let mut r = Row {
+    let mut r = FaultRow {
         fault: setting.label(),
         kind: setting.kind,
         message: setting.message.map(|m| m.name()),
@@ -190,7 +190,7 @@ fn row_of(
 
 /// The rows as a table: avoided (and its change against the fault-free run of the same
 /// configuration), false activations per 1,000, what the bus rejected.
-pub fn table(rows: &[Row]) -> String {
+pub fn table(rows: &[FaultRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -276,7 +276,7 @@ mod tests {
         let cfg = small();
         let f = cfg.faults.clone().unwrap();
         let report = run(&cfg, &f, cfg.families.as_ref(), &|_| ()).unwrap();
-        let rows = |fault: &str| -> Vec<&Row> {
+        let rows = |fault: &str| -> Vec<&FaultRow> {
             report.rows.iter().filter(|r| r.fault == fault).collect()
         };
         let aeb = |fault: &str| *rows(fault).iter().find(|r| r.system == "aeb").unwrap();

@@ -67,7 +67,10 @@ fn fixed_point_fast_run_equals_the_slot_by_slot_one() {
     let fast = run_all(&cfg, &cfg.configurations, &subset, &|_| {}).expect("harness");
     let slow_cfg = cfg.clone().every_slot();
     let slow = run_all(&slow_cfg, &cfg.configurations, &subset, &|_| {}).expect("harness");
+    assert_eq!(fast.len(), 12);
+    assert_eq!(slow.len(), fast.len());
     for (f, s) in fast.iter().zip(&slow) {
+        assert_eq!(f.results.len(), subset.len());
         assert_eq!(f.results, s.results, "{:?}", f.sys);
     }
 }

@@ -348,10 +348,10 @@ mod v2x_tests {
                 .filter(|r| &r[crashed] == "true")
                 .count()
         };
-        // Nobody equipped is no V2X: at least as many crashes as everyone equipped; a 90 %
-        // loss likewise against none.
+        // Nobody equipped is no V2X: more crashes than everyone equipped; a 90 % loss
+        // likewise against none.
         assert!(crashes("penetration", "0.0") > crashes("penetration", "1.0"));
-        assert!(crashes("loss_p", "0.9") >= crashes("loss_p", "0.0"));
+        assert!(crashes("loss_p", "0.9") > crashes("loss_p", "0.0"));
         // Unequipped opponents send nothing: the seeds do not matter.
         let curves = curves.as_array().unwrap();
         assert_eq!(

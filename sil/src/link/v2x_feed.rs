@@ -309,6 +309,7 @@ mod tests {
 
     #[test]
     fn the_shipped_profiles_load_and_ideal_is_the_papers() {
+        assert_eq!(PROFILES.len(), 3);
         for (name, _) in PROFILES {
             let p = load_profile(name).unwrap();
             assert_eq!(p.name, name);
@@ -344,7 +345,9 @@ mod tests {
         let few = sample(&cfg);
         let shared = run_harnesses(&harnesses, &few, &|_| {}).unwrap();
         let alone_cfg = cfg.clone().every_slot();
+        assert_eq!(shared.len(), harnesses.len());
         for (h, run) in harnesses.iter().zip(&shared) {
+            assert_eq!(run.results.len(), few.len());
             let h = Harness::new(&alone_cfg, *h.sys())
                 .unwrap()
                 .with_v2x(h.v2x_source().clone());

@@ -631,6 +631,10 @@ mod tests {
         assert!(row(94.40, 0.95, 0.29).within_tolerance());
         assert!(!row(94.42, 0.46, 0.78).within_tolerance());
         assert!(!row(92.41, 0.97, 0.78).within_tolerance());
+        // The opponent's severity has the same half point: 0.78 ± 0.5.
+        assert!(row(92.41, 0.46, 1.27).within_tolerance());
+        assert!(!row(92.41, 0.46, 1.29).within_tolerance());
+        assert!(!row(92.41, 0.46, 0.27).within_tolerance());
         assert!(row(92.41, 0.46, 0.78).label() == "mid - 1.25 s");
     }
 }

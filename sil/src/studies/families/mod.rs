@@ -314,6 +314,7 @@ mod tests {
     fn every_shipped_encounter_is_a_near_miss_unbraked() {
         let cfg = crate::config::Config::families_default();
         let fam = cfg.families.clone().unwrap();
+        let mut parked_oncoming = 0;
         for family in Family::ALL {
             let cases = fam.cases(&cfg, family);
             assert!(cases.len() > 1000, "{}: {}", family.name(), cases.len());
@@ -324,6 +325,7 @@ mod tests {
                 // 1.65 m from the ego's path) to the ego's footprint, to its end at the
                 // crossing.
                 if let Encounter::ParkedOncoming { .. } = case.encounter {
+                    parked_oncoming += 1;
                     let last = states.last().unwrap();
                     assert!(
                         last.ego.center.y > 0.0,
@@ -337,6 +339,11 @@ mod tests {
                 }
             }
         }
+        assert_eq!(
+            parked_oncoming,
+            fam.cases(&cfg, Family::ParkedOncoming).len(),
+            "every parked-and-oncoming case had its margin measured"
+        );
         // The margin is measured: the oncoming car moved into the ego's lane touches it.
         let mut near = fam.cases(&cfg, Family::ParkedOncoming)[0];
         near.encounter = Encounter::ParkedOncoming {
@@ -359,7 +366,9 @@ mod tests {
     fn a_yielding_opponent_stops_its_front_at_the_gap_before_the_lane() {
         let cfg = crate::config::Config::families_default();
         let fam = cfg.families.clone().unwrap();
-        for case in fam.cases(&cfg, Family::Yield).iter().step_by(97) {
+        let sample: Vec<_> = fam.cases(&cfg, Family::Yield).into_iter().step_by(97).collect();
+        assert!(sample.len() > 10, "{} yielding cases", sample.len());
+        for case in &sample {
             let Encounter::Yield { stop_gap_m, .. } = case.encounter else {
                 unreachable!()
             };
@@ -408,7 +417,9 @@ mod tests {
     fn a_gap_has_the_post_encroachment_time_it_names() {
         let cfg = crate::config::Config::families_default();
         let fam = cfg.families.clone().unwrap();
-        for case in fam.cases(&cfg, Family::Gap).iter().step_by(53) {
+        let sample: Vec<_> = fam.cases(&cfg, Family::Gap).into_iter().step_by(53).collect();
+        assert!(sample.len() > 10, "{} gap cases", sample.len());
+        for case in &sample {
             let Encounter::Gap { pet_s } = case.encounter else {
                 unreachable!()
             };
@@ -526,7 +537,9 @@ mod tests {
                 .collect();
             let shared = run_harnesses(&hs, &cases, &|_| {}).unwrap();
             let alone_cfg = cfg.clone().every_slot();
+            assert_eq!(shared.len(), hs.len());
             for (h, run) in hs.iter().zip(&shared) {
+                assert_eq!(run.results.len(), cases.len());
                 let alone = Harness::new(&alone_cfg, *h.sys()).unwrap();
                 for r in &run.results {
                     let o = run_case(&alone, &r.case, None, &mut NoObserver).unwrap();

@@ -387,9 +387,9 @@ mod tests {
             .worst
             .windows(2)
             .all(|w| w[0].speed_lost_kph >= w[1].speed_lost_kph));
-        if let Some(w) = r.worst.first() {
-            assert!(w.command.contains("--encounter yield:") && w.command.ends_with("--ttc 2"));
-        }
+        assert!(fired > 0, "yielding opponents at 2 s fire stage 1");
+        let w = r.worst.first().expect("a worst case among the activations");
+        assert!(w.command.contains("--encounter yield:") && w.command.ends_with("--ttc 2"));
         let a = row("paper", "yield", &aeb, &runs[1].results, cfg.world.slot_s);
         assert_eq!(a.partial_activations, 0, "the AEB alone has no stage 1");
         assert_eq!(a.ttc_threshold_s, None);

@@ -33,11 +33,17 @@ fn product_code(text: &str) -> String {
 /// The top-level modules a piece of code names through `crate::`, including the first
 /// names of a `crate::{a, b::c}` group.
 fn crate_paths(code: &str) -> BTreeSet<String> {
+    paths_after(code, "crate::")
+}
+
+/// The first names after each `prefix` (`crate::model::`) of a piece of code, including those
+/// of a `prefix{a, b::c}` group.
+fn paths_after(code: &str, prefix: &str) -> BTreeSet<String> {
     let mut found = BTreeSet::new();
     let mut rest = code;
-    while let Some(i) = rest.find("crate::") {
+    while let Some(i) = rest.find(prefix) {
         let before = rest[..i].chars().next_back();
-        rest = &rest[i + "crate::".len()..];
+        rest = &rest[i + prefix.len()..];
         if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
             continue; // `foo_crate::`, not our crate
         }
@@ -91,6 +97,52 @@ fn upward_imports(src: &Path) -> Vec<(PathBuf, &'static str, &'static str)> {
     bad
 }
 
+/// The modules of a layer that import each other in a cycle (each module a file or folder
+/// directly under the layer; `mod` the layer's own `mod.rs` and what it defines).
+fn cycles_in_layer(src: &Path, layer: &str) -> Vec<String> {
+    let root = src.join(layer);
+    let module_of = |file: &Path| -> String {
+        let rel = file.strip_prefix(&root).expect("inside the layer");
+        let first = rel.components().next().expect("a file");
+        first
+            .as_os_str()
+            .to_string_lossy()
+            .trim_end_matches(".rs")
+            .to_owned()
+    };
+    let files = rust_files(&root);
+    let modules: BTreeSet<String> = files.iter().map(|f| module_of(f)).collect();
+    let prefix = format!("crate::{layer}::");
+    let mut edges: BTreeSet<(String, String)> = BTreeSet::new();
+    for file in &files {
+        let from = module_of(file);
+        let code = product_code(&fs::read_to_string(file).expect("readable source"));
+        for used in paths_after(&code, &prefix) {
+            let to = if modules.contains(&used) { used } else { "mod".to_owned() };
+            if to != from {
+                edges.insert((from.clone(), to));
+            }
+        }
+    }
+    let mut cycles = Vec::new();
+    for m in &modules {
+        // Reachable from m, and back to m?
+        let mut seen = BTreeSet::new();
+        let mut stack = vec![m.clone()];
+        while let Some(x) = stack.pop() {
+            for (a, b) in &edges {
+                if *a == x && seen.insert(b.clone()) {
+                    stack.push(b.clone());
+                }
+            }
+        }
+        if seen.contains(m) {
+            cycles.push(format!("{layer}::{m}"));
+        }
+    }
+    cycles
+}
+
 fn rust_files(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     for entry in fs::read_dir(dir).expect("readable directory") {
@@ -120,6 +172,14 @@ fn imports_only_go_down_the_layers() {
 }
 
 #[test]
+fn the_modules_of_a_layer_import_each_other_without_a_cycle() {
+    for layer in LAYERS.iter().filter(|l| src().join(l).is_dir()) {
+        let cycles = cycles_in_layer(&src(), layer);
+        assert!(cycles.is_empty(), "modules on an import cycle: {cycles:?}");
+    }
+}
+
+#[test]
 fn every_top_level_module_of_the_library_is_a_layer() {
     let lib = fs::read_to_string(src().join("lib.rs")).unwrap();
     let code = product_code(&lib);
@@ -141,6 +201,22 @@ fn the_scanner_sees_paths_groups_and_skips_tests_and_comments() {
         .map(String::from)
         .into();
     assert_eq!(found, want);
+}
+
+#[test]
+fn a_cycle_inside_a_layer_is_caught() {
+    let dir = std::env::temp_dir().join(format!("sil-layer-cycle-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(dir.join("engine")).unwrap();
+    fs::write(dir.join("engine/mod.rs"), "pub mod case;\npub mod cohort;\n").unwrap();
+    fs::write(dir.join("engine/case.rs"), "use crate::engine::cohort::Shared;\n").unwrap();
+    fs::write(dir.join("engine/cohort.rs"), "use crate::engine::{case::Outcome};\n").unwrap();
+    let cycles = cycles_in_layer(&dir, "engine");
+    fs::write(dir.join("engine/case.rs"), "pub struct Outcome;\n").unwrap();
+    let none = cycles_in_layer(&dir, "engine");
+    fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(cycles, ["engine::case", "engine::cohort"]);
+    assert!(none.is_empty(), "{none:?}");
 }
 
 #[test]

@@ -7,7 +7,8 @@
 //! slot by slot. Both give the same results to the last bit.
 
 use crate::model::config::{SimConfig, SystemConfig};
-use crate::engine::case::{run_case, NoObserver, Outcome};
+use crate::engine::case::{NoObserver, Outcome};
+use crate::engine::cohort::run_case;
 use crate::link::ecu::BusStats;
 use crate::link::harness::Transport;
 use crate::link::error::HarnessError;

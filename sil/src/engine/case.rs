@@ -1,13 +1,11 @@
-//! One case of one configuration, watched slot by slot (`sil run`): a cohort of one
-//! ([`crate::engine::cohort`] holds the slot loop every run goes through). Here are what a
-//! case ends with ([`Outcome`]), what an observer is shown ([`SlotView`], [`Observer`]) and
-//! the steps of a slot that do not depend on how many configurations share it.
+//! What a case ends with ([`Outcome`]), what an observer is shown of it ([`SlotView`],
+//! [`Observer`]), and the steps of a slot that do not depend on how many configurations share
+//! it (the world's motion and contact, the severities at the end). The slot loop itself is
+//! `engine::cohort`'s; [`crate::engine::run_case`] runs one case of one configuration there.
 
-use crate::engine::cohort::Shared;
 use crate::link::ecu::{BusStats, FaultOutcome};
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
-use crate::link::timing::Histogram;
 use crate::model::actuator::{Actuator, Command};
 use crate::model::injury;
 use crate::model::scenarios::Case;
@@ -223,26 +221,6 @@ pub(super) fn finish_outcome(mut out: Outcome, world: &World, case: &Case, h: &H
     out
 }
 
-/// Runs one case to its end, timing the controller steps into `timer` (when given; one in
-/// its `sample_every`). Unless the configuration or the observer asks for every slot, slots
-/// in which the controller provably idles are not stepped (the outcome is the same).
-/// Fails only over CAN, when a slot's values do not fit the database.
-pub fn run_case<O: Observer>(
-    h: &Harness,
-    case: &Case,
-    timer: Option<&mut Histogram>,
-    observer: &mut O,
-) -> Result<Outcome, HarnessError> {
-    let fast_forward = !h.cfg().stepping.every_slot && !observer.every_slot();
-    let alone = Shared::one(h);
-    let mut timers = [timer];
-    let outcomes = alone.run_watched(case, &mut timers, observer, fast_forward)?;
-    Ok(outcomes
-        .into_iter()
-        .next()
-        .expect("a run of one configuration has one outcome"))
-}
-
 pub(super) fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
     let v = &case.variation;
     HarnessError::Bus {
@@ -258,6 +236,7 @@ pub(super) fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::run_case;
     use crate::config::{system_config, Config, SensorSet, System, SystemConfig};
     use crate::link::harness::Transport;
     use crate::link::harness::controller_params;

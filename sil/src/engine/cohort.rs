@@ -172,6 +172,26 @@ impl<'h> Shared<'h> {
     }
 }
 
+/// Runs one case to its end, timing the controller steps into `timer` (when given; one in
+/// its `sample_every`). Unless the configuration or the observer asks for every slot, slots
+/// in which the controller provably idles are not stepped (the outcome is the same).
+/// Fails only over CAN, when a slot's values do not fit the database.
+pub fn run_case<O: Observer>(
+    h: &Harness,
+    case: &Case,
+    timer: Option<&mut Histogram>,
+    observer: &mut O,
+) -> Result<Outcome, HarnessError> {
+    let fast_forward = !h.cfg().stepping.every_slot && !observer.every_slot();
+    let alone = Shared::one(h);
+    let mut timers = [timer];
+    let outcomes = alone.run_watched(case, &mut timers, observer, fast_forward)?;
+    Ok(outcomes
+        .into_iter()
+        .next()
+        .expect("a run of one configuration has one outcome"))
+}
+
 /// What does not change during a case.
 struct Scene<'h> {
     case: &'h Case,

@@ -5,10 +5,11 @@
 
 pub mod batch;
 pub mod case;
-pub(crate) mod cohort;
+pub mod cohort;
 
 pub use crate::link::ecu::{outputs_f32, BusStats};
 pub use crate::link::error::HarnessError;
 pub use crate::link::harness::{controller_params, with_ego_shape, Harness, Transport};
 pub use batch::{run_all, run_all_over, run_harnesses, CaseResult, ConfigRun};
-pub use case::{run_case, NoObserver, Observer, Outcome, SlotView};
+pub use case::{NoObserver, Observer, Outcome, SlotView};
+pub use cohort::run_case;

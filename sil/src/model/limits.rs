@@ -2,8 +2,7 @@
 //! they enter (the command line, a configuration file) so that nothing later meets a NaN, a
 //! standing vehicle that never reaches the crossing, or an impact point off the opponent.
 
-use crate::model::scenarios::Encounter;
-use sil_schema::System;
+use sil_schema::{Encounter, System};
 use std::fmt;
 
 /// Largest speed of either vehicle (km/h): the controller's plausibility limit for the ego

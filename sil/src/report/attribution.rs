@@ -2,7 +2,7 @@
 //! (same case, same seed, same everything else), and classed by the two outcomes.
 
 use crate::model::config::{SensorSet, System, SystemConfig};
-use crate::report::plot::PlotError;
+use crate::report::drawing::PlotError;
 use crate::engine::ConfigRun;
 use plotters::prelude::*;
 use serde::Serialize;

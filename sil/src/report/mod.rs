@@ -4,6 +4,7 @@
 //! with the `f32` one ([`b2b`]).
 
 pub mod attribution;
+pub mod drawing;
 pub mod kpi;
 pub mod plot;
 pub mod timeline;

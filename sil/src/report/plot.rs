@@ -1,6 +1,7 @@
 //! SVG drawings (plotters): the per-scenario comparison and the crossing seen from above.
 
 use crate::model::config::{SimConfig, SensorSet, SensorSpec, System};
+pub use crate::report::drawing::{PlotError, PlotResult};
 use crate::report::timeline::{CamMark, Snapshot};
 use crate::report::{Report, Row};
 use crate::engine::Harness;
@@ -9,7 +10,6 @@ use crate::model::scenarios::Case;
 use crate::model::scenarios::ScenarioGeometry;
 use crate::model::vehicle::Vehicle;
 use crate::model::{opponent_shape, World};
-use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;
@@ -41,44 +41,6 @@ fn draw_cams<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Why a drawing could not be made.
-#[derive(Debug)]
-pub enum PlotError {
-    /// The report has none of the medium-set rows the scenario figure shows.
-    NoMediumRows,
-    /// There are no false-activation rows to draw.
-    NoRows,
-    /// The SVG could not be drawn or written.
-    Draw(DrawingAreaErrorKind<std::io::Error>),
-}
-
-impl std::fmt::Display for PlotError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            PlotError::NoMediumRows => "the report has no medium-set rows to plot",
-            PlotError::NoRows => "there are no false-activation rows to plot",
-            PlotError::Draw(_) => "the drawing failed",
-        })
-    }
-}
-
-impl std::error::Error for PlotError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            PlotError::NoMediumRows | PlotError::NoRows => None,
-            PlotError::Draw(e) => Some(e),
-        }
-    }
-}
-
-impl From<DrawingAreaErrorKind<std::io::Error>> for PlotError {
-    fn from(e: DrawingAreaErrorKind<std::io::Error>) -> PlotError {
-        PlotError::Draw(e)
-    }
-}
-
-/// A drawing, or why it could not be made.
-pub type PlotResult = Result<(), PlotError>;
 
 /// The four systems of the paper's figure, medium set: label, TTC threshold, colour.
 const SERIES: [(&str, Option<f64>, RGBColor); 4] = [

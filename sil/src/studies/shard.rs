@@ -11,7 +11,8 @@
 //! configuration, so every machine computes the same ranges.
 
 use crate::model::config::{SimConfig, OpponentKind, SystemConfig};
-use crate::engine::case::{run_case, NoObserver};
+use crate::engine::case::NoObserver;
+use crate::engine::run_case;
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
 use crate::engine::cohort::Shared;

@@ -10,7 +10,8 @@
 
 use crate::model::config::{SimConfig, Scalar, SystemConfig};
 use crate::engine::batch::chunk_len;
-use crate::engine::case::{run_case, NoObserver, Observer, Outcome, SlotView};
+use crate::engine::case::{NoObserver, Observer, Outcome, SlotView};
+use crate::engine::run_case;
 use crate::link::ecu::outputs_f32;
 use crate::link::harness::Transport;
 use crate::link::error::HarnessError;

@@ -3,11 +3,11 @@
 
 1. Loads the DBC strictly; any warning fails.
 2. Decodes a candump log (ours, or one written by `sil run --candump`) with cantools and
-   compares every signal of every frame with our decoder's values (within one LSB).
+   compares every signal of every frame with our decoder's values (within half an LSB).
 3. Encodes a set of messages with cantools from the values our encoder used, and compares
    the bytes with ours.
 4. Encodes random in-range messages with cantools, has our decoder read them back, and
-   compares values (one LSB) and our re-encoded bytes with cantools' bytes.
+   compares values (half an LSB) and our re-encoded bytes with cantools' bytes.
 
 usage: cantools_check.py DBC LOG DECODER
   DECODER is the `crossing` example binary (it decodes logs and writes the encode set).
@@ -71,12 +71,18 @@ def lsb(db_msg, sig_name):
     return abs(db_msg.get_signal_by_name(sig_name).scale)
 
 
+def tolerance(lsb_, value):
+    """Half an LSB, the bound of rounding to the nearest raw value, plus the f32 rounding of
+    our decoded value (2^-23 relative, twice for the scaling and the printing)."""
+    return 0.5 * lsb_ + abs(value) * 2.0 ** -22
+
+
 def compare_signals(db_msg, theirs, ours, where, fail):
     if set(theirs) != set(ours):
         fail.add("%s: signal sets differ: %s vs %s" % (where, sorted(theirs), sorted(ours)))
         return 0
     for name, value in theirs.items():
-        tol = lsb(db_msg, name) * 1.0001
+        tol = tolerance(lsb(db_msg, name), float(value))
         if abs(float(value) - float(ours[name])) > tol:
             fail.add("%s.%s: cantools %r, ours %r" % (where, name, value, ours[name]))
     return len(theirs)

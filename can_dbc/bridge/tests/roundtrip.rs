@@ -1,6 +1,7 @@
-//! Round-trip properties: encode then decode is the identity up to one LSB of each signal,
-//! for all in-range values — per signal through the database's codec, and end to end from
-//! the controller's `Inputs`/`Outputs` through frames and back.
+//! Round-trip properties: encode then decode is the identity up to half an LSB of each
+//! signal (the bound of rounding to the nearest raw value, plus a few ULPs of `f32`
+//! arithmetic), for all in-range values — per signal through the database's codec, and end
+//! to end from the controller's `Inputs`/`Outputs` through frames and back.
 
 use brake_can_bridge::actuator;
 use brake_can_bridge::adapter::{Adapter, AdapterConfig, FaultState};
@@ -11,8 +12,23 @@ use controller::io::*;
 use controller::time::Instant;
 use proptest::prelude::*;
 
+/// `a` and `b` differ by at most half an LSB, the bound of rounding to the nearest raw
+/// value, plus `f32` rounding at their magnitude: the scaling (`v · n`, `raw / n`) rounds
+/// twice, half an ULP each; four ULPs leave room for the pedals' `× 100` and `× 0.01`.
 fn within(a: f32, b: f32, lsb: f32) -> bool {
-    (a - b).abs() <= lsb * 1.0001
+    within_eps(a, b, lsb, 4.0 * f32::EPSILON * a.abs().max(b.abs()))
+}
+
+fn within_eps(a: f32, b: f32, lsb: f32, eps: f32) -> bool {
+    (a - b).abs() <= 0.5 * lsb + eps
+}
+
+#[test]
+fn within_is_half_an_lsb() {
+    assert!(within(12.345, 12.34, 0.01));
+    assert!(!within(12.3451, 12.34, 0.01), "beyond half an LSB");
+    assert!(!within(12.35, 12.34, 0.01), "one LSB is too much");
+    assert!(within(1299.995, 1300.0, 0.01), "f32 rounding at 1300 m");
 }
 
 proptest! {
@@ -130,7 +146,7 @@ macro_rules! assert_objects {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
-    /// World `Inputs` → frames → adapter → `Inputs`: the same within one LSB, timestamps exact.
+    /// World `Inputs` → frames → adapter → `Inputs`: the same within half an LSB, timestamps exact.
     #[test]
     fn inputs_round_trip(
         ego in ego_strategy(),
@@ -151,9 +167,14 @@ proptest! {
         let got = adapter.inputs(now);
         let (e, g) = (&sent.ego, &got.ego);
         prop_assert!(within(e.position.x, g.position.x, 0.01) && within(e.position.y, g.position.y, 0.01));
-        // Heading: one LSB of the binary angle, seen on the unit vector.
+        // Heading: half an LSB of the binary angle, seen on the unit vector (a component
+        // moves by at most the angle's error), plus a few ULPs of π for atan2f and sincosf.
         let lsb = core::f32::consts::TAU / 65536.0;
-        prop_assert!(within(e.heading.x, g.heading.x, lsb) && within(e.heading.y, g.heading.y, lsb));
+        let eps = 8.0 * f32::EPSILON * core::f32::consts::PI;
+        prop_assert!(
+            within_eps(e.heading.x, g.heading.x, lsb, eps) && within_eps(e.heading.y, g.heading.y, lsb, eps),
+            "heading {:?} vs {:?}", e.heading, g.heading
+        );
         prop_assert!(within(e.speed, g.speed, 0.01) && within(e.accel, g.accel, 0.01));
         prop_assert!(within(e.yaw_rate, g.yaw_rate, 0.002) && within(e.steering_angle, g.steering_angle, 0.001));
         let (d, h) = (&sent.driver, &got.driver);
@@ -165,7 +186,7 @@ proptest! {
         prop_assert_eq!(adapter.fault_state(now), FaultState::Ok);
     }
 
-    /// `Outputs` → `BrakeRequest` frame → the actuator's request: the same within one LSB.
+    /// `Outputs` → `BrakeRequest` frame → the actuator's request: the same within half an LSB.
     #[test]
     fn brake_request_round_trips(level in 0u8..3, decel in 0.0f32..=20.0, jerk in 0.0f32..=100.0, counter in 0u8..16) {
         let level = [BrakeLevel::None, BrakeLevel::Partial, BrakeLevel::Emergency][usize::from(level)];

@@ -3,8 +3,8 @@
 
 use crate::adapter::{FaultState, RejectReason};
 use crate::e2e::{self, check_counter, CounterCheck};
-use crate::frame::standard_parts;
-use crate::messages::BrakeRequest;
+use crate::frame::{pad8, standard_parts};
+use crate::messages::{BrakeRequest, Stage};
 use controller::io::{BrakeLevel, BrakeRequest as Request};
 use controller::time::Instant;
 use embedded_can::Frame;
@@ -39,35 +39,23 @@ pub fn decode<F: Frame>(frame: &F) -> Result<Command, RejectReason> {
     if data.len() != BrakeRequest::DLC {
         return Err(RejectReason::WrongLength);
     }
-    if !e2e_ok(data) {
+    if !e2e::crc_ok(BrakeRequest::ID, &pad8(data)) {
         return Err(RejectReason::Crc);
     }
     let m = BrakeRequest::from_bytes(data).map_err(|_| RejectReason::Range)?;
-    let level = match m.stage() {
-        Some(0) => BrakeLevel::None,
-        Some(1) => BrakeLevel::Partial,
-        Some(2) => BrakeLevel::Emergency,
-        _ => return Err(RejectReason::Range),
+    let level = match m.stage().ok_or(RejectReason::Range)? {
+        Stage::None => BrakeLevel::None,
+        Stage::Partial => BrakeLevel::Partial,
+        Stage::Emergency => BrakeLevel::Emergency,
     };
-    let fault = match m.fault_state() {
-        Some(0) => FaultState::Ok,
-        Some(1) => FaultState::Degraded,
-        _ => FaultState::Fault,
-    };
+    // An invalid `FaultState` is taken as the worst.
+    let fault = m.fault_state().unwrap_or(FaultState::Fault);
     let request = Request {
         level,
         target_decel: m.target_decel().ok_or(RejectReason::Range)?,
         jerk: m.jerk().ok_or(RejectReason::Range)?,
     };
     Ok(Command { request, fault })
-}
-
-fn e2e_ok(data: &[u8]) -> bool {
-    let mut buf = [0u8; 8];
-    for (d, s) in buf.iter_mut().zip(data) {
-        *d = *s;
-    }
-    e2e::crc_ok(BrakeRequest::ID, &buf)
 }
 
 /// The brake system's receiver: [`decode`] plus alive counter and timeout.

@@ -8,15 +8,16 @@
 //! become empty.
 
 use crate::e2e::{self, check_counter, CounterCheck};
-use crate::frame::standard_parts;
+use crate::frame::{pad8, standard_parts};
 use crate::messages::{
-    meta_by_id, DriverInputs, EgoMotion, EgoPose, Message, SensorListHeader, SensorObjA,
+    meta_by_id, Class, DriverInputs, EgoMotion, EgoPose, Message, SensorListHeader, SensorObjA,
     SensorObjB, V2xListHeader, V2xObjA, V2xObjB,
 };
 use crate::signal::DecodeError;
 use controller::geometry::Vec2;
 use controller::io::{
-    DriverInputs as Driver, EgoState, Inputs, ObjectClass, SensorObject, Timeouts, V2xObject,
+    DriverInputs as Driver, EgoState, Health, Inputs, ObjectClass, SensorObject, Timeouts,
+    V2xObject,
 };
 use controller::time::Instant;
 use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
@@ -123,35 +124,25 @@ impl RejectCounters {
     }
 }
 
-/// What the brake request reports about the controller (`FaultState`): the worse of the
-/// adapter's view of its input messages ([`Adapter::fault_state`]) and the controller's own
-/// health (`controller::io::Health`, see `controller::fail_safe`).
+/// What the brake request reports about the controller (`FaultState`), the enum generated
+/// from the DBC's value table: the worse of the adapter's view of its input messages
+/// ([`Adapter::fault_state`]) and the controller's own health ([`fault_state_of`]).
+pub use crate::messages::FaultState;
+
+/// The `FaultState` that reports the controller's health (`controller::fail_safe`): the same
+/// three levels. (A function, not `From`: both types are foreign to this crate.)
 ///
 /// ```
-/// use brake_can_bridge::FaultState;
+/// use brake_can_bridge::{adapter::fault_state_of, FaultState};
 /// use controller::io::Health;
-/// assert_eq!(FaultState::from(Health::Fault), FaultState::Fault);
-/// assert_eq!(FaultState::Degraded.max(FaultState::Ok), FaultState::Degraded);
+/// assert_eq!(fault_state_of(Health::Fault), FaultState::Fault);
+/// assert_eq!(FaultState::Degraded.max(fault_state_of(Health::Ok)), FaultState::Degraded);
 /// ```
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
-#[repr(u8)]
-pub enum FaultState {
-    /// All inputs fresh, every function available.
-    #[default]
-    Ok = 0,
-    /// An input message missing or timed out; stage 1 reduced (no V2X list, no driver inputs).
-    Degraded = 1,
-    /// The AEB is not available (no ego state, no sensor list) or the brake does not answer.
-    Fault = 2,
-}
-
-impl From<controller::io::Health> for FaultState {
-    fn from(h: controller::io::Health) -> Self {
-        match h {
-            controller::io::Health::Ok => FaultState::Ok,
-            controller::io::Health::Degraded => FaultState::Degraded,
-            controller::io::Health::Fault => FaultState::Fault,
-        }
+pub const fn fault_state_of(health: Health) -> FaultState {
+    match health {
+        Health::Ok => FaultState::Ok,
+        Health::Degraded => FaultState::Degraded,
+        Health::Fault => FaultState::Fault,
     }
 }
 
@@ -279,14 +270,15 @@ trait ListKind {
     fn object(a: &Self::A, b: &Self::B, cycle: Instant) -> Option<Self::Object>;
 }
 
-fn class_of(raw: Option<u8>) -> ObjectClass {
-    match raw {
-        Some(1) => ObjectClass::Car,
-        Some(2) => ObjectClass::Truck,
-        Some(3) => ObjectClass::Motorcycle,
-        Some(4) => ObjectClass::Bicycle,
-        Some(5) => ObjectClass::Pedestrian,
-        _ => ObjectClass::Unknown,
+/// The controller's class of an object's `Class` (invalid: `Unknown`).
+fn class_of(class: Option<Class>) -> ObjectClass {
+    match class {
+        Some(Class::Car) => ObjectClass::Car,
+        Some(Class::Truck) => ObjectClass::Truck,
+        Some(Class::Motorcycle) => ObjectClass::Motorcycle,
+        Some(Class::Bicycle) => ObjectClass::Bicycle,
+        Some(Class::Pedestrian) => ObjectClass::Pedestrian,
+        Some(Class::Unknown) | None => ObjectClass::Unknown,
     }
 }
 
@@ -560,10 +552,7 @@ impl Adapter {
         if data.len() != usize::from(meta.dlc) {
             return Err(RejectReason::WrongLength);
         }
-        let mut raw = [0u8; 8];
-        for (d, s) in raw.iter_mut().zip(data) {
-            *d = *s;
-        }
+        let raw = pad8(data);
         // The CRC is checked before ranges: a corrupted frame is a CRC error.
         if meta.e2e && !e2e::crc_ok(id, &raw) {
             return Err(RejectReason::Crc);

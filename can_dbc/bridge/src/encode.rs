@@ -4,11 +4,11 @@
 //! Non-finite values become the signal's invalid value, so a NaN the world produces arrives
 //! as "not available"; finite values outside a signal's range are errors.
 
-use crate::adapter::{FaultState, LIST_CAPACITY};
+use crate::adapter::{fault_state_of, FaultState, LIST_CAPACITY};
 use crate::frame::CanFrame;
 use crate::messages::{
-    BrakeRequest, ControllerStatus, DriverInputs, EgoMotion, EgoPose, SensorListHeader, SensorObjA,
-    SensorObjB, V2xListHeader, V2xObjA, V2xObjB,
+    BrakeRequest, Class, ControllerStatus, DriverInputs, EgoMotion, EgoPose, SensorListHeader,
+    SensorObjA, SensorObjB, Stage, TriggerCause, V2xListHeader, V2xObjA, V2xObjB, WarningLamp,
 };
 use crate::signal::RangeError;
 use controller::geometry::Vec2;
@@ -114,8 +114,16 @@ pub fn encode_driver(d: &Driver, counter: u8) -> Result<CanFrame, RangeError> {
     Ok(m.to_frame())
 }
 
-fn class_raw(c: ObjectClass) -> u8 {
-    c as u8
+/// The bus `Class` of the controller's object class.
+fn class(c: ObjectClass) -> Class {
+    match c {
+        ObjectClass::Unknown => Class::Unknown,
+        ObjectClass::Car => Class::Car,
+        ObjectClass::Truck => Class::Truck,
+        ObjectClass::Motorcycle => Class::Motorcycle,
+        ObjectClass::Bicycle => Class::Bicycle,
+        ObjectClass::Pedestrian => Class::Pedestrian,
+    }
 }
 
 /// Age on the bus: whole milliseconds from the measurement to the list cycle `now`.
@@ -135,7 +143,7 @@ macro_rules! encode_list {
             let _ = frames.push(h.to_frame());
             for (i, o) in objects.iter().enumerate() {
                 let mut a = $a::new();
-                a.set_obj_index(i as u8)?.set_class(class_raw(o.class))?;
+                a.set_obj_index(i as u8)?.set_class(class(o.class));
                 let age = age_ms(now, o.timestamp);
                 a.set_age(u16::try_from(age).map_err(|_| RangeError::OutOfRange { signal: "Age" })?)?;
                 set_or_invalid!(a, set_pos_x, set_pos_x_invalid, o.position.x);
@@ -249,15 +257,15 @@ pub struct OutputFrames {
 }
 
 /// What drives the request (`TriggerCause`).
-fn trigger_cause(out: &Outputs) -> u8 {
+fn trigger_cause(out: &Outputs) -> TriggerCause {
     let d = &out.diagnostics;
     match (d.partial.triggered, d.emergency.triggered) {
-        (true, true) => 3,
-        (false, true) => 2,
-        (true, false) => 1,
-        _ if d.driver_override => 5,
-        _ if d.partial.active || d.emergency.active => 4,
-        _ => 0,
+        (true, true) => TriggerCause::PartialAndEmergency,
+        (false, true) => TriggerCause::Emergency,
+        (true, false) => TriggerCause::Partial,
+        _ if d.driver_override => TriggerCause::DriverOverride,
+        _ if d.partial.active || d.emergency.active => TriggerCause::Holding,
+        _ => TriggerCause::None,
     }
 }
 
@@ -289,8 +297,12 @@ fn encode_status(out: &Outputs, counter: u8) -> Result<ControllerStatus, RangeEr
             clamp_to(d.emergency.x_stop, e)
         );
     }
-    s.set_trigger_cause(trigger_cause(out))?;
-    s.set_warning_lamp(u8::from(out.warning_lamp()))?;
+    s.set_trigger_cause(trigger_cause(out));
+    s.set_warning_lamp(if out.warning_lamp() {
+        WarningLamp::On
+    } else {
+        WarningLamp::Off
+    });
     s.seal(counter);
     Ok(s)
 }
@@ -302,7 +314,8 @@ fn encode_status(out: &Outputs, counter: u8) -> Result<ControllerStatus, RangeEr
 /// worse of `fault` (the adapter's) and the controller's own health in `out`.
 ///
 /// ```
-/// use brake_can_bridge::{adapter::FaultState, encode::encode_outputs, messages::BrakeRequest};
+/// use brake_can_bridge::{adapter::FaultState, encode::encode_outputs};
+/// use brake_can_bridge::messages::{BrakeRequest, Stage};
 /// use controller::io::{BrakeLevel, BrakeRequest as Req, Diagnostics, Outputs};
 /// let out = Outputs {
 ///     request: Req { level: BrakeLevel::Emergency, target_decel: 9.0, jerk: 45.0 },
@@ -310,7 +323,7 @@ fn encode_status(out: &Outputs, counter: u8) -> Result<ControllerStatus, RangeEr
 /// };
 /// let frames = encode_outputs(&out, FaultState::Ok, 7).unwrap();
 /// let m = BrakeRequest::from_bytes(embedded_can::Frame::data(&frames.brake_request)).unwrap();
-/// assert_eq!((m.stage(), m.target_decel(), m.jerk()), (Some(2), Some(9.0), Some(45.0)));
+/// assert_eq!((m.stage(), m.target_decel(), m.jerk()), (Some(Stage::Emergency), Some(9.0), Some(45.0)));
 /// ```
 pub fn encode_outputs(
     out: &Outputs,
@@ -320,12 +333,12 @@ pub fn encode_outputs(
     let r = &out.request;
     let mut m = BrakeRequest::new();
     let stage = match r.level {
-        BrakeLevel::None => 0,
-        BrakeLevel::Partial => 1,
-        BrakeLevel::Emergency => 2,
+        BrakeLevel::None => Stage::None,
+        BrakeLevel::Partial => Stage::Partial,
+        BrakeLevel::Emergency => Stage::Emergency,
     };
-    m.set_stage(stage)?
-        .set_fault_state(fault.max(out.diagnostics.faults.health().into()) as u8)?
+    m.set_stage(stage)
+        .set_fault_state(fault.max(fault_state_of(out.diagnostics.faults.health())))
         .set_target_decel(r.target_decel)?
         .set_jerk(r.jerk)?
         .seal(counter);

@@ -15,7 +15,7 @@
 //! [`FaultStats`] counts what was done, so a test can check that every corrupted frame was
 //! rejected (each single bit flip by the CRC).
 
-use crate::frame::CanFrame;
+use crate::frame::{pad8, CanFrame};
 use crate::messages::{
     DriverInputs, EgoMotion, EgoPose, SensorListHeader, SensorObjA, SensorObjB, V2xListHeader,
     V2xObjA, V2xObjB,
@@ -201,15 +201,6 @@ impl Rng {
     }
 }
 
-/// A frame's data as the 8-byte buffer the E2E functions take (zero-padded).
-fn payload(f: &CanFrame) -> [u8; 8] {
-    let mut data = [0u8; 8];
-    for (d, b) in data.iter_mut().zip(f.data()) {
-        *d = *b;
-    }
-    data
-}
-
 /// The injector of one case.
 ///
 /// ```
@@ -329,7 +320,7 @@ impl Injector {
             }
             Fault::BitFlip { p } if self.rng.chance(p) => {
                 let bit = self.rng.below(64) as usize;
-                let mut data = payload(f);
+                let mut data = pad8(f.data());
                 if let Some(byte) = data.get_mut(bit / 8) {
                     *byte ^= 1 << (bit % 8);
                 }
@@ -346,7 +337,7 @@ impl Injector {
             Fault::FrozenCounter { message, from }
                 if message.carries(id) && self.started(from, now) =>
             {
-                let mut data = payload(f);
+                let mut data = pad8(f.data());
                 let counter = match self.frozen_counters.iter().find(|(i, _)| *i == id) {
                     Some(&(_, c)) => c,
                     None => {

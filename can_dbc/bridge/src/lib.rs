@@ -55,6 +55,8 @@ pub mod link;
 pub use brake_can_codec as codec;
 pub use brake_can_codec::{e2e, frame, messages, signal};
 
-pub use adapter::{Adapter, AdapterConfig, FaultState, RejectCounters, RejectReason};
+pub use adapter::{
+    fault_state_of, Adapter, AdapterConfig, FaultState, RejectCounters, RejectReason,
+};
 pub use brake_can_codec::{CanFrame, DecodeError, RangeError};
 pub use link::{CanLink, LinkError};

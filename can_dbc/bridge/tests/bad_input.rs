@@ -4,6 +4,7 @@
 //! requests no braking because of it — against a threat that would brake if it got through.
 
 use brake_can_bridge::adapter::{Adapter, AdapterConfig, FaultState, RejectCounters, RejectReason};
+use brake_can_bridge::codec::pad8;
 use brake_can_bridge::e2e;
 use brake_can_bridge::encode::encode_inputs;
 use brake_can_bridge::messages::{EgoMotion, V2xListHeader, V2xObjA, V2xObjB};
@@ -108,9 +109,7 @@ fn id_of(f: &CanFrame) -> u32 {
 }
 
 fn payload(f: &CanFrame) -> [u8; 8] {
-    let mut d = [0u8; 8];
-    d[..f.dlc()].copy_from_slice(f.data());
-    d
+    pad8(f.data())
 }
 
 /// Overwrites a bit field (Intel) without any range check, then re-seals with a valid CRC.

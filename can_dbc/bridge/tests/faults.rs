@@ -5,6 +5,7 @@
 //! requests; and the same seed always breaking the same frames.
 
 use brake_can_bridge::adapter::{Adapter, AdapterConfig};
+use brake_can_bridge::codec::pad8;
 use brake_can_bridge::encode::VehicleEncoder;
 use brake_can_bridge::fault::{Fault, Injector, Message, Start};
 use brake_can_bridge::{CanFrame, CanLink, FaultState};
@@ -73,8 +74,7 @@ fn every_single_bit_flip_of_every_input_frame_is_caught_by_the_crc() {
     let mut flips = 0;
     for (i, frame) in frames.iter().enumerate() {
         for bit in 0..8 * frame.data().len() {
-            let mut data = [0u8; 8];
-            data[..frame.data().len()].copy_from_slice(frame.data());
+            let mut data = pad8(frame.data());
             data[bit / 8] ^= 1 << (bit % 8);
             let bad = CanFrame::new(frame.id(), &data[..frame.data().len()]).unwrap();
             // A fresh adapter that has received the frames before this one.

@@ -49,17 +49,13 @@ impl Frame for CanFrame {
         if data.len() > 8 {
             return None;
         }
-        let mut buf = [0u8; 8];
-        for (dst, src) in buf.iter_mut().zip(data) {
-            *dst = *src;
-        }
         let (raw_id, extended) = split_id(id.into());
         Some(CanFrame {
             raw_id,
             extended,
             remote: false,
             len: data.len() as u8,
-            data: buf,
+            data: pad8(data),
         })
     }
 
@@ -101,6 +97,22 @@ impl Frame for CanFrame {
         let n = self.len.min(8) as usize;
         self.data.get(..n).unwrap_or(&[])
     }
+}
+
+/// A frame's data as the 8-byte payload the message types and E2E functions take: the first
+/// (at most 8) bytes of `data`, zero-padded.
+///
+/// ```
+/// use brake_can_codec::frame::pad8;
+/// assert_eq!(pad8(&[1, 2, 3]), [1, 2, 3, 0, 0, 0, 0, 0]);
+/// assert_eq!(pad8(&[9; 10]), [9; 8]);
+/// ```
+pub fn pad8(data: &[u8]) -> [u8; 8] {
+    let mut buf = [0u8; 8];
+    for (dst, src) in buf.iter_mut().zip(data) {
+        *dst = *src;
+    }
+    buf
 }
 
 fn split_id(id: Id) -> (u32, bool) {

@@ -4,6 +4,331 @@
 /// Bus bit rate (bit/s), from the DBC's `Baudrate`.
 pub const BAUDRATE: u32 = 1000000;
 
+/// Requested stage: none, partial brake (stage 1, QM) or emergency brake (stage 2, ASIL B).
+///
+/// The value table (`VAL_`) of `BrakeRequest.Stage`: raw 0 `None`, 1 `Partial`, 2 `Emergency`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_stage_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum Stage {
+    /// `None`, raw 0.
+    None = 0,
+    /// `Partial`, raw 1.
+    Partial = 1,
+    /// `Emergency`, raw 2.
+    Emergency = 2,
+}
+
+impl Stage {
+    /// Every variant, by raw value.
+    pub const ALL: [Stage; 3] = [Stage::None, Stage::Partial, Stage::Emergency];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(Stage::None),
+            1 => Some(Stage::Partial),
+            2 => Some(Stage::Emergency),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Stage::None => "None",
+            Stage::Partial => "Partial",
+            Stage::Emergency => "Emergency",
+        }
+    }
+}
+
+impl From<Stage> for u8 {
+    fn from(v: Stage) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for Stage {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "Stage" })
+    }
+}
+
+/// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost) or the brake does not answer.
+///
+/// The value table (`VAL_`) of `BrakeRequest.FaultState`: raw 0 `Ok`, 1 `Degraded`, 2 `Fault`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_fault_state_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum FaultState {
+    /// `Ok`, raw 0.
+    Ok = 0,
+    /// `Degraded`, raw 1.
+    Degraded = 1,
+    /// `Fault`, raw 2.
+    Fault = 2,
+}
+
+impl FaultState {
+    /// Every variant, by raw value.
+    pub const ALL: [FaultState; 3] = [FaultState::Ok, FaultState::Degraded, FaultState::Fault];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(FaultState::Ok),
+            1 => Some(FaultState::Degraded),
+            2 => Some(FaultState::Fault),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultState::Ok => "Ok",
+            FaultState::Degraded => "Degraded",
+            FaultState::Fault => "Fault",
+        }
+    }
+}
+
+impl From<FaultState> for u8 {
+    fn from(v: FaultState) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for FaultState {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultState" })
+    }
+}
+
+/// The values of `Class`.
+///
+/// The value table (`VAL_`) of `SensorObjA.Class`, `V2xObjA.Class`: raw 0 `Unknown`, 1 `Car`, 2 `Truck`, 3 `Motorcycle`, 4 `Bicycle`, 5 `Pedestrian`.
+/// Raw 7 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_class_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum Class {
+    /// `Unknown`, raw 0.
+    Unknown = 0,
+    /// `Car`, raw 1.
+    Car = 1,
+    /// `Truck`, raw 2.
+    Truck = 2,
+    /// `Motorcycle`, raw 3.
+    Motorcycle = 3,
+    /// `Bicycle`, raw 4.
+    Bicycle = 4,
+    /// `Pedestrian`, raw 5.
+    Pedestrian = 5,
+}
+
+impl Class {
+    /// Every variant, by raw value.
+    pub const ALL: [Class; 6] = [Class::Unknown, Class::Car, Class::Truck, Class::Motorcycle, Class::Bicycle, Class::Pedestrian];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 7 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(Class::Unknown),
+            1 => Some(Class::Car),
+            2 => Some(Class::Truck),
+            3 => Some(Class::Motorcycle),
+            4 => Some(Class::Bicycle),
+            5 => Some(Class::Pedestrian),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Class::Unknown => "Unknown",
+            Class::Car => "Car",
+            Class::Truck => "Truck",
+            Class::Motorcycle => "Motorcycle",
+            Class::Bicycle => "Bicycle",
+            Class::Pedestrian => "Pedestrian",
+        }
+    }
+}
+
+impl From<Class> for u8 {
+    fn from(v: Class) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for Class {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "Class" })
+    }
+}
+
+/// What drives the brake request this cycle.
+///
+/// The value table (`VAL_`) of `ControllerStatus.TriggerCause`: raw 0 `None`, 1 `Partial`, 2 `Emergency`, 3 `PartialAndEmergency`, 4 `Holding`, 5 `DriverOverride`.
+/// Raw 7 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_trigger_cause_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum TriggerCause {
+    /// `None`, raw 0.
+    None = 0,
+    /// `Partial`, raw 1.
+    Partial = 1,
+    /// `Emergency`, raw 2.
+    Emergency = 2,
+    /// `PartialAndEmergency`, raw 3.
+    PartialAndEmergency = 3,
+    /// `Holding`, raw 4.
+    Holding = 4,
+    /// `DriverOverride`, raw 5.
+    DriverOverride = 5,
+}
+
+impl TriggerCause {
+    /// Every variant, by raw value.
+    pub const ALL: [TriggerCause; 6] = [TriggerCause::None, TriggerCause::Partial, TriggerCause::Emergency, TriggerCause::PartialAndEmergency, TriggerCause::Holding, TriggerCause::DriverOverride];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 7 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(TriggerCause::None),
+            1 => Some(TriggerCause::Partial),
+            2 => Some(TriggerCause::Emergency),
+            3 => Some(TriggerCause::PartialAndEmergency),
+            4 => Some(TriggerCause::Holding),
+            5 => Some(TriggerCause::DriverOverride),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            TriggerCause::None => "None",
+            TriggerCause::Partial => "Partial",
+            TriggerCause::Emergency => "Emergency",
+            TriggerCause::PartialAndEmergency => "PartialAndEmergency",
+            TriggerCause::Holding => "Holding",
+            TriggerCause::DriverOverride => "DriverOverride",
+        }
+    }
+}
+
+impl From<TriggerCause> for u8 {
+    fn from(v: TriggerCause) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for TriggerCause {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "TriggerCause" })
+    }
+}
+
+/// Driver warning lamp: on while a request is out, a TTC condition holds or FaultState is Fault.
+///
+/// The value table (`VAL_`) of `ControllerStatus.WarningLamp`: raw 0 `Off`, 1 `On`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_warning_lamp_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum WarningLamp {
+    /// `Off`, raw 0.
+    Off = 0,
+    /// `On`, raw 1.
+    On = 1,
+}
+
+impl WarningLamp {
+    /// Every variant, by raw value.
+    pub const ALL: [WarningLamp; 2] = [WarningLamp::Off, WarningLamp::On];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(WarningLamp::Off),
+            1 => Some(WarningLamp::On),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            WarningLamp::Off => "Off",
+            WarningLamp::On => "On",
+        }
+    }
+}
+
+impl From<WarningLamp> for u8 {
+    fn from(v: WarningLamp) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for WarningLamp {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "WarningLamp" })
+    }
+}
+
 /// Brake request to the brake system: the controller's one request per cycle.
 ///
 /// `BrakeRequest` (0x100), 8 bytes, every 10 ms, E2E protected. Used as in the [module example](self).
@@ -106,12 +431,10 @@ impl BrakeRequest {
         Ok(self)
     }
 
-    /// Requested stage: none, partial brake (stage 1, QM) or emergency brake (stage 2, ASIL B). `Stage`: [0, 2], LSB 1, invalid raw 3; 0 = None; 1 = Partial; 2 = Emergency; 3 = Invalid; `None` when invalid.
-    #[allow(clippy::let_and_return, unused_variables)]
-    pub fn stage(&self) -> Option<u8> {
-        let sig = &Self::SIG_STAGE;
-        let raw = sig.read_raw(&self.data);
-        if sig.is_invalid(raw) { None } else { Some(raw as u8) }
+    /// Requested stage: none, partial brake (stage 1, QM) or emergency brake (stage 2, ASIL B). `Stage`: [0, 2], LSB 1, invalid raw 3; 0 = None; 1 = Partial; 2 = Emergency; 3 = Invalid; as [`Stage`], `None` when invalid.
+    pub fn stage(&self) -> Option<Stage> {
+        let raw = Self::SIG_STAGE.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(Stage::from_raw)
     }
 
     /// Raw value of `Stage`.
@@ -119,10 +442,10 @@ impl BrakeRequest {
         Self::SIG_STAGE.read_raw(&self.data)
     }
 
-    /// Sets `Stage`; an error, and no change, when `v` is outside [0, 2] or not finite.
-    pub fn set_stage(&mut self, v: u8) -> Result<&mut Self, RangeError> {
-        Self::SIG_STAGE.write_raw(&mut self.data, v as i64)?;
-        Ok(self)
+    /// Sets `Stage`; every variant is in range.
+    pub fn set_stage(&mut self, v: Stage) -> &mut Self {
+        Self::SIG_STAGE.put(&mut self.data, i64::from(v.raw()));
+        self
     }
 
     /// Marks `Stage` as not available.
@@ -131,12 +454,10 @@ impl BrakeRequest {
         self
     }
 
-    /// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost) or the brake does not answer. `FaultState`: [0, 2], LSB 1, invalid raw 3; 0 = Ok; 1 = Degraded; 2 = Fault; 3 = Invalid; `None` when invalid.
-    #[allow(clippy::let_and_return, unused_variables)]
-    pub fn fault_state(&self) -> Option<u8> {
-        let sig = &Self::SIG_FAULT_STATE;
-        let raw = sig.read_raw(&self.data);
-        if sig.is_invalid(raw) { None } else { Some(raw as u8) }
+    /// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost) or the brake does not answer. `FaultState`: [0, 2], LSB 1, invalid raw 3; 0 = Ok; 1 = Degraded; 2 = Fault; 3 = Invalid; as [`FaultState`], `None` when invalid.
+    pub fn fault_state(&self) -> Option<FaultState> {
+        let raw = Self::SIG_FAULT_STATE.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(FaultState::from_raw)
     }
 
     /// Raw value of `FaultState`.
@@ -144,10 +465,10 @@ impl BrakeRequest {
         Self::SIG_FAULT_STATE.read_raw(&self.data)
     }
 
-    /// Sets `FaultState`; an error, and no change, when `v` is outside [0, 2] or not finite.
-    pub fn set_fault_state(&mut self, v: u8) -> Result<&mut Self, RangeError> {
-        Self::SIG_FAULT_STATE.write_raw(&mut self.data, v as i64)?;
-        Ok(self)
+    /// Sets `FaultState`; every variant is in range.
+    pub fn set_fault_state(&mut self, v: FaultState) -> &mut Self {
+        Self::SIG_FAULT_STATE.put(&mut self.data, i64::from(v.raw()));
+        self
     }
 
     /// Marks `FaultState` as not available.
@@ -1054,12 +1375,10 @@ impl SensorObjA {
         Ok(self)
     }
 
-    /// Class `Class`: [0, 5], LSB 1, invalid raw 7; 0 = Unknown; 1 = Car; 2 = Truck; 3 = Motorcycle; 4 = Bicycle; 5 = Pedestrian; 7 = Invalid; `None` when invalid.
-    #[allow(clippy::let_and_return, unused_variables)]
-    pub fn class(&self) -> Option<u8> {
-        let sig = &Self::SIG_CLASS;
-        let raw = sig.read_raw(&self.data);
-        if sig.is_invalid(raw) { None } else { Some(raw as u8) }
+    /// Class `Class`: [0, 5], LSB 1, invalid raw 7; 0 = Unknown; 1 = Car; 2 = Truck; 3 = Motorcycle; 4 = Bicycle; 5 = Pedestrian; 7 = Invalid; as [`Class`], `None` when invalid.
+    pub fn class(&self) -> Option<Class> {
+        let raw = Self::SIG_CLASS.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(Class::from_raw)
     }
 
     /// Raw value of `Class`.
@@ -1067,10 +1386,10 @@ impl SensorObjA {
         Self::SIG_CLASS.read_raw(&self.data)
     }
 
-    /// Sets `Class`; an error, and no change, when `v` is outside [0, 5] or not finite.
-    pub fn set_class(&mut self, v: u8) -> Result<&mut Self, RangeError> {
-        Self::SIG_CLASS.write_raw(&mut self.data, v as i64)?;
-        Ok(self)
+    /// Sets `Class`; every variant is in range.
+    pub fn set_class(&mut self, v: Class) -> &mut Self {
+        Self::SIG_CLASS.put(&mut self.data, i64::from(v.raw()));
+        self
     }
 
     /// Marks `Class` as not available.
@@ -1678,12 +1997,10 @@ impl V2xObjA {
         Ok(self)
     }
 
-    /// Class `Class`: [0, 5], LSB 1, invalid raw 7; 0 = Unknown; 1 = Car; 2 = Truck; 3 = Motorcycle; 4 = Bicycle; 5 = Pedestrian; 7 = Invalid; `None` when invalid.
-    #[allow(clippy::let_and_return, unused_variables)]
-    pub fn class(&self) -> Option<u8> {
-        let sig = &Self::SIG_CLASS;
-        let raw = sig.read_raw(&self.data);
-        if sig.is_invalid(raw) { None } else { Some(raw as u8) }
+    /// Class `Class`: [0, 5], LSB 1, invalid raw 7; 0 = Unknown; 1 = Car; 2 = Truck; 3 = Motorcycle; 4 = Bicycle; 5 = Pedestrian; 7 = Invalid; as [`Class`], `None` when invalid.
+    pub fn class(&self) -> Option<Class> {
+        let raw = Self::SIG_CLASS.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(Class::from_raw)
     }
 
     /// Raw value of `Class`.
@@ -1691,10 +2008,10 @@ impl V2xObjA {
         Self::SIG_CLASS.read_raw(&self.data)
     }
 
-    /// Sets `Class`; an error, and no change, when `v` is outside [0, 5] or not finite.
-    pub fn set_class(&mut self, v: u8) -> Result<&mut Self, RangeError> {
-        Self::SIG_CLASS.write_raw(&mut self.data, v as i64)?;
-        Ok(self)
+    /// Sets `Class`; every variant is in range.
+    pub fn set_class(&mut self, v: Class) -> &mut Self {
+        Self::SIG_CLASS.put(&mut self.data, i64::from(v.raw()));
+        self
     }
 
     /// Marks `Class` as not available.
@@ -2262,12 +2579,10 @@ impl ControllerStatus {
         self
     }
 
-    /// What drives the brake request this cycle. `TriggerCause`: [0, 5], LSB 1, invalid raw 7; 0 = None; 1 = Partial; 2 = Emergency; 3 = PartialAndEmergency; 4 = Holding; 5 = DriverOverride; 7 = Invalid; `None` when invalid.
-    #[allow(clippy::let_and_return, unused_variables)]
-    pub fn trigger_cause(&self) -> Option<u8> {
-        let sig = &Self::SIG_TRIGGER_CAUSE;
-        let raw = sig.read_raw(&self.data);
-        if sig.is_invalid(raw) { None } else { Some(raw as u8) }
+    /// What drives the brake request this cycle. `TriggerCause`: [0, 5], LSB 1, invalid raw 7; 0 = None; 1 = Partial; 2 = Emergency; 3 = PartialAndEmergency; 4 = Holding; 5 = DriverOverride; 7 = Invalid; as [`TriggerCause`], `None` when invalid.
+    pub fn trigger_cause(&self) -> Option<TriggerCause> {
+        let raw = Self::SIG_TRIGGER_CAUSE.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(TriggerCause::from_raw)
     }
 
     /// Raw value of `TriggerCause`.
@@ -2275,10 +2590,10 @@ impl ControllerStatus {
         Self::SIG_TRIGGER_CAUSE.read_raw(&self.data)
     }
 
-    /// Sets `TriggerCause`; an error, and no change, when `v` is outside [0, 5] or not finite.
-    pub fn set_trigger_cause(&mut self, v: u8) -> Result<&mut Self, RangeError> {
-        Self::SIG_TRIGGER_CAUSE.write_raw(&mut self.data, v as i64)?;
-        Ok(self)
+    /// Sets `TriggerCause`; every variant is in range.
+    pub fn set_trigger_cause(&mut self, v: TriggerCause) -> &mut Self {
+        Self::SIG_TRIGGER_CAUSE.put(&mut self.data, i64::from(v.raw()));
+        self
     }
 
     /// Marks `TriggerCause` as not available.
@@ -2312,12 +2627,10 @@ impl ControllerStatus {
         self
     }
 
-    /// Driver warning lamp: on while a request is out, a TTC condition holds or FaultState is Fault. `WarningLamp`: [0, 1], LSB 1, invalid raw 3; 0 = Off; 1 = On; 3 = Invalid; `None` when invalid.
-    #[allow(clippy::let_and_return, unused_variables)]
-    pub fn warning_lamp(&self) -> Option<u8> {
-        let sig = &Self::SIG_WARNING_LAMP;
-        let raw = sig.read_raw(&self.data);
-        if sig.is_invalid(raw) { None } else { Some(raw as u8) }
+    /// Driver warning lamp: on while a request is out, a TTC condition holds or FaultState is Fault. `WarningLamp`: [0, 1], LSB 1, invalid raw 3; 0 = Off; 1 = On; 3 = Invalid; as [`WarningLamp`], `None` when invalid.
+    pub fn warning_lamp(&self) -> Option<WarningLamp> {
+        let raw = Self::SIG_WARNING_LAMP.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(WarningLamp::from_raw)
     }
 
     /// Raw value of `WarningLamp`.
@@ -2325,10 +2638,10 @@ impl ControllerStatus {
         Self::SIG_WARNING_LAMP.read_raw(&self.data)
     }
 
-    /// Sets `WarningLamp`; an error, and no change, when `v` is outside [0, 1] or not finite.
-    pub fn set_warning_lamp(&mut self, v: u8) -> Result<&mut Self, RangeError> {
-        Self::SIG_WARNING_LAMP.write_raw(&mut self.data, v as i64)?;
-        Ok(self)
+    /// Sets `WarningLamp`; every variant is in range.
+    pub fn set_warning_lamp(&mut self, v: WarningLamp) -> &mut Self {
+        Self::SIG_WARNING_LAMP.put(&mut self.data, i64::from(v.raw()));
+        self
     }
 
     /// Marks `WarningLamp` as not available.

@@ -8,14 +8,14 @@
 //! arrays.
 //!
 //! ```
-//! use brake_can_codec::messages::{BrakeRequest, Message};
+//! use brake_can_codec::messages::{BrakeRequest, Message, Stage};
 //! let mut m = BrakeRequest::new();
-//! m.set_stage(1).unwrap().set_target_decel(4.0).unwrap().seal(3);
+//! m.set_stage(Stage::Partial).set_target_decel(4.0).unwrap().seal(3);
 //! let frame = m.to_frame();
 //! let Ok(Message::BrakeRequest(back)) = Message::decode(BrakeRequest::ID, m.data()) else {
 //!     panic!("not decoded")
 //! };
-//! assert_eq!((back.stage(), back.target_decel()), (Some(1), Some(4.0)));
+//! assert_eq!((back.stage(), back.target_decel()), (Some(Stage::Partial), Some(4.0)));
 //! assert!(back.crc_ok());
 //! assert_eq!(embedded_can::Frame::dlc(&frame), 8);
 //! ```
@@ -37,5 +37,5 @@ pub mod frame;
 pub mod messages;
 pub mod signal;
 
-pub use frame::CanFrame;
+pub use frame::{pad8, CanFrame};
 pub use signal::{DecodeError, RangeError};

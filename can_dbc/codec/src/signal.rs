@@ -142,7 +142,9 @@ impl SignalMeta {
         self.put(data, self.invalid.unwrap_or(0));
     }
 
-    fn put(&self, data: &mut [u8; 8], raw: i64) {
+    /// Writes `raw` without a range check: for the generated setters of value-table enums,
+    /// whose variants the generator has checked to be in range.
+    pub(crate) fn put(&self, data: &mut [u8; 8], raw: i64) {
         let bits = u64::from_le_bytes(*data) & !(self.mask() << self.start);
         let field = (raw as u64) & self.mask();
         *data = (bits | field << self.start).to_le_bytes();
@@ -256,10 +258,7 @@ impl MessageMeta {
         if data.len() != self.dlc as usize {
             return Err(DecodeError::WrongLength);
         }
-        let mut buf = [0u8; 8];
-        for (dst, src) in buf.iter_mut().zip(data) {
-            *dst = *src;
-        }
+        let buf = crate::frame::pad8(data);
         match self.signals.iter().find(|s| !s.accepts(s.read_raw(&buf))) {
             Some(s) => Err(DecodeError::Range { signal: s.name }),
             None => Ok(buf),

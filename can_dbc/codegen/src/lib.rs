@@ -133,6 +133,16 @@ pub enum CodegenError {
         /// The signal.
         signal: String,
     },
+    /// A value table (`VAL_`) the generator cannot make an enum of: it must belong to an
+    /// unscaled, unsigned signal of at most 8 bits with an invalid value, name every valid
+    /// raw value once (and may name the invalid value), nothing else, with distinct Rust
+    /// identifiers as names.
+    BadValueTable {
+        /// The signal.
+        signal: String,
+        /// What is wrong, e.g. "does not name raw value 2".
+        reason: String,
+    },
 }
 
 impl fmt::Display for CodegenError {
@@ -178,6 +188,7 @@ impl fmt::Display for CodegenError {
                 "{signal}: invalid value {value} is in range or outside the field"
             ),
             E::NoInvalidValue { signal } => write!(f, "{signal}: no GenSigInvalidValue"),
+            E::BadValueTable { signal, reason } => write!(f, "{signal}: value table {reason}"),
         }
     }
 }
@@ -530,7 +541,51 @@ fn validate(db: &Db) -> Result<()> {
             });
         }
     }
+    validate_enum_names(db)
+}
+
+/// Every value-table enum name stands for one table and is no message's name.
+fn validate_enum_names(db: &Db) -> Result<()> {
+    let mut tables: BTreeMap<String, &Signal> = BTreeMap::new();
+    for m in &db.messages {
+        for s in &m.signals {
+            let Some(name) = enum_name(db, m, s) else {
+                continue;
+            };
+            let taken = name == "Message" || db.messages.iter().any(|o| o.name == name);
+            let other = tables.insert(name.clone(), s);
+            if taken || other.is_some_and(|o| !same_table(o, s)) {
+                return Err(CodegenError::BadValueTable {
+                    signal: format!("{}.{}", m.name, s.name),
+                    reason: format!("gives the enum name {name}, which is already taken"),
+                });
+            }
+        }
+    }
     Ok(())
+}
+
+fn same_table(a: &Signal, b: &Signal) -> bool {
+    a.choices == b.choices && a.invalid == b.invalid
+}
+
+/// The enum of a signal's value table: the signal's name, shared by every signal of that
+/// name with the same table (`SensorObjA.Class` and `V2xObjA.Class` give one `Class`), or
+/// `MessageSignal` when another signal of that name has a different table or a message has
+/// that name.
+fn enum_name(db: &Db, m: &Message, s: &Signal) -> Option<String> {
+    if s.choices.is_empty() {
+        return None;
+    }
+    let signals = || db.messages.iter().flat_map(|o| &o.signals);
+    let clash = signals().any(|o| o.name == s.name && !o.choices.is_empty() && !same_table(o, s))
+        || s.name == "Message"
+        || db.messages.iter().any(|o| o.name == s.name);
+    Some(if clash {
+        format!("{}{}", m.name, s.name)
+    } else {
+        s.name.clone()
+    })
 }
 
 fn validate_signal(m: &Message, s: &Signal, used: &mut u64) -> Result<()> {
@@ -558,11 +613,54 @@ fn validate_signal(m: &Message, s: &Signal, used: &mut u64) -> Result<()> {
     let exempt = matches!(s.name.as_str(), "Crc" | "AliveCounter" | "ObjIndex");
     match s.invalid {
         Some(value) if value < flo || value > fhi || (lo..=hi).contains(&value) => {
-            Err(CodegenError::BadInvalidValue { signal, value })
+            return Err(CodegenError::BadInvalidValue { signal, value })
         }
-        None if !exempt => Err(CodegenError::NoInvalidValue { signal }),
-        _ => Ok(()),
+        None if !exempt => return Err(CodegenError::NoInvalidValue { signal }),
+        _ => {}
     }
+    validate_value_table(s).map_err(|reason| CodegenError::BadValueTable { signal, reason })
+}
+
+/// The rules a value table must follow to become an enum whose variants are exactly the
+/// signal's valid raw values (the invalid value is the getter's `None`, not a variant).
+fn validate_value_table(s: &Signal) -> core::result::Result<(), String> {
+    if s.choices.is_empty() {
+        return Ok(());
+    }
+    if !s.is_integer() || s.signed || s.len > 8 {
+        return Err("needs an unscaled, unsigned signal of at most 8 bits".into());
+    }
+    let Some(invalid) = s.invalid else {
+        return Err("needs a signal with GenSigInvalidValue".into());
+    };
+    let (lo, hi) = s.raw_range();
+    for (i, (value, name)) in s.choices.iter().enumerate() {
+        if !(lo..=hi).contains(value) && *value != invalid {
+            return Err(format!(
+                "names raw value {value}, neither valid nor invalid"
+            ));
+        }
+        if !is_type_ident(name) {
+            return Err(format!(
+                "name {name:?} is not an UpperCamelCase Rust identifier"
+            ));
+        }
+        let earlier = s.choices.get(..i).unwrap_or_default();
+        if earlier.iter().any(|(v, n)| v == value || n == name) {
+            return Err(format!("names raw value {value} or {name:?} twice"));
+        }
+    }
+    match (lo..=hi).find(|raw| !s.choices.iter().any(|(v, _)| v == raw)) {
+        Some(raw) => Err(format!("does not name raw value {raw}")),
+        None => Ok(()),
+    }
+}
+
+/// An ASCII identifier starting with an upper-case letter, other than `Self`.
+fn is_type_ident(name: &str) -> bool {
+    name.starts_with(|c: char| c.is_ascii_uppercase())
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && name != "Self"
 }
 
 /// A message is protected when it has `Crc` at bits 0..8 and `AliveCounter` at bits 8..12.
@@ -616,8 +714,9 @@ fn generate_code(db: &Db) -> String {
     let baud = db.baudrate.unwrap_or(500_000);
     let _ = writeln!(o, "/// Bus bit rate (bit/s), from the DBC's `Baudrate`.");
     let _ = writeln!(o, "pub const BAUDRATE: u32 = {baud};\n");
+    gen_value_enums(&mut o, db);
     for m in &db.messages {
-        gen_message(&mut o, m);
+        gen_message(&mut o, db, m);
     }
     gen_enum(&mut o, db);
     o
@@ -671,7 +770,101 @@ fn gen_meta(o: &mut String, m: &Message) {
     o.push_str("        ],\n    };\n");
 }
 
-fn gen_message(o: &mut String, m: &Message) {
+/// One enum per value table, in DBC order of first use.
+fn gen_value_enums(o: &mut String, db: &Db) {
+    let mut done: Vec<String> = Vec::new();
+    for m in &db.messages {
+        for s in &m.signals {
+            let Some(name) = enum_name(db, m, s) else {
+                continue;
+            };
+            if done.contains(&name) {
+                continue;
+            }
+            let users: Vec<String> = db
+                .messages
+                .iter()
+                .flat_map(|o| o.signals.iter().map(move |t| (o, t)))
+                .filter(|(o, t)| enum_name(db, o, t).as_ref() == Some(&name))
+                .map(|(o, t)| format!("`{}.{}`", o.name, t.name))
+                .collect();
+            gen_value_enum(o, &name, s, &users);
+            done.push(name);
+        }
+    }
+}
+
+fn gen_value_enum(o: &mut String, name: &str, s: &Signal, users: &[String]) {
+    let invalid = s.invalid.unwrap_or_default();
+    let variants: Vec<&(i64, String)> = s.choices.iter().filter(|(v, _)| *v != invalid).collect();
+    let mut variants = variants;
+    variants.sort_by_key(|(v, _)| *v);
+    let doc = if s.comment.is_empty() {
+        format!("The values of `{}`.", s.name)
+    } else {
+        s.comment.clone()
+    };
+    let table: Vec<String> = variants.iter().map(|(v, n)| format!("{v} `{n}`")).collect();
+    let invalid_name = s
+        .choices
+        .iter()
+        .find(|(v, _)| *v == invalid)
+        .map(|(_, n)| format!(" (`{n}`)"))
+        .unwrap_or_default();
+    let _ = writeln!(
+        o,
+        "/// {doc}\n///\n/// The value table (`VAL_`) of {}: raw {}.\n/// Raw {invalid}{invalid_name} is the signal's invalid value (`GenSigInvalidValue`), not a variant:\n/// the getter's `None`, written by `set_{}_invalid`.",
+        users.join(", "),
+        table.join(", "),
+        snake(&s.name)
+    );
+    let _ = writeln!(
+        o,
+        "#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]\n#[repr(u8)]\npub enum {name} {{"
+    );
+    for (v, n) in &variants {
+        let _ = writeln!(o, "    /// `{n}`, raw {v}.\n    {n} = {v},");
+    }
+    o.push_str("}\n\n");
+    let _ = writeln!(o, "impl {name} {{");
+    let all: Vec<String> = variants
+        .iter()
+        .map(|(_, n)| format!("{name}::{n}"))
+        .collect();
+    let _ = writeln!(
+        o,
+        "    /// Every variant, by raw value.\n    pub const ALL: [{name}; {}] = [{}];\n",
+        all.len(),
+        all.join(", ")
+    );
+    o.push_str(
+        "    /// The raw value.\n    pub const fn raw(self) -> u8 {\n        self as u8\n    }\n\n",
+    );
+    let _ = writeln!(
+        o,
+        "    /// The variant of `raw`; `None` for a value the table does not name as valid\n    /// (the invalid value {invalid} included).\n    pub const fn from_raw(raw: u8) -> Option<Self> {{\n        match raw {{"
+    );
+    for (v, n) in &variants {
+        let _ = writeln!(o, "            {v} => Some({name}::{n}),");
+    }
+    o.push_str("            _ => None,\n        }\n    }\n\n");
+    o.push_str("    /// The value's name in the DBC.\n    pub const fn name(self) -> &'static str {\n        match self {\n");
+    for (_, n) in &variants {
+        let _ = writeln!(o, "            {name}::{n} => {n:?},");
+    }
+    o.push_str("        }\n    }\n}\n\n");
+    let _ = writeln!(
+        o,
+        "impl From<{name}> for u8 {{\n    fn from(v: {name}) -> u8 {{\n        v.raw()\n    }}\n}}\n"
+    );
+    let _ = writeln!(
+        o,
+        "/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.\nimpl TryFrom<u8> for {name} {{\n    type Error = RangeError;\n\n    fn try_from(raw: u8) -> Result<Self, RangeError> {{\n        Self::from_raw(raw).ok_or(RangeError::OutOfRange {{ signal: {:?} }})\n    }}\n}}\n",
+        s.name
+    );
+}
+
+fn gen_message(o: &mut String, db: &Db, m: &Message) {
     let doc = if m.comment.is_empty() {
         &m.name
     } else {
@@ -725,7 +918,10 @@ fn gen_message(o: &mut String, m: &Message) {
         o.push_str("    /// Whether `Crc` matches the data id and payload.\n    pub fn crc_ok(&self) -> bool {\n        crate::e2e::crc_ok(Self::ID, &self.data)\n    }\n\n");
     }
     for s in &m.signals {
-        gen_accessors(o, s);
+        match enum_name(db, m, s) {
+            Some(name) => gen_enum_accessors(o, s, &name),
+            None => gen_accessors(o, s),
+        }
     }
     o.push_str("}\n\n");
     let _ = writeln!(
@@ -813,6 +1009,33 @@ fn gen_accessors(o: &mut String, s: &Signal) {
             s.name
         );
     }
+}
+
+/// Accessors of a value-table signal: the getter and setter take its enum (see
+/// [`validate_value_table`]: every variant is in range, every valid raw value a variant).
+fn gen_enum_accessors(o: &mut String, s: &Signal, ty: &str) {
+    let name = snake(&s.name);
+    let doc = signal_doc(s);
+    let sig = format!("Self::{}", sig_const(s));
+    let _ = writeln!(
+        o,
+        "    /// {doc}; as [`{ty}`], `None` when invalid.\n    pub fn {name}(&self) -> Option<{ty}> {{\n        let raw = {sig}.read_raw(&self.data);\n        u8::try_from(raw).ok().and_then({ty}::from_raw)\n    }}\n"
+    );
+    let _ = writeln!(
+        o,
+        "    /// Raw value of `{}`.\n    pub fn {name}_raw(&self) -> i64 {{\n        {sig}.read_raw(&self.data)\n    }}\n",
+        s.name
+    );
+    let _ = writeln!(
+        o,
+        "    /// Sets `{}`; every variant is in range.\n    pub fn set_{name}(&mut self, v: {ty}) -> &mut Self {{\n        {sig}.put(&mut self.data, i64::from(v.raw()));\n        self\n    }}\n",
+        s.name
+    );
+    let _ = writeln!(
+        o,
+        "    /// Marks `{}` as not available.\n    pub fn set_{name}_invalid(&mut self) -> &mut Self {{\n        {sig}.write_invalid(&mut self.data);\n        self\n    }}\n",
+        s.name
+    );
 }
 
 fn gen_enum(o: &mut String, db: &Db) {
@@ -1165,12 +1388,151 @@ BA_ "GenSigInvalidValue" SG_ 256 Level 1023;
                 "bad factor: \"zero\"",
             ),
             (CodegenError::UnterminatedString, "unterminated string"),
+            (
+                CodegenError::BadValueTable {
+                    signal: sig("Mode"),
+                    reason: "does not name raw value 2".into(),
+                },
+                "Ping.Mode: value table does not name raw value 2",
+            ),
         ];
         for (e, text) in cases {
             assert_eq!(e.to_string(), text);
             let dynamic: &dyn std::error::Error = &e;
             assert!(dynamic.source().is_none());
         }
+    }
+
+    /// `OK` with an enum signal `Mode` (0 Off, 1 On, 2 Auto; 3 invalid).
+    fn with_mode(table: &str) -> String {
+        let dbc = with(
+            "[0|100] \"%\" Peer\n",
+            "[0|100] \"%\" Peer\n SG_ Mode : 22|2@1+ (1,0) [0|2] \"\" Peer\n",
+        );
+        format!("{dbc}BA_ \"GenSigInvalidValue\" SG_ 256 Mode 3;\nVAL_ 256 Mode {table} ;\n")
+    }
+
+    const MODES: &str = "0 \"Off\" 1 \"On\" 2 \"Auto\" 3 \"Invalid\"";
+
+    fn table_error(dbc: &str) -> String {
+        match reject(dbc) {
+            CodegenError::BadValueTable { signal, reason } => format!("{signal}: {reason}"),
+            e => panic!("not a value-table error: {e:?}"),
+        }
+    }
+
+    #[test]
+    fn value_tables_become_enums() {
+        let code = generate(&with_mode(MODES)).unwrap();
+        assert!(code.contains("#[repr(u8)]\npub enum Mode {"), "{code}");
+        for variant in ["Off = 0,", "On = 1,", "Auto = 2,"] {
+            assert!(code.contains(variant), "{variant}");
+        }
+        assert!(
+            !code.contains("Invalid = 3"),
+            "the invalid value is no variant"
+        );
+        assert!(code.contains("pub const ALL: [Mode; 3] = [Mode::Off, Mode::On, Mode::Auto];"));
+        assert!(code.contains("impl TryFrom<u8> for Mode {"));
+        assert!(code.contains("impl From<Mode> for u8 {"));
+        assert!(code.contains("pub fn mode(&self) -> Option<Mode>"));
+        assert!(code.contains("pub fn set_mode(&mut self, v: Mode) -> &mut Self"));
+        assert!(code.contains("pub fn set_mode_invalid(&mut self)"));
+        // The invalid value need not be named; the order of the table does not matter.
+        let code = generate(&with_mode("2 \"Auto\" 0 \"Off\" 1 \"On\"")).unwrap();
+        assert!(code.contains("[Mode::Off, Mode::On, Mode::Auto]"));
+    }
+
+    #[test]
+    fn signals_of_one_name_share_an_enum_unless_their_tables_differ() {
+        let pong = |table: &str| {
+            format!(
+                "{}BO_ 257 Pong: 8 Node\n SG_ Mode : 0|2@1+ (1,0) [0|2] \"\" Peer\n\
+                 BA_ \"GenMsgCycleTime\" BO_ 257 10;\nBA_ \"GenSigInvalidValue\" SG_ 257 Mode 3;\n\
+                 VAL_ 257 Mode {table} ;\n",
+                with_mode(MODES)
+            )
+        };
+        let code = generate(&pong(MODES)).unwrap();
+        assert_eq!(code.matches("pub enum Mode {").count(), 1);
+        assert_eq!(code.matches("-> Option<Mode>").count(), 2);
+        assert!(code.contains("The value table (`VAL_`) of `Ping.Mode`, `Pong.Mode`"));
+        let code = generate(&pong("0 \"Off\" 1 \"On\" 2 \"Eco\" 3 \"Invalid\"")).unwrap();
+        assert!(!code.contains("pub enum Mode {"));
+        assert!(code.contains("pub enum PingMode {") && code.contains("pub enum PongMode {"));
+        assert!(code.contains("Eco = 2,"));
+        // A message of the prefixed name: refused rather than a type defined twice.
+        let clash = format!(
+            "{}BO_ 258 PingMode: 8 Node\n SG_ X : 0|8@1+ (1,0) [0|200] \"\" Peer\n\
+             BA_ \"GenMsgCycleTime\" BO_ 258 10;\nBA_ \"GenSigInvalidValue\" SG_ 258 X 255;\n",
+            pong("0 \"Off\" 1 \"On\" 2 \"Eco\"")
+        );
+        assert_eq!(
+            table_error(&clash),
+            "Ping.Mode: gives the enum name PingMode, which is already taken"
+        );
+    }
+
+    #[test]
+    fn rejects_value_tables_that_are_no_enum() {
+        let cases = [
+            ("0 \"Off\" 1 \"On\"", "Ping.Mode: does not name raw value 2"),
+            (
+                "0 \"Off\" 1 \"On\" 2 \"On\"",
+                "Ping.Mode: names raw value 2 or \"On\" twice",
+            ),
+            (
+                "0 \"Off\" 1 \"On\" 1 \"Auto\" 2 \"Eco\"",
+                "Ping.Mode: names raw value 1 or \"Auto\" twice",
+            ),
+            (
+                "0 \"Off\" 1 \"on\" 2 \"Auto\"",
+                "Ping.Mode: name \"on\" is not an UpperCamelCase Rust identifier",
+            ),
+            (
+                "0 \"Off\" 1 \"Self\" 2 \"Auto\"",
+                "Ping.Mode: name \"Self\" is not an UpperCamelCase Rust identifier",
+            ),
+            (
+                "0 \"Off\" 1 \"Fan on\" 2 \"Auto\"",
+                "Ping.Mode: name \"Fan on\" is not an UpperCamelCase Rust identifier",
+            ),
+        ];
+        for (table, error) in cases {
+            assert_eq!(table_error(&with_mode(table)), error, "{table}");
+        }
+        // A value outside the range and not the invalid value (the field holds 0..=3).
+        let narrow = with_mode("2 \"Auto\" 0 \"Off\" 1 \"On\"").replace("[0|2]", "[0|1]");
+        assert_eq!(
+            table_error(&narrow),
+            "Ping.Mode: names raw value 2, neither valid nor invalid"
+        );
+        // Scaled, signed, wider than 8 bits, or without an invalid value.
+        let scaled = format!("{OK}VAL_ 256 Level 0 \"Zero\" ;\n");
+        assert_eq!(
+            table_error(&scaled),
+            "Ping.Level: needs an unscaled, unsigned signal of at most 8 bits"
+        );
+        let signed = with_mode(MODES)
+            .replace("22|2@1+", "22|2@1-")
+            .replace("[0|2]", "[-1|0]");
+        let signed = signed.replace("Mode 3;", "Mode -2;");
+        assert_eq!(
+            table_error(&signed),
+            "Ping.Mode: needs an unscaled, unsigned signal of at most 8 bits"
+        );
+        let wide = with_mode(MODES).replace("22|2@1+", "22|9@1+");
+        assert_eq!(
+            table_error(&wide),
+            "Ping.Mode: needs an unscaled, unsigned signal of at most 8 bits"
+        );
+        let exempt = with_mode(MODES)
+            .replace("Mode", "ObjIndex")
+            .replace("BA_ \"GenSigInvalidValue\" SG_ 256 ObjIndex 3;\n", "");
+        assert_eq!(
+            table_error(&exempt),
+            "Ping.ObjIndex: needs a signal with GenSigInvalidValue"
+        );
     }
 
     #[test]

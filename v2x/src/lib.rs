@@ -5,6 +5,12 @@
 //! [`channel`] (lost or late) → [`receiver`] (the on-board unit: decode, [`geo`] WGS84 to
 //! the scenario's frame, latest CAM per station) → the controller's V2X objects.
 //!
+//! [`cam`] is a directory with one file per job: `mod.rs` the public types and the entry
+//! points `encode` and `decode`, `dictionary.rs` the data dictionary (fields, "unavailable"
+//! values, enumerations, ranges), `asn1.rs` the mapping to and from `c-its-parser`'s types and
+//! UPER, `flat.rs` the field-by-field form Python `asn1tools` is compared in, `uper_ext.rs` the
+//! workaround that cuts out unknown extension additions rasn 0.28 cannot skip.
+//!
 //! Every random draw comes from [`rng`]: a seed derived from the case, one stream per
 //! stage, so a run is reproducible and independent of the thread count.
 #![deny(missing_docs)]

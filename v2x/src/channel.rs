@@ -536,10 +536,66 @@ mod tests {
             let mut c = channel(cfg, 3);
             assert_eq!(c.transmit(f64::NAN, path), Delivery::Lost);
             assert_eq!(c.transmit(f64::INFINITY, path), Delivery::Lost);
-            assert!(matches!(
-                c.transmit(0.0, path),
-                Delivery::Received { .. } | Delivery::Lost
-            ));
+            // 0 m and −10 m are the 3 m minimum, a fade margin of 50 dB (NLOS 45 dB, NLOSv
+            // 5 dB of blockage less) against σ of 3–4 dB: received, at the default zero latency.
+            assert!(at_min > 1.0 - 1e-9, "{path:?}: {at_min}");
+            assert_eq!(c.transmit(0.0, path), Delivery::Received { latency_us: 0 });
+            assert_eq!(
+                c.transmit(-10.0, path),
+                Delivery::Received { latency_us: 0 }
+            );
+        }
+    }
+
+    /// A distance below the minimum draws exactly as the minimum does, and there the loss
+    /// frequency is the analytic one. The minimum is put where about half the packets are
+    /// lost, so that both outcomes occur and the distance matters.
+    #[test]
+    fn below_the_minimum_distance_is_the_minimum() {
+        const N: usize = 20_000;
+        for (path, min) in [
+            (Path::Los, 3000.0),
+            (Path::NlosBuilding, 100.0),
+            (Path::NlosVehicle, 800.0),
+        ] {
+            let cfg = ChannelConfig {
+                mode: Mode::PathLoss(PathLossConfig {
+                    min_distance_m: min,
+                    ..PathLossConfig::default()
+                }),
+                latency: Latency {
+                    fixed_ms: 1.0,
+                    jitter: Jitter::Uniform { max_ms: 2.0 },
+                },
+            };
+            let p = delivery_probability(&cfg, min, path);
+            assert!((0.2..0.8).contains(&p), "{path:?}: {p}");
+            let draws = |d: f64| {
+                let mut c = channel(cfg, 3);
+                (0..N).map(|_| c.transmit(d, path)).collect::<Vec<_>>()
+            };
+            let at_min = draws(min);
+            for d in [0.0, -10.0, min / 2.0] {
+                assert!(draws(d) == at_min, "{path:?} at {d} m");
+            }
+            assert!(draws(min * 1.5) != at_min, "{path:?}: the distance matters");
+            let latencies: Vec<i64> = at_min
+                .iter()
+                .filter_map(|d| match d {
+                    Delivery::Received { latency_us } => Some(*latency_us),
+                    Delivery::Lost => None,
+                })
+                .collect();
+            // Within 5 σ of the binomial mean (a chance failure about once in 1.7 million).
+            let (n, k) = (N as f64, latencies.len() as f64);
+            let sigma = (n * p * (1.0 - p)).sqrt();
+            assert!(
+                (k - n * p).abs() < 5.0 * sigma,
+                "{path:?}: {k} received of {n}, expected {:.0} ± {:.0}",
+                n * p,
+                5.0 * sigma
+            );
+            assert!(latencies.iter().all(|l| (1000..=3000).contains(l)));
         }
     }
 

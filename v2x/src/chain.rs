@@ -487,6 +487,11 @@ mod tests {
             .iter()
             .filter(|e| e.kind == EventKind::Received)
             .collect();
+        assert_eq!(
+            (sent.len(), got.len()),
+            (10, 9),
+            "the last one still on its way"
+        );
         for (s, r) in sent.iter().zip(&got) {
             assert_eq!(s.bytes, r.bytes, "the same bytes sent and received");
             assert_eq!(r.age_us, Some(300_000));
@@ -541,16 +546,16 @@ mod tests {
         let mut near = etsi();
         near.relevance_m = 50.0;
         let mut chain = Chain::new(&near, 7, CAR);
-        let v = 10.0;
-        for (t, o) in run(&mut chain, 900, v) {
-            if let Some(o) = o {
-                let d = f64::from(o.position.x).hypot(f64::from(o.position.y) + 20.0);
-                assert!(d <= 50.0, "{t}: {d}");
-            }
-        }
+        let out = run(&mut chain, 900, 10.0);
+        let handed: Vec<(i64, V2xObject<f32>)> =
+            out.iter().filter_map(|&(t, o)| Some((t, o?))).collect();
         // The car's centre, 100 m east at first, comes within 50 m of (0, −20) after ~5 s.
-        let late = run(&mut Chain::new(&near, 7, CAR), 900, v);
-        assert!(late[..400].iter().all(|(_, o)| o.is_none()));
-        assert!(late[700..].iter().all(|(_, o)| o.is_some()));
+        assert!(out[..400].iter().all(|(_, o)| o.is_none()));
+        assert!(out[700..].iter().all(|(_, o)| o.is_some()));
+        assert!((200..=500).contains(&handed.len()), "{}", handed.len());
+        for (t, o) in handed {
+            let d = f64::from(o.position.x).hypot(f64::from(o.position.y) + 20.0);
+            assert!(d <= 50.0, "{t}: {d}");
+        }
     }
 }

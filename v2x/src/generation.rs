@@ -296,13 +296,10 @@ mod tests {
                 .filter(|g| g.low_frequency)
                 .map(|g| g.at_ms)
                 .collect();
-            assert_eq!(lf[0], 0);
-            // 300 ms CAMs: 0, 600, 1200 … (300 < 500 ≤ 600); 400 ms CAMs: 0, 800, 1600 ….
-            let step = if v == 40.0 { 800 } else { 600 };
-            assert_eq!(
-                lf,
-                (0..lf.len() as i64).map(|n| n * step).collect::<Vec<_>>()
-            );
+            // 300 ms CAMs: 0, 600, 1200 … 9600 (300 < 500 ≤ 600); 400 ms CAMs: 0, 800, 1600 …
+            // 9600 (the one at 10 000 is 400 ms after it).
+            let (step, n) = if v == 40.0 { (800, 13) } else { (600, 17) };
+            assert_eq!(lf, (0..n).map(|i| i * step).collect::<Vec<i64>>());
             // Every CAM without it is less than 500 ms after the last one with it.
             let mut last = 0;
             for c in &g {
@@ -315,6 +312,7 @@ mod tests {
         }
         // A standing car (1 s CAMs) carries it every time.
         let g = run(0, 10_000, |_| Kinematics::default());
+        assert_eq!(times(&g), (0..=10).map(|n| n * 1000).collect::<Vec<_>>());
         assert!(g.iter().all(|g| g.low_frequency));
     }
 
@@ -505,6 +503,7 @@ mod tests {
         ) {
             let mut g = CamGenerator::new(GenerationConfig::default(), phase);
             let mut last: Option<i64> = None;
+            let mut n = 0;
             for i in 0..1500i64 {
                 let (x, y, h, v) = ks[(i as usize / 25) % ks.len()];
                 let k = Kinematics { position: [x, y], heading_deg: h, speed_mps: v };
@@ -513,9 +512,11 @@ mod tests {
                         proptest::prop_assert!((100..=1000).contains(&(c.at_ms - l)));
                     }
                     last = Some(c.at_ms);
+                    n += 1;
                 }
             }
-            proptest::prop_assert!(last.is_some());
+            // The first by 100 ms, then at most 1 s apart up to 14.99 s: 15 at least.
+            proptest::prop_assert!(n >= 15, "{n} CAMs");
         }
     }
 }

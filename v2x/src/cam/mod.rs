@@ -375,6 +375,51 @@ mod tests {
         ));
     }
 
+    /// A flipped bit of a field that fills its bits (stationID, generationDeltaTime,
+    /// stationType) gives another valid CAM with that field alone changed, so
+    /// `flipped_bits_never_panic` does reach its `Ok` case; one of protocolVersion or messageID
+    /// gives another message.
+    #[test]
+    fn a_flipped_bit_of_a_full_width_field_changes_that_field() {
+        let f = car_50_kph();
+        let bytes = encode(&f).unwrap();
+        let flipped = |bit: usize| {
+            let mut b = bytes.clone();
+            b[bit / 8] ^= 0x80 >> (bit % 8);
+            decode(&b)
+        };
+        // X.691 offsets: the header's 8 + 8 + 32 bits, generationDeltaTime's 16, then three
+        // bits (CamParameters' extension and presence bits, BasicContainer's extension bit).
+        for i in 0..32 {
+            let station_id = f.station_id ^ (0x8000_0000 >> i);
+            assert_eq!(flipped(16 + i), Ok(CamFields { station_id, ..f }), "{i}");
+        }
+        for i in 0..16 {
+            let generation_delta_time = f.generation_delta_time ^ (0x8000 >> i);
+            let want = CamFields {
+                generation_delta_time,
+                ..f
+            };
+            assert_eq!(flipped(48 + i), Ok(want), "{i}");
+        }
+        for i in 0..8 {
+            let station_type = f.station_type ^ (0x80 >> i);
+            assert_eq!(flipped(68 + i), Ok(CamFields { station_type, ..f }), "{i}");
+            let not_cam = |protocol_version, message_id| {
+                Err(DecodeError::NotCam {
+                    protocol_version,
+                    message_id,
+                })
+            };
+            let bit = 0x80 >> i;
+            assert_eq!(flipped(i), not_cam(PROTOCOL_VERSION ^ bit, MESSAGE_ID_CAM));
+            assert_eq!(
+                flipped(8 + i),
+                not_cam(PROTOCOL_VERSION, MESSAGE_ID_CAM ^ bit)
+            );
+        }
+    }
+
     #[test]
     fn errors_display() {
         assert_eq!(
@@ -461,7 +506,10 @@ mod tests {
             let _ = decode(&bytes);
         }
 
-        /// Random bytes behind a valid header reach past the header check.
+        /// Random bytes behind a valid header reach past the header check. Nearly all are
+        /// refused (the seven presence bits of the high-frequency container alone must all be
+        /// clear), so the round trip of what is accepted rests on `flipped_bits_never_panic`
+        /// and the fuzz target.
         #[test]
         fn random_bytes_after_a_cam_header_never_panic(
             tail in proptest::collection::vec(any::<u8>(), 0..60),

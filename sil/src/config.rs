@@ -295,7 +295,10 @@ mod tests {
         assert!(refused("[sweep.v2x]\nprofile = \"nowhere\"\nseeds = 1\n")
             .starts_with("invalid configuration: "));
         // An axis that does not exist is an unknown key, not an axis ignored.
-        assert!(Config::from_toml("[sweep.v2x]\nprofile = \"urban\"\nseeds = 1\njitter_s = [0.1]\n").is_err());
+        assert!(Config::from_toml(
+            "[sweep.v2x]\nprofile = \"urban\"\nseeds = 1\njitter_s = [0.1]\n"
+        )
+        .is_err());
         // A sensor set of the fault sweep is one of the three, or the file does not parse.
         let faults = crate::studies::faults::FAULTS_TOML;
         assert!(faults.contains("sensor_sets = [\"mid\"]"));

@@ -24,9 +24,9 @@
 
 pub use sil_schema as schema;
 
-pub mod model;
-pub mod link;
+pub mod config;
 pub mod engine;
+pub mod link;
+pub mod model;
 pub mod report;
 pub mod studies;
-pub mod config;

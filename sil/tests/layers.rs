@@ -118,7 +118,11 @@ fn cycles_in_layer(src: &Path, layer: &str) -> Vec<String> {
         let from = module_of(file);
         let code = product_code(&fs::read_to_string(file).expect("readable source"));
         for used in paths_after(&code, &prefix) {
-            let to = if modules.contains(&used) { used } else { "mod".to_owned() };
+            let to = if modules.contains(&used) {
+                used
+            } else {
+                "mod".to_owned()
+            };
             if to != from {
                 edges.insert((from.clone(), to));
             }
@@ -208,9 +212,21 @@ fn a_cycle_inside_a_layer_is_caught() {
     let dir = std::env::temp_dir().join(format!("sil-layer-cycle-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(dir.join("engine")).unwrap();
-    fs::write(dir.join("engine/mod.rs"), "pub mod case;\npub mod cohort;\n").unwrap();
-    fs::write(dir.join("engine/case.rs"), "use crate::engine::cohort::Shared;\n").unwrap();
-    fs::write(dir.join("engine/cohort.rs"), "use crate::engine::{case::Outcome};\n").unwrap();
+    fs::write(
+        dir.join("engine/mod.rs"),
+        "pub mod case;\npub mod cohort;\n",
+    )
+    .unwrap();
+    fs::write(
+        dir.join("engine/case.rs"),
+        "use crate::engine::cohort::Shared;\n",
+    )
+    .unwrap();
+    fs::write(
+        dir.join("engine/cohort.rs"),
+        "use crate::engine::{case::Outcome};\n",
+    )
+    .unwrap();
     let cycles = cycles_in_layer(&dir, "engine");
     fs::write(dir.join("engine/case.rs"), "pub struct Outcome;\n").unwrap();
     let none = cycles_in_layer(&dir, "engine");

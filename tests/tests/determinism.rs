@@ -2,9 +2,9 @@
 //! (host timing stripped, as it is the one thing measured rather than simulated).
 
 use sil::config::Config;
-use sil::report::Report;
 use sil::engine::run_all;
 use sil::model::scenarios::cases;
+use sil::report::Report;
 
 fn report_json(threads: usize) -> String {
     let mut cfg = Config::default();

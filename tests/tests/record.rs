@@ -4,10 +4,10 @@
 //! name.
 
 use sil::config::{system_config, Config, SensorSet, System};
-use sil::report::timeline::{run_record, Timeline};
 use sil::engine::{controller_params, run_case, with_ego_shape, Harness, Transport};
-use sil::schema::RunRecord;
 use sil::model::scenarios::{scenarios, Case, Variation};
+use sil::report::timeline::{run_record, Timeline};
+use sil::schema::RunRecord;
 
 fn recorded(transport: Transport, cfg: &Config) -> RunRecord {
     let case = Case {

@@ -19,11 +19,11 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use sil::config::Config;
-use sil::studies::reproduce::{reproduce, Reproduction};
-use sil::report::{CanComparison, Report};
 use sil::engine::{run_all_over, run_case, CaseResult, ConfigRun, Harness, Transport};
-use sil::report::timeline::Timeline;
 use sil::model::scenarios::cases;
+use sil::report::timeline::Timeline;
+use sil::report::{CanComparison, Report};
+use sil::studies::reproduce::{reproduce, Reproduction};
 
 /// The largest KPI difference over CAN that still counts as "not material" (points).
 const CAN_TOLERANCE_PTS: f64 = 0.2;
@@ -233,9 +233,14 @@ fn sil_run_gives_exactly_what_reproduce_gave_for_a_sample_of_cases() {
     let triggered = batch_runs
         .iter()
         .flat_map(|r| &r.results)
-        .filter(|r| r.outcome.partial_trigger_s.is_some() || r.outcome.emergency_trigger_s.is_some())
+        .filter(|r| {
+            r.outcome.partial_trigger_s.is_some() || r.outcome.emergency_trigger_s.is_some()
+        })
         .count();
-    assert!(triggered > 100, "the sample brakes: {triggered} triggered cases");
+    assert!(
+        triggered > 100,
+        "the sample brakes: {triggered} triggered cases"
+    );
     assert_eq!(
         Report::new(&cfg, &watched_runs, 0.0).golden_json(),
         Report::new(&cfg, &batch_runs, 0.0).golden_json()

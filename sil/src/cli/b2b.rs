@@ -2,10 +2,10 @@
 //! Table V.
 
 use crate::cli::{load_config, progress_bar, CliError, CliResult};
-use sil::studies::b2b::report::B2bReport;
-use sil::studies::b2b::run::run_all_b2b;
 use sil::engine::Transport;
 use sil::model::scenarios::cases;
+use sil::studies::b2b::report::B2bReport;
+use sil::studies::b2b::run::run_all_b2b;
 use std::path::Path;
 
 /// `sil b2b`: prints the table and at most `list` differing cases, writes the JSON.

@@ -1,9 +1,9 @@
 //! Why a command failed, as the user reads it.
 
 use sil::config::ConfigError;
+use sil::engine::HarnessError;
 use sil::report::plot::PlotError;
 use sil::studies::shard::MergeError;
-use sil::engine::HarnessError;
 use std::error::Error;
 use std::fmt;
 use std::path::{Path, PathBuf};

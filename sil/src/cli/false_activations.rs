@@ -3,13 +3,13 @@
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use sil::config::Config;
-use sil::studies::families::report::{row, table, trade, trade_table, FamilyReport, FamilyRow};
-use sil::studies::families::Family;
-use sil::report::kpi::{aggregate, CaseKpi};
-use sil::studies::families::plot::false_activation_bars;
 use sil::engine::{run_harnesses, Harness};
 use sil::link::v2x_feed::{load_profile, V2xSource};
 use sil::model::scenarios::cases;
+use sil::report::kpi::{aggregate, CaseKpi};
+use sil::studies::families::plot::false_activation_bars;
+use sil::studies::families::report::{row, table, trade, trade_table, FamilyReport, FamilyRow};
+use sil::studies::families::Family;
 use std::path::Path;
 use std::sync::Arc;
 

@@ -2,8 +2,8 @@
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use sil::config::Config;
-use sil::studies::faults::report::{encounters, run, systems, table};
 use sil::model::scenarios::cases;
+use sil::studies::faults::report::{encounters, run, systems, table};
 use std::path::Path;
 
 /// Runs the sweep of `config` (default: the shipped `config/faults.toml`), prints its table,
@@ -18,7 +18,10 @@ pub fn faults(config: Option<&Path>, json: Option<&Path>) -> CliResult {
         "the configuration has no [faults] table: start from sil/config/faults.toml",
     ))?;
     let per_setting = (cases(&cfg).len()
-        + encounters(&cfg, cfg.families.as_ref()).iter().map(|(_, c)| c.len()).sum::<usize>())
+        + encounters(&cfg, cfg.families.as_ref())
+            .iter()
+            .map(|(_, c)| c.len())
+            .sum::<usize>())
         * systems(&cfg, &f).len();
     let bar = progress_bar((per_setting * f.settings().len()) as u64);
     let report = run(&cfg, &f, cfg.families.as_ref(), &|n| bar.inc(n))?;

@@ -15,8 +15,8 @@ pub use error::CliError;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sil::config::{Config, Scalar, SensorSet, System};
-use sil::studies::shard::Shard;
 use sil::model::limits;
+use sil::studies::shard::Shard;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -278,14 +278,7 @@ pub fn main_with(cli: Cli) -> CliResult {
             every_slot,
             shard,
             plot,
-        } => sweep::sweep(
-            &config,
-            &out,
-            shard,
-            scalar,
-            every_slot,
-            plot.as_deref(),
-        ),
+        } => sweep::sweep(&config, &out, shard, scalar, every_slot, plot.as_deref()),
         Command::B2b {
             config,
             json,

@@ -2,10 +2,10 @@
 
 use crate::cli::{load_config, progress_bar, CliError, CliResult, ReproduceArgs};
 use sil::config::Scalar;
-use sil::studies::reproduce::{reproduce as run_reproduction, reproduce_v2x};
+use sil::model::scenarios::cases;
 use sil::report::{defaults_in_force, plot};
 use sil::studies::b2b::run::{reset_saturations, take_saturations};
-use sil::model::scenarios::cases;
+use sil::studies::reproduce::{reproduce as run_reproduction, reproduce_v2x};
 
 /// `sil reproduce`: prints the tables and the defaults in force, writes the JSON and the
 /// plot when asked. With `Scalar::Fixed` the controller computes in Q32.32 and its

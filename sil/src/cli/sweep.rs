@@ -4,14 +4,14 @@
 use crate::cli::{progress_bar, CliError, CliResult};
 use serde::Serialize;
 use sil::config::{Config, OpponentKind, Scalar, SystemConfig};
+use sil::engine::{CaseResult, Harness};
+use sil::model::scenarios::Case;
 use sil::studies::b2b::run::{reset_saturations, take_saturations};
+use sil::studies::curves::{self, Tally};
 use sil::studies::shard::{
     case_costs, rows_of_cases, run_harness_rows_of_cases, shard_cases, Manifest, Shard,
 };
-use sil::engine::{CaseResult, Harness};
-use sil::studies::curves::{self, Tally};
 use sil::studies::sweep::Column;
-use sil::model::scenarios::Case;
 use std::io::Write;
 use std::ops::Range;
 use std::path::{Path, PathBuf};

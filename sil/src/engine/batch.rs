@@ -6,15 +6,15 @@
 //! over CAN, or with `stepping.every_slot`, each configuration runs each case on its own,
 //! slot by slot. Both give the same results to the last bit.
 
-use crate::model::config::{SimConfig, SystemConfig};
 use crate::engine::case::{NoObserver, Outcome};
 use crate::engine::cohort::run_case;
+use crate::engine::cohort::Shared;
 use crate::link::ecu::BusStats;
-use crate::link::harness::Transport;
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
-use crate::engine::cohort::Shared;
+use crate::link::harness::Transport;
 use crate::link::timing::Histogram;
+use crate::model::config::{SimConfig, SystemConfig};
 use crate::model::scenarios::Case;
 use rayon::prelude::*;
 use serde::Serialize;

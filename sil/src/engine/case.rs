@@ -236,10 +236,10 @@ pub(super) fn link_failure(case: &Case, t: f64, e: LinkError) -> HarnessError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::run_case;
     use crate::config::{system_config, Config, SensorSet, System, SystemConfig};
-    use crate::link::harness::Transport;
+    use crate::engine::run_case;
     use crate::link::harness::controller_params;
+    use crate::link::harness::Transport;
     use crate::model::scenarios::{cases, paper_case, Variation};
 
     fn one(scenario: u32, ego: f64, opp: f64, impact: f64, sys: SystemConfig) -> Outcome {

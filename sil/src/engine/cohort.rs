@@ -54,7 +54,9 @@ impl<'h> Shared<'h> {
     /// For `harnesses`, which must come from one world configuration and connect directly
     /// (`None` when there are none).
     pub(crate) fn new(harnesses: &'h [Harness]) -> Option<Shared<'h>> {
-        harnesses.first().map(|first| Shared::with_first(first, harnesses))
+        harnesses
+            .first()
+            .map(|first| Shared::with_first(first, harnesses))
     }
 
     /// For the one configuration `h` (which may connect over CAN, or with faults).
@@ -386,8 +388,8 @@ impl Cohort {
             Some(i) => !self.chain_out[i].is_empty(),
             None => self.sightings.v2x[slot].is_some(),
         };
-        let seen_sensor = self.sightings.onboard[slot * self.sightings.sensors + shared.sensor_of[0]]
-            .is_some();
+        let seen_sensor =
+            self.sightings.onboard[slot * self.sightings.sensors + shared.sensor_of[0]].is_some();
         observer.slot(&SlotView {
             k,
             time: t,
@@ -498,4 +500,3 @@ impl Wanted {
 fn same(a: (f64, f64), b: (f64, f64)) -> bool {
     a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
 }
-

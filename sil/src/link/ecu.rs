@@ -1,9 +1,9 @@
 //! The controller as the world sees it: called directly, or only through CAN frames, in
 //! `f32` or in fixed point, and the bus counters of a case.
 
-use crate::model::config::Scalar;
 use crate::link::harness::{Harness, Transport};
 use crate::link::timing::Histogram;
+use crate::model::config::Scalar;
 use brake_can_bridge::fault::FaultStats;
 use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
 use controller::io::{
@@ -15,7 +15,6 @@ use controller::scalar::{Fixed, Real};
 use controller::time::Instant;
 use controller::Controller;
 use serde::Serialize;
-
 
 /// What the bus of one case (or of many, summed) carried and refused: the recording's type.
 pub use sil_schema::BusStats;

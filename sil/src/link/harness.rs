@@ -2,9 +2,9 @@
 //! parameters in force, its scalar, the sensors, the transport, and the slot counts derived
 //! from them.
 
-use crate::model::config::{SimConfig, Scalar, System, SystemConfig, VehicleShape};
 use crate::link::error::HarnessError;
 use crate::link::v2x_feed::V2xSource;
+use crate::model::config::{Scalar, SimConfig, System, SystemConfig, VehicleShape};
 use crate::model::scenarios::Case;
 use crate::model::sensors::Sensor;
 use brake_can_bridge::fault::Fault;

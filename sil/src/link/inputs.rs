@@ -2,8 +2,8 @@
 //! reports of what was seen one detection delay ago. The delay line (`Sightings`) holds
 //! what each distinct source saw, so that the configurations of a cohort read it together.
 
-use crate::model::config::OpponentKind;
 use crate::link::harness::Harness;
+use crate::model::config::OpponentKind;
 use crate::model::geometry::{direction, Vector2};
 use crate::model::others::{Others, ONCOMING_V2X_ID};
 use crate::model::sensors::Sensor;
@@ -98,7 +98,13 @@ impl Delivered {
 
 /// A member's inputs of slot `k`: the ego (already in `inputs`), and what its own sources saw
 /// one delay ago.
-pub(crate) fn fill(inputs: &mut Inputs<f32>, seen: &Sightings, h: &Harness, sensor: usize, k: usize) {
+pub(crate) fn fill(
+    inputs: &mut Inputs<f32>,
+    seen: &Sightings,
+    h: &Harness,
+    sensor: usize,
+    k: usize,
+) {
     inputs.v2x.clear();
     inputs.sensor.clear();
     if h.uses_ideal_v2x() && k >= h.v2x_delay() {

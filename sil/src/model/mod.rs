@@ -12,12 +12,12 @@ pub mod scenarios;
 pub mod sensors;
 pub mod vehicle;
 
-use crate::model::config::{SimConfig, OpponentKind, VehicleShape};
 use crate::model::actuator::SlotMotion;
+use crate::model::config::{OpponentKind, SimConfig, VehicleShape};
 use crate::model::geometry::{direction, heading, overlaps, point, Point2, Rect};
 use crate::model::others::{Others, ABSENT_OPPONENT_M};
-use crate::model::scenarios::{Case, Encounter};
 use crate::model::scenarios::ScenarioGeometry;
+use crate::model::scenarios::{Case, Encounter};
 use crate::model::vehicle::Vehicle;
 
 /// Bisection steps of the contact refinement (a slot of 10 ms resolved to < 1e-14 s).
@@ -35,7 +35,6 @@ pub fn zone_of(location: f64) -> Zone {
         Zone::C
     }
 }
-
 
 /// The two vehicles (the obstructions stay with the scenario: they never move).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -147,16 +146,17 @@ impl World {
                     crate::model::config::ObstructionKind::Building => Vec::new(),
                     _ => sc.obstructions(&cfg.obstruction),
                 };
-                let oncoming = (sc.use_case != crate::model::config::UseCase::ScpLdOneWay).then(|| {
-                    // Its front level with the ego's `meet_s` before the ego's front reaches
-                    // the crossing (at t_c), driving south at the variation's opponent speed.
-                    let t_m = t_c - meet_s;
-                    let y_meet = -0.5 * opp_shape.width_m - v_e * meet_s;
-                    let front_y = y_meet + v_o * t_m;
-                    let x = Others::oncoming_x(gap_m, ego_shape.width_m);
-                    let centre = Point2::new(x, front_y + 0.5 * ego_shape.length_m);
-                    Vehicle::new(ego_shape, centre, heading(0.0, -1.0), v_o)
-                });
+                let oncoming =
+                    (sc.use_case != crate::model::config::UseCase::ScpLdOneWay).then(|| {
+                        // Its front level with the ego's `meet_s` before the ego's front reaches
+                        // the crossing (at t_c), driving south at the variation's opponent speed.
+                        let t_m = t_c - meet_s;
+                        let y_meet = -0.5 * opp_shape.width_m - v_e * meet_s;
+                        let front_y = y_meet + v_o * t_m;
+                        let x = Others::oncoming_x(gap_m, ego_shape.width_m);
+                        let centre = Point2::new(x, front_y + 0.5 * ego_shape.length_m);
+                        Vehicle::new(ego_shape, centre, heading(0.0, -1.0), v_o)
+                    });
                 let others = Others {
                     oncoming,
                     rows: [rows.first().copied(), rows.get(1).copied()],

@@ -172,8 +172,8 @@ impl Others {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::scenarios::ScenarioGeometry;
     use crate::config::Config;
+    use crate::model::scenarios::ScenarioGeometry;
     use crate::model::scenarios::{scenarios, Case, Encounter, Variation};
     use crate::model::World;
 

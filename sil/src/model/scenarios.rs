@@ -1,7 +1,7 @@
 //! The paper's 35 scenarios (Table II), their obstructions, and the variations (Table III).
 
 use crate::model::config::{
-    SimConfig, ObstructionConfig, ObstructionKind, OpponentKind, UseCase, VariationLists,
+    ObstructionConfig, ObstructionKind, OpponentKind, SimConfig, UseCase, VariationLists,
 };
 use crate::model::geometry::{Aabb, Point2};
 pub use sil_schema::{Case, Encounter, Scenario, Variation};
@@ -96,7 +96,6 @@ pub fn variations(lists: &VariationLists) -> Vec<Variation> {
     }
     out
 }
-
 
 /// The paper's case of scenario `id` with `variation`, if the configuration has the scenario.
 ///

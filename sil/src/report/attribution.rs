@@ -1,9 +1,9 @@
 //! Which crashes V2X avoids: every 2-stage case run twice, with its V2X and without any
 //! (same case, same seed, same everything else), and classed by the two outcomes.
 
+use crate::engine::ConfigRun;
 use crate::model::config::{SensorSet, System, SystemConfig};
 use crate::report::drawing::PlotError;
-use crate::engine::ConfigRun;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;

@@ -9,10 +9,10 @@ pub mod kpi;
 pub mod plot;
 pub mod timeline;
 
+use crate::engine::{BusStats, ConfigRun};
+use crate::link::timing::{Histogram, TimingSummary};
 use crate::model::config::{ConfigError, SensorSet, SimConfig, System, SystemConfig};
 use crate::report::kpi::{aggregate, ScenarioKpi};
-use crate::link::timing::{Histogram, TimingSummary};
-use crate::engine::{BusStats, ConfigRun};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -535,10 +535,7 @@ fn row_line(r: &Row) -> String {
 
 /// The defaults in force: the SIL configuration (without its scenario and configuration
 /// lists, which the table shows) and the controller's parameters per system.
-pub fn defaults_in_force(
-    cfg: &SimConfig,
-    systems: &[SystemConfig],
-) -> Result<String, ConfigError> {
+pub fn defaults_in_force(cfg: &SimConfig, systems: &[SystemConfig]) -> Result<String, ConfigError> {
     let mut shown = cfg.clone();
     shown.scenarios.clear();
     shown.configurations.clear();

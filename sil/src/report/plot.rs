@@ -1,15 +1,15 @@
 //! SVG drawings (plotters): the per-scenario comparison and the crossing seen from above.
 
-use crate::model::config::{SimConfig, SensorSet, SensorSpec, System};
-pub use crate::report::drawing::{PlotError, PlotResult};
-use crate::report::timeline::{CamMark, Snapshot};
-use crate::report::{Report, Row};
 use crate::engine::Harness;
+use crate::model::config::{SensorSet, SensorSpec, SimConfig, System};
 use crate::model::geometry::{Aabb, Point2};
 use crate::model::scenarios::Case;
 use crate::model::scenarios::ScenarioGeometry;
 use crate::model::vehicle::Vehicle;
 use crate::model::{opponent_shape, World};
+pub use crate::report::drawing::{PlotError, PlotResult};
+use crate::report::timeline::{CamMark, Snapshot};
+use crate::report::{Report, Row};
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;
@@ -40,7 +40,6 @@ fn draw_cams<DB: DrawingBackend>(
     )?;
     Ok(())
 }
-
 
 /// The four systems of the paper's figure, medium set: label, TTC threshold, colour.
 const SERIES: [(&str, Option<f64>, RGBColor); 4] = [

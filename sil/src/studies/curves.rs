@@ -1,8 +1,8 @@
 //! Benefit curves of a V2X sweep: per configuration and axis, the avoided crashes and both
 //! severities at each value, mean and 95 % interval over the seeds; and their drawing.
 
-use crate::model::config::{SensorSet, System};
 use crate::engine::CaseResult;
+use crate::model::config::{SensorSet, System};
 use crate::studies::sweep::{Axis, Column};
 use plotters::prelude::*;
 use serde::Serialize;

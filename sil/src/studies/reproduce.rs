@@ -1,12 +1,12 @@
 //! The reproduction of Table V that `sil reproduce` prints: every configuration over every
 //! case, directly and optionally over CAN, and the report built from the runs.
 
-use crate::model::config::SimConfig;
-use crate::report::{CanComparison, Report};
 use crate::engine::{run_all_over, run_harnesses, ConfigRun, Harness, HarnessError, Transport};
-use crate::report::attribution::{two_stage, Attribution};
 use crate::link::v2x_feed::V2xSource;
+use crate::model::config::SimConfig;
 use crate::model::scenarios::{cases, Case};
+use crate::report::attribution::{two_stage, Attribution};
+use crate::report::{CanComparison, Report};
 use v2x::profile::Profile;
 
 /// The runs of [`reproduce`] and the report built from them.

@@ -10,14 +10,14 @@
 //! [`expected_slots`]), not the same number of cases. The plan depends only on the
 //! configuration, so every machine computes the same ranges.
 
-use crate::model::config::{SimConfig, OpponentKind, SystemConfig};
+use crate::engine::batch::chunk_len;
 use crate::engine::case::NoObserver;
+use crate::engine::cohort::Shared;
 use crate::engine::run_case;
+use crate::engine::CaseResult;
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
-use crate::engine::cohort::Shared;
-use crate::engine::batch::chunk_len;
-use crate::engine::CaseResult;
+use crate::model::config::{OpponentKind, SimConfig, SystemConfig};
 use crate::model::scenarios::Case;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -694,7 +694,7 @@ pub fn merge_order(
 mod tests {
     use super::*;
     use crate::config::Config;
-    
+
     fn cost(costs: &[u64], r: &Range<usize>) -> u64 {
         costs[r.clone()].iter().sum()
     }
@@ -900,7 +900,14 @@ mod tests {
             .enumerate()
             .map(|(i, c)| {
                 let rows = rows_of_cases(c.clone(), 2, 50);
-                let m = Manifest::new(cfg.hash().unwrap(), Shard { k: i + 1, n: 3 }, 2, 50, &rows, 0);
+                let m = Manifest::new(
+                    cfg.hash().unwrap(),
+                    Shard { k: i + 1, n: 3 },
+                    2,
+                    50,
+                    &rows,
+                    0,
+                );
                 (format!("s{}.csv", i + 1), m)
             })
             .collect();
@@ -921,8 +928,10 @@ mod tests {
         assert_eq!(merge_order(&[]), Err(MergeError::NoShards));
 
         let mut other = s.clone();
-        other[2].1.config_hash =
-            Config::from_toml("[sweep]\nscenarios = [3]\n").unwrap().hash().unwrap();
+        other[2].1.config_hash = Config::from_toml("[sweep]\nscenarios = [3]\n")
+            .unwrap()
+            .hash()
+            .unwrap();
         let e = merge_order(&other).unwrap_err();
         assert!(
             matches!(&e, MergeError::Config { file, .. } if file == "s3.csv"),

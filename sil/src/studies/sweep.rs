@@ -2,9 +2,11 @@
 //! over its list (loss probability, latency, GNSS σ, penetration), each point run with
 //! several seeds; and the benefit curves drawn from the rows.
 
-use crate::model::config::{check_impacts, check_speeds, check_systems, ConfigError, SimConfig, System, SystemConfig};
-use crate::model::scenarios::{cases, Case};
 use crate::link::v2x_feed::{load_profile, ProfileLoadError, V2xSource};
+use crate::model::config::{
+    check_impacts, check_speeds, check_systems, ConfigError, SimConfig, System, SystemConfig,
+};
+use crate::model::scenarios::{cases, Case};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use v2x::channel::Mode;
@@ -50,7 +52,10 @@ impl SweepConfig {
             "opponent speed",
             self.opp_kph.as_deref().unwrap_or(&[]),
         )?;
-        check_impacts("sweep.impact_pct", self.impact_pct.as_deref().unwrap_or(&[]))?;
+        check_impacts(
+            "sweep.impact_pct",
+            self.impact_pct.as_deref().unwrap_or(&[]),
+        )?;
         check_systems(
             "sweep.configurations",
             self.configurations.as_deref().unwrap_or(&[]),
@@ -161,7 +166,6 @@ impl Axis {
         }
     }
 }
-
 
 /// Why the V2X axes cannot be run.
 #[derive(Debug)]
@@ -295,7 +299,10 @@ mod tests {
         assert!(c
             .iter()
             .all(|c| c.variation.ego_kph == 60.0 && c.variation.impact_pct == 50.0));
-        assert_eq!(SweepConfig::default().cases(&SimConfig::default()), cases(&SimConfig::default()));
+        assert_eq!(
+            SweepConfig::default().cases(&SimConfig::default()),
+            cases(&SimConfig::default())
+        );
     }
 
     #[test]
@@ -307,5 +314,4 @@ mod tests {
         assert_eq!(systems.len(), 2);
         assert_eq!(systems[1].ttc_threshold_s, Some(1.25));
     }
-
 }

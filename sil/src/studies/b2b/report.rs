@@ -2,11 +2,11 @@
 //! beside the `f32` controller's, the cases whose outcome or trigger differs, the largest
 //! per-cycle differences of TTC, x_stop and x_crash on the same inputs, and the saturations.
 
+use crate::engine::{CaseResult, ConfigRun};
+use crate::link::timing::Histogram;
 use crate::model::config::SimConfig;
 use crate::report::{row_of, Row};
 use crate::studies::b2b::run::{B2bCase, B2bRun, CycleDiffs};
-use crate::link::timing::Histogram;
-use crate::engine::{CaseResult, ConfigRun};
 use controller::scalar::saturation::Saturations;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -329,9 +329,9 @@ mod tests {
     use super::*;
     use crate::config::Config;
     use crate::config::{system_config, Scalar, SensorSet, System};
-    use crate::studies::b2b::run::run_all_b2b;
     use crate::engine::Transport;
     use crate::model::scenarios::cases;
+    use crate::studies::b2b::run::run_all_b2b;
 
     #[test]
     fn the_report_of_one_scenario_back_to_back() {

@@ -8,14 +8,14 @@
 //! outcome and KPIs. Every saturation of either fixed-point controller is counted
 //! (`controller::scalar::saturation`, per thread: a case runs on one thread).
 
-use crate::model::config::{SimConfig, Scalar, SystemConfig};
 use crate::engine::batch::chunk_len;
 use crate::engine::case::{NoObserver, Observer, Outcome, SlotView};
 use crate::engine::run_case;
 use crate::link::ecu::outputs_f32;
-use crate::link::harness::Transport;
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
+use crate::link::harness::Transport;
+use crate::model::config::{Scalar, SimConfig, SystemConfig};
 use crate::model::scenarios::Case;
 use controller::io::{CriticalObject, Outputs};
 use controller::scalar::saturation::{self, Saturations};

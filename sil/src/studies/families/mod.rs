@@ -185,7 +185,9 @@ impl FamiliesConfig {
             }
             let speeds = match (family, scenario.opponent) {
                 // Its moving road user is the oncoming car, whatever crosses elsewhere.
-                (Family::ParkedOncoming, _) | (_, crate::model::config::OpponentKind::Car) => &self.car,
+                (Family::ParkedOncoming, _) | (_, crate::model::config::OpponentKind::Car) => {
+                    &self.car
+                }
                 (_, crate::model::config::OpponentKind::Bicycle) => &self.bicycle,
             };
             // A one-way road has no oncoming car: its speed and gap change nothing, so one
@@ -366,7 +368,11 @@ mod tests {
     fn a_yielding_opponent_stops_its_front_at_the_gap_before_the_lane() {
         let cfg = crate::config::Config::families_default();
         let fam = cfg.families.clone().unwrap();
-        let sample: Vec<_> = fam.cases(&cfg, Family::Yield).into_iter().step_by(97).collect();
+        let sample: Vec<_> = fam
+            .cases(&cfg, Family::Yield)
+            .into_iter()
+            .step_by(97)
+            .collect();
         assert!(sample.len() > 10, "{} yielding cases", sample.len());
         for case in &sample {
             let Encounter::Yield { stop_gap_m, .. } = case.encounter else {
@@ -417,7 +423,11 @@ mod tests {
     fn a_gap_has_the_post_encroachment_time_it_names() {
         let cfg = crate::config::Config::families_default();
         let fam = cfg.families.clone().unwrap();
-        let sample: Vec<_> = fam.cases(&cfg, Family::Gap).into_iter().step_by(53).collect();
+        let sample: Vec<_> = fam
+            .cases(&cfg, Family::Gap)
+            .into_iter()
+            .step_by(53)
+            .collect();
         assert!(sample.len() > 10, "{} gap cases", sample.len());
         for case in &sample {
             let Encounter::Gap { pet_s } = case.encounter else {

@@ -2,8 +2,8 @@
 //! configuration, how often each stage fired, stage 1 by source, how long and how much it
 //! braked, whether braking caused a contact, and the worst cases as `sil run` commands.
 
-use crate::model::config::{System, SystemConfig};
 use crate::engine::CaseResult;
+use crate::model::config::{System, SystemConfig};
 use crate::model::scenarios::{Case, Encounter};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -341,8 +341,8 @@ impl std::fmt::Display for SystemConfigLabel<'_> {
 mod tests {
     use super::*;
     use crate::config::{SensorSet, System};
-    use crate::studies::families::Family;
     use crate::engine::run_all;
+    use crate::studies::families::Family;
 
     #[test]
     fn rows_count_activations_sources_and_worst_cases() {

@@ -3,12 +3,12 @@
 //! and the controller made of the fault (frames corrupted and rejected, cases reported as
 //! `Fault`, AEB triggers without a sensor object).
 
+use crate::engine::{run_harnesses, CaseResult, Harness, HarnessError};
 use crate::model::config::{SimConfig, SystemConfig};
+use crate::model::scenarios::{cases, Case};
+use crate::report::kpi::{aggregate, CaseKpi};
 use crate::studies::families::{report::row, FamiliesConfig, Family};
 use crate::studies::faults::{FaultsConfig, Setting};
-use crate::report::kpi::{aggregate, CaseKpi};
-use crate::engine::{run_harnesses, CaseResult, Harness, HarnessError};
-use crate::model::scenarios::{cases, Case};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -84,10 +84,7 @@ pub fn systems(cfg: &SimConfig, f: &FaultsConfig) -> Vec<SystemConfig> {
 
 /// The encounters the sweep runs: every family of `cfg` but the V2X clutter (it needs a CAM
 /// chain; the sweep's V2X is the paper's ideal one).
-pub fn encounters(
-    cfg: &SimConfig,
-    families: Option<&FamiliesConfig>,
-) -> Vec<(Family, Vec<Case>)> {
+pub fn encounters(cfg: &SimConfig, families: Option<&FamiliesConfig>) -> Vec<(Family, Vec<Case>)> {
     let Some(families) = families else {
         return Vec::new();
     };

@@ -168,7 +168,7 @@ fn view(snaps: &[Snapshot]) -> (Range<f64>, Range<f64>) {
     let mut lo = Point2::<f64>::new(-15.0, -25.0);
     let mut hi = Point2::<f64>::new(15.0, 10.0);
     for snap in snaps {
-        for p in [snap.ego, snap.opp] {
+        for p in [&snap.ego, &snap.opp] {
             lo = Point2::new(lo.x.min(p.x - 6.0), lo.y.min(p.y - 6.0));
             hi = Point2::new(hi.x.max(p.x + 6.0), hi.y.max(p.y + 6.0));
         }
@@ -243,7 +243,7 @@ pub fn crossing(
     let at = |label: &str| snaps.iter().find(|s| s.label == label);
     if let Some(s) = at("sensor sight") {
         let ego = Vehicle {
-            center: s.ego,
+            center: Point2::new(s.ego.x, s.ego.y),
             ..start.ego
         };
         let onboard = cfg.sensors.onboard(h.sys().sensor_set);
@@ -252,7 +252,7 @@ pub fn crossing(
     }
     if let Some(s) = at("V2X sight") {
         let ego = Vehicle {
-            center: s.ego,
+            center: Point2::new(s.ego.x, s.ego.y),
             ..start.ego
         };
         let fill = BLUE.mix(0.05);
@@ -261,11 +261,11 @@ pub fn crossing(
     let opp_shape = opponent_shape(cfg, case.scenario.opponent);
     for (k, s) in snaps.iter().enumerate() {
         let ego = Vehicle {
-            center: s.ego,
+            center: Point2::new(s.ego.x, s.ego.y),
             ..start.ego
         };
         let opp = Vehicle {
-            center: s.opp,
+            center: Point2::new(s.opp.x, s.opp.y),
             shape: opp_shape,
             ..start.opp
         };

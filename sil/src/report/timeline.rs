@@ -3,51 +3,24 @@
 //! with snapshots of both vehicles at the moments worth drawing.
 
 use crate::engine::{Harness, Observer, Outcome, SlotView};
-use crate::model::geometry::{point, serialize_point, Point2};
+use crate::model::geometry::{point, Point2};
 use crate::model::scenarios::Case;
 use crate::model::World;
 use controller::io::BrakeLevel;
-use serde::Serialize;
 pub use sil_schema::Event;
 use sil_schema::RunRecord;
 
-/// Both vehicles at a moment worth drawing.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Snapshot {
-    /// Time (s).
-    pub time_s: f64,
-    /// Label on the drawing.
-    pub label: &'static str,
-    /// Ego centre.
-    #[serde(serialize_with = "serialize_point")]
-    pub ego: Point2<f64>,
-    /// Opponent centre.
-    #[serde(serialize_with = "serialize_point")]
-    pub opp: Point2<f64>,
-    /// Ego speed (m/s).
-    pub ego_speed: f64,
-}
+pub use sil_schema::Snapshot;
 
-impl Snapshot {
-    /// The snapshot as a recording holds it.
-    pub fn record(&self) -> sil_schema::Snapshot {
-        sil_schema::Snapshot {
-            time_s: self.time_s,
-            label: self.label.to_owned(),
-            ego: point(&self.ego),
-            opp: point(&self.opp),
-            ego_speed: self.ego_speed,
-        }
-    }
-
-    /// No moment (the end of a case that never ran a slot).
-    const EMPTY: Snapshot = Snapshot {
+/// No moment (the end of a case that never ran a slot).
+fn no_snapshot() -> Snapshot {
+    Snapshot {
         time_s: 0.0,
-        label: "",
-        ego: Point2::new(0.0, 0.0),
-        opp: Point2::new(0.0, 0.0),
+        label: String::new(),
+        ego: sil_schema::Point::default(),
+        opp: sil_schema::Point::default(),
         ego_speed: 0.0,
-    };
+    }
 }
 
 /// Records the timeline of one case; [`Timeline::finish`] closes it.
@@ -88,9 +61,9 @@ pub struct CamMark {
 fn snapshot(view: &SlotView<'_>, label: &'static str) -> Snapshot {
     Snapshot {
         time_s: view.time,
-        label,
-        ego: view.world.ego.center,
-        opp: view.world.opp.center,
+        label: label.to_owned(),
+        ego: point(&view.world.ego.center),
+        opp: point(&view.world.opp.center),
         ego_speed: view.world.ego.speed,
     }
 }
@@ -239,7 +212,7 @@ impl Observer for Timeline {
         self.triggers(v);
         self.brake(v);
         let g = gap(v.world);
-        if self.closest.is_none_or(|(best, _)| g < best) {
+        if self.closest.as_ref().is_none_or(|(best, _)| g < *best) {
             self.closest = Some((g, snapshot(v, "closest approach")));
         }
     }
@@ -263,12 +236,12 @@ impl Timeline {
                     ),
                 );
                 self.closest.map(|(_, s)| Snapshot {
-                    label: "contact",
+                    label: "contact".to_owned(),
                     ..s
                 })
             }
             None => {
-                let (g, s) = self.closest.unwrap_or((f64::NAN, Snapshot::EMPTY));
+                let (g, s) = self.closest.clone().unwrap_or((f64::NAN, no_snapshot()));
                 self.note(
                     outcome.end_s,
                     format!(
@@ -309,7 +282,7 @@ pub fn run_record(
         events: events.to_vec(),
         outcome: outcome.record(),
         impact_kph: outcome.contact.map(|c| c.ego_speed * 3.6),
-        snapshots: snapshots.iter().map(Snapshot::record).collect(),
+        snapshots: snapshots.to_vec(),
         v2x: None,
         cams: Vec::new(),
     }
@@ -356,6 +329,9 @@ mod tests {
         assert!(when("MISS: closest approach") >= trigger);
         assert!(events.windows(2).all(|w| w[0].time_s <= w[1].time_s));
         assert!(snapshots.iter().any(|s| s.label == "partial trigger"));
-        assert_eq!(snapshots.last().map(|s| s.label), Some("closest approach"));
+        assert_eq!(
+            snapshots.last().map(|s| s.label.as_str()),
+            Some("closest approach")
+        );
     }
 }

@@ -451,6 +451,90 @@ impl<S> Outputs<S> {
     }
 }
 
+impl<S: Real> Outputs<S> {
+    /// Every number converted to `f32` with [`Real::to_f32`], every flag, id and counter as it
+    /// is: the outputs as the CAN encoder takes them (and as they are compared across scalars).
+    /// For `f32` it is the identity, bit for bit (NaN patterns included).
+    ///
+    /// ```
+    /// use controller::io::{BrakeLevel, BrakeRequest, Diagnostics, Outputs};
+    /// use controller::scalar::Real;
+    /// fn on_the_wire<S: Real>(decel: f32) -> Outputs<f32> {
+    ///     let request = BrakeRequest { level: BrakeLevel::Partial, target_decel: S::from_f32(decel), jerk: S::zero() };
+    ///     let mut diagnostics = Diagnostics::<S>::default();
+    ///     diagnostics.partial.x_stop = S::from_f32(12.5);
+    ///     Outputs { request, diagnostics }.to_f32()
+    /// }
+    /// let out = on_the_wire::<f32>(4.0);
+    /// assert_eq!((out.request.level, out.request.target_decel), (BrakeLevel::Partial, 4.0));
+    /// assert_eq!(out.diagnostics.partial.x_stop, 12.5);
+    /// #[cfg(feature = "fixed")]
+    /// assert_eq!(on_the_wire::<controller::scalar::Fixed>(4.0), out); // exact in Q32.32
+    /// ```
+    pub fn to_f32(&self) -> Outputs<f32> {
+        Outputs {
+            request: self.request.to_f32(),
+            diagnostics: self.diagnostics.to_f32(),
+        }
+    }
+}
+
+impl<S: Real> BrakeRequest<S> {
+    /// The request with its numbers in `f32` (the level as it is); see [`Outputs::to_f32`].
+    pub fn to_f32(&self) -> BrakeRequest<f32> {
+        BrakeRequest {
+            level: self.level,
+            target_decel: self.target_decel.to_f32(),
+            jerk: self.jerk.to_f32(),
+        }
+    }
+}
+
+impl<S: Real> Diagnostics<S> {
+    /// The diagnostics with their numbers in `f32` (flags, counts, counters and faults as
+    /// they are); see [`Outputs::to_f32`].
+    pub fn to_f32(&self) -> Diagnostics<f32> {
+        Diagnostics {
+            critical: self.critical.map(|c| c.to_f32()),
+            partial: self.partial.to_f32(),
+            emergency: self.emergency.to_f32(),
+            driver_override: self.driver_override,
+            tracks: self.tracks,
+            sensor_objects: self.sensor_objects,
+            counters: self.counters,
+            faults: self.faults,
+        }
+    }
+}
+
+impl<S: Real> StageDiagnostics<S> {
+    /// `x_stop` in `f32`, the flags as they are; see [`Outputs::to_f32`].
+    pub fn to_f32(&self) -> StageDiagnostics<f32> {
+        StageDiagnostics {
+            x_stop: self.x_stop.to_f32(),
+            distance_condition: self.distance_condition,
+            ttc_condition: self.ttc_condition,
+            triggered: self.triggered,
+            active: self.active,
+            threat: self.threat,
+        }
+    }
+}
+
+impl<S: Real> CriticalObject<S> {
+    /// `ttc` and `x_crash` in `f32`, id, sources and class as they are; see
+    /// [`Outputs::to_f32`].
+    pub fn to_f32(&self) -> CriticalObject<f32> {
+        CriticalObject {
+            id: self.id,
+            sources: self.sources,
+            class: self.class,
+            ttc: self.ttc.to_f32(),
+            x_crash: self.x_crash.to_f32(),
+        }
+    }
+}
+
 /// Which inputs carried a NaN or an infinity before they were converted to the step's scalar.
 ///
 /// A fixed-point scalar has no NaN: once converted, a NaN is a plain zero that the step would
@@ -585,6 +669,170 @@ fn object_finite(position: Vec2<f32>, velocity: Vec2<f32>, length: f32, width: f
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The conversion the SIL and the firmware each wrote before [`Outputs::to_f32`] existed,
+    /// verbatim: the new one must give the same bits.
+    fn outputs_f32_as_before<S: Real>(out: &Outputs<S>) -> Outputs<f32> {
+        let stage = |s: &StageDiagnostics<S>| StageDiagnostics {
+            x_stop: s.x_stop.to_f32(),
+            distance_condition: s.distance_condition,
+            ttc_condition: s.ttc_condition,
+            triggered: s.triggered,
+            active: s.active,
+            threat: s.threat,
+        };
+        let d = &out.diagnostics;
+        Outputs {
+            request: BrakeRequest {
+                level: out.request.level,
+                target_decel: out.request.target_decel.to_f32(),
+                jerk: out.request.jerk.to_f32(),
+            },
+            diagnostics: Diagnostics {
+                critical: d.critical.map(|c| CriticalObject {
+                    id: c.id,
+                    sources: c.sources,
+                    class: c.class,
+                    ttc: c.ttc.to_f32(),
+                    x_crash: c.x_crash.to_f32(),
+                }),
+                partial: stage(&d.partial),
+                emergency: stage(&d.emergency),
+                driver_override: d.driver_override,
+                tracks: d.tracks,
+                sensor_objects: d.sensor_objects,
+                counters: d.counters,
+                faults: d.faults,
+            },
+        }
+    }
+
+    /// Outputs with every field set to something other than its default, numbers from `v`.
+    fn busy_outputs<S: Real>(v: [S; 7]) -> Outputs<S> {
+        let stage = |x_stop, flag| StageDiagnostics {
+            x_stop,
+            distance_condition: flag,
+            ttc_condition: !flag,
+            triggered: flag,
+            active: !flag,
+            threat: flag,
+        };
+        Outputs {
+            request: BrakeRequest {
+                level: BrakeLevel::Emergency,
+                target_decel: v[0],
+                jerk: v[1],
+            },
+            diagnostics: Diagnostics {
+                critical: Some(CriticalObject {
+                    id: 4711,
+                    sources: Sources {
+                        v2x: true,
+                        sensor: false,
+                    },
+                    class: ObjectClass::Bicycle,
+                    ttc: v[2],
+                    x_crash: v[3],
+                }),
+                partial: stage(v[4], true),
+                emergency: stage(v[5], false),
+                driver_override: true,
+                tracks: 7,
+                sensor_objects: 3,
+                counters: Counters {
+                    ego_invalid: 1,
+                    driver_invalid: 2,
+                    non_finite: 3,
+                    out_of_range: 4,
+                    stale: 5,
+                    future: 6,
+                    duplicate_id: 7,
+                    dropped_at_capacity: 8,
+                },
+                faults: Faults {
+                    ego: true,
+                    sensor: false,
+                    v2x: true,
+                    driver: false,
+                    actuator: true,
+                },
+            },
+        }
+    }
+
+    /// Every `f32` of `out`, as bits, in field order.
+    fn bits(out: &Outputs<f32>) -> [u32; 7] {
+        let c = out
+            .diagnostics
+            .critical
+            .map_or((0, 0), |c| (c.ttc.to_bits(), c.x_crash.to_bits()));
+        [
+            out.request.target_decel.to_bits(),
+            out.request.jerk.to_bits(),
+            c.0,
+            c.1,
+            out.diagnostics.partial.x_stop.to_bits(),
+            out.diagnostics.emergency.x_stop.to_bits(),
+            u32::from(out.diagnostics.critical.is_some()),
+        ]
+    }
+
+    #[test]
+    fn to_f32_of_f32_is_the_identity_bit_for_bit() {
+        let nan = f32::from_bits(0x7fc0_1234);
+        let out = busy_outputs([4.0, nan, -0.0, f32::INFINITY, 1.0e-40, f32::MAX, 0.1]);
+        let got = out.to_f32();
+        assert_eq!(bits(&got), bits(&out));
+        assert_eq!(got.request.jerk.to_bits(), 0x7fc0_1234);
+        // Everything else: `PartialEq` (the NaN aside, which it cannot see).
+        let mut same = got;
+        same.request.jerk = 0.0;
+        let mut want = out;
+        want.request.jerk = 0.0;
+        assert_eq!(same, want);
+        assert_eq!(bits(&outputs_f32_as_before(&out)), bits(&got));
+        let none = Diagnostics {
+            critical: None,
+            ..out.diagnostics
+        };
+        assert_eq!(none.to_f32().critical, None);
+    }
+
+    #[cfg(feature = "fixed")]
+    #[test]
+    fn to_f32_of_fixed_is_the_conversion_the_sil_and_the_firmware_made() {
+        use crate::scalar::Fixed;
+        // Values that round in f32 (not exactly representable), negative ones, the extremes.
+        let samples = [
+            0.1_f32,
+            -2.75,
+            1.0e-6,
+            3.0e4,
+            -7.5e5,
+            1.0 / 3.0,
+            123.456,
+            f32::MAX,
+            f32::MIN,
+        ];
+        for (k, first) in samples.iter().enumerate() {
+            let mut v = [Fixed::zero(); 7];
+            for (i, x) in v.iter_mut().enumerate() {
+                let f = samples
+                    .get((k + i) % samples.len())
+                    .copied()
+                    .unwrap_or(*first);
+                *x = Fixed::from_f32(f) / Fixed::from_f32(3.0);
+            }
+            let out = busy_outputs(v);
+            let got = out.to_f32();
+            let before = outputs_f32_as_before(&out);
+            assert_eq!(bits(&got), bits(&before), "{v:?}");
+            assert_eq!(got, before);
+            for (g, x) in bits(&got).iter().zip(v.iter()).take(6) {
+                assert_eq!(*g, x.to_f32().to_bits());
+            }
+        }
+    }
 
     #[test]
     fn sources_bits_for_every_combination() {

@@ -34,9 +34,7 @@ pub mod load;
 pub mod schedule;
 pub mod summary;
 
-use controller::io::{
-    BrakeLevel, BrakeRequest, CriticalObject, Diagnostics, Inputs, Outputs, StageDiagnostics,
-};
+use controller::io::{BrakeLevel, Inputs, Outputs};
 use controller::params::ValidParams;
 use controller::scalar::Real;
 use controller::time::Instant;
@@ -95,11 +93,15 @@ impl LineLevels {
 /// The scalar the task's controller computes with, and its boundary to the `f32` values of
 /// the wire: inputs come decoded as `f32`, outputs leave as `f32` for the encoder.
 pub trait Scalar: Real {
+    /// The scalar's name as the PIL's image names (`m3-fixed`) and the SIL's `--scalar` write
+    /// it: `f32` or `fixed`.
+    const NAME: &'static str;
     /// One step on `f32` inputs, its outputs in `f32`.
     fn step_wire(controller: &mut Controller<Self>, now: Instant, inputs: &Inputs) -> Outputs;
 }
 
 impl Scalar for f32 {
+    const NAME: &'static str = "f32";
     /// `Controller::step` itself: no conversion either way.
     #[inline(always)]
     fn step_wire(controller: &mut Controller<f32>, now: Instant, inputs: &Inputs) -> Outputs {
@@ -109,54 +111,14 @@ impl Scalar for f32 {
 
 /// Fixed point: the inputs enter through the controller's NaN-safe boundary
 /// (`Controller::step_f32`: a NaN or an infinity is rejected and counted as in `f32`, not
-/// taken as a zero), the outputs go back to `f32` with [`wire_outputs`].
+/// taken as a zero), the outputs go back to `f32` with the controller's own
+/// [`Outputs::to_f32`] (the conversion the SIL's fixed-point controller makes too).
 #[cfg(feature = "fixed")]
 impl Scalar for controller::scalar::Fixed {
+    const NAME: &'static str = "fixed";
     #[inline]
     fn step_wire(controller: &mut Controller<Self>, now: Instant, inputs: &Inputs) -> Outputs {
-        wire_outputs(&controller.step_f32(now, inputs))
-    }
-}
-
-/// `outputs` with every number converted to `f32` ([`Real::to_f32`]), for the encoder.
-///
-/// ```
-/// use controller::io::{BrakeRequest, Diagnostics, Outputs};
-/// let out: Outputs = Outputs { request: BrakeRequest::none(), diagnostics: Diagnostics::default() };
-/// assert_eq!(fw_app::wire_outputs(&out), out);
-/// ```
-pub fn wire_outputs<S: Real>(outputs: &Outputs<S>) -> Outputs {
-    let stage = |d: &StageDiagnostics<S>| StageDiagnostics {
-        x_stop: d.x_stop.to_f32(),
-        distance_condition: d.distance_condition,
-        ttc_condition: d.ttc_condition,
-        triggered: d.triggered,
-        active: d.active,
-        threat: d.threat,
-    };
-    let (r, d) = (&outputs.request, &outputs.diagnostics);
-    Outputs {
-        request: BrakeRequest {
-            level: r.level,
-            target_decel: r.target_decel.to_f32(),
-            jerk: r.jerk.to_f32(),
-        },
-        diagnostics: Diagnostics {
-            critical: d.critical.map(|c| CriticalObject {
-                id: c.id,
-                sources: c.sources,
-                class: c.class,
-                ttc: c.ttc.to_f32(),
-                x_crash: c.x_crash.to_f32(),
-            }),
-            partial: stage(&d.partial),
-            emergency: stage(&d.emergency),
-            driver_override: d.driver_override,
-            tracks: d.tracks,
-            sensor_objects: d.sensor_objects,
-            counters: d.counters,
-            faults: d.faults,
-        },
+        controller.step_f32(now, inputs).to_f32()
     }
 }
 

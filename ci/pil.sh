@@ -10,8 +10,11 @@
 #   m0-fixed   QEMU microbit (nRF51, 16 KiB RAM), Cortex-M0 (thumbv6m-none-eabi), Q32.32
 #   m4f-fixed  the M4F in Q32.32, for comparison
 #
-# The f32 images' frames must equal the SIL's recording; the fixed-point images' a host run of
-# the same code in fixed point (pil-host check), their difference from the SIL is reported.
+# Every case is recorded twice by the SIL: in f32 (target/pil/sil) and in fixed point
+# (`sil run --scalar fixed`, target/pil/fixed/sil). The f32 images replay the f32 recording,
+# the fixed-point images the fixed-point one; each image's frames must equal its recording's
+# bit for bit, and a host run of the same fw_app code over the same frames (pil-host check).
+# For the fixed-point images the difference from an f32 run over their frames is reported.
 #
 #   ci/pil.sh           the whole PIL; writes target/pil/<image>/summary.json for every image
 #                       and target/pil/summary.json (the m4f-f32 one, as before)
@@ -81,8 +84,8 @@ done
 ci_step "panic-never: the ECU images, f32 and fixed (ci/panic_never.sh)"
 ci/panic_never.sh
 
-ci_step "record the cases with the SIL (sil run --candump --json)"
-rm -rf "$pil" && mkdir -p "$pil/sil"
+ci_step "record the cases with the SIL, in f32 and in fixed point (sil run --candump --json [--scalar fixed])"
+rm -rf "$pil" && mkdir -p "$pil/sil" "$pil/fixed/sil"
 CARGO_TARGET_DIR="$sil_target" cargo build -q --release -p sil
 n=0
 while read -r args; do
@@ -90,21 +93,26 @@ while read -r args; do
   id=$(printf '%03d' "$n")
   # shellcheck disable=SC2086 # one line holds the case's arguments
   "$sil_target/release/sil" run $args --candump "$pil/sil/case-$id.log" --json "$pil/sil/case-$id.json" >/dev/null
+  # shellcheck disable=SC2086
+  "$sil_target/release/sil" run $args --scalar fixed --candump "$pil/fixed/sil/case-$id.log" --json "$pil/fixed/sil/case-$id.json" >/dev/null
 done < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$cases")
-echo "$n cases recorded"
+echo "$n cases recorded, twice"
 
-ci_step "traces from the SIL's logs"
+ci_step "traces from the SIL's logs (f32: target/pil, fixed point: target/pil/fixed)"
 (cd firmware && cargo build -q --release -p pil-host)
 host="$CARGO_TARGET_DIR/release/pil-host"
 "$host" record "$pil" --cases "$cases"
+"$host" record "$pil/fixed" --cases "$cases"
 
-# run NAME BOARD: the image's whole replay in one QEMU session, in target/pil/NAME (the
-# m4f-f32 one in target/pil itself, as before); its log in firmware.log there.
+# run NAME BOARD FEATURES: the image's whole replay in one QEMU session, in target/pil/NAME
+# (the m4f-f32 one in target/pil itself, as before), of the recording in its scalar; its log
+# in firmware.log there.
 run() {
-  local name="$1" board="$2" dir="$pil/$1" t0
+  local name="$1" board="$2" dir="$pil/$1" rec="$pil" t0
   [ "$name" = m4f-f32 ] && dir="$pil"
+  [ "$3" = fixed ] && rec="$pil/fixed"
   mkdir -p "$dir"
-  [ "$dir" = "$pil" ] || ln -f "$pil/traces.bin" "$pil/reference.bin" "$dir/"
+  [ "$dir" = "$rec" ] || ln -f "$rec/traces.bin" "$rec/reference.bin" "$dir/"
   t0=$(date +%s)
   QEMU_MACHINE="$board" PIL_DIR="$dir" firmware/board/qemu-run "$images/$name.elf" >"$dir/firmware.log" 2>&1
   echo "$name: QEMU $board, $(( $(date +%s) - t0 )) s"
@@ -114,13 +122,13 @@ ci_step "run the images on QEMU (-icount; two at a time)"
 pids=()
 names=()
 for v in "${variants[@]}"; do
-  read -r name _ board _ _ <<<"$v"
+  read -r name _ board features _ <<<"$v"
   if [ "${#pids[@]}" -ge 2 ]; then
     wait "${pids[0]}" || { cat "$pil/${names[0]}/firmware.log" "$pil/firmware.log" 2>/dev/null | tail -20; exit 1; }
     pids=("${pids[@]:1}")
     names=("${names[@]:1}")
   fi
-  run "$name" "$board" &
+  run "$name" "$board" "$features" &
   pids+=($!)
   names+=("$name")
 done
@@ -159,7 +167,7 @@ for v in "${variants[@]}"; do
   echo "$name: summary equals firmware/pil/$golden"
 done
 
-ci_step "back to back (f32: the SIL; fixed: the host run), budgets"
+ci_step "back to back (the SIL's recording in the image's scalar, the host run), budgets"
 for v in "${variants[@]}"; do
   read -r name _ _ _ _ <<<"$v"
   dir="$pil/$name"

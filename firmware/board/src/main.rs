@@ -5,7 +5,7 @@
 //!
 //! Boot paints the stack and starts a 10 ms SysTick schedule. Each period replays one cycle
 //! of the host's trace (`traces.bin`, see `pil-trace`): the cycle's recorded CAN frames are
-//! received through an `nb::Can` ([`bus::TraceBus`]) by `fw_app::can_io::can_cycle_metered`
+//! received through an `nb::Can` (`pil_trace::TraceBus`) by `fw_app::can_io::can_cycle_metered`
 //! (decode with `can_dbc`, step, encode, transmit, lines), and the transmitted frames and
 //! outputs go back to the host (`outputs.bin`) with the instructions of each phase. After
 //! the trace it measures the step on a synthetic full-capacity cycle, then prints the
@@ -14,14 +14,12 @@
 #![no_main]
 #![deny(missing_docs)]
 
-mod bus;
 mod clock;
 mod leds;
 mod replay;
 mod stack;
 
 use brake_can_bridge::AdapterConfig;
-use bus::TraceBus;
 use controller::params::Params;
 use cortex_m_rt::entry;
 use defmt_semihosting as _;
@@ -31,7 +29,7 @@ use fw_app::schedule::Deadlines;
 use fw_app::summary::Summary;
 use fw_app::Task;
 use leds::Led;
-use pil_trace::{Cost, Cycle, CycleResult, Record, TargetReport, CALIBRATION_NOPS};
+use pil_trace::{Cost, Cycle, CycleResult, Record, TargetReport, TraceBus, CALIBRATION_NOPS};
 use replay::{FrameWriter, ReadBuffers, ReplayError, TraceReader};
 
 /// The scalar the controller computes with.

@@ -1,16 +1,19 @@
-//! The back-to-back check: the target's transmitted frames against the SIL's, its outputs
-//! against the host's run of the same trace, the budgets, and the summary the PIL writes.
+//! The back-to-back check: the target's transmitted frames against the SIL's (recorded in the
+//! target's scalar), its outputs and frames against the host's run of the same trace through
+//! the same code (`fw_app::can_io::can_cycle` over a `pil_trace::TraceBus`), the budgets, and
+//! the summary the PIL writes.
 
 use crate::elf::Sizes;
 use crate::error::Error;
 use crate::sil::OUTPUT_IDS;
 use brake_can_bridge::{AdapterConfig, CanFrame};
 use controller::io::Outputs;
-use controller::Controller;
+use controller::scalar::Fixed;
+use core::convert::Infallible;
 use embedded_can::Frame as _;
-use fw_app::can_io::{Codec, DbcCodec};
-use fw_app::Scalar as Scalar_;
-use pil_trace::{Cycle, CycleResult, RawFrame, Record, TargetReport};
+use fw_app::can_io::{can_cycle, DbcCodec};
+use fw_app::{Scalar, Task};
+use pil_trace::{Cycle, CycleResult, RawFrame, Record, TargetReport, TraceBus};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 
@@ -18,26 +21,13 @@ use std::collections::{BTreeMap, HashMap};
 /// `m3-fixed`, `m0-fixed`, …: core and scalar).
 pub type BudgetFile = BTreeMap<String, Budgets>;
 
-/// The scalar a target image computes with, which decides what its frames must equal.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Scalar {
-    /// `f32`: bit for bit the SIL's frames (the SIL computes in `f32`).
-    F32,
-    /// Q32.32 (`controller::scalar::Fixed`): bit for bit a host run of the same firmware code
-    /// in fixed point; the difference from the SIL's `f32` frames is reported, not failed.
-    Fixed,
-}
-
-impl Scalar {
-    /// The scalar of a target image's name: its part after the last `-` (`m3-fixed`: fixed).
-    pub fn of_target(name: &str) -> Option<Scalar> {
-        match name.rsplit('-').next() {
-            Some("f32") => Some(Scalar::F32),
-            Some("fixed") => Some(Scalar::Fixed),
-            _ => None,
-        }
-    }
+/// The scalar part of a target image's name (after its last `-`: `m3-fixed` computes in
+/// `fixed`), as one of the app's scalars names itself ([`fw_app::Scalar::NAME`]).
+pub fn scalar_of(target: &str) -> Option<&'static str> {
+    let part = target.rsplit('-').next()?;
+    [<f32 as Scalar>::NAME, <Fixed as Scalar>::NAME]
+        .into_iter()
+        .find(|name| *name == part)
 }
 
 /// Limits of one target image (a table of `ci/budgets.toml`).
@@ -84,8 +74,8 @@ pub struct Summary {
     /// The target image: core and scalar (`m4f-f32`, `m3-fixed`, …).
     pub target: String,
     /// What `cycles_compared`, `mismatches` and `status_mismatches` compare with: `sil` (the
-    /// SIL's recorded frames, `f32`) or `host` (a host run of the same code in the target's
-    /// scalar, for fixed point).
+    /// SIL's recorded frames, `f32`) or `sil_fixed` (the SIL's frames recorded with
+    /// `--scalar fixed`, for a fixed-point image).
     pub compared_with: &'static str,
     /// Cases replayed (SIL cases and full-load cases).
     pub cases: u64,
@@ -111,13 +101,14 @@ pub struct Summary {
     pub static_ram_bytes: u64,
     /// Stack high-water mark (bytes).
     pub stack_bytes: u64,
-    /// Fixed point only: cycles whose `BrakeRequest` frame differs from the SIL's `f32` one
-    /// (the format's effect, for information; not a failure).
+    /// Fixed point only: cycles whose `BrakeRequest` frame differs from an `f32` run of the
+    /// same code over the same received frames (the format's effect, for information; not a
+    /// failure).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sil_f32_request_differences: Option<u64>,
+    pub f32_request_differences: Option<u64>,
     /// Fixed point only: the same for `ControllerStatus`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub sil_f32_status_differences: Option<u64>,
+    pub f32_status_differences: Option<u64>,
 }
 
 /// The SIL controller's frames of one slot (`reference.bin`, one per SIL cycle).
@@ -143,19 +134,20 @@ pub struct Comparison {
     pub cycles: u64,
     /// Cycles compared with the SIL's frames.
     pub sil_cycles: u64,
-    /// Cycles whose `BrakeRequest` frame differs from the reference's (the SIL's for `f32`,
-    /// the host run's for fixed point).
+    /// Cycles whose `BrakeRequest` frame differs from the SIL's (recorded in the target's
+    /// scalar).
     pub request_mismatches: u64,
-    /// Cycles whose `ControllerStatus` frame differs from the reference's.
-    pub status_mismatches: u64,
-    /// Cycles whose `BrakeRequest` frame differs from the SIL's (equal to
-    /// `request_mismatches` for `f32`).
-    pub sil_request_differences: u64,
     /// Cycles whose `ControllerStatus` frame differs from the SIL's.
-    pub sil_status_differences: u64,
-    /// What the frames were compared with.
-    pub scalar: Option<Scalar>,
-    /// Cycles whose outputs or frames differ from the host's run of the same firmware code.
+    pub status_mismatches: u64,
+    /// Fixed point: cycles whose `BrakeRequest` frame differs from an `f32` host run over
+    /// the same frames (0 for `f32`).
+    pub f32_request_differences: u64,
+    /// The same for `ControllerStatus`.
+    pub f32_status_differences: u64,
+    /// The target's scalar ([`fw_app::Scalar::NAME`]); empty before a comparison.
+    pub scalar: &'static str,
+    /// Cycles whose outputs, frames or rejected-frame count differ from the host's run of
+    /// the same firmware code.
     pub host_mismatches: u64,
     /// Frames the target's decoder rejected.
     pub rejected: u64,
@@ -173,30 +165,32 @@ pub struct Comparison {
     pub missing: u64,
 }
 
-/// Compares the target's results with the SIL's frames (`reference`) and with the host's run
-/// of the same codec and controller over the trace, in the target's `scalar`: for `f32` the
-/// frames must equal the SIL's, for fixed point the host run's (the SIL computes in `f32`).
-pub fn compare(
+/// Compares the target's results, computed in `S`, with the SIL's frames (`reference`,
+/// recorded by the SIL in `S` too: `sil run --scalar S::NAME`) and with the host's run of the
+/// same code over the trace (`fw_app::can_io::can_cycle`, in `S`): both bit for bit. For a
+/// fixed-point `S` the frames' difference from an `f32` host run is counted (information).
+pub fn compare<S: Scalar>(
     trace: &[u8],
     reference: &[u8],
     target: &[u8],
-    scalar: Scalar,
 ) -> Result<Comparison, Error> {
-    let host = match scalar {
-        Scalar::F32 => host_run::<f32>(trace)?,
-        Scalar::Fixed => host_run::<controller::scalar::Fixed>(trace)?,
+    let host = host_run::<S>(trace)?;
+    let host_f32 = if S::NAME == <f32 as Scalar>::NAME {
+        None
+    } else {
+        Some(host_run::<f32>(trace)?)
     };
     let results: Vec<CycleResult> = frames_of(target, "outputs.bin")?;
     let sil: Vec<Reference> = frames_of(reference, "reference.bin")?;
     let mut c = Comparison {
         cases: host.cases,
         missing: host.cycles.len().abs_diff(results.len()) as u64,
-        scalar: Some(scalar),
+        scalar: S::NAME,
         ..Comparison::default()
     };
     let mut sil_by_cycle: HashMap<(u32, u32), &Reference> =
         sil.iter().map(|r| ((r.case, r.cycle), r)).collect();
-    for (h, got) in host.cycles.iter().zip(results.iter()) {
+    for (i, (h, got)) in host.cycles.iter().zip(results.iter()).enumerate() {
         c.cycles += 1;
         c.rejected += u64::from(got.rejected);
         let cost = (u64::from(got.cost.total()), u64::from(got.cost.step));
@@ -210,17 +204,17 @@ pub fn compare(
         *ph = (ph.0.max(phases.0), ph.1.max(phases.1));
         let mut bad = (got.case, got.cycle) != (h.case, h.cycle)
             || !same_bits(&h.outputs, &got.outputs)
-            || h.frames != got.frames.as_slice();
+            || h.frames != got.frames.as_slice()
+            || h.rejected != got.rejected;
         c.host_mismatches += u64::from(bad);
+        if let Some(f32_run) = host_f32.as_ref().and_then(|r| r.cycles.get(i)) {
+            let (req, status) = frame_mismatches(&f32_run.frames, &got.frames);
+            c.f32_request_differences += u64::from(req);
+            c.f32_status_differences += u64::from(status);
+        }
         if let Some(r) = sil_by_cycle.remove(&(got.case, got.cycle)) {
             c.sil_cycles += 1;
-            let (sil_req, sil_status) = frame_mismatches(&r.frames, &got.frames);
-            c.sil_request_differences += u64::from(sil_req);
-            c.sil_status_differences += u64::from(sil_status);
-            let (req, status) = match scalar {
-                Scalar::F32 => (sil_req, sil_status),
-                Scalar::Fixed => frame_mismatches(&h.frames, &got.frames),
-            };
+            let (req, status) = frame_mismatches(&r.frames, &got.frames);
             c.request_mismatches += u64::from(req);
             c.status_mismatches += u64::from(status);
             bad |= req || status;
@@ -267,20 +261,43 @@ struct HostCycle {
     cycle: u32,
     outputs: Outputs,
     frames: Vec<RawFrame>,
+    rejected: u16,
 }
 
-/// The host's run of the trace: the firmware's own codec and the controller.
+/// The host's run of the trace: the firmware's own task, codec and CAN cycle.
 struct HostRun {
     cases: u64,
     cycles: Vec<HostCycle>,
 }
 
-fn host_run<S: Scalar_>(trace: &[u8]) -> Result<HostRun, Error> {
+/// An output line of the host's task: driven, never failing (the target's lines are not
+/// part of what it reports).
+struct HostLine;
+
+impl embedded_hal::digital::ErrorType for HostLine {
+    type Error = Infallible;
+}
+
+impl embedded_hal::digital::OutputPin for HostLine {
+    fn set_low(&mut self) -> Result<(), Infallible> {
+        Ok(())
+    }
+    fn set_high(&mut self) -> Result<(), Infallible> {
+        Ok(())
+    }
+}
+
+/// The task as the host runs it.
+type HostTask<S> = Task<HostLine, HostLine, S>;
+
+/// The board's replay on the host: per case a task in its initial state and a fresh codec
+/// (the board restarts and resets them), per cycle [`host_cycle`].
+fn host_run<S: Scalar>(trace: &[u8]) -> Result<HostRun, Error> {
     let mut run = HostRun {
         cases: 0,
         cycles: Vec::new(),
     };
-    let mut current: Option<(u32, u32, Controller<S>, DbcCodec)> = None;
+    let mut current: Option<(u32, u32, HostTask<S>, DbcCodec)> = None;
     const FILE: &str = "traces.bin";
     let framing = |source| Error::Frame { file: FILE, source };
     for body in pil_trace::after_magic(trace).map_err(framing)? {
@@ -290,18 +307,20 @@ fn host_run<S: Scalar_>(trace: &[u8]) -> Result<HostRun, Error> {
                     .params
                     .validate::<S>()
                     .map_err(|source| Error::Params { case: h.id, source })?;
+                let task = Task::with_scalar(params, HostLine, HostLine);
                 let codec = DbcCodec::new(AdapterConfig::default());
-                current = Some((h.id, 0, Controller::new(params), codec));
+                current = Some((h.id, 0, task, codec));
                 run.cases += 1;
             }
             Record::Cycle(cy) => {
-                let (case, k, ctl, codec) = current.as_mut().ok_or(Error::CycleBeforeCase)?;
-                let (outputs, frames) = host_cycle(ctl, codec, &cy);
+                let (case, k, task, codec) = current.as_mut().ok_or(Error::CycleBeforeCase)?;
+                let (outputs, frames, rejected) = host_cycle(task, codec, &cy)?;
                 run.cycles.push(HostCycle {
                     case: *case,
                     cycle: *k,
                     outputs,
                     frames,
+                    rejected,
                 });
                 *k += 1;
             }
@@ -311,22 +330,18 @@ fn host_run<S: Scalar_>(trace: &[u8]) -> Result<HostRun, Error> {
     Ok(run)
 }
 
-/// What the board's `can_cycle` does with one cycle, on the host, in the scalar `S` (through
-/// the task's own boundary, `fw_app::Scalar::step_wire`).
-fn host_cycle<S: Scalar_>(
-    ctl: &mut Controller<S>,
+/// One cycle of the trace as the board replays it: its frames through a [`TraceBus`] into
+/// `fw_app::can_io::can_cycle` (decode, step in `S`, encode, transmit, lines), the same code
+/// the target runs. Returns the outputs, the frames transmitted and the frames rejected.
+fn host_cycle<S: Scalar>(
+    task: &mut HostTask<S>,
     codec: &mut DbcCodec,
     cy: &Cycle,
-) -> (Outputs, Vec<RawFrame>) {
-    for f in &cy.frames {
-        let frame = CanFrame::from_parts(f.id, &f.data, usize::from(f.len));
-        Codec::<CanFrame>::receive(codec, cy.now, &frame);
-    }
-    let inputs = Codec::<CanFrame>::inputs(codec, cy.now);
-    let outputs = S::step_wire(ctl, cy.now, &inputs);
-    let tx = Codec::<CanFrame>::encode(codec, cy.now, &outputs);
-    let frames = tx.iter().filter_map(raw_of).collect();
-    (outputs, frames)
+) -> Result<(Outputs, Vec<RawFrame>, u16), Error> {
+    let mut bus = TraceBus::new(&cy.frames);
+    let (lines, stats) = can_cycle(task, &mut bus, codec, cy.now);
+    let outputs = lines.map_err(|e| Error::HostLine(e.line))?;
+    Ok((outputs, bus.transmitted().to_vec(), stats.rejected))
 }
 
 /// A `can_dbc` frame as a trace frame.
@@ -347,10 +362,10 @@ pub fn summary(
     sizes: Sizes,
     sil_cases: u64,
 ) -> Summary {
-    let fixed = c.scalar == Some(Scalar::Fixed);
+    let fixed = c.scalar == <Fixed as Scalar>::NAME;
     Summary {
         target: target.into(),
-        compared_with: if fixed { "host" } else { "sil" },
+        compared_with: if fixed { "sil_fixed" } else { "sil" },
         cases: c.cases,
         sil_cases,
         cycles_compared: c.sil_cycles,
@@ -370,8 +385,8 @@ pub fn summary(
         flash_bytes: sizes.flash,
         static_ram_bytes: sizes.static_ram,
         stack_bytes: u64::from(report.stack_bytes),
-        sil_f32_request_differences: fixed.then_some(c.sil_request_differences),
-        sil_f32_status_differences: fixed.then_some(c.sil_status_differences),
+        f32_request_differences: fixed.then_some(c.f32_request_differences),
+        f32_status_differences: fixed.then_some(c.f32_status_differences),
     }
 }
 
@@ -444,7 +459,7 @@ pub fn failures(s: &Summary, c: &Comparison, r: &TargetReport, b: &Budgets) -> V
         f.push(format!(
             "target differs: {} BrakeRequest and {} ControllerStatus mismatches with the {}, {} with the host run, {} cycles missing; first at (case, cycle) {:?}",
             c.request_mismatches, c.status_mismatches,
-            if c.scalar == Some(Scalar::Fixed) { "host run's frames (fixed point)" } else { "SIL" },
+            if c.scalar == <Fixed as Scalar>::NAME { "SIL's fixed-point recording" } else { "SIL" },
             c.host_mismatches, c.missing, c.first_mismatches
         ));
     }
@@ -576,7 +591,7 @@ mod tests {
         let file: BudgetFile = toml::from_str(&text).unwrap();
         for t in ["m4f-f32", "m3-f32", "m3-fixed", "m0-fixed"] {
             assert!(file.contains_key(t), "{t}");
-            assert!(Scalar::of_target(t).is_some(), "{t}");
+            assert!(scalar_of(t).is_some(), "{t}");
         }
     }
 
@@ -604,21 +619,37 @@ mod compare_tests {
     use controller::io::{EgoState, Inputs, ObjectClass, V2xObject};
     use controller::params::Params;
     use controller::time::Instant;
+    use controller::Controller;
     use pil_trace::{CaseHeader, Cost};
 
-    /// A crossing car over V2X, 300 cycles through the SIL's `CanLink`: the trace, the SIL's
-    /// reference frames, and the host's own results as a faithful target would write them.
-    fn recorded() -> (Vec<u8>, Vec<u8>, Vec<CycleResult>) {
-        recorded_in::<f32>()
+    /// How the SIL's controller steps over CAN in `S` (`sil/src/run/ecu.rs`, `Ctl::step`).
+    type SilStep<S> = fn(&mut Controller<S>, Instant, &Inputs) -> Outputs;
+
+    /// The SIL in `f32`: the step itself.
+    fn sil_f32(c: &mut Controller<f32>, now: Instant, i: &Inputs) -> Outputs {
+        c.step(now, i)
     }
 
-    /// [`recorded`] with a target computing in `S`.
-    fn recorded_in<S: Scalar_>() -> (Vec<u8>, Vec<u8>, Vec<CycleResult>) {
+    /// The SIL in fixed point (`--scalar fixed`): the NaN-safe boundary, the outputs to `f32`.
+    fn sil_fixed(c: &mut Controller<Fixed>, now: Instant, i: &Inputs) -> Outputs {
+        c.step_f32(now, i).to_f32()
+    }
+
+    /// A crossing car over V2X, 300 cycles through the SIL's `CanLink` in `f32`: the trace,
+    /// the SIL's reference frames, and the host's own results as a faithful target would
+    /// write them.
+    fn recorded() -> (Vec<u8>, Vec<u8>, Vec<CycleResult>) {
+        recorded_in::<f32>(sil_f32)
+    }
+
+    /// [`recorded`] with the SIL and the target computing in `S`, the SIL stepping with
+    /// `sil_step` through its own codec (`CanLink`), the target through `fw_app`'s.
+    fn recorded_in<S: Scalar>(sil_step: SilStep<S>) -> (Vec<u8>, Vec<u8>, Vec<CycleResult>) {
         let params = Params::default();
         let mut link = CanLink::new(AdapterConfig::default());
-        let mut sil: Controller = Controller::new(params.validate().unwrap());
+        let mut sil = Controller::<S>::new(params.validate().unwrap());
         let (mut target, mut codec) = (
-            Controller::<S>::new(params.validate().unwrap()),
+            Task::with_scalar(params.validate::<S>().unwrap(), HostLine, HostLine),
             DbcCodec::new(AdapterConfig::default()),
         );
         let mut trace = pil_trace::MAGIC.to_vec();
@@ -635,7 +666,7 @@ mod compare_tests {
             let inputs = link
                 .inputs(now, &world(k), |f| input.push(raw_of(f).unwrap()).unwrap())
                 .unwrap();
-            let out = sil.step(now, &inputs);
+            let out = sil_step(&mut sil, now, &inputs);
             let mut frames = Vec::new();
             link.request(now, &out, |f| frames.push(raw_of(f).unwrap()))
                 .unwrap();
@@ -647,7 +678,7 @@ mod compare_tests {
                 frames,
             };
             pil_trace::write_frame(&mut reference, &r).unwrap();
-            let (outputs, tx) = host_cycle(&mut target, &mut codec, &cy);
+            let (outputs, tx, rejected) = host_cycle(&mut target, &mut codec, &cy).unwrap();
             let cost = Cost {
                 receive: 100,
                 step: 1000 + k,
@@ -658,7 +689,7 @@ mod compare_tests {
                 case: 1,
                 cycle: k,
                 cost,
-                rejected: 0,
+                rejected,
                 frames,
                 outputs,
             });
@@ -702,7 +733,7 @@ mod compare_tests {
     #[test]
     fn identical_frames_compare_clean_and_the_worst_cycle_is_found() {
         let (trace, reference, results) = recorded();
-        let c = compare(&trace, &reference, &encode(&results), Scalar::F32).unwrap();
+        let c = compare::<f32>(&trace, &reference, &encode(&results)).unwrap();
         assert_eq!((c.cases, c.cycles, c.sil_cycles), (1, 300, 300));
         let bad = (
             c.request_mismatches,
@@ -721,15 +752,14 @@ mod compare_tests {
     }
 
     #[test]
-    fn a_fixed_point_target_is_compared_with_the_host_run_in_fixed_point() {
-        use controller::scalar::Fixed;
-        let (trace, reference, results) = recorded_in::<Fixed>();
-        let c = compare(&trace, &reference, &encode(&results), Scalar::Fixed).unwrap();
+    fn a_fixed_point_target_is_compared_with_the_sils_fixed_point_recording() {
+        let (trace, reference, results) = recorded_in::<Fixed>(sil_fixed);
+        let c = compare::<Fixed>(&trace, &reference, &encode(&results)).unwrap();
         assert_eq!(
             (c.sil_cycles, c.request_mismatches, c.status_mismatches),
             (300, 0, 0)
         );
-        assert_eq!((c.host_mismatches, c.missing), (0, 0));
+        assert_eq!((c.host_mismatches, c.missing, c.scalar), (0, 0, "fixed"));
         let s = summary(
             "m3-fixed",
             &c,
@@ -737,24 +767,44 @@ mod compare_tests {
             Sizes::default(),
             1,
         );
-        assert_eq!(s.compared_with, "host");
-        assert_eq!(s.sil_f32_status_differences, Some(c.sil_status_differences));
-        // A flipped bit is a mismatch with the host's fixed-point frames, not only the SIL's.
+        assert_eq!(s.compared_with, "sil_fixed");
+        assert_eq!(s.f32_status_differences, Some(c.f32_status_differences));
+        // On this episode the format changes no frame: the f32 run over the same frames
+        // sends what the SIL sent in f32.
+        assert_eq!(
+            (c.f32_request_differences, c.f32_status_differences),
+            (0, 0)
+        );
+        let (_, reference_f32, _) = recorded();
+        assert_eq!(reference_f32, reference);
+        // The frames are held to the SIL's recording itself, not only to the host run: a
+        // recording that differs in one bit is a mismatch although the host run agrees.
+        let mut sil: Vec<Reference> = frames_of(&reference, "reference.bin").unwrap();
+        sil[100].frames[1].data[2] ^= 0x10;
+        let mut other = Vec::new();
+        for r in &sil {
+            pil_trace::write_frame(&mut other, r).unwrap();
+        }
+        let c = compare::<Fixed>(&trace, &other, &encode(&results)).unwrap();
+        assert_eq!((c.request_mismatches, c.status_mismatches), (0, 1));
+        assert_eq!(c.host_mismatches, 0);
+        assert_eq!(c.first_mismatches, vec![(1, 100)]);
+        // A flipped bit is a mismatch with the SIL's fixed-point frames and the host run's.
         let mut bad = results.clone();
         bad[200].frames[0].data[3] ^= 1;
-        let c = compare(&trace, &reference, &encode(&bad), Scalar::Fixed).unwrap();
+        let c = compare::<Fixed>(&trace, &reference, &encode(&bad)).unwrap();
         assert_eq!((c.request_mismatches, c.host_mismatches), (1, 1));
         assert_eq!(c.first_mismatches, vec![(1, 200)]);
-        assert_eq!(Scalar::of_target("m0-fixed"), Some(Scalar::Fixed));
-        assert_eq!(Scalar::of_target("m4f-f32"), Some(Scalar::F32));
-        assert_eq!(Scalar::of_target("m4f"), None);
+        assert_eq!(scalar_of("m0-fixed"), Some("fixed"));
+        assert_eq!(scalar_of("m4f-f32"), Some("f32"));
+        assert_eq!(scalar_of("m4f"), None);
     }
 
     #[test]
     fn one_bit_of_one_brake_request_frame_is_a_mismatch() {
         let (trace, reference, mut results) = recorded();
         results[200].frames[0].data[3] ^= 1;
-        let c = compare(&trace, &reference, &encode(&results), Scalar::F32).unwrap();
+        let c = compare::<f32>(&trace, &reference, &encode(&results)).unwrap();
         assert_eq!(
             (c.request_mismatches, c.status_mismatches, c.host_mismatches),
             (1, 0, 1)
@@ -766,7 +816,7 @@ mod compare_tests {
     fn a_missing_status_frame_and_a_missing_cycle_are_reported() {
         let (trace, reference, mut results) = recorded();
         results[10].frames.pop();
-        let c = compare(&trace, &reference, &encode(&results[..299]), Scalar::F32).unwrap();
+        let c = compare::<f32>(&trace, &reference, &encode(&results[..299])).unwrap();
         assert_eq!((c.request_mismatches, c.status_mismatches), (0, 1));
         assert_eq!(
             c.missing, 2,

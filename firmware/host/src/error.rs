@@ -68,6 +68,8 @@ pub enum Error {
     CycleBeforeCase,
     /// `report.bin` holds no report.
     EmptyReport,
+    /// An output line of the host's run of the task failed (its lines cannot: a bug).
+    HostLine(fw_app::Line),
     /// The target image's name has no table in the budgets file or no scalar part
     /// (`-f32`, `-fixed`).
     Target(String),
@@ -114,6 +116,7 @@ impl fmt::Display for Error {
             Error::Elf(e) => write!(f, "ELF: {e}"),
             Error::CycleBeforeCase => f.write_str("traces.bin: a cycle before any case"),
             Error::EmptyReport => f.write_str("report.bin is empty"),
+            Error::HostLine(line) => write!(f, "the host run's {line:?} line failed"),
             Error::Target(t) => write!(
                 f,
                 "target image '{t}': no table of that name in the budgets, or no scalar (-f32, -fixed) in the name"
@@ -139,6 +142,7 @@ impl std::error::Error for Error {
             Error::Usage(_)
             | Error::CycleBeforeCase
             | Error::EmptyReport
+            | Error::HostLine(_)
             | Error::Target(_)
             | Error::CaseMix(_)
             | Error::Checks(_) => None,

@@ -7,9 +7,10 @@
 //!                                              DIR/reference.bin (the SIL's output frames) and
 //!                                              DIR/cases.json; check the case mix
 //! pil-host check DIR --elf ELF --budgets TOML [--target NAME]
-//!                                              compare DIR/outputs.bin with the reference frames
-//!                                              (f32: the SIL's; fixed: a host run in fixed point)
-//!                                              and the host run, check NAME's budgets (default
+//!                                              compare DIR/outputs.bin with the SIL's frames
+//!                                              (DIR/reference.bin, recorded by the SIL in the
+//!                                              image's scalar) and with a host run of the same
+//!                                              fw_app code, check NAME's budgets (default
 //!                                              m4f-f32; the name's scalar part, f32 or fixed,
 //!                                              picks the scalar), write DIR/summary.json
 //! pil-host sizes ELF                           print an image's flash and static RAM
@@ -24,7 +25,7 @@ mod error;
 mod sil;
 
 use brake_can_bridge::encode::VehicleEncoder;
-use check::{Reference, Scalar, FULL_LOAD_CASES};
+use check::{Reference, FULL_LOAD_CASES};
 use controller::params::Params;
 use controller::time::Instant;
 use error::Error;
@@ -226,7 +227,7 @@ fn parse_check(args: &[String]) -> Result<CheckArgs, Error> {
 /// The back-to-back comparison, the budgets and `summary.json`.
 fn check(a: &CheckArgs) -> Result<(), Error> {
     let dir = &a.dir;
-    let scalar = Scalar::of_target(&a.target).ok_or_else(|| Error::Target(a.target.clone()))?;
+    let scalar = check::scalar_of(&a.target).ok_or_else(|| Error::Target(a.target.clone()))?;
     let read = |p: &Path| fs::read(p).map_err(Error::io(p));
     let text = fs::read_to_string(&a.budgets).map_err(Error::io(&a.budgets))?;
     let mut file: check::BudgetFile = toml::from_str(&text).map_err(|source| Error::Toml {
@@ -236,12 +237,16 @@ fn check(a: &CheckArgs) -> Result<(), Error> {
     let budgets = file
         .remove(&a.target)
         .ok_or_else(|| Error::Target(a.target.clone()))?;
-    let comparison = check::compare(
-        &read(&dir.join("traces.bin"))?,
-        &read(&dir.join("reference.bin"))?,
-        &read(&dir.join("outputs.bin"))?,
-        scalar,
-    )?;
+    let (trace, reference, outputs) = (
+        read(&dir.join("traces.bin"))?,
+        read(&dir.join("reference.bin"))?,
+        read(&dir.join("outputs.bin"))?,
+    );
+    let comparison = if scalar == <f32 as fw_app::Scalar>::NAME {
+        check::compare::<f32>(&trace, &reference, &outputs)?
+    } else {
+        check::compare::<controller::scalar::Fixed>(&trace, &reference, &outputs)?
+    };
     let sil_cases = comparison.cases.saturating_sub(MIXES.len() as u64);
     let report_bytes = read(&dir.join("report.bin"))?;
     let report: TargetReport = check::frames_of(&report_bytes, "report.bin")?
@@ -261,8 +266,8 @@ fn check(a: &CheckArgs) -> Result<(), Error> {
 }
 
 fn print_table(s: &check::Summary, c: &check::Comparison, r: &TargetReport, l: &check::Limits) {
-    let with = if s.compared_with == "host" {
-        "the host run's frames (same scalar)"
+    let with = if s.compared_with == "sil_fixed" {
+        "the SIL's fixed-point recording"
     } else {
         "the SIL"
     };
@@ -270,10 +275,9 @@ fn print_table(s: &check::Summary, c: &check::Comparison, r: &TargetReport, l: &
         "{}: cases {} ({} from the SIL), cycles compared with {with} {}: BrakeRequest mismatches {}, ControllerStatus mismatches {}; with the host run ({} cycles): {} mismatches",
         s.target, s.cases, s.sil_cases, s.cycles_compared, s.mismatches, s.status_mismatches, c.cycles, c.host_mismatches
     );
-    if let (Some(req), Some(status)) = (s.sil_f32_request_differences, s.sil_f32_status_differences)
-    {
+    if let (Some(req), Some(status)) = (s.f32_request_differences, s.f32_status_differences) {
         println!(
-            "against the SIL's f32 frames (information): BrakeRequest differs in {req} cycles, ControllerStatus in {status}"
+            "against an f32 run over the same frames (information): BrakeRequest differs in {req} cycles, ControllerStatus in {status}"
         );
     }
     println!(

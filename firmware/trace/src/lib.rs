@@ -12,6 +12,8 @@
 //! - **Results** (target → host, `outputs.bin`): one [`CycleResult`] frame per cycle replayed
 //!   (the frames the target transmitted, its outputs, the instructions per phase);
 //!   `report.bin`: one [`TargetReport`] frame.
+//! - **Bus** ([`TraceBus`]): the `nb::Can` a cycle of the trace is replayed through, on the
+//!   target and in the host's run of the same code.
 //!
 //! ```
 //! use controller::{params::Params, time::Instant};
@@ -28,6 +30,10 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+
+mod bus;
+
+pub use bus::{NoError, TraceBus};
 
 use controller::io::Outputs;
 use controller::params::Params;

@@ -7,7 +7,7 @@ pub mod batch;
 pub mod case;
 pub mod cohort;
 
-pub use crate::link::ecu::{outputs_f32, BusStats};
+pub use crate::link::ecu::BusStats;
 pub use crate::link::error::HarnessError;
 pub use crate::link::harness::{controller_params, with_ego_shape, Harness, Transport};
 pub use batch::{run_all, run_all_over, run_harnesses, CaseResult, ConfigRun};

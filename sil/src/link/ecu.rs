@@ -6,12 +6,9 @@ use crate::link::timing::Histogram;
 use crate::model::config::Scalar;
 use brake_can_bridge::fault::FaultStats;
 use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
-use controller::io::{
-    BrakeLevel, BrakeRequest, CriticalObject, Diagnostics, Health, Inputs, Outputs,
-    StageDiagnostics,
-};
+use controller::io::{BrakeLevel, BrakeRequest, Health, Inputs, Outputs};
 use controller::manager::Phase;
-use controller::scalar::{Fixed, Real};
+use controller::scalar::Fixed;
 use controller::time::Instant;
 use controller::Controller;
 use serde::Serialize;
@@ -55,7 +52,7 @@ impl Ctl {
     pub(crate) fn step(&mut self, now: Instant, inputs: &Inputs<f32>) -> Outputs<f32> {
         match self {
             Ctl::F32(c) => c.step(now, inputs),
-            Ctl::Fixed(c) => outputs_f32(&c.step_f32(now, inputs)),
+            Ctl::Fixed(c) => c.step_f32(now, inputs).to_f32(),
         }
     }
 
@@ -80,50 +77,8 @@ impl Ctl {
     pub(crate) fn idle_request(&self) -> BrakeRequest<f32> {
         match self {
             Ctl::F32(c) => c.idle_request(),
-            Ctl::Fixed(c) => {
-                outputs_f32(&Outputs {
-                    request: c.idle_request(),
-                    diagnostics: Diagnostics::default(),
-                })
-                .request
-            }
+            Ctl::Fixed(c) => c.idle_request().to_f32(),
         }
-    }
-}
-
-/// Every number of `out` converted to `f32` ([`Real::to_f32`]), as the ECU puts it on the bus.
-pub fn outputs_f32<S: Real>(out: &Outputs<S>) -> Outputs<f32> {
-    let stage = |s: &StageDiagnostics<S>| StageDiagnostics {
-        x_stop: s.x_stop.to_f32(),
-        distance_condition: s.distance_condition,
-        ttc_condition: s.ttc_condition,
-        triggered: s.triggered,
-        active: s.active,
-        threat: s.threat,
-    };
-    let d = &out.diagnostics;
-    Outputs {
-        request: BrakeRequest {
-            level: out.request.level,
-            target_decel: out.request.target_decel.to_f32(),
-            jerk: out.request.jerk.to_f32(),
-        },
-        diagnostics: Diagnostics {
-            critical: d.critical.map(|c| CriticalObject {
-                id: c.id,
-                sources: c.sources,
-                class: c.class,
-                ttc: c.ttc.to_f32(),
-                x_crash: c.x_crash.to_f32(),
-            }),
-            partial: stage(&d.partial),
-            emergency: stage(&d.emergency),
-            driver_override: d.driver_override,
-            tracks: d.tracks,
-            sensor_objects: d.sensor_objects,
-            counters: d.counters,
-            faults: d.faults,
-        },
     }
 }
 

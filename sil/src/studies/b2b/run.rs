@@ -11,7 +11,6 @@
 use crate::engine::batch::chunk_len;
 use crate::engine::case::{NoObserver, Observer, Outcome, SlotView};
 use crate::engine::run_case;
-use crate::link::ecu::outputs_f32;
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
 use crate::link::harness::Transport;
@@ -102,7 +101,7 @@ struct Shadow {
 impl Observer for Shadow {
     fn slot(&mut self, view: &SlotView<'_>) {
         let now = Instant::from_micros(view.k as i64 * self.slot_us);
-        let fixed = outputs_f32(&self.ctl.step_f32(now, view.inputs));
+        let fixed = self.ctl.step_f32(now, view.inputs).to_f32();
         self.diffs.note(view.outputs, &fixed, self.horizon_s);
     }
 }

@@ -6,7 +6,8 @@
 #   Always: 200 random in-range CAMs encoded by asn1tools, decoded and encoded again by v2x
 #   (seed 1), and inputs that v2x must refuse. With CSV JSON (a `sil run` CAM log and its
 #   `--json` recording): every sent CAM decoded by asn1tools equals the fields the SIL meant
-#   to send, and every lost or received CAM carries the bytes of a sent one.
+#   to send, and every lost or received CAM carries the bytes of a sent one; a CSV without a
+#   CAM row fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Its own environment, as ci/dask-sweep has (ASN1_VENV chooses another).
@@ -21,6 +22,11 @@ fi
 for f in "$@"; do
     [[ -s "$f" ]] || { echo "cam_check.sh: no file at $f" >&2; exit 1; }
 done
+# A CAM log with a header and no row would pass the check below without checking anything.
+if [[ $# -eq 2 ]] && [[ "$(tail -n +2 "$1" | grep -c '[^[:space:]]')" -eq 0 ]]; then
+    echo "cam_check.sh: $1 has no CAM rows (a header only): the sil run sent no CAM to check" >&2
+    exit 1
+fi
 
 python="$(ci_python asn1tools)"
 

@@ -10,6 +10,14 @@ cd "$(dirname "$0")/.."
 # shellcheck source=ci/lib.sh
 source ci/lib.sh
 
+# CI never rewrites a golden file: no bless switch of the test suites reaches them (BLESS,
+# CONTROLLER_BLESS, CAN_DBC_BLESS, any other *BLESS, and trybuild's TRYBUILD=overwrite).
+for var in $(compgen -e); do
+    if [[ "$var" = *BLESS || "$var" = TRYBUILD ]]; then
+        ci_say "ignoring $var=${!var}: CI compares with the golden files, it never rewrites them"
+        unset "$var"
+    fi
+done
 echo "ci/test.sh: installs if missing: rustup rustfmt clippy + target thumbv7em-none-eabihf;" \
     "Debian qemu-system-arm (apt-get, needs root or sudo); cargo defmt-print;" \
     "Python cantools in target/ci-venv, dask + distributed in target/dask-venv," \

@@ -29,8 +29,8 @@ check() {
 
 # The SIL case over CAN; fails unless it crashed after both stages fired.
 sil_log() {
-    cargo build --quiet --release -p sil
-    "$target_dir/release/sil" run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
+    ci_sil
+    "$SIL" run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
         --sensor min --system two_stage --ttc 1.25 --candump "$1" > "$work/sil_run.txt"
     for event in "brake request: Partial" "brake request: Emergency" "CONTACT" \
         "over CAN: .* 0 rejected, 0 lost"; do

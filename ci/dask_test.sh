@@ -5,13 +5,16 @@
 # Sets up target/dask-venv (dask, distributed from PyPI) on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=ci/lib.sh
+source ci/lib.sh
 config=sil/config/sweep_shard_test.toml
 work=target/dask-test
 rm -rf "$work" && mkdir -p "$work"
 
-cargo build --release -p sil
-target/release/sil sweep --config "$config" --out "$work/single.csv"
-SIL_SHARD_FAIL_ONCE=3 ci/dask-sweep --config "$config" --out "$work/dask.csv" --shards 8 \
+# The release sil: the one ci/test.sh built, or built here when this script runs alone.
+ci_sil
+"$SIL" sweep --config "$config" --out "$work/single.csv"
+SIL_SHARD_FAIL_ONCE=3 ci/dask-sweep --sil "$SIL" --config "$config" --out "$work/dask.csv" --shards 8 \
     --workers 2 --threads 1 2>&1 | tee "$work/dask.log"
 
 grep -q 'shard 3 failed on its first attempt on purpose .* and succeeded on a retry' "$work/dask.log" ||
@@ -20,7 +23,7 @@ grep -q 'shard 3 failed on its first attempt on purpose .* and succeeded on a re
     { echo "dask_test: not all 8 shards finished" >&2; exit 1; }
 cmp "$work/single.csv" "$work/dask.csv"
 # Without retries the injected failure must fail the sweep and leave no merged file.
-if SIL_SHARD_FAIL_ONCE=3 ci/dask-sweep --config "$config" --out "$work/no-retry.csv" --shards 8 \
+if SIL_SHARD_FAIL_ONCE=3 ci/dask-sweep --sil "$SIL" --config "$config" --out "$work/no-retry.csv" --shards 8 \
     --workers 2 --threads 1 --retries 0 >"$work/no-retry.log" 2>&1; then
     echo "dask_test: with --retries 0 the failing shard did not fail the sweep" >&2; exit 1
 fi

@@ -69,6 +69,26 @@ ci_python() {
     printf '%s\n' "$ci_venv/bin/python"
 }
 
+# ci_sil_build: build the release `sil` binary (`cargo build --release -p sil`, in the host
+# workspace's target directory: CARGO_TARGET_DIR, default target/) and export SIL, its absolute
+# path, so that the scripts run after it use that binary instead of building it again.
+ci_sil_build() {
+    local dir="${CARGO_TARGET_DIR:-target}"
+    [[ "$dir" = /* ]] || dir="$ci_root/$dir"
+    (cd "$ci_root" && CARGO_TARGET_DIR="$dir" cargo build --release -p sil) || return 1
+    export SIL="$dir/release/sil"
+}
+# ci_sil: make SIL name the release `sil`: the one the caller exported (ci/test.sh builds it
+# once, in its own step), else built (or found current) by ci_sil_build, so that each script
+# still works when run alone.
+ci_sil() {
+    if [[ -n "${SIL:-}" ]]; then
+        [[ -x "$SIL" ]] || { ci_say "SIL=$SIL is no executable sil binary"; return 1; }
+        return 0
+    fi
+    ci_sil_build
+}
+
 # ci_step NAME: start a timed step; the previous one's time is printed when the next starts.
 ci_steps=()
 ci_step_name=""

@@ -83,13 +83,13 @@ ci/panic_never.sh
 
 ci_step "record the cases with the SIL (sil run --candump --json)"
 rm -rf "$pil" && mkdir -p "$pil/sil"
-CARGO_TARGET_DIR="$sil_target" cargo build -q --release -p sil
+CARGO_TARGET_DIR="$sil_target" ci_sil
 n=0
 while read -r args; do
   n=$((n + 1))
   id=$(printf '%03d' "$n")
   # shellcheck disable=SC2086 # one line holds the case's arguments
-  "$sil_target/release/sil" run $args --candump "$pil/sil/case-$id.log" --json "$pil/sil/case-$id.json" >/dev/null
+  "$SIL" run $args --candump "$pil/sil/case-$id.log" --json "$pil/sil/case-$id.json" >/dev/null
 done < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$cases")
 echo "$n cases recorded"
 

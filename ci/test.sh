@@ -45,13 +45,16 @@ ci_step "cargo test"
 cargo test --workspace --release
 cargo test -p controller --release --features fixed
 
+ci_step "release build of sil (used by the cantools, asn1tools, Dask and PIL steps)"
+ci_sil_build
+
 ci_step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh
 
 ci_step "asn1tools cross-check of the CAMs (both ways, and every CAM of a sil run --v2x urban)"
 cams="target/ci-cams"
 mkdir -p "$cams"
-cargo run -q --release -p sil -- run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
+"$SIL" run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
     --sensor min --system two_stage --ttc 1.25 --v2x urban \
     --cam-log "$cams/urban.csv" --json "$cams/urban.json" >/dev/null
 ci/cam_check.sh "$cams/urban.csv" "$cams/urban.json"

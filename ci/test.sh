@@ -10,6 +10,14 @@ cd "$(dirname "$0")/.."
 # shellcheck source=ci/lib.sh
 source ci/lib.sh
 
+# CI never rewrites a golden file: no bless switch of the test suites reaches them (BLESS,
+# CONTROLLER_BLESS, CAN_DBC_BLESS, any other *BLESS, and trybuild's TRYBUILD=overwrite).
+for var in $(compgen -e); do
+    if [[ "$var" = *BLESS || "$var" = TRYBUILD ]]; then
+        ci_say "ignoring $var=${!var}: CI compares with the golden files, it never rewrites them"
+        unset "$var"
+    fi
+done
 echo "ci/test.sh: installs if missing: rustup rustfmt clippy + target thumbv7em-none-eabihf;" \
     "Debian qemu-system-arm (apt-get, needs root or sudo); cargo defmt-print;" \
     "Python cantools in target/ci-venv, dask + distributed in target/dask-venv," \
@@ -37,13 +45,16 @@ ci_step "cargo test"
 cargo test --workspace --release
 cargo test -p controller --release --features fixed
 
+ci_step "release build of sil (used by the cantools, asn1tools, Dask and PIL steps)"
+ci_sil_build
+
 ci_step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh
 
 ci_step "asn1tools cross-check of the CAMs (both ways, and every CAM of a sil run --v2x urban)"
 cams="target/ci-cams"
 mkdir -p "$cams"
-cargo run -q --release -p sil -- run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
+"$SIL" run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 \
     --sensor min --system two_stage --ttc 1.25 --v2x urban \
     --cam-log "$cams/urban.csv" --json "$cams/urban.json" >/dev/null
 ci/cam_check.sh "$cams/urban.csv" "$cams/urban.json"

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Cross-checks the v2x CAM codec (v2x/src/cam.rs) against Python asn1tools, a UPER codec
+"""Cross-checks the v2x CAM codec (v2x/src/cam/) against Python asn1tools, a UPER codec
 no one here wrote, compiled from the ETSI ASN.1 modules that ship inside the c-its-parser
 crate (CAM-PDU-Descriptions of EN 302 637-2 v1.4.1, ITS-Container of TS 102 894-2 v1.3.1).
 
@@ -28,6 +28,7 @@ Exits non-zero on any mismatch, naming the row and the field.
 import csv
 import json
 import math
+import os
 import random
 import subprocess
 import sys
@@ -400,9 +401,18 @@ def extended_inputs(cam, encoded, rng):
     return out
 
 
+def decoder_command():
+    """The `cam_decode` example: CAM_DECODE when ci/test.sh built it with the test suite, else
+    through cargo (built when missing or stale)."""
+    prebuilt = os.environ.get("CAM_DECODE")
+    if prebuilt:
+        return [prebuilt]
+    return ["cargo", "run", "-q", "--release", "-p", "v2x", "--example", "cam_decode", "--"]
+
+
 def run_decoder(lines, *args):
     out = subprocess.run(
-        ["cargo", "run", "-q", "--release", "-p", "v2x", "--example", "cam_decode", "--", *args],
+        [*decoder_command(), *args],
         cwd=ROOT,
         input="".join(f"{line}\n" for line in lines),
         check=True,

@@ -15,9 +15,12 @@ source ci/lib.sh
 python="$(ci_python cantools)"
 
 target_dir="${CARGO_TARGET_DIR:-target}"
-# Release, as `cargo test --release` in ci/test.sh has already built it.
-cargo build --quiet --release -p brake-can-bridge --example crossing
 decoder="$target_dir/release/examples/crossing"
+# ci/test.sh says CI_PREBUILT=1 once `cargo test --workspace --release` has built the example
+# (with the test suite's features: a `cargo build` here would compile 14 crates again).
+if [[ -z "${CI_PREBUILT:-}" || ! -x "$decoder" ]]; then
+    cargo build --quiet --release -p brake-can-bridge --example crossing
+fi
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT

@@ -45,8 +45,15 @@ ci_step "cargo test"
 cargo test --workspace --release
 cargo test -p controller --release --features fixed
 
-ci_step "release build of sil (used by the cantools, asn1tools, Dask and PIL steps)"
-ci_sil_build
+# The test suite has built the release `sil` (sil's integration tests need the binary) and the
+# examples, with its own features; a `cargo build` of them now would compile 14 crates again
+# (feature unification differs without the dev-dependencies), so the later steps use these.
+built_dir="${CARGO_TARGET_DIR:-target}"
+[[ "$built_dir" = /* ]] || built_dir="$PWD/$built_dir"
+export SIL="$built_dir/release/sil" CAM_DECODE="$built_dir/release/examples/cam_decode" CI_PREBUILT=1
+for built in "$SIL" "$CAM_DECODE"; do
+    [[ -x "$built" ]] || { echo "ci/test.sh: cargo test did not build $built" >&2; exit 1; }
+done
 
 ci_step "cantools cross-check (a sil run --candump log, and the crossing example's)"
 ci/cantools.sh

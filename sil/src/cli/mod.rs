@@ -372,7 +372,7 @@ mod tests {
     fn scalar_defaults_to_f32_and_takes_fixed() {
         match parse(&["reproduce"]).unwrap().command {
             Command::Reproduce(a) => {
-                assert_eq!(Scalar::from(a.scalar), Scalar::F32);
+                assert_eq!(a.scalar, Scalar::F32);
                 assert_eq!(a.v2x, None);
             }
             c => panic!("{c:?}"),
@@ -382,7 +382,7 @@ mod tests {
             .command
         {
             Command::Reproduce(a) => {
-                assert_eq!(Scalar::from(a.scalar), Scalar::Fixed);
+                assert_eq!(a.scalar, Scalar::Fixed);
                 assert!(a.can);
             }
             c => panic!("{c:?}"),

@@ -201,6 +201,10 @@ struct Scene<'h> {
     class: ObjectClass,
 }
 
+/// What the watched configuration answered in a slot, and what it was told (as its
+/// controller decoded it, over CAN).
+type Watched = (Outputs<f32>, Inputs<f32>);
+
 /// Who watches the first configuration, and whether idle slots may be skipped.
 struct Watch<'o, O> {
     observer: &'o mut O,
@@ -311,7 +315,7 @@ impl Cohort {
         (k, t, stamp): (usize, f64, Instant),
         timers: &mut [Option<&mut Histogram>],
         watch: &mut Watch<'_, O>,
-    ) -> Result<Option<(Outputs<f32>, Inputs<f32>)>, HarnessError> {
+    ) -> Result<Option<Watched>, HarnessError> {
         let h0 = &shared.harnesses[0];
         inputs.ego = ego_state(&self.world, self.act.decel());
         inputs.v2x.clear();

@@ -3,43 +3,25 @@
 //! it (the world's motion and contact, the severities at the end). The slot loop itself is
 //! `engine::cohort`'s; [`crate::engine::run_case`] runs one case of one configuration there.
 
-use crate::link::ecu::{BusStats, FaultOutcome};
+use crate::link::ecu::FaultOutcome;
 use crate::link::error::HarnessError;
 use crate::link::harness::Harness;
 use crate::model::actuator::{Actuator, Command};
 use crate::model::injury;
 use crate::model::scenarios::Case;
-use crate::model::{Contact, World};
+use crate::model::World;
 use brake_can_bridge::{CanFrame, LinkError};
 use controller::io::{BrakeLevel, Inputs, Outputs, Sources};
 use controller::time::Instant;
 use serde::Serialize;
 
-/// What one case ended with.
+/// What one case ended with: how it ended, as a recording holds it ([`sil_schema::Outcome`],
+/// read through this type's `Deref`), and what the studies count besides.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Outcome {
-    /// First contact, if any.
-    pub contact: Option<Contact>,
-    /// Ego occupants' severity probability (0…1).
-    pub sev_ego: f64,
-    /// Opponent's severity probability (0…1).
-    pub sev_opp: f64,
-    /// First slot time at which stage 1 fired (s).
-    pub partial_trigger_s: Option<f64>,
-    /// First slot time at which stage 2 fired (s).
-    pub emergency_trigger_s: Option<f64>,
-    /// When the case ended (s).
-    pub end_s: f64,
-    /// Slots (controller cycles) simulated, whether the controller was stepped in them or the
-    /// slot was skipped as idle.
-    pub steps: u32,
-    /// Ended by the time cap rather than by contact or settling.
-    pub capped: bool,
-    /// Ego speed at the end (m/s).
-    pub end_speed: f64,
-    /// The bus's counters (over CAN only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub bus: Option<BusStats>,
+    /// Contact, severities, trigger times, end, slots, bus counters.
+    #[serde(flatten)]
+    pub end: sil_schema::Outcome,
     /// Steps whose request was a brake (either stage): the time braked, in slots.
     pub braking_slots: u32,
     /// The sources of the critical object in the step stage 1 first fired (V2X, sensors or
@@ -51,41 +33,40 @@ pub struct Outcome {
     pub faults: Option<FaultOutcome>,
 }
 
+impl std::ops::Deref for Outcome {
+    type Target = sil_schema::Outcome;
+    fn deref(&self) -> &sil_schema::Outcome {
+        &self.end
+    }
+}
+
+impl std::ops::DerefMut for Outcome {
+    fn deref_mut(&mut self) -> &mut sil_schema::Outcome {
+        &mut self.end
+    }
+}
+
 impl Outcome {
     /// Whether it crashed.
     pub fn crashed(&self) -> bool {
         self.contact.is_some()
     }
 
-    /// The outcome as a recording holds it.
-    pub fn record(&self) -> sil_schema::Outcome {
-        sil_schema::Outcome {
-            contact: self.contact,
-            sev_ego: self.sev_ego,
-            sev_opp: self.sev_opp,
-            partial_trigger_s: self.partial_trigger_s,
-            emergency_trigger_s: self.emergency_trigger_s,
-            end_s: self.end_s,
-            steps: self.steps,
-            capped: self.capped,
-            end_speed: self.end_speed,
-            bus: self.bus,
-        }
-    }
-
     /// Nothing happened yet; the end is the time cap until contact or settling.
     pub(super) fn start(end_s: f64) -> Outcome {
         Outcome {
-            contact: None,
-            sev_ego: 0.0,
-            sev_opp: 0.0,
-            partial_trigger_s: None,
-            emergency_trigger_s: None,
-            end_s,
-            steps: 0,
-            capped: true,
-            end_speed: 0.0,
-            bus: None,
+            end: sil_schema::Outcome {
+                contact: None,
+                sev_ego: 0.0,
+                sev_opp: 0.0,
+                partial_trigger_s: None,
+                emergency_trigger_s: None,
+                end_s,
+                steps: 0,
+                capped: true,
+                end_speed: 0.0,
+                bus: None,
+            },
             braking_slots: 0,
             partial_source: None,
             faults: None,

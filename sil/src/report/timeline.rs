@@ -280,7 +280,7 @@ pub fn run_record(
         configuration: *h.sys(),
         params: *h.params().params(),
         events: events.to_vec(),
-        outcome: outcome.record(),
+        outcome: outcome.end,
         impact_kph: outcome.contact.map(|c| c.ego_speed * 3.6),
         snapshots: snapshots.to_vec(),
         v2x: None,

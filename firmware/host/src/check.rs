@@ -622,7 +622,7 @@ mod compare_tests {
     use controller::Controller;
     use pil_trace::{CaseHeader, Cost};
 
-    /// How the SIL's controller steps over CAN in `S` (`sil/src/run/ecu.rs`, `Ctl::step`).
+    /// How the SIL's controller steps over CAN in `S` (`sil/src/link/ecu.rs`, `Ctl::step`).
     type SilStep<S> = fn(&mut Controller<S>, Instant, &Inputs) -> Outputs;
 
     /// The SIL in `f32`: the step itself.

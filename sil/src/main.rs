@@ -1,4 +1,5 @@
-//! `sil`: reproduce the paper's Table V, run one case, or sweep cases.
+//! `sil`: reproduce the paper's Table V, run one case, sweep cases and merge their shards, run
+//! both scalars back to back, the encounters that must not brake, or the fault sweep.
 use clap::Parser;
 
 mod cli;

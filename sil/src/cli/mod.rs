@@ -1,5 +1,6 @@
 //! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
-//! `sweep`, `merge` and `b2b`. It is the binary's own code: the library never depends on it.
+//! `sweep`, `merge`, `b2b`, `false-activations` and `faults`. It is the binary's own code: the
+//! library never depends on it.
 
 mod b2b;
 mod error;

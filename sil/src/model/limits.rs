@@ -116,7 +116,8 @@ pub fn impact_pct(pct: f64) -> Result<f64, RangeError> {
 /// The encounters a case may have, in words (`sil run --encounter`).
 pub const ENCOUNTERS: &str = "paper, gap:PET (post-encroachment time in s, 0 < |PET| ≤ 10; \
     > 0 the opponent passes first), yield:DECEL:GAP (m/s², 0 < DECEL ≤ 10; stop gap in m, \
-    0 ≤ GAP ≤ 20), clutter:PET (V2X clutter, the opponent PET ahead, 0 < PET ≤ 10) or \
+    0 ≤ GAP ≤ 20), v2x_clutter:PET or clutter:PET (V2X clutter, the opponent PET ahead, \
+    0 < PET ≤ 10) or \
     parked_oncoming:GAP:MEET (parked rows and an oncoming car GAP m beside the ego, 0 < GAP ≤ 5, \
     fronts level MEET s before the crossing, 0 ≤ MEET ≤ 10)";
 
@@ -210,6 +211,7 @@ pub fn check_encounter(e: Encounter) -> Result<Encounter, RangeError> {
 ///     Ok(Encounter::ParkedOncoming { gap_m: 1.5, meet_s: 2.0 })
 /// );
 /// assert!(parse_encounter("parked_oncoming:0:2").is_err());
+/// assert_eq!(parse_encounter("v2x_clutter:2"), parse_encounter("clutter:2"));
 /// assert!(parse_encounter("overtake:2").unwrap_err().starts_with("unknown encounter family `overtake`"));
 /// ```
 pub fn parse_encounter(s: &str) -> Result<Encounter, String> {
@@ -222,7 +224,8 @@ pub fn parse_encounter(s: &str) -> Result<Encounter, String> {
     let e = match parts.as_slice() {
         ["paper"] => Encounter::Paper,
         ["gap", pet] => Encounter::Gap { pet_s: num(pet)? },
-        ["clutter", pet] => Encounter::Clutter { pet_s: num(pet)? },
+        // The family is `v2x_clutter` everywhere else; `clutter` is its short form.
+        ["v2x_clutter" | "clutter", pet] => Encounter::Clutter { pet_s: num(pet)? },
         ["parked_oncoming", gap, meet] => Encounter::ParkedOncoming {
             gap_m: num(gap)?,
             meet_s: num(meet)?,
@@ -232,7 +235,15 @@ pub fn parse_encounter(s: &str) -> Result<Encounter, String> {
             stop_gap_m: num(d)?,
         },
         [family, ..]
-            if !["paper", "gap", "yield", "clutter", "parked_oncoming"].contains(family) =>
+            if ![
+                "paper",
+                "gap",
+                "yield",
+                "v2x_clutter",
+                "clutter",
+                "parked_oncoming",
+            ]
+            .contains(family) =>
         {
             return Err(format!(
                 "unknown encounter family `{family}`; an encounter is {ENCOUNTERS}"

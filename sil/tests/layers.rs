@@ -187,12 +187,17 @@ fn the_modules_of_a_layer_import_each_other_without_a_cycle() {
 fn every_top_level_module_of_the_library_is_a_layer() {
     let lib = fs::read_to_string(src().join("lib.rs")).unwrap();
     let code = product_code(&lib);
-    let modules: Vec<&str> = code
+    // rustfmt sorts the declarations; the order of the layers is this test's LAYERS.
+    let modules: BTreeSet<&str> = code
         .lines()
         .filter_map(|l| l.trim().strip_prefix("pub mod "))
         .map(|l| l.trim_end_matches(';'))
         .collect();
-    assert_eq!(modules, LAYERS, "lib.rs declares the layers, bottom up");
+    assert_eq!(
+        modules,
+        LAYERS.into(),
+        "lib.rs declares the layers and nothing else"
+    );
 }
 
 #[test]

@@ -154,7 +154,10 @@ pub struct Mix {
 
 /// The `Stage` signal of a `BrakeRequest` frame (`None` when invalid or not decodable).
 pub fn stage(f: &RawFrame) -> Option<u8> {
-    BrakeRequest::from_bytes(f.bytes()).ok()?.stage().map(u8::from)
+    BrakeRequest::from_bytes(f.bytes())
+        .ok()?
+        .stage()
+        .map(u8::from)
 }
 
 /// The mix of `cases`.

@@ -15,11 +15,13 @@ source ci/lib.sh
 python="$(ci_python cantools)"
 
 target_dir="${CARGO_TARGET_DIR:-target}"
-decoder="$target_dir/release/examples/crossing"
-# ci/test.sh says CI_PREBUILT=1 once `cargo test --workspace --release` has built the example
-# (with the test suite's features: a `cargo build` here would compile 14 crates again).
-if [[ -z "${CI_PREBUILT:-}" || ! -x "$decoder" ]]; then
+# ci/test.sh names in CI_PREBUILT the directory where `cargo test --workspace` has built the
+# example (in the test profile, with the test suite's features); alone, this script builds it.
+if [[ -n "${CI_PREBUILT:-}" && -x "$CI_PREBUILT/examples/crossing" ]]; then
+    decoder="$CI_PREBUILT/examples/crossing"
+else
     cargo build --quiet --release -p brake-can-bridge --example crossing
+    decoder="$target_dir/release/examples/crossing"
 fi
 
 work="$(mktemp -d)"

@@ -42,15 +42,19 @@ cargo build -p controller --release --target thumbv7em-none-eabihf --features fi
 cargo build -p brake-can-codec -p brake-can-bridge --release --target thumbv7em-none-eabihf --no-default-features
 
 ci_step "cargo test"
-cargo test --workspace --release
-cargo test -p controller --release --features fixed
+# The test profile (opt-level 3, debug assertions and overflow checks on; no LTO, parallel
+# codegen): measured against `--release` from an empty target directory, 628 s against 873 s
+# for build and run (docs/performance.md#ci), and every test passes with the checks on.
+cargo test --workspace
+cargo test -p controller --features fixed
 
-# The test suite has built the release `sil` (sil's integration tests need the binary) and the
-# examples, with its own features; a `cargo build` of them now would compile 14 crates again
-# (feature unification differs without the dev-dependencies), so the later steps use these.
+# The test suite has built `sil` (sil's integration tests need the binary) and the examples,
+# in the test profile and with its own features; a `cargo build --release` of them now would
+# compile every crate again, so the later steps use these (debug assertions on: stricter).
 built_dir="${CARGO_TARGET_DIR:-target}"
 [[ "$built_dir" = /* ]] || built_dir="$PWD/$built_dir"
-export SIL="$built_dir/release/sil" CAM_DECODE="$built_dir/release/examples/cam_decode" CI_PREBUILT=1
+export SIL="$built_dir/debug/sil" CAM_DECODE="$built_dir/debug/examples/cam_decode"
+export CI_PREBUILT="$built_dir/debug"
 for built in "$SIL" "$CAM_DECODE"; do
     [[ -x "$built" ]] || { echo "ci/test.sh: cargo test did not build $built" >&2; exit 1; }
 done

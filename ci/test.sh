@@ -43,7 +43,7 @@ cargo build -p brake-can-codec -p brake-can-bridge --release --target thumbv7em-
 
 ci_step "cargo test"
 # The test profile (opt-level 3, debug assertions and overflow checks on; no LTO, parallel
-# codegen): measured against `--release` from an empty target directory, 628 s against 873 s
+# codegen): measured against `--release` from an empty target directory, 563 s against 873 s
 # for build and run (docs/performance.md#ci), and every test passes with the checks on.
 cargo test --workspace
 cargo test -p controller --features fixed

@@ -10,7 +10,7 @@ use crate::model::scenarios::{cases, Case};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use v2x::channel::Mode;
-use v2x::profile::ChainConfig;
+use v2x::profile::{ChainConfig, Profile};
 
 /// What `sil sweep` runs: subsets of scenarios and variations over some configurations.
 /// Missing lists mean "all".
@@ -206,6 +206,12 @@ impl SweepV2x {
 
     /// Checks the axes' values and the seed count.
     pub fn check(&self) -> Result<(), SweepV2xError> {
+        self.check_values()?;
+        self.chain_base().map(|_| ())
+    }
+
+    /// The seed count and every axis value within its range (no file read).
+    fn check_values(&self) -> Result<(), SweepV2xError> {
         if self.seeds == 0 {
             return Err(SweepV2xError::Value(
                 "sweep.v2x.seeds must be at least 1".into(),
@@ -222,21 +228,23 @@ impl SweepV2x {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The profile every point starts from, and its CAM chain (the ideal V2X has none).
+    fn chain_base(&self) -> Result<(Profile, ChainConfig), SweepV2xError> {
         let profile = load_profile(&self.profile).map_err(SweepV2xError::Profile)?;
-        match profile.chain() {
-            Some(_) => Ok(()),
-            None => Err(SweepV2xError::Ideal(self.profile.clone())),
-        }
+        let base = *profile
+            .chain()
+            .ok_or_else(|| SweepV2xError::Ideal(self.profile.clone()))?;
+        Ok((profile, base))
     }
 
     /// The columns: per configuration, per axis, per value, per seed (in that order). The
     /// AEB-only configurations have no V2X: they get one column per seed (axis `none`).
     pub fn columns(&self, systems: &[SystemConfig]) -> Result<Vec<Column>, SweepV2xError> {
-        self.check()?;
-        let profile = load_profile(&self.profile).map_err(SweepV2xError::Profile)?;
-        let base = *profile
-            .chain()
-            .ok_or_else(|| SweepV2xError::Ideal(self.profile.clone()))?;
+        self.check_values()?;
+        let (profile, base) = self.chain_base()?;
         let mut out = Vec::new();
         for sys in systems {
             let column = |axis, value, seed, cfg: ChainConfig| Column {

@@ -65,10 +65,14 @@ ci_step "firmware: fmt, clippy, host tests"
 (cd firmware && cargo clippy --all-targets -- -D warnings)
 (cd firmware/board && cargo clippy --release -- -D warnings)
 (cd firmware/board && cargo clippy --release --target thumbv6m-none-eabi --features fixed -- -D warnings)
-(cd firmware && cargo test --release)
+# The host tests in the test profile (the firmware's dev settings: opt-level "s", debug
+# assertions and overflow checks on), not --release: fat LTO on every test binary made this
+# step 368 s against 120 s for the same 51 + fixed-point tests and the pil-host build below
+# (measured from an empty firmware target on the 2-core machine under other builds).
+(cd firmware && cargo test)
 # The task in fixed point (the ECU image's second variant) on the host.
 (cd firmware && cargo clippy -p fw-app --features fixed --all-targets -- -D warnings)
-(cd firmware && cargo test --release -p fw-app --features fixed --tests) # doc tests: run above
+(cd firmware && cargo test -p fw-app --features fixed --tests) # doc tests: run above
 
 ci_step "build the firmware images (release; once each)"
 mkdir -p "$images"

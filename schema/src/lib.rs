@@ -226,6 +226,9 @@ pub enum ObstructionKind {
     ParkedCars,
     /// Only the row along the ego's path (scenario 35).
     ParkedCarsEgoRow,
+    /// Nothing blocks the view: the open test ground of a Euro NCAP crossing test (`sil ncap`);
+    /// none of the 35 scenarios uses it.
+    None,
 }
 
 /// Braking system under test.

@@ -1,5 +1,5 @@
 //! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
-//! `sweep`, `merge`, `b2b`, `false-activations` and `faults`. It is the binary's own code: the
+//! `sweep`, `merge`, `b2b`, `false-activations`, `faults` and `ncap`. It is the binary's own code: the
 //! library never depends on it.
 
 mod b2b;
@@ -7,6 +7,7 @@ mod error;
 mod false_activations;
 mod faults;
 mod merge;
+mod ncap;
 mod reproduce;
 mod run;
 mod sweep;
@@ -117,6 +118,20 @@ pub enum Command {
         /// Write the rows as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+    },
+    /// The Euro NCAP Car-to-Car crossing grid (CCCscp, VUT and target 20–80 km/h) of the
+    /// medium set's AEB and 2-stage configurations, unobstructed and behind a building, with
+    /// the protocol's points.
+    Ncap {
+        /// Configuration file read on top of the shipped defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the rows and scores as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Draw the coloured grids (SVG).
+        #[arg(long, value_name = "F.svg")]
+        svg: Option<PathBuf>,
     },
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
@@ -301,6 +316,9 @@ pub fn main_with(cli: Cli) -> CliResult {
             plot.as_deref(),
         ),
         Command::Faults { config, json } => faults::faults(config.as_deref(), json.as_deref()),
+        Command::Ncap { config, json, svg } => {
+            ncap::ncap(config.as_deref(), json.as_deref(), svg.as_deref())
+        }
     }
 }
 

@@ -205,6 +205,8 @@ impl CaseChain {
                 ObstructionKind::ParkedCars | ObstructionKind::ParkedCarsEgoRow => {
                     Path::NlosVehicle
                 }
+                // Nothing to block it: the sight line is never blocked, so never asked for.
+                ObstructionKind::None => Path::Los,
             },
             slot_s,
         }

@@ -54,6 +54,7 @@ impl ScenarioGeometry for Scenario {
             )],
             ObstructionKind::ParkedCars => vec![ego_row(), opp_row()],
             ObstructionKind::ParkedCarsEgoRow => vec![ego_row()],
+            ObstructionKind::None => Vec::new(),
         }
     }
 }

@@ -2,12 +2,14 @@
 //! configuration section, its checks, its cases and its rows. Table V ([`reproduce`]), the
 //! encounters that must not brake ([`families`]), the fault sweep ([`faults`]), sweeps and
 //! their V2X axes ([`sweep`], [`curves`]) cut into shards ([`shard`]), and the fixed-point
-//! controller back to back with the `f32` one ([`b2b`]).
+//! controller back to back with the `f32` one ([`b2b`]), and the Euro NCAP crossing grid
+//! ([`ncap`]).
 
 pub mod b2b;
 pub mod curves;
 pub mod families;
 pub mod faults;
+pub mod ncap;
 pub mod reproduce;
 pub mod shard;
 pub mod sweep;

@@ -1,0 +1,3 @@
+//! Tests of the grid, its cases and its scoring.
+
+use super::*;

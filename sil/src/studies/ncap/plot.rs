@@ -34,6 +34,15 @@ pub fn colour_of(row: &Row) -> RGBColor {
     }
 }
 
+/// What a cell says: ✓ when avoided, else the speed reduction (km/h; one decimal below 1).
+pub fn reduction_label(row: &Row) -> String {
+    match (row.avoided, row.speed_reduction_kph) {
+        (true, _) => "✓".to_string(),
+        (false, d) if d < 1.0 => format!("−{d:.1}"),
+        (false, d) => format!("−{d:.0}"),
+    }
+}
+
 /// The configuration of a score.
 fn sys_of(s: &Score) -> SystemConfig {
     SystemConfig {
@@ -145,11 +154,7 @@ fn panel(root: &Area<'_>, report: &NcapReport, sc: &Score, origin: (i32, i32)) -
                 [(x, y), (x + CELL - 2, y + CELL - 2)],
                 colour_of(row).filled(),
             ))?;
-            let label = if row.avoided {
-                "✓".to_string()
-            } else {
-                format!("−{:.0}", row.speed_reduction_kph)
-            };
+            let label = reduction_label(row);
             root.draw(&Text::new(label, (x + 8, y + 14), small.clone()))?;
         }
     }

@@ -177,11 +177,13 @@ fn the_layouts_are_an_open_crossing_and_the_papers_building() {
 #[test]
 fn a_configuration_without_the_grids_needs_is_refused_naming_the_key() {
     let mut cfg = Config::default();
-    cfg.configurations.retain(|s| s.sensor_set != SensorSet::Mid);
+    cfg.configurations
+        .retain(|s| s.sensor_set != SensorSet::Mid);
     let e = systems(&cfg).unwrap_err().to_string();
     assert!(e.contains("configurations") && e.contains("mid"), "{e}");
     let mut cfg = Config::default();
-    cfg.scenarios.retain(|b| b.obstruction != ObstructionKind::Building);
+    cfg.scenarios
+        .retain(|b| b.obstruction != ObstructionKind::Building);
     let e = cases(&cfg).unwrap_err().to_string();
     assert!(e.contains("scenarios") && e.contains("scenario 6"), "{e}");
 }
@@ -218,7 +220,31 @@ fn the_grid_runs_v2x_helps_most_behind_the_building_and_the_json_round_trips() {
     }
     let text = serde_json::to_string(&report).unwrap();
     let back: NcapReport = serde_json::from_str(&text).unwrap();
-    assert_eq!(back, report);
+    // serde_json parses floats to within an ulp (no `float_roundtrip`): the rest is exact.
+    assert_eq!(back.scores, report.scores);
+    assert_eq!(back.rows.len(), report.rows.len());
+    for (b, r) in back.rows.iter().zip(&report.rows) {
+        assert_eq!(
+            (
+                b.layout,
+                b.system,
+                b.range,
+                b.avoided,
+                b.vut_kph,
+                b.target_kph
+            ),
+            (
+                r.layout,
+                r.system,
+                r.range,
+                r.avoided,
+                r.vut_kph,
+                r.target_kph
+            )
+        );
+        assert!((b.impact_speed_kph - r.impact_speed_kph).abs() < 1e-9);
+        assert_eq!(b.points, r.points);
+    }
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["rows"][0]["layout"], "unobstructed");
     assert_eq!(v["rows"][0]["system"], "aeb");

@@ -37,3 +37,37 @@ fn cli_error(e: NcapError) -> CliError {
         NcapError::Harness(e) => CliError::Harness(e),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::{Cli, Command};
+    use clap::Parser;
+    use sil::studies::ncap::NcapReport;
+
+    #[test]
+    fn sil_ncap_parses_and_writes_the_json_and_the_grid() {
+        let cli = Cli::try_parse_from(["sil", "ncap", "--json", "g.json", "--svg", "g.svg"]);
+        match cli.map(|c| c.command) {
+            Ok(Command::Ncap { config, json, svg }) => {
+                assert!(config.is_none());
+                assert_eq!(json.as_deref(), Some(Path::new("g.json")));
+                assert_eq!(svg.as_deref(), Some(Path::new("g.svg")));
+            }
+            other => panic!("{other:?}"),
+        }
+        let d = std::env::temp_dir().join(format!("sil-ncap-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let (json, svg) = (d.join("ncap.json"), d.join("ncap.svg"));
+        ncap(None, Some(&json), Some(&svg)).unwrap();
+        let report: NcapReport =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert_eq!(report.scores.len(), 8);
+        let drawing = std::fs::read_to_string(&svg).unwrap();
+        for s in &report.scores {
+            let title = format!("{:.3} / {:.2} points", s.points, s.max_points);
+            assert!(drawing.contains(&title), "{title}");
+        }
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}

@@ -1,7 +1,7 @@
 //! Tests of the grid, its cases and its scoring.
 
 use super::*;
-use crate::config::Config;
+use crate::model::config::SimConfig;
 use crate::model::scenarios::ScenarioGeometry;
 use crate::model::World;
 
@@ -150,7 +150,7 @@ fn rounding_is_half_up_on_the_decimal_value() {
 
 #[test]
 fn the_layouts_are_an_open_crossing_and_the_papers_building() {
-    let cfg = Config::default();
+    let cfg = SimConfig::default();
     let o = &cfg.obstruction;
     for approach in Approach::ALL {
         let open = scenario(&cfg, Layout::Unobstructed, approach).unwrap();
@@ -176,12 +176,12 @@ fn the_layouts_are_an_open_crossing_and_the_papers_building() {
 
 #[test]
 fn a_configuration_without_the_grids_needs_is_refused_naming_the_key() {
-    let mut cfg = Config::default();
+    let mut cfg = SimConfig::default();
     cfg.configurations
         .retain(|s| s.sensor_set != SensorSet::Mid);
     let e = systems(&cfg).unwrap_err().to_string();
     assert!(e.contains("configurations") && e.contains("mid"), "{e}");
-    let mut cfg = Config::default();
+    let mut cfg = SimConfig::default();
     cfg.scenarios
         .retain(|b| b.obstruction != ObstructionKind::Building);
     let e = cases(&cfg).unwrap_err().to_string();
@@ -190,7 +190,7 @@ fn a_configuration_without_the_grids_needs_is_refused_naming_the_key() {
 
 #[test]
 fn the_grid_runs_v2x_helps_most_behind_the_building_and_the_json_round_trips() {
-    let cfg = Config::default();
+    let cfg = SimConfig::default();
     let report = run(&cfg, &|_| {}).unwrap();
     let n_sys = systems(&cfg).unwrap().len();
     assert_eq!(n_sys, 4, "mid AEB and the 2-stage at 2, 1.5 and 1.25 s");

@@ -162,6 +162,13 @@ fn the_layouts_are_an_open_crossing_and_the_papers_building() {
         assert_eq!(built.use_case, approach.use_case());
         assert_eq!(open.side(), built.side());
     }
+    // The middle of the paper's building blocks (Table II), mirrored between the sides.
+    let d = |a| {
+        let s = scenario(&cfg, Layout::Obstructed, a).unwrap();
+        (s.id, s.d_ego, s.d_opp)
+    };
+    assert_eq!(d(Approach::Nearside), (6, 3.75, 7.25));
+    assert_eq!(d(Approach::Farside), (16, 7.25, 3.75));
     assert_eq!(Approach::Nearside.use_case(), UseCase::ScpRd);
     assert_eq!(Approach::Farside.use_case(), UseCase::ScpLd);
     let all = cases(&cfg).unwrap();

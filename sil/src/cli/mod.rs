@@ -211,6 +211,10 @@ pub struct RunArgs {
     /// Draw the crossing from above as SVG.
     #[arg(long)]
     pub svg: Option<PathBuf>,
+    /// Write the case's page: one self-contained HTML file with the crossing from above at a
+    /// time slider's moment, and speed, deceleration, TTC, x_stop and x_crash over time.
+    #[arg(long, value_name = "F")]
+    pub html: Option<PathBuf>,
     /// Drive the controller only through CAN frames.
     ///
     /// The world encodes its inputs into frames, the controller's adapter decodes them, the

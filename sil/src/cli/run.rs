@@ -9,6 +9,7 @@ use sil::config::{system_config, Config, Scalar, SystemConfig};
 use sil::engine::{run_case, Harness, Observer, SlotView, Transport};
 use sil::model::limits::{self, TtcError};
 use sil::model::scenarios::{self, Case, Variation};
+use sil::report::case_page::{self, CaseTrace};
 use sil::report::plot;
 use sil::report::timeline::{run_record, Event, Timeline};
 use std::fs::File;
@@ -18,6 +19,8 @@ use std::path::Path;
 /// The timeline, and the bus traffic as a candump log when one is asked for.
 struct Recorder<'a> {
     timeline: &'a mut Timeline,
+    /// Every slot, for the case page (`--html`).
+    trace: Option<CaseTrace>,
     dump: Option<candump::Writer<BufWriter<File>>>,
     written: u64,
     /// The first write error: the run goes on, the command fails at the end.
@@ -35,6 +38,7 @@ impl<'a> Recorder<'a> {
         };
         Ok(Recorder {
             timeline,
+            trace: None,
             dump,
             written: 0,
             error: None,
@@ -56,6 +60,9 @@ impl<'a> Recorder<'a> {
 impl Observer for Recorder<'_> {
     fn slot(&mut self, view: &SlotView<'_>) {
         self.timeline.slot(view);
+        if let Some(t) = self.trace.as_mut() {
+            t.slot(view);
+        }
     }
 
     fn cam(&mut self, event: &v2x::chain::Event) {
@@ -116,7 +123,18 @@ fn print_fault(label: &str, f: &sil::link::ecu::FaultOutcome) {
     );
 }
 
-pub fn run(args: &RunArgs) -> CliResult {
+/// What a case of the command line runs with: its configuration, the case, its harness, and
+/// its V2X profile when one is given.
+struct Setup {
+    cfg: Config,
+    case: Case,
+    harness: Harness,
+    profile: Option<v2x::profile::Profile>,
+    chain: bool,
+}
+
+/// Checks the arguments and prepares the case.
+fn setup(args: &RunArgs) -> Result<Setup, CliError> {
     if let Err(TtcError::WithoutStage1(_)) = limits::ttc_threshold(args.system, args.ttc) {
         return Err(CliError::Usage(
             "--ttc is stage 1's TTC threshold: it needs --system two_stage (--system aeb has no stage 1)",
@@ -147,14 +165,72 @@ pub fn run(args: &RunArgs) -> CliResult {
     if let Some(f) = &args.fault {
         harness = harness.with_fault(f.fault, args.fault_seed);
     }
+    Ok(Setup {
+        cfg,
+        case,
+        harness,
+        profile,
+        chain,
+    })
+}
+
+/// The page of the case of `args` (what `sil run --html` writes), run quietly; `command` is
+/// shown on it as the way to replay it.
+pub fn case_html(args: &RunArgs, command: Option<&str>) -> Result<String, CliError> {
+    let Setup {
+        cfg, case, harness, ..
+    } = setup(args)?;
+    let mut tl = Timeline::default();
+    let mut rec = Recorder::new(&mut tl, None).map_err(|e| CliError::write(Path::new("-"), e))?;
+    rec.trace = Some(CaseTrace::default());
+    let outcome = run_case(&harness, &case, None, &mut rec)?;
+    let trace = rec.trace.take().unwrap_or_default();
+    let (events, _) = tl.finish(&outcome);
+    Ok(page_of(&cfg, &harness, &case, &outcome, &events, &trace, command))
+}
+
+/// The case page from a finished run.
+fn page_of(
+    cfg: &Config,
+    harness: &Harness,
+    case: &Case,
+    outcome: &sil::engine::Outcome,
+    events: &[Event],
+    trace: &CaseTrace,
+    command: Option<&str>,
+) -> String {
+    case_page::page(&case_page::CaseInput {
+        cfg,
+        harness,
+        case,
+        outcome,
+        events,
+        trace,
+        command,
+    })
+}
+
+pub fn run(args: &RunArgs) -> CliResult {
+    let Setup {
+        cfg,
+        case,
+        harness,
+        profile,
+        chain,
+    } = setup(args)?;
+    let sys = *harness.sys();
     let mut tl = Timeline::default();
     let candump = args.candump.as_deref();
     let dump_error = |e| CliError::write(candump.unwrap_or(Path::new("candump")), e);
     let mut rec = Recorder::new(&mut tl, candump).map_err(dump_error)?;
+    if args.html.is_some() {
+        rec.trace = Some(CaseTrace::default());
+    }
     // The case runs on this thread: its saturations are this thread's.
     saturation::take();
     let outcome = run_case(&harness, &case, None, &mut rec)?;
     let saturations = saturation::take();
+    let trace = rec.trace.take();
     let written = rec.finish().map_err(dump_error)?;
     let cams = std::mem::take(&mut tl.cams);
     let marks = std::mem::take(&mut tl.cam_marks);
@@ -192,6 +268,10 @@ pub fn run(args: &RunArgs) -> CliResult {
         }
         let json = serde_json::to_string_pretty(&record)?;
         std::fs::write(p, json).map_err(|e| CliError::write(p, e))?;
+    }
+    if let (Some(p), Some(trace)) = (&args.html, &trace) {
+        let page = page_of(&cfg, &harness, &case, &outcome, &events, trace, None);
+        std::fs::write(p, page).map_err(|e| CliError::write(p, e))?;
     }
     if let Some(p) = &args.svg {
         plot::crossing(&cfg, &harness, &case, &snapshots, &marks, p)

@@ -4,7 +4,9 @@
 //! with the `f32` one ([`b2b`]).
 
 pub mod attribution;
+pub mod case_page;
 pub mod drawing;
+pub mod html;
 pub mod kpi;
 pub mod plot;
 pub mod timeline;

@@ -62,6 +62,13 @@ pub enum CliError {
     Profile(sil::link::v2x_feed::ProfileLoadError),
     /// A sweep's V2X axes cannot be run.
     SweepV2x(sil::studies::sweep::SweepV2xError),
+    /// An input of `sil report` is not what its study writes (the message says why).
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        why: String,
+    },
     /// A drawing could not be made.
     Plot {
         /// The file.
@@ -159,6 +166,7 @@ impl fmt::Display for CliError {
             CliError::Profile(e) => e.fmt(f),
             CliError::SweepV2x(e) => e.fmt(f),
             CliError::Plot { path, .. } => write!(f, "cannot draw {}", path.display()),
+            CliError::Input { path, why } => write!(f, "{}: {why}", path.display()),
         }
     }
 }
@@ -168,7 +176,7 @@ impl Error for CliError {
         match self {
             CliError::Config(e) => e.source(),
             CliError::Harness(e) => e.source(),
-            CliError::NoScenario(_) | CliError::Usage(_) => None,
+            CliError::NoScenario(_) | CliError::Usage(_) | CliError::Input { .. } => None,
             CliError::Write { source, .. } => Some(source),
             CliError::Json(e) => Some(e),
             CliError::Csv { source, .. } => Some(source),

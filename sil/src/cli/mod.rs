@@ -1,5 +1,5 @@
 //! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
-//! `sweep`, `merge`, `b2b`, `false-activations` and `faults`. It is the binary's own code: the
+//! `sweep`, `merge`, `b2b`, `false-activations`, `faults` and `report`. It is the binary's own code: the
 //! library never depends on it.
 
 mod b2b;
@@ -7,6 +7,7 @@ mod error;
 mod false_activations;
 mod faults;
 mod merge;
+mod report;
 mod reproduce;
 mod run;
 mod sweep;
@@ -118,6 +119,9 @@ pub enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// One static, self-contained HTML page of the studies' results (`DIR/index.html`), and a
+    /// page per linked case, from the JSON the studies write.
+    Report(report::ReportArgs),
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
     /// Refuses shards of another configuration, missing or duplicated rows, and CSVs whose
@@ -305,6 +309,7 @@ pub fn main_with(cli: Cli) -> CliResult {
             plot.as_deref(),
         ),
         Command::Faults { config, json } => faults::faults(config.as_deref(), json.as_deref()),
+        Command::Report(args) => report::report(&args),
     }
 }
 

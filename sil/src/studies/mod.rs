@@ -9,5 +9,6 @@ pub mod curves;
 pub mod families;
 pub mod faults;
 pub mod reproduce;
+pub mod sections;
 pub mod shard;
 pub mod sweep;

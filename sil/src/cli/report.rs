@@ -1,0 +1,402 @@
+//! `sil report`: one static, self-contained HTML page of the studies' results (Table V beside
+//! the paper's, V2X as it arrives, the encounters that must not brake, the fault sweep, the
+//! NCAP grid) and a page per linked case, from the JSON the studies write; the cheap studies
+//! are run when their JSON is missing.
+
+use crate::cli::{load_config, run::case_html, Cli, CliError, CliResult, Command};
+use clap::Parser as _;
+use sil::report::html::{self, Html, Page};
+use sil::report::plot;
+use sil::studies::reproduce::{reproduce, reproduce_v2x};
+use sil::studies::sections::{self, Linker, STOP_AWARE_CONFIG};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `sil report`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = INPUTS_HELP)]
+pub struct ReportArgs {
+    /// The directory to write: `index.html`, `cases/*.html` (a page per linked case) and
+    /// `inputs/` (the JSON and SVG of the studies run here, to reuse with `--inputs`).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// A directory of the studies' outputs to reuse (names below). Without it, or for a
+    /// file missing there, `reproduce` and `reproduce_urban` are run; the other sections
+    /// say which command makes their input.
+    #[arg(long, value_name = "DIR")]
+    pub inputs: Option<PathBuf>,
+    /// Configuration file for the studies run here (on top of the shipped defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// At most this many case pages (worst cases linked in order; the rest unlinked).
+    #[arg(long, default_value_t = 40, value_name = "N")]
+    pub max_cases: usize,
+}
+
+/// The inputs `--inputs` may hold (`--help`).
+const INPUTS_HELP: &str = "\
+Inputs (in --inputs DIR; FIGURE.svg beside its JSON is embedded when present):
+  reproduce.json (+ reproduce.svg)          sil reproduce --json reproduce.json --plot reproduce.svg
+                                            [run here when missing, ~3 s]
+  reproduce_urban.json (+ reproduce_urban.svg)
+                                            sil reproduce --v2x urban --json reproduce_urban.json
+                                                --attribution-plot reproduce_urban.svg
+                                            [run here when missing, ~10 s]
+  reproduce_etsi.json                       sil reproduce --v2x etsi --json reproduce_etsi.json
+  curves.json (+ curves.svg)                sil sweep --config sil/config/sweep_v2x.toml --out sweep.csv
+                                                --plot curves.svg
+  false_activations.json (+ false_activations.svg)
+                                            sil false-activations --json false_activations.json
+                                                --plot false_activations.svg   [~22 s]
+  faults.json                               sil faults --json faults.json   [~7 min]
+  ncap.json (+ ncap.svg)                    sil ncap --json ncap.json --svg ncap.svg
+A section whose input is missing says so and names its command.";
+
+/// Where an input came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Origin {
+    Given,
+    Computed,
+    Missing,
+}
+
+/// One input's JSON and figure, and where it came from.
+struct Input {
+    name: &'static str,
+    command: &'static str,
+    origin: Origin,
+    json: Option<(PathBuf, String)>,
+    figure: Option<Html>,
+}
+
+impl Input {
+    /// The input read back into the section's struct.
+    fn view<T: for<'de> serde::Deserialize<'de>>(&self) -> Result<Option<T>, CliError> {
+        match &self.json {
+            None => Ok(None),
+            Some((path, text)) => sections::parse(self.name, text)
+                .map(Some)
+                .map_err(|e| CliError::Input {
+                    path: path.clone(),
+                    why: e.source.to_string(),
+                }),
+        }
+    }
+}
+
+/// The inputs' directories: where to look, where to write what is computed.
+struct Dirs {
+    given: Option<PathBuf>,
+    computed: PathBuf,
+}
+
+impl Dirs {
+    /// `name.json` (and `name.svg`) from the inputs, else from what was computed.
+    fn load(
+        &self,
+        name: &'static str,
+        command: &'static str,
+        caption: &str,
+    ) -> Result<Input, CliError> {
+        let mut origin = Origin::Missing;
+        let mut json = None;
+        let mut figure = None;
+        for (dir, o) in [
+            (self.given.as_deref(), Origin::Given),
+            (Some(self.computed.as_path()), Origin::Computed),
+        ] {
+            let Some(dir) = dir else { continue };
+            let path = dir.join(format!("{name}.json"));
+            if !path.is_file() {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).map_err(|e| CliError::read(&path, e))?;
+            json = Some((path, text));
+            figure = read_figure(&dir.join(format!("{name}.svg")), caption)?;
+            origin = o;
+            break;
+        }
+        Ok(Input {
+            name,
+            command,
+            origin,
+            json,
+            figure,
+        })
+    }
+}
+
+/// The SVG at `path` as inline markup, if the file exists.
+fn read_figure(path: &Path, caption: &str) -> Result<Option<Html>, CliError> {
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::read(path, e))?;
+    html::inline_svg(&text, caption)
+        .map(Some)
+        .map_err(|e| CliError::Input {
+            path: path.to_owned(),
+            why: e.0,
+        })
+}
+
+/// Runs the cheap studies whose JSON is not among the inputs, into `dirs.computed`.
+fn compute_missing(args: &ReportArgs, dirs: &Dirs) -> CliResult {
+    let has = |name: &str| {
+        dirs.given
+            .as_ref()
+            .is_some_and(|d| d.join(format!("{name}.json")).is_file())
+    };
+    let need_ideal = !has("reproduce");
+    let need_urban = !has("reproduce_urban");
+    if !(need_ideal || need_urban) {
+        return Ok(());
+    }
+    let cfg = load_config(args.config.as_deref())?;
+    std::fs::create_dir_all(&dirs.computed).map_err(|e| CliError::write(&dirs.computed, e))?;
+    let quiet = |_| {};
+    if need_ideal {
+        println!("running reproduce (no reproduce.json among the inputs)");
+        let report = reproduce(&cfg, false, &quiet)?.report;
+        let json = dirs.computed.join("reproduce.json");
+        std::fs::write(&json, report.to_json()).map_err(|e| CliError::write(&json, e))?;
+        let svg = dirs.computed.join("reproduce.svg");
+        plot::scenario_bars(&report, &svg).map_err(|e| CliError::plot(&svg, e))?;
+    }
+    if need_urban {
+        println!("running reproduce --v2x urban (no reproduce_urban.json among the inputs)");
+        let profile = sil::link::v2x_feed::load_profile("urban")?;
+        let report = reproduce_v2x(&cfg, &profile, true, &quiet)?.report;
+        let json = dirs.computed.join("reproduce_urban.json");
+        std::fs::write(&json, report.to_json()).map_err(|e| CliError::write(&json, e))?;
+        if let Some(a) = &report.attribution {
+            let svg = dirs.computed.join("reproduce_urban.svg");
+            a.draw(&svg).map_err(|e| CliError::plot(&svg, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// The case pages the sections link: each command once, numbered in the order asked.
+struct Cases {
+    max: usize,
+    pages: Vec<String>,
+    index: HashMap<String, String>,
+}
+
+impl Cases {
+    fn link(&mut self, command: &str) -> Option<String> {
+        if let Some(href) = self.index.get(command) {
+            return Some(href.clone());
+        }
+        if self.pages.len() >= self.max {
+            return None;
+        }
+        let href = format!("cases/case-{:03}.html", self.pages.len() + 1);
+        self.pages.push(command.to_owned());
+        self.index.insert(command.to_owned(), href.clone());
+        Some(href)
+    }
+}
+
+/// The `sil run` arguments of a page's command (`--config stop_aware.toml` read from `dir`).
+fn run_args(command: &str, dir: &Path) -> Result<crate::cli::RunArgs, CliError> {
+    let words = command.split_whitespace().map(|w| {
+        if w == STOP_AWARE_CONFIG {
+            dir.join(w).to_string_lossy().into_owned()
+        } else {
+            w.to_owned()
+        }
+    });
+    let bad = |why: String| CliError::Input {
+        path: PathBuf::from("a linked case"),
+        why: format!("`{command}` is not a `sil run` command: {why}"),
+    };
+    match Cli::try_parse_from(words) {
+        Ok(Cli {
+            command: Command::Run(args),
+        }) => Ok(args),
+        Ok(_) => Err(bad("another subcommand".into())),
+        Err(e) => Err(bad(e.kind().to_string())),
+    }
+}
+
+/// Writes every linked case's page into `out/cases/`.
+fn write_cases(out: &Path, commands: &[String]) -> CliResult {
+    let dir = out.join("cases");
+    std::fs::create_dir_all(&dir).map_err(|e| CliError::write(&dir, e))?;
+    let stop_aware = dir.join(STOP_AWARE_CONFIG);
+    std::fs::write(&stop_aware, "[controller]\nstop_aware = true\n")
+        .map_err(|e| CliError::write(&stop_aware, e))?;
+    for (k, cmd) in commands.iter().enumerate() {
+        let args = run_args(cmd, &dir)?;
+        let page = case_html(&args, Some(cmd))?;
+        let path = dir.join(format!("case-{:03}.html", k + 1));
+        std::fs::write(&path, page).map_err(|e| CliError::write(&path, e))?;
+    }
+    Ok(())
+}
+
+/// The table of the inputs: each one's origin and command (table `inputs`).
+fn inputs_table(inputs: &[&Input]) -> Html {
+    let rows: Vec<Vec<Html>> = inputs
+        .iter()
+        .map(|i| {
+            vec![
+                Html::text(&format!("{}.json", i.name)),
+                Html::text(match i.origin {
+                    Origin::Given => "given (--inputs)",
+                    Origin::Computed => "run by sil report",
+                    Origin::Missing => "not run",
+                }),
+                Html::text(if i.figure.is_some() { "yes" } else { "no" }),
+                html::code(i.command),
+            ]
+        })
+        .collect();
+    html::table(
+        "inputs",
+        "What this page is made of",
+        &["input", "origin", "figure", "made by"],
+        &rows,
+    )
+}
+
+/// `sil report`.
+pub fn report(args: &ReportArgs) -> CliResult {
+    let dirs = Dirs {
+        given: args.inputs.clone(),
+        computed: args.out.join("inputs"),
+    };
+    if let Some(d) = &dirs.given {
+        if !d.is_dir() {
+            return Err(CliError::Input {
+                path: d.clone(),
+                why: "--inputs must be a directory".into(),
+            });
+        }
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| CliError::write(&args.out, e))?;
+    compute_missing(args, &dirs)?;
+    let ideal = dirs.load(
+        "reproduce",
+        "sil reproduce --json reproduce.json --plot reproduce.svg",
+        "Avoided crashes and severities per scenario, medium sensor set (sil reproduce --plot).",
+    )?;
+    let urban = dirs.load(
+        "reproduce_urban",
+        "sil reproduce --v2x urban --json reproduce_urban.json --attribution-plot reproduce_urban.svg",
+        "Attribution of the medium set's 2-stage cases per scenario, urban profile.",
+    )?;
+    let etsi = dirs.load(
+        "reproduce_etsi",
+        "sil reproduce --v2x etsi --json reproduce_etsi.json",
+        "",
+    )?;
+    let curves = dirs.load(
+        "curves",
+        "sil sweep --config sil/config/sweep_v2x.toml --out sweep.csv --plot curves.svg",
+        "Benefit curves over loss, latency, GNSS error and penetration (sil sweep --plot).",
+    )?;
+    let fa = dirs.load(
+        "false_activations",
+        "sil false-activations --json false_activations.json --plot false_activations.svg",
+        "Activations per 1,000 encounters that must not brake, paper and improved mode.",
+    )?;
+    let faults = dirs.load("faults", "sil faults --json faults.json", "")?;
+    let ncap = dirs.load("ncap", "sil ncap --json ncap.json --svg ncap.svg", "The NCAP grid.")?;
+
+    let mut cases = Cases {
+        max: args.max_cases,
+        pages: Vec::new(),
+        index: HashMap::new(),
+    };
+    let mut page = Page::new("V2X-enhanced 2-stage brake: SIL report");
+    page.intro(html::para(
+        "The software-in-the-loop results of the V2X-enhanced 2-stage brake against the paper \
+         (Zimmermann et al., Benefit evaluation of V2X-enhanced braking in view obstructed \
+         crossing use cases). Linked cases open their own page: the crossing from above with a \
+         time slider, and speed, deceleration, TTC, x_stop and x_crash over time.",
+    ));
+    let ideal_view: Option<sections::ReproView> = ideal.view()?;
+    page.section(
+        "table-v",
+        "Table V",
+        match &ideal_view {
+            Some(r) => sections::table_v(r, ideal.figure.clone()),
+            None => html::not_run("Table V", ideal.command),
+        },
+    );
+    let mut link = |c: &str| cases.link(c);
+    let v2x = v2x_section(&ideal_view, &urban, &etsi, &curves, &mut link)?;
+    page.section("v2x", "V2X as it arrives", v2x);
+    page.section(
+        "false-activations",
+        "Encounters that must not brake",
+        match fa.view::<sections::FamiliesView>()? {
+            Some(f) => sections::false_activations(&f, fa.figure.clone(), &mut link),
+            None => html::not_run("The false-activation study", fa.command),
+        },
+    );
+    page.section(
+        "faults",
+        "Faults and the fail-safe",
+        match faults.view::<sections::FaultsView>()? {
+            Some(f) => sections::faults(&f),
+            None => html::not_run("The fault sweep", faults.command),
+        },
+    );
+    page.section(
+        "ncap",
+        "NCAP grid",
+        match ncap.view::<sections::NcapView>()? {
+            Some(n) => sections::ncap(&n, ncap.figure.clone()),
+            None => html::not_run("The NCAP grid", ncap.command),
+        },
+    );
+    page.section(
+        "inputs",
+        "Inputs",
+        inputs_table(&[&ideal, &urban, &etsi, &curves, &fa, &faults, &ncap]),
+    );
+    let index = args.out.join("index.html");
+    std::fs::write(&index, page.finish()).map_err(|e| CliError::write(&index, e))?;
+    write_cases(&args.out, &cases.pages)?;
+    println!(
+        "report written to {} ({} case pages)",
+        index.display(),
+        cases.pages.len()
+    );
+    Ok(())
+}
+
+/// The V2X section: the profiles beside the ideal V2X, the attribution, the benefit curves.
+fn v2x_section(
+    ideal: &Option<sections::ReproView>,
+    urban: &Input,
+    etsi: &Input,
+    curves: &Input,
+    link: &mut Linker<'_>,
+) -> Result<Html, CliError> {
+    let urban_view: Option<sections::ReproView> = urban.view()?;
+    let etsi_view: Option<sections::ReproView> = etsi.view()?;
+    let mut h = Html::markup("<h3>Profiles</h3>\n");
+    match ideal {
+        Some(i) => h.push(&sections::v2x_profiles(
+            i,
+            &[("urban", urban_view.as_ref()), ("etsi", etsi_view.as_ref())],
+        )),
+        None => h.push(&html::not_run("Table V under the ideal V2X", "sil reproduce")),
+    }
+    h.push(&Html::markup("<h3>Attribution</h3>\n"));
+    match urban_view.as_ref().and_then(|u| u.attribution.as_ref()) {
+        Some(a) => h.push(&sections::attribution(a, urban.figure.clone(), link)),
+        None => h.push(&html::not_run("The attribution", urban.command)),
+    }
+    h.push(&Html::markup("<h3>Benefit curves</h3>\n"));
+    match curves.view::<Vec<sections::CurveView>>()? {
+        Some(cs) => h.push(&sections::curves(&cs, curves.figure.clone())),
+        None => h.push(&html::not_run("The benefit curves", curves.command)),
+    }
+    Ok(h)
+}

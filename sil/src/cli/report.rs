@@ -74,12 +74,14 @@ impl Input {
     fn view<T: for<'de> serde::Deserialize<'de>>(&self) -> Result<Option<T>, CliError> {
         match &self.json {
             None => Ok(None),
-            Some((path, text)) => sections::parse(self.name, text)
-                .map(Some)
-                .map_err(|e| CliError::Input {
-                    path: path.clone(),
-                    why: e.source.to_string(),
-                }),
+            Some((path, text)) => {
+                sections::parse(self.name, text)
+                    .map(Some)
+                    .map_err(|e| CliError::Input {
+                        path: path.clone(),
+                        why: e.source.to_string(),
+                    })
+            }
         }
     }
 }
@@ -304,7 +306,11 @@ pub fn report(args: &ReportArgs) -> CliResult {
         "Activations per 1,000 encounters that must not brake, paper and improved mode.",
     )?;
     let faults = dirs.load("faults", "sil faults --json faults.json", "")?;
-    let ncap = dirs.load("ncap", "sil ncap --json ncap.json --svg ncap.svg", "The NCAP grid.")?;
+    let ncap = dirs.load(
+        "ncap",
+        "sil ncap --json ncap.json --svg ncap.svg",
+        "The NCAP grid.",
+    )?;
 
     let mut cases = Cases {
         max: args.max_cases,
@@ -386,7 +392,10 @@ fn v2x_section(
             i,
             &[("urban", urban_view.as_ref()), ("etsi", etsi_view.as_ref())],
         )),
-        None => h.push(&html::not_run("Table V under the ideal V2X", "sil reproduce")),
+        None => h.push(&html::not_run(
+            "Table V under the ideal V2X",
+            "sil reproduce",
+        )),
     }
     h.push(&Html::markup("<h3>Attribution</h3>\n"));
     match urban_view.as_ref().and_then(|u| u.attribution.as_ref()) {
@@ -399,4 +408,162 @@ fn v2x_section(
         None => h.push(&html::not_run("The benefit curves", curves.command)),
     }
     Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::cli::{main_with, Cli};
+    use clap::Parser;
+    use std::path::{Path, PathBuf};
+
+    /// Table V as `sil reproduce --json` writes it (the golden file: 12 configurations).
+    const GOLDEN: &str = include_str!("../../../tests/golden/reproduce.json");
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("sil-report-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// The urban run: Table V's rows again, and one case that crashed only with V2X.
+    fn urban() -> String {
+        let mut v: serde_json::Value = serde_json::from_str(GOLDEN).unwrap();
+        v["v2x"] = "urban".into();
+        v["attribution"] = serde_json::json!({
+            "profile": "urban",
+            "rows": [{
+                "configuration": "mid - 1.25 s", "sensor_set": "mid", "ttc_threshold_s": 1.25,
+                "total": {"avoided_only_with_v2x": 10, "avoided_either_way": 20,
+                          "crashed_either_way": 3, "crashed_only_with_v2x": 1},
+                "per_scenario": {},
+                "crashed_only_with_v2x": [{"scenario": 2, "ego_kph": 50.0, "opp_kph": 30.0, "impact_pct": 50.0}]
+            }]
+        });
+        v.to_string()
+    }
+
+    /// A false-activation row of the improved mode and its worst case.
+    const FAMILIES: &str = r#"{"rows":[{"mode":"improved","family":"yield","v2x":"ideal",
+      "sensor_set":"min","system":"aeb","ttc_threshold_s":null,"encounters":12,"partial_per_1000":0,
+      "aeb_per_1000":83.3,"contacts":0,"mean_brake_s":0.4,"mean_speed_lost_kph":6.0,"worst":[
+      {"speed_lost_kph":6.0,"brake_s":0.4,"command":"sil run --scenario 2 --ego-kph 40 --opp-kph 30 --impact-pct 50 --encounter yield:3.5:0.5 --sensor min --system aeb"}]}],
+      "trade":[]}"#;
+
+    fn sil(args: &[&str]) -> Result<(), crate::cli::CliError> {
+        main_with(Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied())).unwrap())
+    }
+
+    fn read(p: &Path) -> String {
+        std::fs::read_to_string(p).unwrap()
+    }
+
+    #[test]
+    fn the_page_holds_table_v_the_linked_cases_and_says_what_was_not_run() {
+        let d = dir("page");
+        let inputs = d.join("in");
+        std::fs::create_dir_all(&inputs).unwrap();
+        std::fs::write(inputs.join("reproduce.json"), GOLDEN).unwrap();
+        std::fs::write(inputs.join("reproduce_urban.json"), urban()).unwrap();
+        std::fs::write(inputs.join("false_activations.json"), FAMILIES).unwrap();
+        std::fs::write(
+            inputs.join("false_activations.svg"),
+            "<?xml version=\"1.0\"?><svg xmlns=\"http://www.w3.org/2000/svg\"><path d=\"M0,0L1,1\"/></svg>",
+        )
+        .unwrap();
+        let out = d.join("out");
+        let (o, i) = (out.to_str().unwrap(), inputs.to_str().unwrap());
+        sil(&["report", "--out", o, "--inputs", i]).unwrap();
+        let index = read(&out.join("index.html"));
+        let table_v = index.split("<table id=\"table-v\"").nth(1).unwrap();
+        let body = table_v
+            .split("<tbody>")
+            .nth(1)
+            .unwrap()
+            .split("</tbody>")
+            .next()
+            .unwrap();
+        assert_eq!(
+            body.matches("<tr>").count(),
+            12,
+            "Table V's 12 configurations"
+        );
+        assert_eq!(
+            index.matches("<svg").count(),
+            index.matches("</svg>").count()
+        );
+        assert_eq!(index.matches("<svg").count(), 1, "the one figure given");
+        assert!(
+            !index.contains("http:") && !index.contains("https:"),
+            "no URL at all"
+        );
+        for missing in [
+            "The benefit curves",
+            "The fault sweep",
+            "The NCAP grid",
+            "The per-scenario figure",
+        ] {
+            assert!(
+                index.contains(&format!("{missing} not run: make it with")),
+                "{missing}"
+            );
+        }
+        let links: Vec<&str> = index
+            .split("<a href=\"cases/")
+            .skip(1)
+            .map(|s| s.split('"').next().unwrap())
+            .collect();
+        assert_eq!(
+            links,
+            ["case-001.html", "case-002.html"],
+            "the harmed case, the worst encounter"
+        );
+        let harmed = read(&out.join("cases/case-001.html"));
+        assert!(harmed.contains("--v2x urban") && harmed.contains("id=\"slider\""));
+        let worst = read(&out.join("cases/case-002.html"));
+        assert!(
+            worst.contains("--config stop_aware.toml"),
+            "the improved mode replays stop-aware"
+        );
+        assert!(worst.contains("Yield"));
+        for page in [&harmed, &worst] {
+            assert_eq!(
+                page.matches("<svg").count(),
+                5,
+                "the top view and four charts"
+            );
+            assert!(!page.contains("http:") && !page.contains("https:"));
+        }
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_broken_input_is_named_and_inputs_must_be_a_directory() {
+        let d = dir("broken");
+        std::fs::write(d.join("reproduce.json"), GOLDEN).unwrap();
+        std::fs::write(d.join("reproduce_urban.json"), GOLDEN).unwrap();
+        std::fs::write(d.join("faults.json"), "{\"rows\": 1}").unwrap();
+        let out = d.join("out");
+        let e = sil(&[
+            "report",
+            "--out",
+            out.to_str().unwrap(),
+            "--inputs",
+            d.to_str().unwrap(),
+        ])
+        .unwrap_err()
+        .report();
+        assert!(e.contains("faults.json: invalid type: integer `1`"), "{e}");
+        let e = sil(&[
+            "report",
+            "--out",
+            out.to_str().unwrap(),
+            "--inputs",
+            "no/such/dir",
+        ])
+        .unwrap_err()
+        .report();
+        assert_eq!(e, "no/such/dir: --inputs must be a directory");
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }

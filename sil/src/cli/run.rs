@@ -186,7 +186,9 @@ pub fn case_html(args: &RunArgs, command: Option<&str>) -> Result<String, CliErr
     let outcome = run_case(&harness, &case, None, &mut rec)?;
     let trace = rec.trace.take().unwrap_or_default();
     let (events, _) = tl.finish(&outcome);
-    Ok(page_of(&cfg, &harness, &case, &outcome, &events, &trace, command))
+    Ok(page_of(
+        &cfg, &harness, &case, &outcome, &events, &trace, command,
+    ))
 }
 
 /// The case page from a finished run.

@@ -123,7 +123,7 @@ fn top_view(input: &CaseInput<'_>) -> Html {
     let v = view(&input.trace.samples);
     let (w, h) = (v.max.x - v.min.x, v.max.y - v.min.y);
     let mut s = format!(
-        "<svg id=\"top\" viewBox=\"{:.2} {:.2} {w:.2} {h:.2}\" width=\"{:.0}\" height=\"{:.0}\">\n\
+        "<svg id=\"top\" viewBox=\"{:.2} {:.2} {w:.2} {h:.2}\" width=\"{:.0}\" height=\"{:.0}\" style=\"max-width:100%;height:auto\">\n\
          <g transform=\"scale(1,-1)\">\n",
         v.min.x,
         -v.max.y,
@@ -154,9 +154,7 @@ fn top_view(input: &CaseInput<'_>) -> Html {
             .samples
             .iter()
             .map(|p| if who == "ego" { p.ego } else { p.opp })
-            .filter(|p| {
-                (v.min.x..=v.max.x).contains(&p[0]) && (v.min.y..=v.max.y).contains(&p[1])
-            })
+            .filter(|p| (v.min.x..=v.max.x).contains(&p[0]) && (v.min.y..=v.max.y).contains(&p[1]))
             .map(|p| format!("{:.2},{:.2}", p[0], p[1]))
             .collect();
         let _ = writeln!(
@@ -377,17 +375,25 @@ pub fn page(input: &CaseInput<'_>) -> String {
         input.harness.sys().label()
     ));
     p.intro(summary(input));
-    let mut top = Html::markup(
-        "<p><input type=\"range\" id=\"slider\" min=\"0\" max=\"0\" value=\"0\" style=\"width:600px\"><br>\
+    let mut body = Html::markup(
+        "<div style=\"display:grid;grid-template-columns:minmax(0,1fr) 610px;gap:1em;align-items:start\">\n\
+         <div style=\"position:sticky;top:0\">\n\
+         <p><input type=\"range\" id=\"slider\" min=\"0\" max=\"0\" value=\"0\" style=\"width:100%\"><br>\
          <code id=\"readout\"></code></p>\n",
     );
-    top.push(&top_view(input));
-    top.push(&html::para(
+    body.push(&top_view(input));
+    body.push(&html::para(
         "Red: the ego (north along x = 0), green: the opponent; grey boxes: the obstructions; \
          light grey: the roads. The slider moves both vehicles and the cursor of every chart.",
     ));
-    p.section("crossing", "The crossing from above", top);
-    p.section("curves", "Over time", charts(input));
+    body.push(&Html::markup("</div>\n<div>\n"));
+    body.push(&charts(input));
+    body.push(&Html::markup("</div>\n</div>\n"));
+    p.section(
+        "crossing",
+        "The crossing from above, and the case over time",
+        body,
+    );
     let rows: Vec<Vec<Html>> = input
         .events
         .iter()
@@ -429,8 +435,11 @@ mod tests {
             impact_pct: 25.0,
         };
         let case = paper_case(&cfg, 21, v).unwrap();
-        let h = Harness::new(&cfg, system_config(SensorSet::Min, System::TwoStage, Some(1.25)))
-            .unwrap();
+        let h = Harness::new(
+            &cfg,
+            system_config(SensorSet::Min, System::TwoStage, Some(1.25)),
+        )
+        .unwrap();
         let (mut tl, mut trace) = (Timeline::default(), CaseTrace::default());
         let out = run_case(&h, &case, None, &mut Both(&mut tl, &mut trace)).unwrap();
         let (events, _) = tl.finish(&out);
@@ -456,7 +465,12 @@ mod tests {
         assert!(out.contact.is_some(), "this case crashes: its page says so");
         assert!(s.contains("contact at "));
         // The TTC falls as the crossing nears.
-        let ttcs: Vec<f64> = trace.samples.iter().map(|s| s.ttc).filter(|t| t.is_finite()).collect();
+        let ttcs: Vec<f64> = trace
+            .samples
+            .iter()
+            .map(|s| s.ttc)
+            .filter(|t| t.is_finite())
+            .collect();
         assert!(ttcs.len() > 10 && ttcs[0] > *ttcs.last().unwrap());
     }
 }

@@ -197,7 +197,7 @@ impl Page {
         self.intro.push(&html);
     }
 
-    /// A section with id `id` (its anchor) and heading `heading`.
+    /// A section with heading `heading`, its anchor `s-ID` (apart from the ids of tables).
     pub fn section(&mut self, id: &str, heading: &str, body: Html) {
         self.sections
             .push((id.to_owned(), heading.to_owned(), body));
@@ -219,14 +219,14 @@ impl Page {
         if self.sections.len() > 1 {
             s.push_str("<nav>");
             for (id, heading, _) in &self.sections {
-                let _ = write!(s, "<a href=\"#{}\">{}</a>", escape(id), escape(heading));
+                let _ = write!(s, "<a href=\"#s-{}\">{}</a>", escape(id), escape(heading));
             }
             s.push_str("</nav>\n");
         }
         for (id, heading, body) in &self.sections {
             let _ = write!(
                 s,
-                "<section id=\"{}\">\n<h2>{}</h2>\n{}</section>\n",
+                "<section id=\"s-{}\">\n<h2>{}</h2>\n{}</section>\n",
                 escape(id),
                 escape(heading),
                 body.as_str()
@@ -318,7 +318,12 @@ impl LineChart {
     /// The chart as inline SVG; `id` names it.
     pub fn svg(&self, id: &str) -> Html {
         let x0 = self.x.first().copied().unwrap_or(0.0);
-        let x1 = self.x.last().copied().filter(|e| *e > x0).unwrap_or(x0 + 1.0);
+        let x1 = self
+            .x
+            .last()
+            .copied()
+            .filter(|e| *e > x0)
+            .unwrap_or(x0 + 1.0);
         let (y0, y1) = y_range(&self.series);
         let pw = W - LEFT - RIGHT;
         let ph = H - TOP - BOTTOM;
@@ -431,12 +436,7 @@ fn fmt_tick(t: f64) -> String {
 }
 
 /// `M…L…` of the finite points, a new `M` after every gap.
-fn path_data(
-    xs: &[f64],
-    ys: &[f64],
-    px: &dyn Fn(f64) -> f64,
-    py: &dyn Fn(f64) -> f64,
-) -> String {
+fn path_data(xs: &[f64], ys: &[f64], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64) -> String {
     let mut d = String::new();
     let mut pen_down = false;
     for (x, y) in xs.iter().zip(ys) {
@@ -488,7 +488,10 @@ mod tests {
     fn inline_svg_drops_the_declaration_and_namespace_and_refuses_outside_references() {
         let doc = "<?xml version=\"1.0\"?>\n<svg width=\"10\" xmlns=\"http://www.w3.org/2000/svg\"><path d=\"M0,0L1,1\"/></svg>\n";
         let h = inline_svg(doc, "a figure").unwrap();
-        assert!(h.as_str().starts_with("<figure>\n<svg width=\"10\"><path"), "{h:?}");
+        assert!(
+            h.as_str().starts_with("<figure>\n<svg width=\"10\"><path"),
+            "{h:?}"
+        );
         assert!(!h.as_str().contains("http"));
         let e = inline_svg("<svg><image href=\"x.png\"/></svg>", "x").unwrap_err();
         assert!(e.0.contains("href="), "{e}");
@@ -505,10 +508,15 @@ mod tests {
         let s = p.finish();
         assert!(s.starts_with("<!DOCTYPE html>"));
         assert!(s.contains("<title>T &amp; V</title>"));
-        assert!(s.contains("<a href=\"#a\">A</a><a href=\"#b\">B</a>"));
+        assert!(s.contains("<a href=\"#s-a\">A</a><a href=\"#s-b\">B</a>"));
+        assert!(s.contains("<section id=\"s-a\">"));
         assert_eq!(s.matches("<section").count(), 2);
         assert_eq!(s.matches("</section>").count(), 2);
-        assert_eq!(s.matches("</script>").count(), 1, "the script cannot close itself");
+        assert_eq!(
+            s.matches("</script>").count(),
+            1,
+            "the script cannot close itself"
+        );
         assert!(s.ends_with("</html>\n"));
     }
 
@@ -535,7 +543,13 @@ mod tests {
             .unwrap();
         assert_eq!(d.matches('M').count(), 2, "{d}");
         assert!(d.starts_with(&format!("M{LEFT:.1},")), "{d}");
-        assert!(d.ends_with(&format!(",{:.1}", TOP + (H - TOP - BOTTOM) * (1.0 - 1.0 / 4.2))), "{d}");
+        assert!(
+            d.ends_with(&format!(
+                ",{:.1}",
+                TOP + (H - TOP - BOTTOM) * (1.0 - 1.0 / 4.2)
+            )),
+            "{d}"
+        );
         assert_eq!(s.matches("<svg").count(), s.matches("</svg>").count());
         assert!(s.contains("class=\"cursor\""));
         assert_eq!(ticks(0.0, 10.0), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);

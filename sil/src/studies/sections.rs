@@ -863,15 +863,26 @@ mod tests {
         let h = table_v(&r, None).into_string();
         let body = h.split("<tbody>").nth(1).unwrap();
         assert_eq!(body.matches("<tr>").count(), 2);
-        assert!(h.contains("<td>min - AEB</td><td>38.49</td><td>38.97</td><td>-0.48</td>"), "{h}");
-        assert_eq!(h.matches("class=\"out\"").count(), 1, "80 against 92.41 is out");
+        assert!(
+            h.contains("<td>min - AEB</td><td>38.49</td><td>38.97</td><td>-0.48</td>"),
+            "{h}"
+        );
+        assert_eq!(
+            h.matches("class=\"out\"").count(),
+            1,
+            "80 against 92.41 is out"
+        );
         assert!(h.contains("not run: make it with <code>sil reproduce --plot"));
     }
 
     #[test]
     fn a_bad_input_names_itself() {
         let e = parse::<ReproView>("reproduce.json", "{\"rows\": 3}").unwrap_err();
-        assert!(e.to_string().starts_with("reproduce.json: not the JSON its study writes"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("reproduce.json: not the JSON its study writes"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -891,7 +902,10 @@ mod tests {
         })
         .into_string();
         assert_eq!(asked, ["sil run --scenario 1 --config stop_aware.toml"]);
-        assert!(h.contains("<a href=\"cases/1.html\">−5.0 km/h, 0.70 s</a>"), "{h}");
+        assert!(
+            h.contains("<a href=\"cases/1.html\">−5.0 km/h, 0.70 s</a>"),
+            "{h}"
+        );
     }
 
     #[test]

@@ -457,7 +457,7 @@ mod tests {
         assert!(s.contains("id=\"slider\"") && s.contains("id=\"top\""));
         assert_eq!(s.matches("<svg class=\"chart\"").count(), 4);
         assert_eq!(s.matches("<svg").count(), s.matches("</svg>").count());
-        assert_eq!(s.matches("class=\"obstruction\"").count() > 0, true);
+        assert!(s.contains("class=\"obstruction\""));
         assert!(s.contains("sil run --scenario 21 &lt;x&gt;"));
         let table = s.split("<table id=\"events\"").nth(1).unwrap();
         assert_eq!(table.matches("<tr>").count(), events.len() + 1);

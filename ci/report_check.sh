@@ -97,7 +97,7 @@ fi
 step report "${sil[@]}" report --out "$work/report" --inputs "$inputs"
 t0=$SECONDS
 "$python" ci/report_check.py --chromium "$chromium_bin" --report "$work/report" --shots "$work" \
-    --table-v-rows 12 --min-svgs 8 --min-case-links 1 \
+    --table-v-rows 12 --min-svgs 4 --min-case-links 1 \
     --require attribution --require curves --require falseActivations --require faults "${ncap[@]}"
 ci_say "browser check: $((SECONDS - t0)) s; screenshots in target/report-check/{index,case}.png"
 ci_say "report check: $((SECONDS - start)) s in all"

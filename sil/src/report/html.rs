@@ -402,8 +402,9 @@ impl LineChart {
                     ser.colour
                 );
             }
-            let lx = LEFT + 8.0 + 140.0 * (k % 4) as f64;
-            let ly = TOP + 12.0 + 13.0 * (k / 4) as f64;
+            // The legend on the title's line, right of it.
+            let lx = LEFT + 170.0 + 125.0 * (k % 3) as f64;
+            let ly = 15.0 + 11.0 * (k / 3) as f64;
             let _ = writeln!(
                 s,
                 "<line x1=\"{lx:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"{}\" stroke-width=\"2\"{dash}/>\

@@ -227,9 +227,11 @@ fn run_args(command: &str, dir: &Path) -> Result<crate::cli::RunArgs, CliError> 
 fn write_cases(out: &Path, commands: &[String]) -> CliResult {
     let dir = out.join("cases");
     std::fs::create_dir_all(&dir).map_err(|e| CliError::write(&dir, e))?;
-    let stop_aware = dir.join(STOP_AWARE_CONFIG);
-    std::fs::write(&stop_aware, "[controller]\nstop_aware = true\n")
-        .map_err(|e| CliError::write(&stop_aware, e))?;
+    if commands.iter().any(|c| c.contains(STOP_AWARE_CONFIG)) {
+        let stop_aware = dir.join(STOP_AWARE_CONFIG);
+        std::fs::write(&stop_aware, "[controller]\nstop_aware = true\n")
+            .map_err(|e| CliError::write(&stop_aware, e))?;
+    }
     for (k, cmd) in commands.iter().enumerate() {
         let args = run_args(cmd, &dir)?;
         let page = case_html(&args, Some(cmd))?;

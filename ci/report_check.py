@@ -260,8 +260,8 @@ def check(args):
                 failures.append(f"Table V has {facts['tableV']} rows, not {args.table_v_rows}")
             if facts["v2x"] < 1:
                 failures.append("the V2X profiles table is missing or empty")
-            if facts["inputs"] != 7:
-                failures.append(f"the inputs table has {facts['inputs']} rows, not 7")
+            if facts["inputs"] != 8:
+                failures.append(f"the inputs table has {facts['inputs']} rows, not 8")
             for name in args.require:
                 if facts.get(name, -1) < 1:
                     failures.append(f"table {name} is missing or empty")

@@ -21,8 +21,8 @@ pub struct ReportArgs {
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// A directory of the studies' outputs to reuse (names below). Without it, or for a
-    /// file missing there, `reproduce` and `reproduce_urban` are run; the other sections
-    /// say which command makes their input.
+    /// file missing there, `reproduce` (Table V and its worst crashes) and `reproduce --v2x
+    /// urban` are run here; the other sections say which command makes their input.
     #[arg(long, value_name = "DIR")]
     pub inputs: Option<PathBuf>,
     /// Configuration file for the studies run here (on top of the shipped defaults).
@@ -38,6 +38,8 @@ const INPUTS_HELP: &str = "\
 Inputs (in --inputs DIR; FIGURE.svg beside its JSON is embedded when present):
   reproduce.json (+ reproduce.svg)          sil reproduce --json reproduce.json --plot reproduce.svg
                                             [run here when missing, ~3 s]
+  table_v_worst.json                        Table V's worst crash per configuration, to link
+                                            [run here when missing: reproduce, ~3 s]
   reproduce_urban.json (+ reproduce_urban.svg)
                                             sil reproduce --v2x urban --json reproduce_urban.json
                                                 --attribution-plot reproduce_urban.svg
@@ -150,20 +152,27 @@ fn compute_missing(args: &ReportArgs, dirs: &Dirs) -> CliResult {
             .is_some_and(|d| d.join(format!("{name}.json")).is_file())
     };
     let need_ideal = !has("reproduce");
+    let need_worst = !has("table_v_worst");
     let need_urban = !has("reproduce_urban");
-    if !(need_ideal || need_urban) {
+    if !(need_ideal || need_worst || need_urban) {
         return Ok(());
     }
     let cfg = load_config(args.config.as_deref())?;
     std::fs::create_dir_all(&dirs.computed).map_err(|e| CliError::write(&dirs.computed, e))?;
     let quiet = |_| {};
-    if need_ideal {
-        println!("running reproduce (no reproduce.json among the inputs)");
-        let report = reproduce(&cfg, false, &quiet)?.report;
-        let json = dirs.computed.join("reproduce.json");
-        std::fs::write(&json, report.to_json()).map_err(|e| CliError::write(&json, e))?;
-        let svg = dirs.computed.join("reproduce.svg");
-        plot::scenario_bars(&report, &svg).map_err(|e| CliError::plot(&svg, e))?;
+    if need_ideal || need_worst {
+        println!("running reproduce (for Table V and its worst crashes)");
+        let run = reproduce(&cfg, false, &quiet)?;
+        if need_ideal {
+            let json = dirs.computed.join("reproduce.json");
+            std::fs::write(&json, run.report.to_json()).map_err(|e| CliError::write(&json, e))?;
+            let svg = dirs.computed.join("reproduce.svg");
+            plot::scenario_bars(&run.report, &svg).map_err(|e| CliError::plot(&svg, e))?;
+        }
+        let json = dirs.computed.join("table_v_worst.json");
+        let worst = sections::worst_crashes(&run.direct);
+        std::fs::write(&json, serde_json::to_string_pretty(&worst)? + "\n")
+            .map_err(|e| CliError::write(&json, e))?;
     }
     if need_urban {
         println!("running reproduce --v2x urban (no reproduce_urban.json among the inputs)");
@@ -287,6 +296,11 @@ pub fn report(args: &ReportArgs) -> CliResult {
         "sil reproduce --json reproduce.json --plot reproduce.svg",
         "Avoided crashes and severities per scenario, medium sensor set (sil reproduce --plot).",
     )?;
+    let worst = dirs.load(
+        "table_v_worst",
+        "sil report (it runs reproduce for them when they are missing)",
+        "",
+    )?;
     let urban = dirs.load(
         "reproduce_urban",
         "sil reproduce --v2x urban --json reproduce_urban.json --attribution-plot reproduce_urban.svg",
@@ -327,15 +341,16 @@ pub fn report(args: &ReportArgs) -> CliResult {
          time slider, and speed, deceleration, TTC, x_stop and x_crash over time.",
     ));
     let ideal_view: Option<sections::ReproView> = ideal.view()?;
+    let worst_view: Option<Vec<sections::WorstCrash>> = worst.view()?;
+    let mut link = |c: &str| cases.link(c);
     page.section(
         "table-v",
         "Table V",
         match &ideal_view {
-            Some(r) => sections::table_v(r, ideal.figure.clone()),
+            Some(r) => sections::table_v(r, ideal.figure.clone(), worst_view.as_deref(), &mut link),
             None => html::not_run("Table V", ideal.command),
         },
     );
-    let mut link = |c: &str| cases.link(c);
     let v2x = v2x_section(&ideal_view, &urban, &etsi, &curves, &mut link)?;
     page.section("v2x", "V2X as it arrives", v2x);
     page.section(
@@ -365,7 +380,7 @@ pub fn report(args: &ReportArgs) -> CliResult {
     page.section(
         "inputs",
         "Inputs",
-        inputs_table(&[&ideal, &urban, &etsi, &curves, &fa, &faults, &ncap]),
+        inputs_table(&[&ideal, &worst, &urban, &etsi, &curves, &fa, &faults, &ncap]),
     );
     let index = args.out.join("index.html");
     std::fs::write(&index, page.finish()).map_err(|e| CliError::write(&index, e))?;
@@ -452,6 +467,10 @@ mod tests {
       {"speed_lost_kph":6.0,"brake_s":0.4,"command":"sil run --scenario 2 --ego-kph 40 --opp-kph 30 --impact-pct 50 --encounter yield:3.5:0.5 --sensor min --system aeb"}]}],
       "trade":[]}"#;
 
+    /// Table V's worst crash of one configuration (as `sil report` writes them).
+    const WORST: &str = r#"[{"configuration":"min - 1.25 s","impact_kph":37.3,"sev_ego_pct":9.8,
+      "sev_opp_pct":11.2,"command":"sil run --scenario 21 --ego-kph 60 --opp-kph 40 --impact-pct 25 --encounter paper --sensor min --system two_stage --ttc 1.25"}]"#;
+
     fn sil(args: &[&str]) -> Result<(), crate::cli::CliError> {
         main_with(Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied())).unwrap())
     }
@@ -468,6 +487,7 @@ mod tests {
         std::fs::write(inputs.join("reproduce.json"), GOLDEN).unwrap();
         std::fs::write(inputs.join("reproduce_urban.json"), urban()).unwrap();
         std::fs::write(inputs.join("false_activations.json"), FAMILIES).unwrap();
+        std::fs::write(inputs.join("table_v_worst.json"), WORST).unwrap();
         std::fs::write(
             inputs.join("false_activations.svg"),
             "<?xml version=\"1.0\"?><svg xmlns=\"http://www.w3.org/2000/svg\"><path d=\"M0,0L1,1\"/></svg>",
@@ -517,18 +537,20 @@ mod tests {
             .collect();
         assert_eq!(
             links,
-            ["case-001.html", "case-002.html"],
-            "the harmed case, the worst encounter"
+            ["case-001.html", "case-002.html", "case-003.html"],
+            "Table V's worst crash, the harmed case, the worst encounter"
         );
-        let harmed = read(&out.join("cases/case-001.html"));
+        let crash = read(&out.join("cases/case-001.html"));
+        assert!(crash.contains("contact at "), "the worst crash crashes");
+        let harmed = read(&out.join("cases/case-002.html"));
         assert!(harmed.contains("--v2x urban") && harmed.contains("id=\"slider\""));
-        let worst = read(&out.join("cases/case-002.html"));
+        let worst = read(&out.join("cases/case-003.html"));
         assert!(
             worst.contains("--config stop_aware.toml"),
             "the improved mode replays stop-aware"
         );
         assert!(worst.contains("Yield"));
-        for page in [&harmed, &worst] {
+        for page in [&crash, &harmed, &worst] {
             assert_eq!(
                 page.matches("<svg").count(),
                 5,
@@ -544,6 +566,7 @@ mod tests {
         let d = dir("broken");
         std::fs::write(d.join("reproduce.json"), GOLDEN).unwrap();
         std::fs::write(d.join("reproduce_urban.json"), GOLDEN).unwrap();
+        std::fs::write(d.join("table_v_worst.json"), "[]").unwrap();
         std::fs::write(d.join("faults.json"), "{\"rows\": 1}").unwrap();
         let out = d.join("out");
         let e = sil(&[

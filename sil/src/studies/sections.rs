@@ -6,8 +6,10 @@
 //! ncap --json`). A section never runs anything: the cases it links are named by their `sil
 //! run` command, and a [`Linker`] turns each into the relative address of its page.
 
+use crate::engine::ConfigRun;
 use crate::report::html::{self, Html};
-use serde::Deserialize;
+use crate::studies::families::report::replay_command;
+use serde::{Deserialize, Serialize};
 
 /// Turns a `sil run` command into the address of its case page (and remembers it, so the
 /// page gets written); `None`: no page for it.
@@ -179,14 +181,68 @@ fn within(r: &ReproRow) -> bool {
     })
 }
 
-/// Table V beside the paper's (table `table-v`), then the per-scenario figure if given.
-pub fn table_v(r: &ReproView, figure: Option<Html>) -> Html {
+/// The worst crash of one configuration of Table V: the highest ego severity (the first such
+/// case in case order), to replay (`table_v_worst.json`, written by `sil report`).
+#[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
+pub struct WorstCrash {
+    /// Table V's label (`mid - 1.25 s`).
+    pub configuration: String,
+    /// Ego impact speed (km/h).
+    pub impact_kph: f64,
+    /// Sev. ego (%).
+    pub sev_ego_pct: f64,
+    /// Sev. opp (%).
+    pub sev_opp_pct: f64,
+    /// The `sil run` command that replays it.
+    pub command: String,
+}
+
+/// The worst crash of every configuration that has one, in the runs' order.
+pub fn worst_crashes(runs: &[ConfigRun]) -> Vec<WorstCrash> {
+    runs.iter()
+        .filter_map(|run| {
+            let worst = run.results.iter().filter(|r| r.outcome.crashed()).fold(
+                None,
+                |best: Option<&crate::engine::CaseResult>, r| match best {
+                    Some(b) if b.outcome.end.sev_ego >= r.outcome.end.sev_ego => Some(b),
+                    _ => Some(r),
+                },
+            )?;
+            let o = &worst.outcome.end;
+            Some(WorstCrash {
+                configuration: run.sys.label(),
+                impact_kph: o.contact.map_or(0.0, |c| c.ego_speed * 3.6),
+                sev_ego_pct: o.sev_ego * 100.0,
+                sev_opp_pct: o.sev_opp * 100.0,
+                command: replay_command(&worst.case, &run.sys),
+            })
+        })
+        .collect()
+}
+
+/// Table V beside the paper's (table `table-v`), each configuration's worst crash linked to
+/// its page (when `worst` is given), then the per-scenario figure if given.
+pub fn table_v(
+    r: &ReproView,
+    figure: Option<Html>,
+    worst: Option<&[WorstCrash]>,
+    link: &mut Linker<'_>,
+) -> Html {
     let rows: Vec<Vec<Html>> = r
         .rows
         .iter()
         .map(|row| {
             let p = row.paper;
             let ok = within(row);
+            let crash = worst
+                .and_then(|w| w.iter().find(|w| w.configuration == row.label()))
+                .map_or_else(Html::default, |w| {
+                    let text = format!("{:.1} km/h, sev. ego {:.1} %", w.impact_kph, w.sev_ego_pct);
+                    match link(&w.command) {
+                        Some(href) => html::link(&href, &text),
+                        None => Html::text(&text),
+                    }
+                });
             vec![
                 Html::text(&row.label()),
                 pct(row.avoided_pct),
@@ -204,6 +260,7 @@ pub fn table_v(r: &ReproView, figure: Option<Html>) -> Html {
                 } else {
                     "<span class=\"out\">OUT</span>"
                 }),
+                crash,
             ]
         })
         .collect();
@@ -226,6 +283,7 @@ pub fn table_v(r: &ReproView, figure: Option<Html>) -> Html {
             "Δ",
             "crashes",
             "±2 / ±0.5",
+            "worst crash",
         ],
         &rows,
     );
@@ -860,7 +918,21 @@ mod tests {
     #[test]
     fn table_v_has_a_row_per_configuration_and_marks_the_one_out_of_tolerance() {
         let r: ReproView = parse("reproduce.json", REPRO).unwrap();
-        let h = table_v(&r, None).into_string();
+        let worst = [WorstCrash {
+            configuration: "min - AEB".into(),
+            impact_kph: 50.0,
+            sev_ego_pct: 30.0,
+            sev_opp_pct: 40.0,
+            command: "sil run --scenario 3".into(),
+        }];
+        let h = table_v(&r, None, Some(&worst), &mut |_: &str| {
+            Some("cases/x.html".into())
+        })
+        .into_string();
+        assert!(
+            h.contains("<a href=\"cases/x.html\">50.0 km/h, sev. ego 30.0 %</a></td></tr>"),
+            "{h}"
+        );
         let body = h.split("<tbody>").nth(1).unwrap();
         assert_eq!(body.matches("<tr>").count(), 2);
         assert!(

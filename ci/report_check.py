@@ -243,7 +243,7 @@ def check(args):
     shots.mkdir(parents=True, exist_ok=True)
     index = report / "index.html"
     failures = []
-    with tempfile.TemporaryDirectory() as profile:
+    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
         proc, port = start_chromium(args.chromium, profile)
         try:
             page = Page(page_target(port))

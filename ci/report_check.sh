@@ -80,15 +80,14 @@ actuator_dead = true
 EOF
 } >"$work/faults_small.toml"
 
-step reproduce "${sil[@]}" reproduce --json "$inputs/reproduce.json" --plot "$inputs/reproduce.svg"
-step reproduce_urban "${sil[@]}" reproduce --v2x urban --json "$inputs/reproduce_urban.json" \
-    --attribution-plot "$inputs/reproduce_urban.svg"
 step curves "${sil[@]}" sweep --config sil/config/sweep_v2x_test.toml --out "$work/sweep.csv" \
     --plot "$inputs/curves.svg"
 step false_activations "${sil[@]}" false-activations --config "$work/families_small.toml" \
     --json "$inputs/false_activations.json" --plot "$inputs/false_activations.svg"
 step faults "${sil[@]}" faults --config "$work/faults_small.toml" --json "$inputs/faults.json"
-# The NCAP grid comes with `sil ncap`; without it its section says "not run".
+# Table V (with its worst crashes) and the urban profile are left to `sil report`, which runs
+# them when they are missing (and so is checked doing it). The NCAP grid comes with `sil ncap`;
+# without it its section says "not run".
 ncap=()
 if "${sil[@]}" ncap --help >/dev/null 2>&1; then
     step ncap "${sil[@]}" ncap --json "$inputs/ncap.json" --svg "$inputs/ncap.svg"

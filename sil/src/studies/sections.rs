@@ -165,9 +165,18 @@ fn pct(v: f64) -> Html {
     html::num(Some(v), 2)
 }
 
+/// A signed difference with two decimals; one that rounds to zero is `0.00`, unsigned.
+fn signed(d: f64) -> Html {
+    if d.abs() < 0.005 {
+        Html::markup("0.00")
+    } else {
+        Html::markup(format!("{d:+.2}"))
+    }
+}
+
 fn diff(ours: f64, paper: Option<f64>) -> Html {
     match paper {
-        Some(p) => Html::markup(format!("{:+.2}", ours - p)),
+        Some(p) => signed(ours - p),
         None => Html::markup("–"),
     }
 }
@@ -323,7 +332,7 @@ pub fn v2x_profiles(ideal: &ReproView, profiles: &[(&str, Option<&ReproView>)]) 
                 let other = view.and_then(|v| v.rows.iter().find(|o| o.label() == r.label()));
                 cells.push(html::num(other.map(|o| o.avoided_pct), 2));
                 cells.push(match other {
-                    Some(o) => Html::markup(format!("{:+.2}", o.avoided_pct - r.avoided_pct)),
+                    Some(o) => signed(o.avoided_pct - r.avoided_pct),
                     None => Html::markup("–"),
                 });
             }

@@ -510,6 +510,31 @@ mod v2x_tests {
     }
 
     #[test]
+    fn the_html_page_holds_every_event_of_the_json_and_a_slot_per_step() {
+        let d = dir("html");
+        let (html, json) = (d.join("case.html"), d.join("case.json"));
+        let mut args = CASE.to_vec();
+        args.extend([
+            "--html",
+            html.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        sil(&args).unwrap();
+        let page = std::fs::read_to_string(&html).unwrap();
+        let record: sil::schema::RunRecord =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let _ = std::fs::remove_dir_all(&d);
+        let events = page.split("<table id=\"events\"").nth(1).unwrap();
+        let body = events.split("<tbody>").nth(1).unwrap();
+        assert_eq!(body.matches("<tr>").count(), record.events.len());
+        let times = page.split("const D={t:[").nth(1).unwrap();
+        let slots = times.split(']').next().unwrap().split(',').count();
+        assert_eq!(slots, record.outcome.steps as usize, "one sample per slot");
+        assert!(page.contains("id=\"slider\"") && !page.contains("http"));
+    }
+
+    #[test]
     fn a_cam_log_needs_a_chain_profile_and_profiles_must_exist() {
         let mut args = CASE.to_vec();
         args.extend(["--cam-log", "never.csv"]);

@@ -8,7 +8,7 @@
 # target/report-check/.
 #
 # usage: ci/report_check.sh            (SIL=path/to/sil to use a built binary)
-# Installs Debian's `chromium` when it is missing (ci/lib.sh's apt helper).
+# Installs Debian's `chromium` when it is missing (with ci/lib.sh's ci_apt).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 cd "$ci_root"

@@ -94,12 +94,23 @@ pub fn table(id: &str, caption: &str, header: &[&str], rows: &[Vec<Html>]) -> Ht
     for row in rows {
         s.push_str("<tr>");
         for cell in row {
-            let _ = write!(s, "<td>{}</td>", cell.as_str());
+            if is_number(cell.as_str()) {
+                let _ = write!(s, "<td class=\"n\">{}</td>", cell.as_str());
+            } else {
+                let _ = write!(s, "<td>{}</td>", cell.as_str());
+            }
         }
         s.push_str("</tr>\n");
     }
     s.push_str("</tbody>\n</table>\n");
     Html(s)
+}
+
+/// Whether a cell reads as a number (right-aligned): a digit, a sign or a dash first.
+fn is_number(cell: &str) -> bool {
+    cell.chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_digit() || "+-−–".contains(c))
 }
 
 /// A number with `digits` decimals, `–` for none or not finite.
@@ -162,8 +173,8 @@ const STYLE: &str = "body{font-family:sans-serif;margin:1.5em auto;max-width:125
 h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:1px solid #ccc;margin-top:2em}h3{font-size:1.05em}\
 table{border-collapse:collapse;margin:0.8em 0;font-size:0.85em}\
 caption{text-align:left;font-weight:bold;padding:0.3em 0}\
-th,td{border:1px solid #ccc;padding:0.2em 0.5em;text-align:right}\
-th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}\
+th,td{border:1px solid #ccc;padding:0.2em 0.5em;text-align:left}\
+th{background:#f0f0f0}td.n{text-align:right;font-variant-numeric:tabular-nums}\
 tr:nth-child(even) td{background:#fafafa}\
 figure{margin:1em 0}figure svg{max-width:100%;height:auto}\
 figcaption{font-size:0.85em;color:#555}\
@@ -480,9 +491,12 @@ mod tests {
         let t = table("t", "cap & co", &["x<", "y"], &rows);
         let s = t.as_str();
         assert_eq!(s.matches("<tr>").count(), 3, "{s}");
-        assert!(s.contains("<td>a&lt;b</td><td>1.23</td>"), "{s}");
+        assert!(
+            s.contains("<td>a&lt;b</td><td class=\"n\">1.23</td>"),
+            "{s}"
+        );
         assert!(s.contains("<th>x&lt;</th>") && s.contains("cap &amp; co"));
-        assert!(s.contains("<td>–</td>"));
+        assert!(s.contains("<td class=\"n\">–</td>"));
     }
 
     #[test]

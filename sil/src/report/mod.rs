@@ -1,7 +1,8 @@
 //! What runs are turned into: KPIs and severities ([`kpi`]), the reproduction report (our
 //! Table V beside the paper's, per-scenario KPIs, step timing), the timeline of one case
 //! ([`timeline`]), the SVG drawings ([`plot`]) and the fixed-point controller back to back
-//! with the `f32` one ([`b2b`]).
+//! with the `f32` one ([`b2b`]); the HTML primitives of the report pages ([`html`]) and the
+//! page of one case ([`case_page`], `sil run --html`).
 
 pub mod attribution;
 pub mod case_page;

@@ -2,7 +2,8 @@
 //! configuration section, its checks, its cases and its rows. Table V ([`reproduce`]), the
 //! encounters that must not brake ([`families`]), the fault sweep ([`faults`]), sweeps and
 //! their V2X axes ([`sweep`], [`curves`]) cut into shards ([`shard`]), and the fixed-point
-//! controller back to back with the `f32` one ([`b2b`]).
+//! controller back to back with the `f32` one ([`b2b`]); the sections of `sil report`'s page,
+//! each read from its study's JSON ([`sections`]).
 
 pub mod b2b;
 pub mod curves;

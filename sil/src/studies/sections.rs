@@ -945,7 +945,7 @@ mod tests {
         let body = h.split("<tbody>").nth(1).unwrap();
         assert_eq!(body.matches("<tr>").count(), 2);
         assert!(
-            h.contains("<td>min - AEB</td><td>38.49</td><td>38.97</td><td>-0.48</td>"),
+            h.contains("<td>min - AEB</td><td class=\"n\">38.49</td><td class=\"n\">38.97</td><td class=\"n\">-0.48</td>"),
             "{h}"
         );
         assert_eq!(
@@ -1000,7 +1000,7 @@ mod tests {
         )
         .unwrap();
         let h = ncap(&n, None).into_string();
-        assert!(h.contains("<td>CCFtap</td><td>mid - 1.5 s</td><td>30</td><td>20</td><td>avoided</td><td>–</td>"), "{h}");
+        assert!(h.contains("<td>CCFtap</td><td>mid - 1.5 s</td><td class=\"n\">30</td><td class=\"n\">20</td><td>avoided</td><td class=\"n\">–</td>"), "{h}");
         assert_eq!(h.matches("<table").count(), 2);
     }
 }

@@ -1,6 +1,6 @@
 //! The `sil` command line: arguments, errors, and the subcommands `reproduce`, `run`,
-//! `sweep`, `merge`, `b2b`, `false-activations`, `faults` and `ncap`. It is the binary's own code: the
-//! library never depends on it.
+//! `sweep`, `merge`, `b2b`, `false-activations`, `faults`, `ncap` and `report`. It is the
+//! binary's own code: the library never depends on it.
 
 mod b2b;
 mod error;
@@ -8,6 +8,7 @@ mod false_activations;
 mod faults;
 mod merge;
 mod ncap;
+mod report;
 mod reproduce;
 mod run;
 mod sweep;
@@ -133,6 +134,9 @@ pub enum Command {
         #[arg(long, value_name = "F.svg")]
         svg: Option<PathBuf>,
     },
+    /// One static, self-contained HTML page of the studies' results (`DIR/index.html`), and a
+    /// page per linked case, from the JSON the studies write.
+    Report(report::ReportArgs),
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
     /// Refuses shards of another configuration, missing or duplicated rows, and CSVs whose
@@ -226,6 +230,10 @@ pub struct RunArgs {
     /// Draw the crossing from above as SVG.
     #[arg(long)]
     pub svg: Option<PathBuf>,
+    /// Write the case's page: one self-contained HTML file with the crossing from above at a
+    /// time slider's moment, and speed, deceleration, TTC, x_stop and x_crash over time.
+    #[arg(long, value_name = "F")]
+    pub html: Option<PathBuf>,
     /// Drive the controller only through CAN frames.
     ///
     /// The world encodes its inputs into frames, the controller's adapter decodes them, the
@@ -319,6 +327,7 @@ pub fn main_with(cli: Cli) -> CliResult {
         Command::Ncap { config, json, svg } => {
             ncap::ncap(config.as_deref(), json.as_deref(), svg.as_deref())
         }
+        Command::Report(args) => report::report(&args),
     }
 }
 

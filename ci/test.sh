@@ -21,7 +21,8 @@ done
 echo "ci/test.sh: installs if missing: rustup rustfmt clippy + target thumbv7em-none-eabihf;" \
     "Debian qemu-system-arm (apt-get, needs root or sudo); cargo defmt-print;" \
     "Python cantools in target/ci-venv, dask + distributed in target/dask-venv," \
-    "asn1tools in target/asn1-venv (PyPI)"
+    "asn1tools in target/asn1-venv, euroncap-rating-2026 in target/ncap-venv," \
+    "ASAM's OpenSCENARIO and OpenDRIVE checkers in target/asam-venv (PyPI); Debian chromium"
 
 ci_step "toolchain components and targets"
 rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
@@ -69,6 +70,12 @@ mkdir -p "$cams"
     --sensor min --system two_stage --ttc 1.25 --v2x urban \
     --cam-log "$cams/urban.csv" --json "$cams/urban.json" >/dev/null
 ci/cam_check.sh "$cams/urban.csv" "$cams/urban.json"
+
+ci_step "Euro NCAP CCCscp points against euroncap-rating-2026 (its template, its scoring)"
+ci/ncap_check.sh
+
+ci_step "the report in headless Chromium (no console error, tables and figures rendered, case pages)"
+ci/report_check.sh
 
 ci_step "sharded sweep on Dask (8 shards, 2 workers, one shard failing once) = single-process sweep"
 ci/dask_test.sh

@@ -4,6 +4,7 @@
 
 mod b2b;
 mod error;
+mod export;
 mod false_activations;
 mod faults;
 mod merge;
@@ -118,6 +119,10 @@ pub enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// A case as an OpenSCENARIO XML 1.2 file and its OpenDRIVE 1.7 road network (`F.xodr`
+    /// beside `F.xosc`), or with `--catalogue DIR` every scenario as a parameterised file with
+    /// the distribution of the paper's variations.
+    Export(ExportArgs),
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
     /// Refuses shards of another configuration, missing or duplicated rows, and CSVs whose
@@ -130,6 +135,41 @@ pub enum Command {
         #[arg(required = true, value_name = "SHARD")]
         shards: Vec<PathBuf>,
     },
+}
+
+/// Arguments of `sil export`.
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// The scenario file to write (`.xosc`; its road network goes beside it as `.xodr`).
+    #[arg(
+        long,
+        required_unless_present = "catalogue",
+        conflicts_with = "catalogue"
+    )]
+    pub out: Option<PathBuf>,
+    /// Scenario number (1…35).
+    #[arg(long, required_unless_present = "catalogue")]
+    pub scenario: Option<u32>,
+    /// Ego speed (km/h), 0 < v ≤ 360.
+    #[arg(long, allow_negative_numbers = true, value_parser = ego_kph, required_unless_present = "catalogue")]
+    pub ego_kph: Option<f64>,
+    /// Opponent speed (km/h), 0 < v ≤ 360.
+    #[arg(long, allow_negative_numbers = true, value_parser = opp_kph, required_unless_present = "catalogue")]
+    pub opp_kph: Option<f64>,
+    /// Unbraked impact location (% of the opponent's length from its front), 0…100.
+    #[arg(long, allow_negative_numbers = true, value_parser = impact_pct, required_unless_present = "catalogue")]
+    pub impact_pct: Option<f64>,
+    /// How the opponent moves, as for `sil run`.
+    #[arg(long, default_value = "paper", allow_hyphen_values = true, value_parser = limits::parse_encounter)]
+    pub encounter: sil::model::scenarios::Encounter,
+    /// Write every scenario to this directory: `scenario_NN.xosc` (speeds and impact location
+    /// as parameters), `scenario_NN.xodr` and `scenario_NN_variations.xosc` (the
+    /// `ParameterValueDistribution` of the configuration's variation lists).
+    #[arg(long, value_name = "DIR")]
+    pub catalogue: Option<PathBuf>,
+    /// Configuration file read on top of the shipped defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 /// Arguments of `sil reproduce`.
@@ -287,6 +327,7 @@ pub fn main_with(cli: Cli) -> CliResult {
             list,
         } => b2b::b2b(config.as_deref(), json.as_deref(), can, list),
         Command::Merge { out, shards } => merge::merge(&out, &shards),
+        Command::Export(args) => export::export(&args),
         Command::FalseActivations {
             config,
             json,

@@ -7,6 +7,7 @@ pub mod config;
 pub mod geometry;
 pub mod injury;
 pub mod limits;
+pub mod openscenario;
 pub mod others;
 pub mod scenarios;
 pub mod sensors;

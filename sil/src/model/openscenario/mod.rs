@@ -3,6 +3,8 @@
 //! with the distribution of the paper's variations ([`catalogue`]), and the subset read back
 //! into a case ([`import`]).
 
+pub mod expr;
+pub mod import;
 pub mod xml;
 pub mod xodr;
 pub mod xosc;

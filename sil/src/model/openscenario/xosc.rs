@@ -283,7 +283,7 @@ fn kph_expr(p: &str) -> Value {
 }
 
 /// The parked cars of a scenario's rows (none for a building).
-fn parked_cars(sc: &Scenario, cfg: &SimConfig) -> Vec<Vehicle> {
+pub(crate) fn parked_cars(sc: &Scenario, cfg: &SimConfig) -> Vec<Vehicle> {
     match sc.obstruction {
         ObstructionKind::Building => Vec::new(),
         ObstructionKind::ParkedCars | ObstructionKind::ParkedCarsEgoRow => {

@@ -62,6 +62,13 @@ pub enum CliError {
     Profile(sil::link::v2x_feed::ProfileLoadError),
     /// A sweep's V2X axes cannot be run.
     SweepV2x(sil::studies::sweep::SweepV2xError),
+    /// An OpenSCENARIO file is outside the subset the SIL reads.
+    OpenScenario {
+        /// The file.
+        path: PathBuf,
+        /// Why (naming the element).
+        source: sil::model::openscenario::import::ImportError,
+    },
     /// A drawing could not be made.
     Plot {
         /// The file.
@@ -159,6 +166,9 @@ impl fmt::Display for CliError {
             CliError::Profile(e) => e.fmt(f),
             CliError::SweepV2x(e) => e.fmt(f),
             CliError::Plot { path, .. } => write!(f, "cannot draw {}", path.display()),
+            CliError::OpenScenario { path, .. } => {
+                write!(f, "cannot read {} as a case", path.display())
+            }
         }
     }
 }
@@ -177,6 +187,7 @@ impl Error for CliError {
             CliError::CsvRead { source, .. } => Some(source),
             CliError::Merge(_) | CliError::Profile(_) | CliError::SweepV2x(_) => None,
             CliError::Plot { source, .. } => Some(source),
+            CliError::OpenScenario { source, .. } => Some(source),
         }
     }
 }

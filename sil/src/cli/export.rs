@@ -3,6 +3,7 @@
 
 use crate::cli::{load_config, CliError, CliResult, ExportArgs};
 use sil::config::Config;
+use sil::model::openscenario::import::import;
 use sil::model::openscenario::xosc::{case_files, distribution_document};
 use sil::model::scenarios::{self, Case, Variation};
 use std::path::{Path, PathBuf};
@@ -84,4 +85,25 @@ fn catalogue(cfg: &Config, dir: &Path) -> CliResult {
         dir.display()
     );
     Ok(())
+}
+
+/// The case of the OpenSCENARIO file `path`, its declared parameters overridden by
+/// `overrides`; sets `cfg`'s contact time to the one the file's start positions imply.
+pub(crate) fn import_case(
+    cfg: &mut Config,
+    path: &Path,
+    overrides: &[(String, f64)],
+) -> Result<Case, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::read(path, e))?;
+    let got = import(&text, cfg, overrides).map_err(|source| CliError::OpenScenario {
+        path: path.to_owned(),
+        source,
+    })?;
+    if got.contact_time_s >= cfg.world.max_time_s {
+        return Err(CliError::Usage(
+            "the --xosc file's start positions imply a contact time at or beyond world.max_time_s: raise it with --config",
+        ));
+    }
+    cfg.sim.world.contact_time_s = got.contact_time_s;
+    Ok(got.case)
 }

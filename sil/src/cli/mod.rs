@@ -217,17 +217,21 @@ pub struct ReproduceArgs {
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// Scenario number (1…35).
-    #[arg(long)]
-    pub scenario: u32,
+    #[arg(long, required_unless_present = "xosc")]
+    pub scenario: Option<u32>,
     /// Ego speed (km/h), 0 < v ≤ 360.
-    #[arg(long, allow_negative_numbers = true, value_parser = ego_kph)]
-    pub ego_kph: f64,
+    #[arg(long, allow_negative_numbers = true, value_parser = ego_kph, required_unless_present = "xosc")]
+    pub ego_kph: Option<f64>,
     /// Opponent speed (km/h), 0 < v ≤ 360.
-    #[arg(long, allow_negative_numbers = true, value_parser = opp_kph)]
-    pub opp_kph: f64,
+    #[arg(long, allow_negative_numbers = true, value_parser = opp_kph, required_unless_present = "xosc")]
+    pub opp_kph: Option<f64>,
     /// Unbraked impact location (% of the opponent's length from its front), 0…100.
-    #[arg(long, allow_negative_numbers = true, value_parser = impact_pct)]
-    pub impact_pct: f64,
+    #[arg(long, allow_negative_numbers = true, value_parser = impact_pct, required_unless_present = "xosc")]
+    pub impact_pct: Option<f64>,
+    /// The case from an OpenSCENARIO file instead (what `sil export` writes, or its
+    /// hand-written shape); its start positions may imply another `world.contact_time_s`.
+    #[arg(long, value_name = "F.xosc", conflicts_with_all = ["scenario", "ego_kph", "opp_kph", "impact_pct", "encounter"])]
+    pub xosc: Option<PathBuf>,
     /// How the opponent moves: `paper`, `gap:PET` or `yield:DECEL:GAP` (see `sil
     /// false-activations`).
     #[arg(long, default_value = "paper", allow_hyphen_values = true, value_parser = limits::parse_encounter)]

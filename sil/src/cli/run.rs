@@ -78,14 +78,24 @@ impl Observer for Recorder<'_> {
 }
 
 /// The case of the command line.
-fn case_of(cfg: &Config, args: &RunArgs) -> Result<Case, CliError> {
-    let variation = Variation {
-        ego_kph: args.ego_kph,
-        opp_kph: args.opp_kph,
-        impact_pct: args.impact_pct,
+/// With `--xosc`, the file's case (and the contact time it implies, set in `cfg`).
+fn case_of(cfg: &mut Config, args: &RunArgs) -> Result<Case, CliError> {
+    if let Some(p) = &args.xosc {
+        return crate::cli::export::import_case(cfg, p, &[]);
+    }
+    let (Some(id), Some(ego_kph), Some(opp_kph), Some(impact_pct)) =
+        (args.scenario, args.ego_kph, args.opp_kph, args.impact_pct)
+    else {
+        return Err(CliError::Usage(
+            "sil run needs --scenario, --ego-kph, --opp-kph and --impact-pct, or --xosc F",
+        ));
     };
-    let case = scenarios::paper_case(cfg, args.scenario, variation)
-        .ok_or(CliError::NoScenario(args.scenario))?;
+    let variation = Variation {
+        ego_kph,
+        opp_kph,
+        impact_pct,
+    };
+    let case = scenarios::paper_case(cfg, id, variation).ok_or(CliError::NoScenario(id))?;
     Ok(Case {
         encounter: args.encounter,
         ..case
@@ -124,7 +134,7 @@ pub fn run(args: &RunArgs) -> CliResult {
     }
     let mut cfg = load_config(args.config.as_deref())?;
     cfg.scalar = args.scalar;
-    let case = case_of(&cfg, args)?;
+    let case = case_of(&mut cfg, args)?;
     let sys = system_config(args.sensor, args.system, args.ttc);
     let transport = if args.over_can() {
         Transport::Can

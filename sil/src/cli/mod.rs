@@ -40,9 +40,19 @@ pub enum Command {
     Run(RunArgs),
     /// Any set of cases from a file, one CSV row per case.
     Sweep {
-        /// Configuration file with a `[sweep]` table.
-        #[arg(long)]
-        config: PathBuf,
+        /// Configuration file with a `[sweep]` table (with `--distribution`: any
+        /// configuration, read on top of the shipped defaults; its systems are run).
+        #[arg(long, required_unless_present = "distribution")]
+        config: Option<PathBuf>,
+        /// The cases of an OpenSCENARIO `ParameterValueDistribution` (deterministic
+        /// distribution sets, every combination, the first parameter outermost) over its
+        /// scenario file (or `--xosc`), instead of the `[sweep]` table.
+        #[arg(long, value_name = "D.xosc", conflicts_with_all = ["shard", "plot"])]
+        distribution: Option<PathBuf>,
+        /// The scenario file the distribution varies (default: its `ScenarioFile`, relative
+        /// to the distribution's directory).
+        #[arg(long, value_name = "F.xosc", requires = "distribution")]
+        xosc: Option<PathBuf>,
         /// CSV output.
         #[arg(long)]
         out: PathBuf,
@@ -318,12 +328,34 @@ pub fn main_with(cli: Cli) -> CliResult {
         Command::Run(args) => run::run(&args),
         Command::Sweep {
             config,
+            distribution: Some(d),
+            xosc,
+            out,
+            scalar,
+            every_slot,
+            ..
+        } => sweep::sweep_distribution(
+            &d,
+            xosc.as_deref(),
+            config.as_deref(),
+            &out,
+            scalar,
+            every_slot,
+        ),
+        Command::Sweep {
+            config,
             out,
             scalar,
             every_slot,
             shard,
             plot,
-        } => sweep::sweep(&config, &out, shard, scalar, every_slot, plot.as_deref()),
+            ..
+        } => match config {
+            Some(c) => sweep::sweep(&c, &out, shard, scalar, every_slot, plot.as_deref()),
+            None => Err(CliError::Usage(
+                "sil sweep needs --config or --distribution",
+            )),
+        },
         Command::B2b {
             config,
             json,

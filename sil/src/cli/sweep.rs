@@ -206,6 +206,84 @@ pub fn sweep(
     Ok(())
 }
 
+/// `sil sweep --distribution D`: every combination of the distribution's parameter values on
+/// its scenario file (or `xosc`), run for the configuration's systems, rows as `sil sweep`'s.
+/// Every combination must imply the same contact time (it is the configuration's).
+pub fn sweep_distribution(
+    distribution: &Path,
+    xosc: Option<&Path>,
+    config: Option<&Path>,
+    out: &Path,
+    scalar: Scalar,
+    every_slot: bool,
+) -> CliResult {
+    let mut cfg = crate::cli::load_config(config)?;
+    cfg.scalar = scalar;
+    if every_slot {
+        cfg = cfg.every_slot();
+    }
+    let text =
+        std::fs::read_to_string(distribution).map_err(|e| CliError::read(distribution, e))?;
+    let dist = sil::model::openscenario::import::distribution(&text).map_err(|source| {
+        CliError::OpenScenario {
+            path: distribution.to_owned(),
+            source,
+        }
+    })?;
+    let scenario_file = match xosc {
+        Some(p) => p.to_owned(),
+        None => distribution
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&dist.scenario_file),
+    };
+    let mut cases = Vec::new();
+    let mut contact = None;
+    for values in dist.combinations() {
+        let mut c = cfg.clone();
+        cases.push(crate::cli::export::import_case(
+            &mut c,
+            &scenario_file,
+            &values,
+        )?);
+        let t = c.world.contact_time_s;
+        if contact.is_some_and(|t0| t0 != t) {
+            return Err(CliError::Usage(
+                "the distribution's cases imply different contact times: one sweep runs one world.contact_time_s",
+            ));
+        }
+        contact = Some(t);
+    }
+    if let Some(t) = contact {
+        cfg.sim.world.contact_time_s = t;
+    }
+    let systems = cfg
+        .sweep
+        .as_ref()
+        .and_then(|s| s.configurations.clone())
+        .unwrap_or_else(|| cfg.configurations.clone());
+    let harnesses = systems
+        .iter()
+        .map(|s| Harness::new(&cfg, *s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let bar = progress_bar((cases.len() * harnesses.len()) as u64);
+    let sweep = Sweep {
+        harnesses: &harnesses,
+        columns: None,
+        cases: &cases,
+    };
+    write_sweep(out, &sweep, 0..cases.len(), &mut None, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    println!(
+        "{} cases of {} × {} configurations written to {}",
+        cases.len(),
+        scenario_file.display(),
+        harnesses.len(),
+        out.display()
+    );
+    Ok(())
+}
+
 /// The manifest beside a shard's CSV `out`: `out.manifest.json`.
 pub fn manifest_path(out: &Path) -> PathBuf {
     let mut name = out.as_os_str().to_owned();

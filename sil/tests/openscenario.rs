@@ -176,3 +176,35 @@ fn a_hand_written_file_imports_as_the_case_its_numbers_imply() {
     // Its start is 5 s from the crossing: the contact time it implies.
     assert_eq!(got.contact_time_s, 5.0);
 }
+
+#[test]
+fn the_geometry_decides_a_declared_parameter_that_disagrees_with_it() {
+    let cfg = Config::default();
+    let case = Case {
+        encounter: Encounter::Gap { pet_s: 1.0 },
+        ..cases(&cfg)[40]
+    };
+    let text = case_files(&case, &cfg, "c.xodr").xosc;
+    let wrong = text.replace(
+        "name=\"GapPetS\" parameterType=\"double\" value=\"1\"",
+        "name=\"GapPetS\" parameterType=\"double\" value=\"1.5\"",
+    );
+    assert_ne!(wrong, text);
+    let got = import(&wrong, &cfg, &[]).expect("imports").case;
+    let Encounter::Gap { pet_s } = got.encounter else {
+        panic!("{got:?}");
+    };
+    assert!(
+        (pet_s - 1.0).abs() < 1e-9,
+        "the start positions' PET: {pet_s}"
+    );
+    // Parked rows that are no configured scenario's are refused by their vehicle.
+    let parked = case_files(&cases(&cfg)[0], &cfg, "c.xodr").xosc;
+    let moved = parked.replacen("x=\"2.825\"", "x=\"3.825\"", 1);
+    assert_ne!(moved, parked);
+    let e = import(&moved, &cfg, &[]).expect_err("refused").to_string();
+    assert!(
+        e.contains("ScenarioObject[Parked_") && e.contains("parked rows of no configured scenario"),
+        "{e}"
+    );
+}

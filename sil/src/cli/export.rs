@@ -107,3 +107,80 @@ pub(crate) fn import_case(
     cfg.sim.world.contact_time_s = got.contact_time_s;
     Ok(got.case)
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::cli::{Cli, Command};
+    use clap::Parser;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn run_takes_a_case_or_an_xosc_file_not_both() {
+        let Command::Run(a) = parse(&[
+            "run", "--xosc", "f.xosc", "--sensor", "min", "--system", "aeb",
+        ])
+        .expect("--xosc alone")
+        .command
+        else {
+            panic!("not run");
+        };
+        assert_eq!(a.xosc.as_deref(), Some(std::path::Path::new("f.xosc")));
+        assert_eq!(a.scenario, None);
+        let both = [
+            "run",
+            "--xosc",
+            "f.xosc",
+            "--scenario",
+            "2",
+            "--sensor",
+            "min",
+            "--system",
+            "aeb",
+        ];
+        let e = parse(&both).expect_err("both").to_string();
+        assert!(e.contains("--scenario") && e.contains("--xosc"), "{e}");
+        let neither = parse(&["run", "--sensor", "min", "--system", "aeb"]).expect_err("neither");
+        assert!(neither.to_string().contains("--scenario"), "{neither}");
+    }
+
+    #[test]
+    fn export_takes_a_case_or_a_catalogue() {
+        assert!(parse(&["export", "--catalogue", "dir"]).is_ok());
+        let case = [
+            "export",
+            "--scenario",
+            "2",
+            "--ego-kph",
+            "50",
+            "--opp-kph",
+            "30",
+            "--impact-pct",
+            "25",
+            "--out",
+            "c.xosc",
+        ];
+        assert!(parse(&case).is_ok());
+        let e = parse(&["export", "--scenario", "2", "--out", "c.xosc"]).expect_err("incomplete");
+        assert!(e.to_string().contains("--ego-kph"), "{e}");
+    }
+
+    #[test]
+    fn sweep_takes_a_distribution_instead_of_a_config() {
+        assert!(parse(&["sweep", "--distribution", "d.xosc", "--out", "o.csv"]).is_ok());
+        assert!(parse(&["sweep", "--xosc", "f.xosc", "--out", "o.csv"]).is_err());
+        let shard = [
+            "sweep",
+            "--distribution",
+            "d.xosc",
+            "--out",
+            "o.csv",
+            "--shard",
+            "1/2",
+        ];
+        assert!(parse(&shard).is_err(), "no shards of a distribution");
+        assert!(parse(&["sweep", "--config", "c.toml", "--out", "o.csv"]).is_ok());
+    }
+}

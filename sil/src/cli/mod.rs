@@ -32,6 +32,9 @@ pub struct Cli {
 }
 
 /// The subcommands.
+// Parsed once per process: the size of its largest variant (`sil run`'s arguments) costs
+// nothing, boxing it would only clutter the matches.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// All configurations of Table V against the paper.

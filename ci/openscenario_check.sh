@@ -2,8 +2,8 @@
 # Checks `sil export`'s OpenSCENARIO XML 1.2 and OpenDRIVE 1.7 files with ASAM's own quality
 # checkers (PyPI asam-qc-openscenarioxml 1.0.0 and asam-qc-opendrive 1.0.0, in their own
 # virtual environment target/asam-venv, made on first use): the catalogue of all scenarios
-# (each scenario file, its road network and its ParameterValueDistribution) and a sample of
-# single cases covering every encounter family. The checkers exit 0 even when they find
+# (each scenario file, its road network and its ParameterValueDistribution), a sample of
+# single cases covering every encounter family, and the hand-written example of the tests. The checkers exit 0 even when they find
 # issues, so every result file (.xqar) is parsed (ci/asam_xqar.py): the script fails on any
 # issue at error or warning level, or a checker that ended in an internal error.
 # Usage: ci/openscenario_check.sh [OUT_DIR]   (default target/openscenario-check)
@@ -83,10 +83,14 @@ XML
     [[ -s "$result" ]] || { say "$checker wrote no result for $file"; return 1; }
 }
 
+# The hand-written example `sil run --xosc` reads (its test is sil/tests/openscenario.rs).
+mkdir -p "$out/hand_written"
+cp sil/tests/data/hand_written.xosc "$out/hand_written/"
+
 results=()
 n_xosc=0
 n_xodr=0
-for f in "$out"/catalogue/*.xosc "$out"/cases/*.xosc; do
+for f in "$out"/catalogue/*.xosc "$out"/cases/*.xosc "$out"/hand_written/*.xosc; do
     r="$out/results/$(basename "$(dirname "$f")")_$(basename "$f").xqar"
     check xoscBundle qc_openscenario "$f" "$r"
     results+=("$r")
@@ -108,4 +112,20 @@ for f in "$out"/catalogue/*.xodr "$out"/cases/*.xodr; do
     n_xodr=$((n_xodr + 1))
 done
 say "checked $n_xosc OpenSCENARIO and $n_xodr OpenDRIVE files (${#checked[@]} distinct road networks)"
+
+# The check must be able to fail: a scenario with an element its schema does not have, and a
+# road network with an element its schema does not have, must be reported.
+mkdir -p "$out/control"
+sed 's|<Storyboard>|<Storyboard><NoSuchElement/>|' "$out/cases/case_2_paper.xosc" >"$out/control/bad.xosc"
+sed 's|<planView>|<planView><noSuchElement/>|' "$out/cases/case_2_paper.xodr" >"$out/control/bad.xodr"
+check xoscBundle qc_openscenario "$out/control/bad.xosc" "$out/control/bad.xosc.xqar"
+check xodrBundle qc_opendrive "$out/control/bad.xodr" "$out/control/bad.xodr.xqar"
+for r in "$out/control/bad.xosc.xqar" "$out/control/bad.xodr.xqar"; do
+    if "$venv/bin/python" ci/asam_xqar.py "$r" >"$r.txt"; then
+        say "negative control passed unnoticed: $r"
+        exit 1
+    fi
+done
+say "negative controls: both broken files reported"
+
 "$venv/bin/python" ci/asam_xqar.py "${results[@]}"

@@ -208,3 +208,26 @@ fn the_geometry_decides_a_declared_parameter_that_disagrees_with_it() {
         "{e}"
     );
 }
+
+#[test]
+fn every_encounter_on_a_seventh_of_table_v_reads_back_bit_for_bit() {
+    let cfg = Config::default();
+    let mut n = 0;
+    // Every seventh case (7 is prime to the lists' lengths 5 and 3): all 35 scenarios, every
+    // speed and impact location of the lists.
+    let some: Vec<Case> = cases(&cfg).into_iter().step_by(7).collect();
+    let mut ids: Vec<u32> = some.iter().map(|c| c.scenario.id).collect();
+    ids.dedup();
+    assert_eq!(ids.len(), 35);
+    for pct in [0.0, 25.0, 50.0, 75.0, 100.0] {
+        assert!(some.iter().any(|c| c.variation.impact_pct == pct), "{pct}");
+    }
+    for base in some {
+        for encounter in std::iter::once(Encounter::Paper).chain(encounters()) {
+            let case = Case { encounter, ..base };
+            assert_eq!(round_trip(&case, &cfg), case);
+            n += 1;
+        }
+    }
+    assert_eq!(n, 597 * 7);
+}

@@ -183,4 +183,28 @@ mod tests {
         assert!(parse(&shard).is_err(), "no shards of a distribution");
         assert!(parse(&["sweep", "--config", "c.toml", "--out", "o.csv"]).is_ok());
     }
+
+    #[test]
+    fn a_sweep_over_the_catalogue_and_its_distribution_is_the_sweep_of_its_table() {
+        let dir = std::env::temp_dir().join(format!("sil-export-test-{}", std::process::id()));
+        let cfg = sil::config::Config::default();
+        super::catalogue(&cfg, &dir).expect("catalogue");
+        let table = dir.join("s31.toml");
+        std::fs::write(
+            &table,
+            "[sweep]\nscenarios = [31]\nopp_kph = [5.0, 10.0, 15.0, 20.0, 25.0]\n\
+             ego_kph = [20.0, 30.0, 40.0, 50.0, 60.0]\nimpact_pct = [0.0, 50.0, 100.0]\n",
+        )
+        .expect("write");
+        let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
+        let f32 = sil::config::Scalar::F32;
+        crate::cli::sweep::sweep(&table, &a, None, f32, false, None).expect("table sweep");
+        let dist = dir.join("scenario_31_variations.xosc");
+        crate::cli::sweep::sweep_distribution(&dist, None, None, &b, f32, false)
+            .expect("distribution sweep");
+        let (a, b) = (std::fs::read(&a).expect("a"), std::fs::read(&b).expect("b"));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(a.iter().filter(|&&c| c == b'\n').count(), 1 + 75 * 12);
+        assert!(a == b, "the same rows, byte for byte");
+    }
 }

@@ -69,6 +69,13 @@ pub enum CliError {
         /// What is wrong with it.
         why: String,
     },
+    /// An OpenSCENARIO file is outside the subset the SIL reads.
+    OpenScenario {
+        /// The file.
+        path: PathBuf,
+        /// Why (naming the element).
+        source: sil::model::openscenario::import::ImportError,
+    },
     /// A drawing could not be made.
     Plot {
         /// The file.
@@ -167,6 +174,9 @@ impl fmt::Display for CliError {
             CliError::SweepV2x(e) => e.fmt(f),
             CliError::Plot { path, .. } => write!(f, "cannot draw {}", path.display()),
             CliError::Input { path, why } => write!(f, "{}: {why}", path.display()),
+            CliError::OpenScenario { path, .. } => {
+                write!(f, "cannot read {} as a case", path.display())
+            }
         }
     }
 }
@@ -185,6 +195,7 @@ impl Error for CliError {
             CliError::CsvRead { source, .. } => Some(source),
             CliError::Merge(_) | CliError::Profile(_) | CliError::SweepV2x(_) => None,
             CliError::Plot { source, .. } => Some(source),
+            CliError::OpenScenario { source, .. } => Some(source),
         }
     }
 }

@@ -4,6 +4,7 @@
 
 mod b2b;
 mod error;
+mod export;
 mod false_activations;
 mod faults;
 mod merge;
@@ -33,6 +34,9 @@ pub struct Cli {
 }
 
 /// The subcommands.
+// Parsed once per process: the size of its largest variant (`sil run`'s arguments) costs
+// nothing, boxing it would only clutter the matches.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// All configurations of Table V against the paper.
@@ -41,9 +45,19 @@ pub enum Command {
     Run(RunArgs),
     /// Any set of cases from a file, one CSV row per case.
     Sweep {
-        /// Configuration file with a `[sweep]` table.
-        #[arg(long)]
-        config: PathBuf,
+        /// Configuration file with a `[sweep]` table (with `--distribution`: any
+        /// configuration, read on top of the shipped defaults; its systems are run).
+        #[arg(long, required_unless_present = "distribution")]
+        config: Option<PathBuf>,
+        /// The cases of an OpenSCENARIO `ParameterValueDistribution` (deterministic
+        /// distribution sets, every combination, the first parameter outermost) over its
+        /// scenario file (or `--xosc`), instead of the `[sweep]` table.
+        #[arg(long, value_name = "D.xosc", conflicts_with_all = ["shard", "plot"])]
+        distribution: Option<PathBuf>,
+        /// The scenario file the distribution varies (default: its `ScenarioFile`, relative
+        /// to the distribution's directory).
+        #[arg(long, value_name = "F.xosc", requires = "distribution")]
+        xosc: Option<PathBuf>,
         /// CSV output.
         #[arg(long)]
         out: PathBuf,
@@ -137,6 +151,10 @@ pub enum Command {
     /// One static, self-contained HTML page of the studies' results (`DIR/index.html`), and a
     /// page per linked case, from the JSON the studies write.
     Report(report::ReportArgs),
+    /// A case as an OpenSCENARIO XML 1.2 file and its OpenDRIVE 1.7 road network (`F.xodr`
+    /// beside `F.xosc`), or with `--catalogue DIR` every scenario as a parameterised file with
+    /// the distribution of the paper's variations.
+    Export(ExportArgs),
     /// Shards of `sil sweep --shard K/N` into the file of the unsharded sweep.
     ///
     /// Refuses shards of another configuration, missing or duplicated rows, and CSVs whose
@@ -149,6 +167,41 @@ pub enum Command {
         #[arg(required = true, value_name = "SHARD")]
         shards: Vec<PathBuf>,
     },
+}
+
+/// Arguments of `sil export`.
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// The scenario file to write (`.xosc`; its road network goes beside it as `.xodr`).
+    #[arg(
+        long,
+        required_unless_present = "catalogue",
+        conflicts_with = "catalogue"
+    )]
+    pub out: Option<PathBuf>,
+    /// Scenario number (1…35).
+    #[arg(long, required_unless_present = "catalogue")]
+    pub scenario: Option<u32>,
+    /// Ego speed (km/h), 0 < v ≤ 360.
+    #[arg(long, allow_negative_numbers = true, value_parser = ego_kph, required_unless_present = "catalogue")]
+    pub ego_kph: Option<f64>,
+    /// Opponent speed (km/h), 0 < v ≤ 360.
+    #[arg(long, allow_negative_numbers = true, value_parser = opp_kph, required_unless_present = "catalogue")]
+    pub opp_kph: Option<f64>,
+    /// Unbraked impact location (% of the opponent's length from its front), 0…100.
+    #[arg(long, allow_negative_numbers = true, value_parser = impact_pct, required_unless_present = "catalogue")]
+    pub impact_pct: Option<f64>,
+    /// How the opponent moves, as for `sil run`.
+    #[arg(long, default_value = "paper", allow_hyphen_values = true, value_parser = limits::parse_encounter)]
+    pub encounter: sil::model::scenarios::Encounter,
+    /// Write every scenario to this directory: `scenario_NN.xosc` (speeds and impact location
+    /// as parameters), `scenario_NN.xodr` and `scenario_NN_variations.xosc` (the
+    /// `ParameterValueDistribution` of the configuration's variation lists).
+    #[arg(long, value_name = "DIR")]
+    pub catalogue: Option<PathBuf>,
+    /// Configuration file read on top of the shipped defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 /// Arguments of `sil reproduce`.
@@ -196,17 +249,21 @@ pub struct ReproduceArgs {
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// Scenario number (1…35).
-    #[arg(long)]
-    pub scenario: u32,
+    #[arg(long, required_unless_present = "xosc")]
+    pub scenario: Option<u32>,
     /// Ego speed (km/h), 0 < v ≤ 360.
-    #[arg(long, allow_negative_numbers = true, value_parser = ego_kph)]
-    pub ego_kph: f64,
+    #[arg(long, allow_negative_numbers = true, value_parser = ego_kph, required_unless_present = "xosc")]
+    pub ego_kph: Option<f64>,
     /// Opponent speed (km/h), 0 < v ≤ 360.
-    #[arg(long, allow_negative_numbers = true, value_parser = opp_kph)]
-    pub opp_kph: f64,
+    #[arg(long, allow_negative_numbers = true, value_parser = opp_kph, required_unless_present = "xosc")]
+    pub opp_kph: Option<f64>,
     /// Unbraked impact location (% of the opponent's length from its front), 0…100.
-    #[arg(long, allow_negative_numbers = true, value_parser = impact_pct)]
-    pub impact_pct: f64,
+    #[arg(long, allow_negative_numbers = true, value_parser = impact_pct, required_unless_present = "xosc")]
+    pub impact_pct: Option<f64>,
+    /// The case from an OpenSCENARIO file instead (what `sil export` writes, or its
+    /// hand-written shape); its start positions may imply another `world.contact_time_s`.
+    #[arg(long, value_name = "F.xosc", conflicts_with_all = ["scenario", "ego_kph", "opp_kph", "impact_pct", "encounter"])]
+    pub xosc: Option<PathBuf>,
     /// How the opponent moves: `paper`, `gap:PET` or `yield:DECEL:GAP` (see `sil
     /// false-activations`).
     #[arg(long, default_value = "paper", allow_hyphen_values = true, value_parser = limits::parse_encounter)]
@@ -297,12 +354,34 @@ pub fn main_with(cli: Cli) -> CliResult {
         Command::Run(args) => run::run(&args),
         Command::Sweep {
             config,
+            distribution: Some(d),
+            xosc,
+            out,
+            scalar,
+            every_slot,
+            ..
+        } => sweep::sweep_distribution(
+            &d,
+            xosc.as_deref(),
+            config.as_deref(),
+            &out,
+            scalar,
+            every_slot,
+        ),
+        Command::Sweep {
+            config,
             out,
             scalar,
             every_slot,
             shard,
             plot,
-        } => sweep::sweep(&config, &out, shard, scalar, every_slot, plot.as_deref()),
+            ..
+        } => match config {
+            Some(c) => sweep::sweep(&c, &out, shard, scalar, every_slot, plot.as_deref()),
+            None => Err(CliError::Usage(
+                "sil sweep needs --config or --distribution",
+            )),
+        },
         Command::B2b {
             config,
             json,
@@ -310,6 +389,7 @@ pub fn main_with(cli: Cli) -> CliResult {
             list,
         } => b2b::b2b(config.as_deref(), json.as_deref(), can, list),
         Command::Merge { out, shards } => merge::merge(&out, &shards),
+        Command::Export(args) => export::export(&args),
         Command::FalseActivations {
             config,
             json,

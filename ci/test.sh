@@ -71,6 +71,9 @@ mkdir -p "$cams"
     --cam-log "$cams/urban.csv" --json "$cams/urban.json" >/dev/null
 ci/cam_check.sh "$cams/urban.csv" "$cams/urban.json"
 
+ci_step "OpenSCENARIO / OpenDRIVE exports against ASAM's checkers (catalogue, every encounter: no error or warning)"
+ci/openscenario_check.sh
+
 ci_step "Euro NCAP CCCscp points against euroncap-rating-2026 (its template, its scoring)"
 ci/ncap_check.sh
 

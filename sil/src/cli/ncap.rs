@@ -31,7 +31,7 @@ pub fn ncap(config: Option<&Path>, json: Option<&Path>, svg: Option<&Path>) -> C
 }
 
 /// The command line's error of a grid that cannot be run.
-fn cli_error(e: NcapError) -> CliError {
+pub(crate) fn cli_error(e: NcapError) -> CliError {
     match e {
         NcapError::Config(e) => CliError::Config(e),
         NcapError::Harness(e) => CliError::Harness(e),

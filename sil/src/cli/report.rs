@@ -1,12 +1,16 @@
 //! `sil report`: one static, self-contained HTML page of the studies' results (Table V beside
 //! the paper's, V2X as it arrives, the encounters that must not brake, the fault sweep, the
-//! NCAP grid) and a page per linked case, from the JSON the studies write; the cheap studies
-//! are run when their JSON is missing.
+//! NCAP grid) and a page per linked case, from the JSON the studies write, read back into the
+//! studies' own types; the cheap studies are run when their JSON is missing.
 
 use crate::cli::{load_config, run::case_html, Cli, CliError, CliResult, Command};
 use clap::Parser as _;
 use sil::report::html::{self, Html, Page};
-use sil::report::plot;
+use sil::report::{plot, Report};
+use sil::studies::curves::Curve;
+use sil::studies::families::report::FamilyReport;
+use sil::studies::faults::report::FaultReport;
+use sil::studies::ncap::{self, plot::grid_svg, NcapReport};
 use sil::studies::reproduce::{reproduce, reproduce_v2x};
 use sil::studies::sections::{self, Linker, STOP_AWARE_CONFIG};
 use std::collections::HashMap;
@@ -21,8 +25,9 @@ pub struct ReportArgs {
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// A directory of the studies' outputs to reuse (names below). Without it, or for a
-    /// file missing there, `reproduce` (Table V and its worst crashes) and `reproduce --v2x
-    /// urban` are run here; the other sections say which command makes their input.
+    /// file missing there, `reproduce` (Table V and its worst crashes), `reproduce --v2x
+    /// urban` and `ncap` are run here; the other sections say which command makes their
+    /// input.
     #[arg(long, value_name = "DIR")]
     pub inputs: Option<PathBuf>,
     /// Configuration file for the studies run here (on top of the shipped defaults).
@@ -52,6 +57,7 @@ Inputs (in --inputs DIR; FIGURE.svg beside its JSON is embedded when present):
                                                 --plot false_activations.svg   [~22 s]
   faults.json                               sil faults --json faults.json   [~7 min]
   ncap.json (+ ncap.svg)                    sil ncap --json ncap.json --svg ncap.svg
+                                            [run here when missing, ~0.1 s]
 A section whose input is missing says so and names its command.";
 
 /// Where an input came from.
@@ -72,7 +78,7 @@ struct Input {
 }
 
 impl Input {
-    /// The input read back into the section's struct.
+    /// The input read back into its study's type.
     fn view<T: for<'de> serde::Deserialize<'de>>(&self) -> Result<Option<T>, CliError> {
         match &self.json {
             None => Ok(None),
@@ -154,7 +160,8 @@ fn compute_missing(args: &ReportArgs, dirs: &Dirs) -> CliResult {
     let need_ideal = !has("reproduce");
     let need_worst = !has("table_v_worst");
     let need_urban = !has("reproduce_urban");
-    if !(need_ideal || need_worst || need_urban) {
+    let need_ncap = !has("ncap");
+    if !(need_ideal || need_worst || need_urban || need_ncap) {
         return Ok(());
     }
     let cfg = load_config(args.config.as_deref())?;
@@ -185,7 +192,22 @@ fn compute_missing(args: &ReportArgs, dirs: &Dirs) -> CliResult {
             a.draw(&svg).map_err(|e| CliError::plot(&svg, e))?;
         }
     }
+    if need_ncap {
+        println!("running ncap (no ncap.json among the inputs)");
+        compute_ncap(&cfg, &dirs.computed)?;
+    }
     Ok(())
+}
+
+/// Runs the NCAP grid of `cfg` and writes `ncap.json` and its drawing `ncap.svg` into `dir`
+/// (what `sil ncap --json ncap.json --svg ncap.svg` writes).
+fn compute_ncap(cfg: &sil::model::config::SimConfig, dir: &Path) -> CliResult {
+    let report = ncap::run(cfg, &|_| {}).map_err(crate::cli::ncap::cli_error)?;
+    let json = dir.join("ncap.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&report)? + "\n")
+        .map_err(|e| CliError::write(&json, e))?;
+    let svg = dir.join("ncap.svg");
+    grid_svg(&report, &svg).map_err(|e| CliError::plot(&svg, e))
 }
 
 /// The case pages the sections link: each command once, numbered in the order asked.
@@ -340,7 +362,7 @@ pub fn report(args: &ReportArgs) -> CliResult {
          crossing use cases). Linked cases open their own page: the crossing from above with a \
          time slider, and speed, deceleration, TTC, x_stop and x_crash over time.",
     ));
-    let ideal_view: Option<sections::ReproView> = ideal.view()?;
+    let ideal_view: Option<Report> = ideal.view()?;
     let worst_view: Option<Vec<sections::WorstCrash>> = worst.view()?;
     let mut link = |c: &str| cases.link(c);
     page.section(
@@ -356,7 +378,7 @@ pub fn report(args: &ReportArgs) -> CliResult {
     page.section(
         "false-activations",
         "Encounters that must not brake",
-        match fa.view::<sections::FamiliesView>()? {
+        match fa.view::<FamilyReport>()? {
             Some(f) => sections::false_activations(&f, fa.figure.clone(), &mut link),
             None => html::not_run("The false-activation study", fa.command),
         },
@@ -364,7 +386,7 @@ pub fn report(args: &ReportArgs) -> CliResult {
     page.section(
         "faults",
         "Faults and the fail-safe",
-        match faults.view::<sections::FaultsView>()? {
+        match faults.view::<FaultReport>()? {
             Some(f) => sections::faults(&f),
             None => html::not_run("The fault sweep", faults.command),
         },
@@ -372,7 +394,7 @@ pub fn report(args: &ReportArgs) -> CliResult {
     page.section(
         "ncap",
         "NCAP grid",
-        match ncap.view::<sections::NcapView>()? {
+        match ncap.view::<NcapReport>()? {
             Some(n) => sections::ncap(&n, ncap.figure.clone()),
             None => html::not_run("The NCAP grid", ncap.command),
         },
@@ -395,14 +417,14 @@ pub fn report(args: &ReportArgs) -> CliResult {
 
 /// The V2X section: the profiles beside the ideal V2X, the attribution, the benefit curves.
 fn v2x_section(
-    ideal: &Option<sections::ReproView>,
+    ideal: &Option<Report>,
     urban: &Input,
     etsi: &Input,
     curves: &Input,
     link: &mut Linker<'_>,
 ) -> Result<Html, CliError> {
-    let urban_view: Option<sections::ReproView> = urban.view()?;
-    let etsi_view: Option<sections::ReproView> = etsi.view()?;
+    let urban_view: Option<Report> = urban.view()?;
+    let etsi_view: Option<Report> = etsi.view()?;
     let mut h = Html::markup("<h3>Profiles</h3>\n");
     match ideal {
         Some(i) => h.push(&sections::v2x_profiles(
@@ -420,7 +442,7 @@ fn v2x_section(
         None => h.push(&html::not_run("The attribution", urban.command)),
     }
     h.push(&Html::markup("<h3>Benefit curves</h3>\n"));
-    match curves.view::<Vec<sections::CurveView>>()? {
+    match curves.view::<Vec<Curve>>()? {
         Some(cs) => h.push(&sections::curves(&cs, curves.figure.clone())),
         None => h.push(&html::not_run("The benefit curves", curves.command)),
     }

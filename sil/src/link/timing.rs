@@ -1,7 +1,7 @@
 //! Host timing of the controller step: a fixed-size log-linear histogram (< 1 % error) so
 //! tens of millions of steps cost no memory, merged in a fixed order.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Values below this are counted exactly (ns).
 const EXACT: u64 = 256;
@@ -121,7 +121,7 @@ impl Histogram {
 }
 
 /// Step-time figures of one configuration or of all.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TimingSummary {
     /// Steps timed.
     pub steps: u64,

@@ -4,8 +4,9 @@
 use crate::engine::ConfigRun;
 use crate::model::config::{SensorSet, System, SystemConfig};
 use crate::report::drawing::PlotError;
+use crate::report::names::Name;
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -37,7 +38,7 @@ impl Class {
 }
 
 /// Cases per class.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counts {
     /// Avoided only with V2X.
     pub avoided_only_with_v2x: u32,
@@ -69,7 +70,7 @@ impl Counts {
 }
 
 /// A case that crashed only with V2X, to look at.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Harmed {
     /// Scenario.
     pub scenario: u32,
@@ -82,12 +83,13 @@ pub struct Harmed {
 }
 
 /// One 2-stage configuration's attribution.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AttributionRow {
     /// Its label (`mid - 1.5 s`).
     pub configuration: String,
     /// Its sensor set.
-    pub sensor_set: &'static str,
+    #[serde(deserialize_with = "crate::report::names::sensor_set")]
+    pub sensor_set: Name,
     /// Stage 1's threshold (s).
     pub ttc_threshold_s: Option<f64>,
     /// Over all its cases.
@@ -102,7 +104,7 @@ pub struct AttributionRow {
 pub const MAX_HARMED: usize = 20;
 
 /// The attribution of one run: a row per 2-stage configuration.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Attribution {
     /// The V2X profile of the runs with V2X.
     pub profile: String,

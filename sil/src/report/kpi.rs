@@ -3,7 +3,7 @@
 //! mean of scenario means (as the paper does) and pooled.
 
 use crate::engine::CaseResult;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What aggregation needs of one case.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -30,7 +30,7 @@ impl From<&CaseResult> for CaseKpi {
 }
 
 /// KPIs of one scenario (means over its cases, in %).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioKpi {
     /// Scenario number.
     pub scenario: u32,

@@ -9,6 +9,7 @@ pub mod case_page;
 pub mod drawing;
 pub mod html;
 pub mod kpi;
+pub mod names;
 pub mod plot;
 pub mod timeline;
 
@@ -16,7 +17,8 @@ use crate::engine::{BusStats, ConfigRun};
 use crate::link::timing::{Histogram, TimingSummary};
 use crate::model::config::{ConfigError, SensorSet, SimConfig, System, SystemConfig};
 use crate::report::kpi::{aggregate, ScenarioKpi};
-use serde::Serialize;
+use crate::report::names::Name;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
 /// Tolerance of the acceptance target on avoided crashes (points).
@@ -25,7 +27,7 @@ pub const AVOIDED_TOLERANCE: f64 = 2.0;
 pub const SEVERITY_TOLERANCE: f64 = 0.5;
 
 /// The paper's KPIs of one configuration.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PaperKpi {
     /// Avoided crashes (%).
     pub avoided_pct: f64,
@@ -74,12 +76,14 @@ pub fn paper_kpi(sys: &SystemConfig) -> Option<PaperKpi> {
 }
 
 /// One row of the report.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     /// Onboard sensor set.
-    pub sensor_set: &'static str,
+    #[serde(deserialize_with = "crate::report::names::sensor_set")]
+    pub sensor_set: Name,
     /// System.
-    pub system: &'static str,
+    #[serde(deserialize_with = "crate::report::names::system")]
+    pub system: Name,
     /// Stage 1's threshold (s), `null` for AEB.
     pub ttc_threshold_s: Option<f64>,
     /// Avoided crashes, pooled (%).
@@ -125,7 +129,7 @@ impl Row {
 }
 
 /// Timing over all configurations.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct OverallTiming {
     /// Wall time of the whole run (s).
     pub wall_s: f64,
@@ -155,7 +159,7 @@ pub struct OverallTiming {
 }
 
 /// The whole report of `sil reproduce`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     /// Cases per configuration.
     pub cases_per_configuration: usize,
@@ -176,12 +180,14 @@ pub struct Report {
 }
 
 /// One configuration over CAN: its KPIs and their differences to the direct run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CanRow {
     /// Onboard sensor set.
-    pub sensor_set: &'static str,
+    #[serde(deserialize_with = "crate::report::names::sensor_set")]
+    pub sensor_set: Name,
     /// System.
-    pub system: &'static str,
+    #[serde(deserialize_with = "crate::report::names::system")]
+    pub system: Name,
     /// Stage 1's threshold (s), `null` for AEB.
     pub ttc_threshold_s: Option<f64>,
     /// Avoided crashes over CAN (%).
@@ -215,7 +221,7 @@ impl CanRow {
 
 /// `reproduce --can`: every configuration over the bus against the direct run, to show
 /// that the database's quantisation does not change the results materially.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CanComparison {
     /// The largest absolute KPI difference of any row (points).
     pub max_abs_diff_pts: f64,

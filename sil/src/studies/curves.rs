@@ -3,9 +3,10 @@
 
 use crate::engine::CaseResult;
 use crate::model::config::{SensorSet, System};
+use crate::report::names::Name;
 use crate::studies::sweep::{Axis, Column};
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -61,7 +62,7 @@ impl Tally {
 }
 
 /// One point of a curve: an axis value, over the seeds.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Point {
     /// The axis value.
     pub value: f64,
@@ -74,14 +75,20 @@ pub struct Point {
 }
 
 /// A configuration's curve along one axis.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Curve {
     /// The configuration (`mid - 1.5 s`).
     pub configuration: String,
     /// The axis.
-    pub axis: &'static str,
+    #[serde(deserialize_with = "axis_name")]
+    pub axis: Name,
     /// Its points, by value.
     pub points: Vec<Point>,
+}
+
+/// An axis's name read back: one of [`Axis::ALL`]'s.
+fn axis_name<'de, D: Deserializer<'de>>(d: D) -> Result<Name, D::Error> {
+    crate::report::names::one_of(d, Axis::ALL.map(Axis::name), "sweep axis")
 }
 
 /// Each axis value's (by its bits) KPIs, one per seed.

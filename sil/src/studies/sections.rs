@@ -1,5 +1,5 @@
-//! The sections of `sil report`'s page, each rendered from the JSON its study writes (read
-//! back through the small structs below, which name only the members a section shows):
+//! The sections of `sil report`'s page, each rendered from the JSON its study writes, read
+//! back into the study's own types:
 //! Table V (`sil reproduce --json`), V2X as it arrives (`sil reproduce --v2x P --json`, the
 //! benefit curves of `sil sweep --plot`), the encounters that must not brake (`sil
 //! false-activations --json`), the fault sweep (`sil faults --json`) and the NCAP grid (`sil
@@ -7,8 +7,13 @@
 //! run` command, and a [`Linker`] turns each into the relative address of its page.
 
 use crate::engine::ConfigRun;
+use crate::report::attribution::{Attribution, AttributionRow, Harmed};
 use crate::report::html::{self, Html};
-use crate::studies::families::report::replay_command;
+use crate::report::Report;
+use crate::studies::curves::Curve;
+use crate::studies::families::report::{replay_command, FamilyReport, FamilyRow, Worst};
+use crate::studies::faults::report::{FaultReport, FaultRow};
+use crate::studies::ncap::NcapReport;
 use serde::{Deserialize, Serialize};
 
 /// Turns a `sil run` command into the address of its case page (and remembers it, so the
@@ -48,117 +53,12 @@ pub fn parse<T: for<'de> Deserialize<'de>>(name: &str, text: &str) -> Result<T, 
     })
 }
 
-/// The paper's figures of a row.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-pub struct PaperView {
-    /// Avoided crashes (%).
-    pub avoided_pct: f64,
-    /// Sev. ego (%).
-    pub sev_ego_pct: f64,
-    /// Sev. opp (%).
-    pub sev_opp_pct: f64,
-}
-
-/// A row of `sil reproduce --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct ReproRow {
-    /// `min`, `mid`, `prem`.
-    pub sensor_set: String,
-    /// `aeb`, `two_stage`.
-    pub system: String,
-    /// Stage 1's threshold (s).
-    pub ttc_threshold_s: Option<f64>,
-    /// Avoided crashes (%).
-    pub avoided_pct: f64,
-    /// Sev. ego, mean of scenario means (%).
-    pub sev_ego_pct: f64,
-    /// Sev. opp (%).
-    pub sev_opp_pct: f64,
-    /// Crashes.
-    pub crashes: u64,
-    /// The paper's figures.
-    pub paper: Option<PaperView>,
-}
-
-impl ReproRow {
-    /// Table V's label (`mid - 1.5 s`, `min - AEB`).
-    pub fn label(&self) -> String {
-        label(&self.sensor_set, &self.system, self.ttc_threshold_s)
-    }
-}
-
 /// A configuration's label as Table V writes it.
 fn label(sensor_set: &str, system: &str, ttc: Option<f64>) -> String {
     match (system, ttc) {
         ("two_stage", Some(t)) => format!("{sensor_set} - {t} s"),
         _ => format!("{sensor_set} - AEB"),
     }
-}
-
-/// Attribution counts of one configuration.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
-pub struct CountsView {
-    /// Avoided only with V2X.
-    pub avoided_only_with_v2x: u64,
-    /// Avoided with and without.
-    pub avoided_either_way: u64,
-    /// Crashed with and without.
-    pub crashed_either_way: u64,
-    /// Crashed only with V2X.
-    pub crashed_only_with_v2x: u64,
-}
-
-/// A case that crashed only with V2X.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-pub struct HarmedView {
-    /// Scenario.
-    pub scenario: u32,
-    /// Ego speed (km/h).
-    pub ego_kph: f64,
-    /// Opponent speed (km/h).
-    pub opp_kph: f64,
-    /// Impact location (%).
-    pub impact_pct: f64,
-}
-
-/// An attribution row.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct AttributionRowView {
-    /// `mid - 1.5 s`.
-    pub configuration: String,
-    /// Sensor set.
-    pub sensor_set: String,
-    /// Threshold (s).
-    pub ttc_threshold_s: Option<f64>,
-    /// Counts over all cases.
-    pub total: CountsView,
-    /// Listed cases that crashed only with V2X.
-    #[serde(default)]
-    pub crashed_only_with_v2x: Vec<HarmedView>,
-}
-
-/// The attribution of `sil reproduce --v2x P`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct AttributionView {
-    /// Profile.
-    pub profile: String,
-    /// Rows.
-    pub rows: Vec<AttributionRowView>,
-}
-
-/// `sil reproduce --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct ReproView {
-    /// Cases per configuration.
-    pub cases_per_configuration: u64,
-    /// Rows.
-    pub rows: Vec<ReproRow>,
-    /// The 2-stage rows' V2X profile (absent: ideal).
-    #[serde(default)]
-    pub v2x: Option<String>,
-    /// Attribution.
-    #[serde(default)]
-    pub attribution: Option<AttributionView>,
 }
 
 fn pct(v: f64) -> Html {
@@ -179,15 +79,6 @@ fn diff(ours: f64, paper: Option<f64>) -> Html {
         Some(p) => signed(ours - p),
         None => Html::markup("–"),
     }
-}
-
-/// Whether a row is within the acceptance target (2 points avoided, 0.5 each severity).
-fn within(r: &ReproRow) -> bool {
-    r.paper.is_none_or(|p| {
-        (r.avoided_pct - p.avoided_pct).abs() <= crate::report::AVOIDED_TOLERANCE
-            && (r.sev_ego_pct - p.sev_ego_pct).abs() <= crate::report::SEVERITY_TOLERANCE
-            && (r.sev_opp_pct - p.sev_opp_pct).abs() <= crate::report::SEVERITY_TOLERANCE
-    })
 }
 
 /// The worst crash of one configuration of Table V: the highest ego severity (the first such
@@ -232,7 +123,7 @@ pub fn worst_crashes(runs: &[ConfigRun]) -> Vec<WorstCrash> {
 /// Table V beside the paper's (table `table-v`), each configuration's worst crash linked to
 /// its page (when `worst` is given), then the per-scenario figure if given.
 pub fn table_v(
-    r: &ReproView,
+    r: &Report,
     figure: Option<Html>,
     worst: Option<&[WorstCrash]>,
     link: &mut Linker<'_>,
@@ -242,7 +133,7 @@ pub fn table_v(
         .iter()
         .map(|row| {
             let p = row.paper;
-            let ok = within(row);
+            let ok = row.within_tolerance();
             let crash = worst
                 .and_then(|w| w.iter().find(|w| w.configuration == row.label()))
                 .map_or_else(Html::default, |w| {
@@ -307,7 +198,7 @@ pub fn table_v(
 }
 
 /// The 2-stage rows under each V2X profile beside the ideal V2X (table `v2x-profiles`).
-pub fn v2x_profiles(ideal: &ReproView, profiles: &[(&str, Option<&ReproView>)]) -> Html {
+pub fn v2x_profiles(ideal: &Report, profiles: &[(&str, Option<&Report>)]) -> Html {
     let mut header = vec!["configuration", "ideal: avoided", "sev. ego", "sev. opp"];
     let names: Vec<String> = profiles
         .iter()
@@ -357,7 +248,7 @@ pub fn v2x_profiles(ideal: &ReproView, profiles: &[(&str, Option<&ReproView>)]) 
 }
 
 /// The `sil run` command of a case that crashed only with V2X.
-fn harmed_command(row: &AttributionRowView, c: &HarmedView, profile: &str) -> String {
+fn harmed_command(row: &AttributionRow, c: &Harmed, profile: &str) -> String {
     let mut s = format!(
         "sil run --scenario {} --ego-kph {} --opp-kph {} --impact-pct {} --sensor {} --system two_stage",
         c.scenario, c.ego_kph, c.opp_kph, c.impact_pct, row.sensor_set
@@ -371,7 +262,7 @@ fn harmed_command(row: &AttributionRowView, c: &HarmedView, profile: &str) -> St
 
 /// Every 2-stage case with and without V2X (table `attribution`), the cases that crashed
 /// only with V2X linked to their pages, and the figure if given.
-pub fn attribution(a: &AttributionView, figure: Option<Html>, link: &mut Linker<'_>) -> Html {
+pub fn attribution(a: &Attribution, figure: Option<Html>, link: &mut Linker<'_>) -> Html {
     let mut harmed = Vec::new();
     let rows: Vec<Vec<Html>> = a
         .rows
@@ -424,32 +315,8 @@ pub fn attribution(a: &AttributionView, figure: Option<Html>, link: &mut Linker<
     h
 }
 
-/// A point of a benefit curve (`sil sweep --plot F`'s `F.json`).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct CurvePointView {
-    /// Axis value.
-    pub value: f64,
-    /// Seeds.
-    pub seeds: u64,
-    /// Mean: avoided %, sev. ego %, sev. opp %.
-    pub mean: [f64; 3],
-    /// 95 % half widths.
-    pub ci95: [f64; 3],
-}
-
-/// A benefit curve.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct CurveView {
-    /// Configuration.
-    pub configuration: String,
-    /// Axis.
-    pub axis: String,
-    /// Points.
-    pub points: Vec<CurvePointView>,
-}
-
 /// The benefit curves' values (table `curves`) and their figure if given.
-pub fn curves(cs: &[CurveView], figure: Option<Html>) -> Html {
+pub fn curves(cs: &[Curve], figure: Option<Html>) -> Html {
     let rows: Vec<Vec<Html>> = cs
         .iter()
         .flat_map(|c| {
@@ -457,7 +324,7 @@ pub fn curves(cs: &[CurveView], figure: Option<Html>) -> Html {
                 let pm = |k: usize| Html::markup(format!("{:.2} ± {:.2}", p.mean[k], p.ci95[k]));
                 vec![
                     Html::text(&c.configuration),
-                    Html::text(&c.axis),
+                    Html::text(c.axis),
                     html::num(Some(p.value), 3),
                     Html::markup(p.seeds.to_string()),
                     pm(0),
@@ -488,86 +355,12 @@ pub fn curves(cs: &[CurveView], figure: Option<Html>) -> Html {
     h
 }
 
-/// A worst encounter of a false-activation row.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct WorstView {
-    /// Ego speed lost (km/h).
-    pub speed_lost_kph: f64,
-    /// Time braked (s).
-    pub brake_s: f64,
-    /// Its `sil run` command.
-    pub command: String,
-}
-
-/// A row of `sil false-activations --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct FamilyRowView {
-    /// `paper` or `improved`.
-    pub mode: String,
-    /// Family.
-    pub family: String,
-    /// V2X profile.
-    pub v2x: String,
-    /// Sensor set.
-    pub sensor_set: String,
-    /// System.
-    pub system: String,
-    /// Threshold (s).
-    pub ttc_threshold_s: Option<f64>,
-    /// Encounters.
-    pub encounters: u64,
-    /// Stage 1 per 1,000.
-    pub partial_per_1000: f64,
-    /// AEB per 1,000.
-    pub aeb_per_1000: f64,
-    /// Contacts.
-    pub contacts: u64,
-    /// Mean braked (s).
-    pub mean_brake_s: Option<f64>,
-    /// Mean speed lost (km/h).
-    pub mean_speed_lost_kph: Option<f64>,
-    /// Worst cases.
-    #[serde(default)]
-    pub worst: Vec<WorstView>,
-}
-
-/// A trade row of `sil false-activations --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct TradeView {
-    /// Mode.
-    pub mode: String,
-    /// Configuration.
-    pub configuration: String,
-    /// Encounters.
-    pub encounters: u64,
-    /// Stage 1 per 1,000.
-    pub partial_per_1000: f64,
-    /// AEB per 1,000.
-    pub aeb_per_1000: f64,
-    /// Table V avoided (%).
-    pub avoided_pct: f64,
-    /// Sev. ego (%).
-    pub sev_ego_pct: f64,
-    /// Sev. opp (%).
-    pub sev_opp_pct: f64,
-}
-
-/// `sil false-activations --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct FamiliesView {
-    /// Rows.
-    pub rows: Vec<FamilyRowView>,
-    /// Trade.
-    #[serde(default)]
-    pub trade: Vec<TradeView>,
-}
-
 /// The config file a case of the improved mode replays with (`--config`).
 pub const STOP_AWARE_CONFIG: &str = "stop_aware.toml";
 
 /// The `sil run` command of a worst encounter as the page links it: in the improved mode
 /// with `--config stop_aware.toml` (`[controller] stop_aware = true`).
-pub fn worst_command(row: &FamilyRowView, w: &WorstView) -> String {
+pub fn worst_command(row: &FamilyRow, w: &Worst) -> String {
     if row.mode == "improved" {
         format!("{} --config {STOP_AWARE_CONFIG}", w.command)
     } else {
@@ -577,7 +370,7 @@ pub fn worst_command(row: &FamilyRowView, w: &WorstView) -> String {
 
 /// The false activations per family, mode and configuration (table `false-activations`),
 /// each row's worst encounter linked to its page, the trade (table `trade`) and the figure.
-pub fn false_activations(f: &FamiliesView, figure: Option<Html>, link: &mut Linker<'_>) -> Html {
+pub fn false_activations(f: &FamilyReport, figure: Option<Html>, link: &mut Linker<'_>) -> Html {
     let rows: Vec<Vec<Html>> = f
         .rows
         .iter()
@@ -593,10 +386,10 @@ pub fn false_activations(f: &FamiliesView, figure: Option<Html>, link: &mut Link
                 None => Html::default(),
             };
             vec![
-                Html::text(&r.mode),
-                Html::text(&r.family),
+                Html::text(r.mode),
+                Html::text(r.family),
                 Html::text(&r.v2x),
-                Html::text(&label(&r.sensor_set, &r.system, r.ttc_threshold_s)),
+                Html::text(&label(r.sensor_set, r.system, r.ttc_threshold_s)),
                 Html::markup(r.encounters.to_string()),
                 html::num(Some(r.partial_per_1000), 1),
                 html::num(Some(r.aeb_per_1000), 1),
@@ -634,7 +427,7 @@ pub fn false_activations(f: &FamiliesView, figure: Option<Html>, link: &mut Link
         .iter()
         .map(|t| {
             vec![
-                Html::text(&t.mode),
+                Html::text(t.mode),
                 Html::text(&t.configuration),
                 Html::markup(t.encounters.to_string()),
                 html::num(Some(t.partial_per_1000), 1),
@@ -663,60 +456,10 @@ pub fn false_activations(f: &FamiliesView, figure: Option<Html>, link: &mut Link
     h
 }
 
-/// A row of `sil faults --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct FaultRowView {
-    /// Setting's label.
-    pub fault: String,
-    /// Sensor set.
-    pub sensor_set: String,
-    /// System.
-    pub system: String,
-    /// Threshold (s).
-    pub ttc_threshold_s: Option<f64>,
-    /// Table V cases.
-    pub cases: u64,
-    /// Avoided (%).
-    pub avoided_pct: f64,
-    /// Sev. ego (%).
-    pub sev_ego_pct: f64,
-    /// Sev. opp (%).
-    pub sev_opp_pct: f64,
-    /// Encounters.
-    pub encounters: u64,
-    /// Stage 1 per 1,000.
-    pub partial_per_1000: f64,
-    /// AEB per 1,000.
-    pub aeb_per_1000: f64,
-    /// Frames sent.
-    pub frames: u64,
-    /// Frames corrupted.
-    pub corrupted: u64,
-    /// CRC rejections.
-    pub crc_rejected: u64,
-    /// All rejections.
-    pub rejected: u64,
-    /// Cases with `Fault`.
-    pub cases_with_fault_state: u64,
-    /// AEB without a sensor object.
-    pub aeb_without_sensor: u64,
-}
-
-/// `sil faults --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct FaultsView {
-    /// Rows.
-    pub rows: Vec<FaultRowView>,
-    /// Every corrupted frame rejected.
-    pub every_corrupted_frame_rejected: bool,
-    /// No AEB without a sensor object.
-    pub no_aeb_without_sensor: bool,
-}
-
 /// The fault sweep's table (`faults`), Δ avoided against the fault-free row of the same
 /// configuration.
-pub fn faults(f: &FaultsView) -> Html {
-    let base = |r: &FaultRowView| {
+pub fn faults(f: &FaultReport) -> Html {
+    let base = |r: &FaultRow| {
         f.rows
             .iter()
             .find(|b| {
@@ -733,7 +476,7 @@ pub fn faults(f: &FaultsView) -> Html {
         .map(|r| {
             vec![
                 Html::text(&r.fault),
-                Html::text(&label(&r.sensor_set, &r.system, r.ttc_threshold_s)),
+                Html::text(&label(r.sensor_set, r.system, r.ttc_threshold_s)),
                 Html::markup(r.cases.to_string()),
                 pct(r.avoided_pct),
                 diff(r.avoided_pct, base(r)),
@@ -790,72 +533,19 @@ fn yes_no(b: bool) -> &'static str {
     }
 }
 
-/// A row of `sil ncap --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct NcapRowView {
-    /// Layout.
-    pub layout: String,
-    /// System.
-    pub system: String,
-    /// Sensor set.
-    pub sensor_set: String,
-    /// Threshold (s).
-    pub ttc_threshold_s: Option<f64>,
-    /// VUT speed (km/h).
-    pub vut_kph: f64,
-    /// Target speed (km/h).
-    pub target_kph: f64,
-    /// Excluded by the protocol.
-    pub excluded: bool,
-    /// Avoided.
-    pub avoided: bool,
-    /// Impact speed (km/h).
-    pub impact_speed_kph: Option<f64>,
-    /// Speed reduction (km/h).
-    pub speed_reduction_kph: Option<f64>,
-    /// Points.
-    pub points: f64,
-    /// Maximum points.
-    pub max_points: f64,
-}
-
-/// A score of `sil ncap --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct NcapScoreView {
-    /// Layout.
-    pub layout: String,
-    /// System.
-    pub system: String,
-    /// Sensor set.
-    pub sensor_set: String,
-    /// Threshold (s).
-    pub ttc_threshold_s: Option<f64>,
-    /// Points.
-    pub points: f64,
-    /// Maximum points.
-    pub max_points: f64,
-}
-
-/// `sil ncap --json`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct NcapView {
-    /// The protocol.
-    pub protocol: String,
-    /// Rows.
-    pub rows: Vec<NcapRowView>,
-    /// Scores.
-    pub scores: Vec<NcapScoreView>,
-}
-
 /// The NCAP scores (table `ncap-scores`), the grid (table `ncap`) and its figure.
-pub fn ncap(n: &NcapView, figure: Option<Html>) -> Html {
+pub fn ncap(n: &NcapReport, figure: Option<Html>) -> Html {
     let scores: Vec<Vec<Html>> = n
         .scores
         .iter()
         .map(|s| {
             vec![
-                Html::text(&s.layout),
-                Html::text(&label(&s.sensor_set, &s.system, s.ttc_threshold_s)),
+                Html::text(s.layout.name()),
+                Html::text(&label(
+                    s.sensor_set.name(),
+                    s.system.name(),
+                    s.ttc_threshold_s,
+                )),
                 html::num(Some(s.points), 2),
                 html::num(Some(s.max_points), 2),
             ]
@@ -866,8 +556,12 @@ pub fn ncap(n: &NcapView, figure: Option<Html>) -> Html {
         .iter()
         .map(|r| {
             vec![
-                Html::text(&r.layout),
-                Html::text(&label(&r.sensor_set, &r.system, r.ttc_threshold_s)),
+                Html::text(r.layout.name()),
+                Html::text(&label(
+                    r.sensor_set.name(),
+                    r.system.name(),
+                    r.ttc_threshold_s,
+                )),
                 html::num(Some(r.vut_kph), 0),
                 html::num(Some(r.target_kph), 0),
                 Html::markup(if r.excluded {
@@ -877,8 +571,8 @@ pub fn ncap(n: &NcapView, figure: Option<Html>) -> Html {
                 } else {
                     "impact"
                 }),
-                html::num(r.impact_speed_kph, 1),
-                html::num(r.speed_reduction_kph, 1),
+                html::num(Some(r.impact_speed_kph), 1),
+                html::num(Some(r.speed_reduction_kph), 1),
                 html::num(Some(r.points), 2),
                 html::num(Some(r.max_points), 2),
             ]
@@ -917,16 +611,19 @@ pub fn ncap(n: &NcapView, figure: Option<Html>) -> Html {
 mod tests {
     use super::*;
 
+    /// Two rows of `sil reproduce --json` (its whole shape, the per-scenario lists cut).
     const REPRO: &str = r#"{"cases_per_configuration": 4175, "rows": [
       {"sensor_set":"min","system":"aeb","ttc_threshold_s":null,"avoided_pct":38.49,"sev_ego_pct":5.73,
        "sev_opp_pct":7.91,"sev_ego_pooled_pct":1,"sev_opp_pooled_pct":1,"crashes":2568,"capped":0,
        "paper":{"avoided_pct":38.97,"sev_ego_pct":5.74,"sev_opp_pct":7.84},"per_scenario":[]},
       {"sensor_set":"mid","system":"two_stage","ttc_threshold_s":1.25,"avoided_pct":80.0,"sev_ego_pct":0.46,
-       "sev_opp_pct":0.79,"crashes":3,"paper":{"avoided_pct":92.41,"sev_ego_pct":0.46,"sev_opp_pct":0.78}}]}"#;
+       "sev_opp_pct":0.79,"sev_ego_pooled_pct":0.5,"sev_opp_pooled_pct":0.8,"crashes":3,"capped":0,
+       "paper":{"avoided_pct":92.41,"sev_ego_pct":0.46,"sev_opp_pct":0.78},
+       "per_scenario":[{"scenario":1,"cases":75,"avoided_pct":80.0,"sev_ego_pct":0.46,"sev_opp_pct":0.79}]}]}"#;
 
     #[test]
     fn table_v_has_a_row_per_configuration_and_marks_the_one_out_of_tolerance() {
-        let r: ReproView = parse("reproduce.json", REPRO).unwrap();
+        let r: Report = parse("reproduce.json", REPRO).unwrap();
         let worst = [WorstCrash {
             configuration: "min - AEB".into(),
             impact_kph: 50.0,
@@ -958,24 +655,31 @@ mod tests {
 
     #[test]
     fn a_bad_input_names_itself() {
-        let e = parse::<ReproView>("reproduce.json", "{\"rows\": 3}").unwrap_err();
+        let e = parse::<Report>("reproduce.json", "{\"rows\": 3}").unwrap_err();
         assert!(
             e.to_string()
                 .starts_with("reproduce.json: not the JSON its study writes"),
             "{e}"
         );
+        let unknown = REPRO
+            .replace("\"prem\"", "\"max\"")
+            .replace("\"min\"", "\"max\"");
+        let e = parse::<Report>("reproduce.json", &unknown).unwrap_err();
+        assert!(e.to_string().contains("unknown variant `max`"), "{e}");
     }
+
+    /// A row of `sil false-activations --json` in the improved mode and its worst case.
+    const FAMILIES: &str = r#"{"rows":[{"mode":"improved","family":"gap","v2x":"ideal","sensor_set":"mid",
+      "system":"aeb","ttc_threshold_s":null,"encounters":100,"partial_activations":0,"aeb_activations":1,
+      "partial_per_1000":0,"aeb_per_1000":10,"partial_by_source":{"v2x":0,"sensor":0,"fused":0},"contacts":0,
+      "mean_brake_s":0.5,"mean_speed_lost_kph":3.0,
+      "worst":[{"speed_lost_kph":5,"brake_s":0.7,"command":"sil run --scenario 1"}]}],
+      "trade":[{"mode":"improved","configuration":"mid - AEB","encounters":100,"partial_per_1000":0,
+      "aeb_per_1000":10,"avoided_pct":60.79,"sev_ego_pct":3.52,"sev_opp_pct":4.97}]}"#;
 
     #[test]
     fn worst_cases_are_linked_and_the_improved_mode_replays_stop_aware() {
-        let f: FamiliesView = parse(
-            "false_activations.json",
-            r#"{"rows":[{"mode":"improved","family":"gap","v2x":"ideal","sensor_set":"mid","system":"aeb",
-              "ttc_threshold_s":null,"encounters":100,"partial_per_1000":0,"aeb_per_1000":10,"contacts":0,
-              "mean_brake_s":0.5,"mean_speed_lost_kph":3.0,
-              "worst":[{"speed_lost_kph":5,"brake_s":0.7,"command":"sil run --scenario 1"}]}]}"#,
-        )
-        .unwrap();
+        let f: FamilyReport = parse("false_activations.json", FAMILIES).unwrap();
         let mut asked = Vec::new();
         let h = false_activations(&f, None, &mut |c: &str| {
             asked.push(c.to_owned());
@@ -987,20 +691,69 @@ mod tests {
             h.contains("<a href=\"cases/1.html\">−5.0 km/h, 0.70 s</a>"),
             "{h}"
         );
+        assert!(
+            h.contains("<td>improved</td><td>mid - AEB</td><td class=\"n\">100</td>"),
+            "the trade: {h}"
+        );
+    }
+
+    #[test]
+    fn a_mode_or_family_the_program_does_not_know_is_refused() {
+        for (from, to, why) in [
+            ("\"gap\"", "\"gaps\"", "`gaps` is not a family"),
+            ("\"improved\"", "\"better\"", "`better` is not a mode"),
+        ] {
+            let e = parse::<FamilyReport>("false_activations.json", &FAMILIES.replace(from, to))
+                .unwrap_err();
+            assert!(e.to_string().contains(why), "{e}");
+        }
     }
 
     #[test]
     fn the_ncap_grid_reads_the_shape_of_sil_ncap() {
-        let n: NcapView = parse(
+        let n: NcapReport = parse(
             "ncap.json",
-            r#"{"protocol":"Euro NCAP AEB C2C 4.3","rows":[{"layout":"CCFtap","system":"two_stage","sensor_set":"mid",
-              "ttc_threshold_s":1.5,"vut_kph":30,"target_kph":20,"excluded":false,"avoided":true,
-              "impact_speed_kph":null,"speed_reduction_kph":30,"points":1,"max_points":1}],
-              "scores":[{"layout":"CCFtap","system":"two_stage","sensor_set":"mid","ttc_threshold_s":1.5,"points":1,"max_points":1}]}"#,
+            r#"{"protocol":"Euro NCAP CCCscp","rows":[{"layout":"obstructed","system":"two_stage",
+              "sensor_set":"mid","ttc_threshold_s":1.5,"vut_kph":30,"target_kph":20,"range":"standard",
+              "excluded":false,"avoided":true,"impact_speed_kph":0,"speed_reduction_kph":30,"points":0.24,
+              "max_points":0.24,"approaches":[{"approach":"nearside","avoided":true,"impact_speed_kph":0},
+              {"approach":"farside","avoided":true,"impact_speed_kph":0}]}],
+              "scores":[{"layout":"obstructed","system":"two_stage","sensor_set":"mid","ttc_threshold_s":1.5,
+              "points":6.75,"max_points":6.75,"standard_points":6,"extended_points":0.75,"standard_green":25,
+              "extended_green":8,"robustness_points_not_modelled":0.75}],"wall_s":0.1}"#,
         )
         .unwrap();
         let h = ncap(&n, None).into_string();
-        assert!(h.contains("<td>CCFtap</td><td>mid - 1.5 s</td><td class=\"n\">30</td><td class=\"n\">20</td><td>avoided</td><td class=\"n\">–</td>"), "{h}");
+        assert!(h.contains("<td>obstructed</td><td>mid - 1.5 s</td><td class=\"n\">30</td><td class=\"n\">20</td><td>avoided</td><td class=\"n\">0.0</td><td class=\"n\">30.0</td>"), "{h}");
+        assert!(
+            h.contains("<td>obstructed</td><td>mid - 1.5 s</td><td class=\"n\">6.75</td>"),
+            "{h}"
+        );
         assert_eq!(h.matches("<table").count(), 2);
+    }
+
+    #[test]
+    fn the_fault_table_gives_each_row_its_change_against_the_fault_free_run() {
+        let row = |fault: &str, kind: &str, avoided: f64| {
+            format!(
+                r#"{{"fault":"{fault}","kind":"{kind}","message":null,"value":null,"sensor_set":"mid",
+                "system":"aeb","ttc_threshold_s":null,"cases":10,"avoided_pct":{avoided},"sev_ego_pct":1,
+                "sev_opp_pct":2,"encounters":5,"partial_activations":0,"aeb_activations":0,
+                "partial_per_1000":0,"aeb_per_1000":0,"frames":100,"corrupted":0,"crc_rejected":0,
+                "rejected":0,"cases_with_fault_state":0,"aeb_without_sensor":0}}"#
+            )
+        };
+        let text = format!(
+            r#"{{"rows":[{},{}],"every_corrupted_frame_rejected":true,"no_aeb_without_sensor":true}}"#,
+            row("none", "none", 60.0),
+            row("actuator_dead", "actuator_dead", 0.0)
+        );
+        let f: FaultReport = parse("faults.json", &text).unwrap();
+        let h = faults(&f).into_string();
+        assert!(
+            h.contains("<td>actuator_dead</td><td>mid - AEB</td><td class=\"n\">10</td><td class=\"n\">0.00</td><td class=\"n\">-60.00</td>"),
+            "{h}"
+        );
+        assert!(h.contains("rejected by the CRC: yes; no AEB without a sensor object: yes."));
     }
 }

@@ -5,14 +5,34 @@
 use crate::engine::CaseResult;
 use crate::model::config::{System, SystemConfig};
 use crate::model::scenarios::{Case, Encounter};
-use serde::Serialize;
+use crate::report::names::{self, Name};
+use crate::studies::families::Family;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt::Write as _;
 
 /// The cases shown per row, worst first (largest speed lost).
 pub const WORST_SHOWN: usize = 3;
 
+/// The modes a row is run in: `paper` (the paper's controller) and `improved` (with the
+/// stop-aware prediction).
+pub const MODES: [&str; 2] = ["paper", "improved"];
+
+/// The family of a row over every family at once (the fault sweep's rows).
+pub const ALL_FAMILIES: &str = "all";
+
+/// A mode's name read back: one of [`MODES`].
+fn mode_name<'de, D: Deserializer<'de>>(d: D) -> Result<Name, D::Error> {
+    names::one_of(d, MODES, "mode")
+}
+
+/// A family's name read back: one of [`Family::ALL`]'s, or [`ALL_FAMILIES`].
+fn family_name<'de, D: Deserializer<'de>>(d: D) -> Result<Name, D::Error> {
+    let known = Family::ALL.map(Family::name);
+    names::one_of(d, known.into_iter().chain([ALL_FAMILIES]), "family")
+}
+
 /// Stage 1's activations by where its critical object came from when it first fired.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct BySource {
     /// V2X only.
     pub v2x: u64,
@@ -23,7 +43,7 @@ pub struct BySource {
 }
 
 /// One case of a row, to replay.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Worst {
     /// Ego speed lost (km/h).
     pub speed_lost_kph: f64,
@@ -34,18 +54,22 @@ pub struct Worst {
 }
 
 /// One family × configuration.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FamilyRow {
     /// `paper`: the paper's controller; `improved`: with the stop-aware prediction.
-    pub mode: &'static str,
+    #[serde(deserialize_with = "mode_name")]
+    pub mode: Name,
     /// `gap`, `yield`.
-    pub family: &'static str,
+    #[serde(deserialize_with = "family_name")]
+    pub family: Name,
     /// The 2-stage systems' V2X profile (`ideal`, `urban`, `urban (GNSS σ 0.5 m)`, …).
     pub v2x: String,
     /// `min`, `mid`, `prem`.
-    pub sensor_set: &'static str,
+    #[serde(deserialize_with = "names::sensor_set")]
+    pub sensor_set: Name,
     /// `aeb`, `two_stage`.
-    pub system: &'static str,
+    #[serde(deserialize_with = "names::system")]
+    pub system: Name,
     /// Stage 1's threshold (s), `null` for the AEB alone.
     pub ttc_threshold_s: Option<f64>,
     /// Encounters run.
@@ -172,10 +196,11 @@ pub fn row(
 
 /// One configuration's side of the trade in one mode: its false activations over all
 /// families and its Table V KPIs.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Trade {
     /// `paper` or `improved`.
-    pub mode: &'static str,
+    #[serde(deserialize_with = "mode_name")]
+    pub mode: Name,
     /// Table V's label (`min - 1.5 s`).
     pub configuration: String,
     /// Encounters over all families.
@@ -255,7 +280,7 @@ pub fn trade_table(trades: &[Trade]) -> String {
 }
 
 /// The JSON of `sil false-activations --json`.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct FamilyReport {
     /// Every mode × family × configuration.
     pub rows: Vec<FamilyRow>,

@@ -7,26 +7,31 @@ use crate::engine::{run_harnesses, CaseResult, Harness, HarnessError};
 use crate::model::config::{SimConfig, SystemConfig};
 use crate::model::scenarios::{cases, Case};
 use crate::report::kpi::{aggregate, CaseKpi};
+use crate::report::names::{self, Name};
 use crate::studies::families::{report::row, FamiliesConfig, Family};
 use crate::studies::faults::{FaultsConfig, Setting};
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt::Write as _;
 
 /// One fault setting × configuration.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FaultRow {
     /// The setting's label (`drop 10 %`, `silence sensor_list 500 ms`, `none`).
     pub fault: String,
-    /// Its kind (`none`, `drop`, …).
-    pub kind: &'static str,
+    /// Its kind (`none`, `drop`, …: one of [`KINDS`]).
+    #[serde(deserialize_with = "kind_name")]
+    pub kind: Name,
     /// Its message, if any.
-    pub message: Option<&'static str>,
+    #[serde(deserialize_with = "message_name")]
+    pub message: Option<Name>,
     /// Its probability or duration (ms), if any.
     pub value: Option<f64>,
     /// `min`, `mid`, `prem`.
-    pub sensor_set: &'static str,
+    #[serde(deserialize_with = "names::sensor_set")]
+    pub sensor_set: Name,
     /// `aeb`, `two_stage`.
-    pub system: &'static str,
+    #[serde(deserialize_with = "names::system")]
+    pub system: Name,
     /// Stage 1's threshold (s), `null` for the AEB alone.
     pub ttc_threshold_s: Option<f64>,
     /// Table V's cases run.
@@ -61,8 +66,39 @@ pub struct FaultRow {
     pub aeb_without_sensor: u64,
 }
 
+/// The kinds of fault a setting may be of ([`Setting::kind`]).
+pub const KINDS: [&str; 9] = [
+    "none",
+    "drop",
+    "delay",
+    "duplicate",
+    "bit_flip",
+    "silence",
+    "frozen_counter",
+    "frozen_speed",
+    "actuator_dead",
+];
+
+/// A kind read back: one of [`KINDS`].
+fn kind_name<'de, D: Deserializer<'de>>(d: D) -> Result<Name, D::Error> {
+    names::one_of(d, KINDS, "fault kind")
+}
+
+/// A message read back: `null` or the name of one of the injector's messages.
+fn message_name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Name>, D::Error> {
+    match Option::<String>::deserialize(d)? {
+        None => Ok(None),
+        Some(name) => match crate::studies::faults::message(&name) {
+            Some(m) => Ok(Some(m.name())),
+            None => Err(serde::de::Error::custom(format!(
+                "`{name}` is not a message of the fault injector"
+            ))),
+        },
+    }
+}
+
 /// The whole sweep's report.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FaultReport {
     /// Every row, the fault-free run first.
     pub rows: Vec<FaultRow>,
@@ -266,6 +302,56 @@ mod tests {
         f.frozen_speed = false;
         f.actuator_dead = true;
         cfg
+    }
+
+    #[test]
+    fn the_shipped_sweep_has_every_kind_and_no_other() {
+        let cfg = Config::from_toml(FAULTS_TOML).unwrap();
+        let mut kinds: Vec<&str> = cfg
+            .faults
+            .unwrap()
+            .settings()
+            .iter()
+            .map(|s| s.kind)
+            .collect();
+        kinds.dedup();
+        assert_eq!(kinds, KINDS);
+    }
+
+    #[test]
+    fn a_row_reads_back_as_written_and_an_unknown_kind_is_named() {
+        let row = FaultRow {
+            fault: "silence sensor_list 500 ms".into(),
+            kind: "silence",
+            message: Some("sensor_list"),
+            value: Some(500.0),
+            sensor_set: "mid",
+            system: "two_stage",
+            ttc_threshold_s: Some(1.5),
+            cases: 3,
+            avoided_pct: 50.0,
+            sev_ego_pct: 1.0,
+            sev_opp_pct: 2.0,
+            encounters: 4,
+            partial_activations: 1,
+            aeb_activations: 0,
+            partial_per_1000: 250.0,
+            aeb_per_1000: 0.0,
+            frames: 9,
+            corrupted: 0,
+            crc_rejected: 0,
+            rejected: 0,
+            cases_with_fault_state: 0,
+            aeb_without_sensor: 0,
+        };
+        let text = serde_json::to_string(&row).unwrap();
+        assert_eq!(serde_json::from_str::<FaultRow>(&text).unwrap(), row);
+        let bad = text.replace("\"silence\"", "\"melt\"");
+        let e = serde_json::from_str::<FaultRow>(&bad).unwrap_err();
+        assert!(e.to_string().contains("`melt` is not a fault kind"), "{e}");
+        let bad = text.replace("\"sensor_list\"", "\"radio\"");
+        let e = serde_json::from_str::<FaultRow>(&bad).unwrap_err();
+        assert!(e.to_string().contains("`radio` is not a message"), "{e}");
     }
 
     #[test]

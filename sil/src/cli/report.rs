@@ -484,8 +484,10 @@ mod tests {
 
     /// A false-activation row of the improved mode and its worst case.
     const FAMILIES: &str = r#"{"rows":[{"mode":"improved","family":"yield","v2x":"ideal",
-      "sensor_set":"min","system":"aeb","ttc_threshold_s":null,"encounters":12,"partial_per_1000":0,
-      "aeb_per_1000":83.3,"contacts":0,"mean_brake_s":0.4,"mean_speed_lost_kph":6.0,"worst":[
+      "sensor_set":"min","system":"aeb","ttc_threshold_s":null,"encounters":12,"partial_activations":0,
+      "aeb_activations":1,"partial_per_1000":0,"aeb_per_1000":83.3,
+      "partial_by_source":{"v2x":0,"sensor":0,"fused":0},"contacts":0,"mean_brake_s":0.4,
+      "mean_speed_lost_kph":6.0,"worst":[
       {"speed_lost_kph":6.0,"brake_s":0.4,"command":"sil run --scenario 2 --ego-kph 40 --opp-kph 30 --impact-pct 50 --encounter yield:3.5:0.5 --sensor min --system aeb"}]}],
       "trade":[]}"#;
 
@@ -536,7 +538,19 @@ mod tests {
             index.matches("<svg").count(),
             index.matches("</svg>").count()
         );
-        assert_eq!(index.matches("<svg").count(), 1, "the one figure given");
+        assert_eq!(
+            index.matches("<svg").count(),
+            2,
+            "the one figure given and the NCAP grid drawn here"
+        );
+        let ncap = index.split("<section id=\"s-ncap\"").nth(1).unwrap();
+        let ncap = ncap.split("</section>").next().unwrap();
+        assert!(
+            ncap.contains("<table id=\"ncap-scores\"") && ncap.contains("<svg"),
+            "sil ncap run here, its scores and its grid: {ncap}"
+        );
+        assert!(index.contains("<td>ncap.json</td><td>run by sil report</td><td>yes</td>"));
+        assert!(out.join("inputs/ncap.json").is_file() && out.join("inputs/ncap.svg").is_file());
         assert!(
             !index.contains("http:") && !index.contains("https:"),
             "no URL at all"
@@ -544,7 +558,6 @@ mod tests {
         for missing in [
             "The benefit curves",
             "The fault sweep",
-            "The NCAP grid",
             "The per-scenario figure",
         ] {
             assert!(

@@ -85,18 +85,16 @@ step curves "${sil[@]}" sweep --config sil/config/sweep_v2x_test.toml --out "$wo
 step false_activations "${sil[@]}" false-activations --config "$work/families_small.toml" \
     --json "$inputs/false_activations.json" --plot "$inputs/false_activations.svg"
 step faults "${sil[@]}" faults --config "$work/faults_small.toml" --json "$inputs/faults.json"
-# Table V (with its worst crashes) and the urban profile are left to `sil report`, which runs
-# them when they are missing (and so is checked doing it). The NCAP grid comes with `sil ncap`;
-# without it its section says "not run".
-ncap=()
-if "${sil[@]}" ncap --help >/dev/null 2>&1; then
-    step ncap "${sil[@]}" ncap --json "$inputs/ncap.json" --svg "$inputs/ncap.svg"
-    ncap=(--require ncap)
-fi
+# Table V (with its worst crashes), the urban profile and the NCAP grid are left to `sil
+# report`, which runs them when they are missing (and so is checked doing it): its figures
+# are Table V's, the attribution's and the NCAP grid's, beside the two given here.
 step report "${sil[@]}" report --out "$work/report" --inputs "$inputs"
+for made in reproduce.json reproduce.svg reproduce_urban.json ncap.json ncap.svg; do
+    [ -f "$work/report/inputs/$made" ] || { ci_say "sil report did not make inputs/$made"; exit 1; }
+done
 t0=$SECONDS
 "$python" ci/report_check.py --chromium "$chromium_bin" --report "$work/report" --shots "$work" \
-    --table-v-rows 12 --min-svgs 4 --min-case-links 1 \
-    --require attribution --require curves --require falseActivations --require faults "${ncap[@]}"
+    --table-v-rows 12 --min-svgs 5 --min-case-links 1 \
+    --require attribution --require curves --require falseActivations --require faults --require ncap
 ci_say "browser check: $((SECONDS - t0)) s; screenshots in target/report-check/{index,case}.png"
 ci_say "report check: $((SECONDS - start)) s in all"

@@ -654,6 +654,14 @@ mod tests {
     }
 
     #[test]
+    fn the_golden_report_reads_back_into_a_report_that_writes_the_same_bytes() {
+        let golden = include_str!("../../../tests/golden/reproduce.json");
+        let r: Report = parse("reproduce.json", golden).unwrap();
+        assert_eq!(r.rows.len(), 12);
+        assert_eq!(r.golden_json(), golden);
+    }
+
+    #[test]
     fn a_bad_input_names_itself() {
         let e = parse::<Report>("reproduce.json", "{\"rows\": 3}").unwrap_err();
         assert!(

@@ -27,7 +27,7 @@ pub struct ReportArgs {
     /// A directory of the studies' outputs to reuse (names below). Without it, or for a
     /// file missing there, `reproduce` (Table V and its worst crashes), `reproduce --v2x
     /// urban` and `ncap` are run here; the other sections say which command makes their
-    /// input.
+    /// input (or `--all` runs them too).
     #[arg(long, value_name = "DIR")]
     pub inputs: Option<PathBuf>,
     /// Configuration file for the studies run here (on top of the shipped defaults).
@@ -36,7 +36,16 @@ pub struct ReportArgs {
     /// At most this many case pages (worst cases linked in order; the rest unlinked).
     #[arg(long, default_value_t = 40, value_name = "N")]
     pub max_cases: usize,
+    /// Also run the slow studies whose JSON is missing, with their shipped configurations:
+    /// `reproduce --v2x etsi`, `false-activations`, the V2X benefit curves
+    /// (`sil/config/sweep_v2x.toml`) and the fault sweep (minutes: see below). Not with
+    /// `--config` (those studies have their own files).
+    #[arg(long, conflicts_with = "config")]
+    pub all: bool,
 }
+
+/// The shipped sweep of the benefit curves, written beside the inputs for `--all`.
+const SWEEP_V2X_TOML: &str = include_str!("../../config/sweep_v2x.toml");
 
 /// The inputs `--inputs` may hold (`--help`).
 const INPUTS_HELP: &str = "\
@@ -50,12 +59,15 @@ Inputs (in --inputs DIR; FIGURE.svg beside its JSON is embedded when present):
                                                 --attribution-plot reproduce_urban.svg
                                             [run here when missing, ~10 s]
   reproduce_etsi.json                       sil reproduce --v2x etsi --json reproduce_etsi.json
+                                            [--all: run here when missing, ~10 s]
   curves.json (+ curves.svg)                sil sweep --config sil/config/sweep_v2x.toml --out sweep.csv
-                                                --plot curves.svg
+                                                --plot curves.svg   [--all: run here when missing, ~4 min]
   false_activations.json (+ false_activations.svg)
                                             sil false-activations --json false_activations.json
-                                                --plot false_activations.svg   [~22 s]
-  faults.json                               sil faults --json faults.json   [~7 min]
+                                                --plot false_activations.svg
+                                            [--all: run here when missing, ~22 s]
+  faults.json                               sil faults --json faults.json
+                                            [--all: run here when missing, ~7 min]
   ncap.json (+ ncap.svg)                    sil ncap --json ncap.json --svg ncap.svg
                                             [run here when missing, ~0.1 s]
 A section whose input is missing says so and names its command.";
@@ -161,7 +173,7 @@ fn compute_missing(args: &ReportArgs, dirs: &Dirs) -> CliResult {
     let need_worst = !has("table_v_worst");
     let need_urban = !has("reproduce_urban");
     let need_ncap = !has("ncap");
-    if !(need_ideal || need_worst || need_urban || need_ncap) {
+    if !(need_ideal || need_worst || need_urban || need_ncap || args.all) {
         return Ok(());
     }
     let cfg = load_config(args.config.as_deref())?;
@@ -195,6 +207,56 @@ fn compute_missing(args: &ReportArgs, dirs: &Dirs) -> CliResult {
     if need_ncap {
         println!("running ncap (no ncap.json among the inputs)");
         compute_ncap(&cfg, &dirs.computed)?;
+    }
+    if args.all {
+        compute_slow(dirs, &has)?;
+    }
+    Ok(())
+}
+
+/// `--all`: the slow studies whose JSON is not among the inputs, each run as its own
+/// subcommand would run it with its shipped configuration, into `dirs.computed`.
+fn compute_slow(dirs: &Dirs, has: &dyn Fn(&str) -> bool) -> CliResult {
+    let dir = &dirs.computed;
+    if !has("reproduce_etsi") {
+        println!("running reproduce --v2x etsi");
+        let profile = sil::link::v2x_feed::load_profile("etsi")?;
+        let cfg = load_config(None)?;
+        let report = reproduce_v2x(&cfg, &profile, true, &|_| {})?.report;
+        let json = dir.join("reproduce_etsi.json");
+        std::fs::write(&json, report.to_json()).map_err(|e| CliError::write(&json, e))?;
+    }
+    if !has("false_activations") {
+        println!("running false-activations");
+        let json = dir.join("false_activations.json");
+        let svg = dir.join("false_activations.svg");
+        crate::cli::false_activations::false_activations(
+            None,
+            Some(&json),
+            None,
+            None,
+            Some(&svg),
+        )?;
+    }
+    if !has("curves") {
+        println!("running the benefit curves' sweep (sil/config/sweep_v2x.toml)");
+        let toml = dir.join("sweep_v2x.toml");
+        std::fs::write(&toml, SWEEP_V2X_TOML).map_err(|e| CliError::write(&toml, e))?;
+        let csv = dir.join("sweep_v2x.csv");
+        let svg = dir.join("curves.svg");
+        crate::cli::sweep::sweep(
+            &toml,
+            &csv,
+            None,
+            sil::config::Scalar::F32,
+            false,
+            Some(&svg),
+        )?;
+    }
+    if !has("faults") {
+        println!("running the fault sweep (minutes)");
+        let json = dir.join("faults.json");
+        crate::cli::faults::faults(None, Some(&json))?;
     }
     Ok(())
 }

@@ -39,22 +39,9 @@ impl Html {
     }
 }
 
-/// `s` with `&`, `<`, `>`, `"` and `'` replaced by their entities (safe in text and in quoted
-/// attribute values).
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
+/// The one escape of the project's markup (HTML here, the scenario files' XML): `& < > " '`
+/// as entities, safe in text and in quoted attribute values.
+pub use crate::model::openscenario::xml::escape;
 
 /// A link to a page beside this one (a relative path, escaped).
 pub fn link(href: &str, text: &str) -> Html {
@@ -476,7 +463,7 @@ mod tests {
     fn escape_replaces_every_markup_character() {
         assert_eq!(
             escape("<a href=\"x\">Tom & 'Jerry'</a>"),
-            "&lt;a href=&quot;x&quot;&gt;Tom &amp; &#39;Jerry&#39;&lt;/a&gt;"
+            "&lt;a href=&quot;x&quot;&gt;Tom &amp; &apos;Jerry&apos;&lt;/a&gt;"
         );
         assert_eq!(escape("min – 1.25 s ≤ 2"), "min – 1.25 s ≤ 2");
         assert_eq!(Html::text("<b>").as_str(), "&lt;b&gt;");

@@ -624,6 +624,29 @@ fn roles<'e, 'a, 'i>(ents: &'e [Entity<'a, 'i>], root: Node) -> Result<Roles<'e,
     })
 }
 
+/// A scenario that is none of the paper's (number 0): the crossing from `side`
+/// (right-hand traffic, as the paper's use cases) with `obstruction` at `d_ego`, `d_opp`.
+fn unlisted(
+    side: f64,
+    opponent: OpponentKind,
+    obstruction: ObstructionKind,
+    d_ego: f64,
+    d_opp: f64,
+) -> Scenario {
+    Scenario {
+        id: 0,
+        use_case: if side > 0.0 {
+            UseCase::ScpRd
+        } else {
+            UseCase::ScpLd
+        },
+        opponent,
+        obstruction,
+        d_ego,
+        d_opp,
+    }
+}
+
 /// The scenario whose obstruction the static objects and parked cars are.
 fn scenario(r: &Roles, side: f64, kind: OpponentKind, cfg: &SimConfig) -> Result<Scenario> {
     let candidates = scenarios::scenarios(cfg)
@@ -646,18 +669,8 @@ fn scenario(r: &Roles, side: f64, kind: OpponentKind, cfg: &SimConfig) -> Result
             let found = candidates
                 .filter(|sc| sc.obstruction == ObstructionKind::Building)
                 .find(|sc| near(sc.d_ego, d_ego, SNAP) && near(sc.d_opp, d_opp, SNAP));
-            Ok(found.unwrap_or(Scenario {
-                id: 0,
-                use_case: if side > 0.0 {
-                    UseCase::ScpRd
-                } else {
-                    UseCase::ScpLd
-                },
-                opponent: kind,
-                obstruction: ObstructionKind::Building,
-                d_ego,
-                d_opp,
-            }))
+            Ok(found
+                .unwrap_or_else(|| unlisted(side, kind, ObstructionKind::Building, d_ego, d_opp)))
         }
         ([], false) => {
             let mut have: Vec<(f64, f64)> = r.parked.iter().map(|e| e.center).collect();
@@ -687,18 +700,7 @@ fn scenario(r: &Roles, side: f64, kind: OpponentKind, cfg: &SimConfig) -> Result
                 })
         }
         // Nothing in the way: the open crossing of a test ground (as `sil ncap` runs it).
-        ([], true) => Ok(Scenario {
-            id: 0,
-            use_case: if side > 0.0 {
-                UseCase::ScpRd
-            } else {
-                UseCase::ScpLd
-            },
-            opponent: kind,
-            obstruction: ObstructionKind::None,
-            d_ego: 0.0,
-            d_opp: 0.0,
-        }),
+        ([], true) => Ok(unlisted(side, kind, ObstructionKind::None, 0.0, 0.0)),
         _ => Err(unsupported(
             r.statics.first().map_or(r.parked[0].node, |s| s.node),
             "one building, or parked vehicles: not both, not several buildings",

@@ -314,17 +314,7 @@ mod tests {
         f.check().unwrap();
         let s = f.settings();
         let kinds: Vec<&str> = s.iter().map(|s| s.kind).collect();
-        for k in [
-            "none",
-            "drop",
-            "delay",
-            "duplicate",
-            "bit_flip",
-            "silence",
-            "frozen_counter",
-            "frozen_speed",
-            "actuator_dead",
-        ] {
+        for k in super::report::KINDS {
             assert!(kinds.contains(&k), "{k}");
         }
         assert_eq!(s[0].fault, Fault::None);

@@ -110,12 +110,8 @@ pub(crate) fn import_case(
 
 #[cfg(test)]
 mod tests {
-    use crate::cli::{Cli, Command};
-    use clap::Parser;
-
-    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
-        Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied()))
-    }
+    use crate::cli::tests::parse;
+    use crate::cli::Command;
 
     #[test]
     fn run_takes_a_case_or_an_xosc_file_not_both() {

@@ -469,10 +469,11 @@ fn progress_bar(total: u64) -> ProgressBar {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+    /// The command line `sil ARGS…` parsed (the tests of every subcommand use it).
+    pub(crate) fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
         Cli::try_parse_from(std::iter::once("sil").chain(args.iter().copied()))
     }
 

@@ -22,12 +22,21 @@
 //!   / 8), snapped down to 0, 50 %, 75 % or 100 % of 0.75; robustness layer 0.75 (not modelled
 //!   here: it needs tests under darkness and crossing scenery). The calculator rounds scores
 //!   half up to 3 decimals.
-//! - **Approach**: the target comes from the nearside or the farside, drawn at random for each
-//!   verification test, so a prediction must hold from both. A cell here is avoided only when
-//!   it is avoided from both sides; nearside is from the right (right-hand traffic), farside
-//!   from the left.
-//! - **Impact point** (*assumption*, the protocol text was not at hand): unbraked, the VUT's
-//!   front centre meets the middle (50 %) of the target's side, at the SIL's contact time.
+//!
+//! The test's geometry is Euro NCAP *AEB Car-to-Car Test Protocol* v4.3.1 (February 2024)
+//! §8.2.4, whose CCCscp definitions the 2026 frontal-collisions protocol carries on (its text
+//! was not at hand; the calculator encodes only its grid and scoring):
+//!
+//! - **Paths** (§8.2.4.1–2): both on the centre line of their lane, perpendicular, straight
+//!   across the junction; lateral deviation 0 ± 0.05 m (§8.4.2): no lateral offset.
+//! - **Approach** (§8.2.4.2): the target comes from the nearside or the farside, selected at
+//!   random by the laboratory for each test, so a prediction must hold from both. A cell here
+//!   is avoided only when it is avoided from both sides; nearside is from the right
+//!   (right-hand traffic), farside from the left. (Start from stop, farside only, is not run.)
+//! - **Impact point** (§8.2.4.4): the paths are synchronised so that, with no system
+//!   reaction, the centre front of the VUT hits the side of the target 25 % along its length,
+//!   counted from its front (our reading of the protocol's Figure 8-8), at the SIL's contact
+//!   time.
 //! - **Target** (*assumption*): the SIL's car (`vehicles.car`) stands in for the Global Vehicle
 //!   Target; the GVT's own dimensions are not modelled.
 
@@ -48,8 +57,8 @@ pub const PROTOCOL: &str =
 pub const SPEEDS_KPH: [f64; 7] = [20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0];
 
 /// Where the unbraked VUT's front centre meets the target's side (% of its length from its
-/// front). *Assumption*: the middle of the side.
-pub const IMPACT_PCT: f64 = 50.0;
+/// front): 25 % (AEB C2C test protocol v4.3.1 §8.2.4.4).
+pub const IMPACT_PCT: f64 = 25.0;
 
 /// The standard range's points (the calculator's `TOTAL_SCORES["CCCscp"]["Standard"]`).
 pub const STANDARD_POINTS: f64 = 6.0;

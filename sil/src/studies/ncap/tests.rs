@@ -173,12 +173,20 @@ fn the_layouts_are_an_open_crossing_and_the_papers_building() {
     assert_eq!(Approach::Farside.use_case(), UseCase::ScpLd);
     let all = cases(&cfg).unwrap();
     assert_eq!(all.len(), 2 * 2 * 49);
-    // Unbraked, the VUT's front centre meets the middle of the target's side at the contact
-    // time: the target is placed half its length past the VUT's path, then its travel.
+    // Unbraked, the VUT's front centre meets the target's side 25 % along its length at the
+    // contact time (§8.2.4.4): the target's centre is a quarter of its length, plus its
+    // travel, past the VUT's path.
     let c = all[0].case;
+    assert_eq!(c.variation.impact_pct, 25.0);
     let w = World::place(&c, &cfg);
     let t_c = cfg.world.contact_time_s;
-    assert!((w.opp.center.x - c.scenario.side() * (c.variation.opp_kph / 3.6) * t_c).abs() < 1e-9);
+    let quarter = 0.25 * cfg.vehicles.car.length_m;
+    let want = c.scenario.side() * (quarter + c.variation.opp_kph / 3.6 * t_c);
+    assert!(
+        (w.opp.center.x - want).abs() < 1e-9,
+        "{} {want}",
+        w.opp.center.x
+    );
 }
 
 #[test]

@@ -659,6 +659,25 @@ mod tests {
     }
 
     #[test]
+    fn all_runs_the_shipped_studies_so_it_takes_no_config() {
+        use crate::cli::tests::parse;
+        use crate::cli::Command;
+        let Ok(Cli {
+            command: Command::Report(a),
+        }) = parse(&["report", "--out", "r", "--all"])
+        else {
+            panic!("--all parses");
+        };
+        assert!(a.all && a.config.is_none());
+        assert!(parse(&["report", "--out", "r"]).is_ok_and(|c| matches!(
+            c.command,
+            Command::Report(ref a) if !a.all
+        )));
+        let e = parse(&["report", "--out", "r", "--all", "--config", "c.toml"]).unwrap_err();
+        assert_eq!(e.kind(), clap::error::ErrorKind::ArgumentConflict);
+    }
+
+    #[test]
     fn a_broken_input_is_named_and_inputs_must_be_a_directory() {
         let d = dir("broken");
         std::fs::write(d.join("reproduce.json"), GOLDEN).unwrap();

@@ -113,10 +113,7 @@ pub fn false_activations(
         for (mode, _) in MODES {
             let mine: Vec<&FamilyRow> = rows
                 .iter()
-                .filter(|r| r.mode == mode && r.sensor_set == sys.sensor_set.name())
-                .filter(|r| {
-                    r.system == sys.system.name() && r.ttc_threshold_s == sys.ttc_threshold_s
-                })
+                .filter(|r| r.mode == mode && r.config() == *sys)
                 .collect();
             if let Some((_, _, k)) = kpis.iter().find(|(m, s, _)| *m == mode && s == sys) {
                 trades.push(trade(mode, sys, &mine, k));

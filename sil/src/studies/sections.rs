@@ -53,14 +53,6 @@ pub fn parse<T: for<'de> Deserialize<'de>>(name: &str, text: &str) -> Result<T, 
     })
 }
 
-/// A configuration's label as Table V writes it.
-fn label(sensor_set: &str, system: &str, ttc: Option<f64>) -> String {
-    match (system, ttc) {
-        ("two_stage", Some(t)) => format!("{sensor_set} - {t} s"),
-        _ => format!("{sensor_set} - AEB"),
-    }
-}
-
 fn pct(v: f64) -> Html {
     html::num(Some(v), 2)
 }
@@ -389,7 +381,7 @@ pub fn false_activations(f: &FamilyReport, figure: Option<Html>, link: &mut Link
                 Html::text(r.mode),
                 Html::text(r.family),
                 Html::text(&r.v2x),
-                Html::text(&label(r.sensor_set, r.system, r.ttc_threshold_s)),
+                Html::text(&r.config().label()),
                 Html::markup(r.encounters.to_string()),
                 html::num(Some(r.partial_per_1000), 1),
                 html::num(Some(r.aeb_per_1000), 1),
@@ -476,7 +468,7 @@ pub fn faults(f: &FaultReport) -> Html {
         .map(|r| {
             vec![
                 Html::text(&r.fault),
-                Html::text(&label(r.sensor_set, r.system, r.ttc_threshold_s)),
+                Html::text(&r.config().label()),
                 Html::markup(r.cases.to_string()),
                 pct(r.avoided_pct),
                 diff(r.avoided_pct, base(r)),
@@ -541,11 +533,7 @@ pub fn ncap(n: &NcapReport, figure: Option<Html>) -> Html {
         .map(|s| {
             vec![
                 Html::text(s.layout.name()),
-                Html::text(&label(
-                    s.sensor_set.name(),
-                    s.system.name(),
-                    s.ttc_threshold_s,
-                )),
+                Html::text(&s.config().label()),
                 html::num(Some(s.points), 2),
                 html::num(Some(s.max_points), 2),
             ]
@@ -557,11 +545,7 @@ pub fn ncap(n: &NcapReport, figure: Option<Html>) -> Html {
         .map(|r| {
             vec![
                 Html::text(r.layout.name()),
-                Html::text(&label(
-                    r.sensor_set.name(),
-                    r.system.name(),
-                    r.ttc_threshold_s,
-                )),
+                Html::text(&r.config().label()),
                 html::num(Some(r.vut_kph), 0),
                 html::num(Some(r.target_kph), 0),
                 Html::markup(if r.excluded {

@@ -60,8 +60,8 @@ const CAR_HEIGHT_M: f64 = 1.5;
 const BICYCLE_HEIGHT_M: f64 = 1.8;
 /// Height of the building (m): an assumption for the file only.
 const BUILDING_HEIGHT_M: f64 = 10.0;
-/// Top speed (m/s): the SIL's input limit, 360 km/h (`model::limits`).
-const MAX_SPEED_MPS: f64 = 100.0;
+/// Top speed (m/s): the SIL's input limit (`model::limits::MAX_KPH`).
+const MAX_SPEED_MPS: f64 = crate::model::limits::MAX_KPH / 3.6;
 /// Wheel diameters (m): assumptions for the file only (the SIL has no wheels).
 const CAR_WHEEL_M: f64 = 0.65;
 const BICYCLE_WHEEL_M: f64 = 0.7;

@@ -1,6 +1,7 @@
 //! The figure of `sil false-activations`: stage 1 and AEB activations per 1,000 encounters,
 //! per family and configuration, the paper's mode beside the improved one.
 
+use crate::model::config::SystemConfig;
 use crate::report::plot::{PlotError, PlotResult};
 use crate::studies::families::report::FamilyRow;
 use plotters::prelude::*;
@@ -24,14 +25,13 @@ fn config_label(set: &str, ttc: Option<f64>) -> String {
 /// and the AEB, per 1,000 encounters), in each a pair of bars per configuration, the paper's
 /// mode beside the improved one. Families and configurations in the order of `rows`.
 pub fn false_activation_bars(rows: &[FamilyRow], path: &Path) -> PlotResult {
-    type Cfg<'a> = (&'a str, &'a str, Option<f64>);
     let mut families: Vec<&str> = Vec::new();
-    let mut configs: Vec<Cfg<'_>> = Vec::new();
+    let mut configs: Vec<SystemConfig> = Vec::new();
     for r in rows {
         if !families.contains(&r.family) {
             families.push(r.family);
         }
-        let c = (r.sensor_set, r.system, r.ttc_threshold_s);
+        let c = r.config();
         if !configs.contains(&c) {
             configs.push(c);
         }
@@ -67,12 +67,9 @@ pub fn false_activation_bars(rows: &[FamilyRow], path: &Path) -> PlotResult {
     ];
     for (f, family) in families.iter().enumerate() {
         for (p, (stage, value)) in stages.iter().enumerate() {
-            let of = |mode: &str, c: &Cfg<'_>| {
-                rows.iter().find(|r| {
-                    r.family == *family
-                        && r.mode == mode
-                        && (r.sensor_set, r.system, r.ttc_threshold_s) == *c
-                })
+            let of = |mode: &str, c: &SystemConfig| {
+                rows.iter()
+                    .find(|r| r.family == *family && r.mode == mode && r.config() == *c)
             };
             let top = rows
                 .iter()
@@ -96,7 +93,9 @@ pub fn false_activation_bars(rows: &[FamilyRow], path: &Path) -> PlotResult {
                     let i = x.round() as usize;
                     configs
                         .get(i.wrapping_sub(1))
-                        .map_or_else(String::new, |c| config_label(c.0, c.2))
+                        .map_or_else(String::new, |c| {
+                            config_label(c.sensor_set.name(), c.ttc_threshold_s)
+                        })
                 })
                 .x_label_style(("sans-serif", 11))
                 .y_desc("per 1,000")
@@ -122,6 +121,7 @@ pub fn false_activation_bars(rows: &[FamilyRow], path: &Path) -> PlotResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::config::{SensorSet, System};
     use crate::studies::families::report::BySource;
 
     fn row(
@@ -135,8 +135,12 @@ mod tests {
             mode,
             family,
             v2x: "ideal".to_owned(),
-            sensor_set: "mid",
-            system: if ttc.is_some() { "two_stage" } else { "aeb" },
+            sensor_set: SensorSet::Mid,
+            system: if ttc.is_some() {
+                System::TwoStage
+            } else {
+                System::Aeb
+            },
             ttc_threshold_s: ttc,
             encounters: 200,
             partial_activations: partial,

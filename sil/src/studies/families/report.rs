@@ -3,7 +3,7 @@
 //! braked, whether braking caused a contact, and the worst cases as `sil run` commands.
 
 use crate::engine::CaseResult;
-use crate::model::config::{System, SystemConfig};
+use crate::model::config::{SensorSet, System, SystemConfig};
 use crate::model::scenarios::{Case, Encounter};
 use crate::report::names::{self, Name};
 use crate::studies::families::Family;
@@ -65,11 +65,9 @@ pub struct FamilyRow {
     /// The 2-stage systems' V2X profile (`ideal`, `urban`, `urban (GNSS σ 0.5 m)`, …).
     pub v2x: String,
     /// `min`, `mid`, `prem`.
-    #[serde(deserialize_with = "names::sensor_set")]
-    pub sensor_set: Name,
+    pub sensor_set: SensorSet,
     /// `aeb`, `two_stage`.
-    #[serde(deserialize_with = "names::system")]
-    pub system: Name,
+    pub system: System,
     /// Stage 1's threshold (s), `null` for the AEB alone.
     pub ttc_threshold_s: Option<f64>,
     /// Encounters run.
@@ -92,6 +90,17 @@ pub struct FamilyRow {
     pub mean_speed_lost_kph: Option<f64>,
     /// The worst encounters, most speed lost first.
     pub worst: Vec<Worst>,
+}
+
+impl FamilyRow {
+    /// The row's configuration (its label is Table V's).
+    pub fn config(&self) -> SystemConfig {
+        SystemConfig {
+            sensor_set: self.sensor_set,
+            system: self.system,
+            ttc_threshold_s: self.ttc_threshold_s,
+        }
+    }
 }
 
 /// The `sil run` command of one case under `sys` (in the improved mode, run it with a
@@ -170,8 +179,8 @@ pub fn row(
         mode,
         family,
         v2x: "ideal".to_owned(),
-        sensor_set: sys.sensor_set.name(),
-        system: sys.system.name(),
+        sensor_set: sys.sensor_set,
+        system: sys.system,
         ttc_threshold_s: sys.ttc_threshold_s,
         encounters: n,
         partial_activations: partial,
@@ -308,7 +317,7 @@ pub fn table(rows: &[FamilyRow]) -> String {
         "lost kph"
     );
     for r in rows {
-        let label = SystemConfigLabel(r).to_string();
+        let label = r.config().label();
         let f = |v: Option<f64>| v.map_or("-".to_owned(), |x| format!("{x:.2}"));
         let _ = writeln!(
             out,
@@ -340,7 +349,7 @@ pub fn table(rows: &[FamilyRow]) -> String {
                 "{:<8} {:<6} {:<14} {:>6.2} km/h {:>5.2} s  {}",
                 r.mode,
                 r.family,
-                SystemConfigLabel(r).to_string(),
+                r.config().label(),
                 w.speed_lost_kph,
                 w.brake_s,
                 w.command
@@ -348,18 +357,6 @@ pub fn table(rows: &[FamilyRow]) -> String {
         }
     }
     out
-}
-
-/// A row's configuration as Table V labels it (`min - 1.5 s`, `mid - AEB`).
-struct SystemConfigLabel<'a>(&'a FamilyRow);
-
-impl std::fmt::Display for SystemConfigLabel<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.0.ttc_threshold_s {
-            Some(t) => write!(f, "{} - {} s", self.0.sensor_set, t),
-            None => write!(f, "{} - AEB", self.0.sensor_set),
-        }
-    }
 }
 
 #[cfg(test)]

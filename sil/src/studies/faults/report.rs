@@ -4,7 +4,7 @@
 //! `Fault`, AEB triggers without a sensor object).
 
 use crate::engine::{run_harnesses, CaseResult, Harness, HarnessError};
-use crate::model::config::{SimConfig, SystemConfig};
+use crate::model::config::{SensorSet, SimConfig, System, SystemConfig};
 use crate::model::scenarios::{cases, Case};
 use crate::report::kpi::{aggregate, CaseKpi};
 use crate::report::names::{self, Name};
@@ -27,11 +27,9 @@ pub struct FaultRow {
     /// Its probability or duration (ms), if any.
     pub value: Option<f64>,
     /// `min`, `mid`, `prem`.
-    #[serde(deserialize_with = "names::sensor_set")]
-    pub sensor_set: Name,
+    pub sensor_set: SensorSet,
     /// `aeb`, `two_stage`.
-    #[serde(deserialize_with = "names::system")]
-    pub system: Name,
+    pub system: System,
     /// Stage 1's threshold (s), `null` for the AEB alone.
     pub ttc_threshold_s: Option<f64>,
     /// Table V's cases run.
@@ -64,6 +62,17 @@ pub struct FaultRow {
     pub cases_with_fault_state: u64,
     /// Cycles in which the AEB triggered without a sensor object from the bus (must be 0).
     pub aeb_without_sensor: u64,
+}
+
+impl FaultRow {
+    /// The row's configuration (its label is Table V's).
+    pub fn config(&self) -> SystemConfig {
+        SystemConfig {
+            sensor_set: self.sensor_set,
+            system: self.system,
+            ttc_threshold_s: self.ttc_threshold_s,
+        }
+    }
 }
 
 /// The kinds of fault a setting may be of ([`Setting::kind`]).
@@ -187,8 +196,8 @@ fn row_of(
         kind: setting.kind,
         message: setting.message.map(|m| m.name()),
         value: setting.value,
-        sensor_set: sys.sensor_set.name(),
-        system: sys.system.name(),
+        sensor_set: sys.sensor_set,
+        system: sys.system,
         ttc_threshold_s: sys.ttc_threshold_s,
         cases: paper.len(),
         avoided_pct: a.avoided_pct,
@@ -254,7 +263,7 @@ pub fn table(rows: &[FaultRow]) -> String {
             s,
             "{:<32} {:<6} {:>7} {:>8.2} {:>+8.2} {:>8.1} {:>8.1} {:>10} {:>10} {:>8}",
             r.fault,
-            r.sensor_set,
+            r.sensor_set.name(),
             ttc,
             r.avoided_pct,
             delta,
@@ -325,8 +334,8 @@ mod tests {
             kind: "silence",
             message: Some("sensor_list"),
             value: Some(500.0),
-            sensor_set: "mid",
-            system: "two_stage",
+            sensor_set: SensorSet::Mid,
+            system: System::TwoStage,
             ttc_threshold_s: Some(1.5),
             cases: 3,
             avoided_pct: 50.0,
@@ -362,7 +371,12 @@ mod tests {
         let rows = |fault: &str| -> Vec<&FaultRow> {
             report.rows.iter().filter(|r| r.fault == fault).collect()
         };
-        let aeb = |fault: &str| *rows(fault).iter().find(|r| r.system == "aeb").unwrap();
+        let aeb = |fault: &str| {
+            *rows(fault)
+                .iter()
+                .find(|r| r.system == System::Aeb)
+                .unwrap()
+        };
         assert_eq!(
             report.rows.len(),
             5 * 4,

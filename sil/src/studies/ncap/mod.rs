@@ -374,6 +374,17 @@ pub struct Row {
     pub approaches: Vec<SideResult>,
 }
 
+impl Row {
+    /// The configuration it is of.
+    pub fn config(&self) -> SystemConfig {
+        SystemConfig {
+            sensor_set: self.sensor_set,
+            system: self.system,
+            ttc_threshold_s: self.ttc_threshold_s,
+        }
+    }
+}
+
 /// The CCCscp score of one configuration in one layout.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Score {
@@ -399,6 +410,17 @@ pub struct Score {
     pub extended_green: usize,
     /// The robustness layer's points, not modelled and not in `points`.
     pub robustness_points_not_modelled: f64,
+}
+
+impl Score {
+    /// The configuration it is of.
+    pub fn config(&self) -> SystemConfig {
+        SystemConfig {
+            sensor_set: self.sensor_set,
+            system: self.system,
+            ttc_threshold_s: self.ttc_threshold_s,
+        }
+    }
 }
 
 /// What `sil ncap` writes.

@@ -2,7 +2,6 @@
 //! as the protocol colours a cell (green avoided, red impact), with each cell's speed
 //! reduction written in it.
 
-use crate::model::config::SystemConfig;
 use crate::report::plot::{PlotError, PlotResult};
 use crate::studies::ncap::{Layout, NcapReport, Range, Row, Score, SPEEDS_KPH};
 use plotters::prelude::*;
@@ -40,15 +39,6 @@ pub fn reduction_label(row: &Row) -> String {
         (true, _) => "✓".to_string(),
         (false, d) if d < 1.0 => format!("−{d:.1}"),
         (false, d) => format!("−{d:.0}"),
-    }
-}
-
-/// The configuration of a score.
-fn sys_of(s: &Score) -> SystemConfig {
-    SystemConfig {
-        sensor_set: s.sensor_set,
-        system: s.system,
-        ttc_threshold_s: s.ttc_threshold_s,
     }
 }
 
@@ -109,7 +99,7 @@ fn panel(root: &Area<'_>, report: &NcapReport, sc: &Score, origin: (i32, i32)) -
     let font = ("sans-serif", 13).into_font();
     let small = ("sans-serif", 11).into_font();
     root.draw(&Text::new(
-        format!("{} – {}", sc.layout.name(), sys_of(sc).label()),
+        format!("{} – {}", sc.layout.name(), sc.config().label()),
         (x0 + 8, y0),
         font.clone(),
     ))?;

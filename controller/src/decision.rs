@@ -356,35 +356,38 @@ pub fn partial_brake_reusing<S: Real>(
     confirmed: &[ConfirmedPrediction<S>],
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    partial_brake_gated(ego, speed, tracks, confirmed, |_| false, params)
+    let ttcs = tracks.iter().map(|t| track_ttc(ego, t, confirmed, params));
+    decide(speed, ttcs, &params.partial, params)
 }
 
-/// [`partial_brake_reusing`] where a track for which `clear` holds (the stop-aware mode's
-/// verdict on a V2X-only track, asked once per such track in list order) has no predicted
-/// crash.
-pub(crate) fn partial_brake_gated<S: Real>(
+/// The predicted crash time of one track: a track the sensors saw takes the prediction of
+/// the confirmed object of its id (the same rectangle, so the same result), every other one
+/// is predicted here.
+pub(crate) fn track_ttc<S: Real>(
     ego: &MovingRect<S>,
-    speed: S,
-    tracks: &[Track<S>],
+    track: &Track<S>,
     confirmed: &[ConfirmedPrediction<S>],
-    mut clear: impl FnMut(&Track<S>) -> bool,
+    params: &ValidParams<S>,
+) -> Option<S> {
+    let known = track
+        .sources
+        .sensor
+        .then(|| confirmed.iter().find(|c| c.id == track.id))
+        .flatten();
+    match known {
+        Some(c) => c.ttc,
+        None => first_overlap(ego, &track.rect, params.horizon),
+    }
+}
+
+/// Stage 1's decision over the predicted crash times of its tracks, in track order (`None`:
+/// no overlap within the horizon): [`partial_brake`] without predicting again.
+pub(crate) fn partial_brake_predicted<S: Real>(
+    speed: S,
+    ttcs: &[Option<S>],
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    let ttcs = tracks.iter().map(|t| {
-        if !t.sources.sensor && clear(t) {
-            return None;
-        }
-        let known = t
-            .sources
-            .sensor
-            .then(|| confirmed.iter().find(|c| c.id == t.id))
-            .flatten();
-        match known {
-            Some(c) => c.ttc,
-            None => first_overlap(ego, &t.rect, params.horizon),
-        }
-    });
-    decide(speed, ttcs, &params.partial, params)
+    decide(speed, ttcs.iter().copied(), &params.partial, params)
 }
 
 /// Stage 1, the partial brake: decides over fused tracks, which may come from V2X.

@@ -330,6 +330,34 @@ pub struct Counters {
 }
 
 impl Counters {
+    /// Adds `other` field by field, saturating: the same as adding its counts one at a time.
+    pub(crate) fn add_saturating(&mut self, other: &Counters) {
+        // Destructured whole: a counter added later cannot be left out here.
+        let Counters {
+            ego_invalid,
+            driver_invalid,
+            non_finite,
+            out_of_range,
+            stale,
+            future,
+            duplicate_id,
+            dropped_at_capacity,
+        } = *other;
+        let fields = [
+            (&mut self.ego_invalid, ego_invalid),
+            (&mut self.driver_invalid, driver_invalid),
+            (&mut self.non_finite, non_finite),
+            (&mut self.out_of_range, out_of_range),
+            (&mut self.stale, stale),
+            (&mut self.future, future),
+            (&mut self.duplicate_id, duplicate_id),
+            (&mut self.dropped_at_capacity, dropped_at_capacity),
+        ];
+        for (mine, theirs) in fields {
+            *mine = mine.saturating_add(theirs);
+        }
+    }
+
     /// Objects rejected for any reason (not counting ego/driver cycles or capacity drops).
     pub fn total_rejected(&self) -> u32 {
         self.non_finite

@@ -45,6 +45,7 @@ pub mod geometry;
 pub mod io;
 pub mod manager;
 pub mod params;
+pub mod perception;
 pub mod prediction;
 pub mod range;
 pub mod scalar;
@@ -56,10 +57,10 @@ pub mod time;
 mod step_tests;
 
 use fail_safe::{ActuatorMonitor, LossHold, Response};
-use geometry::{MovingRect, Vec2};
+use geometry::Vec2;
 use io::{
     BrakeRequest, CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Faults, Inputs,
-    NonFinite, Outputs, SensorObject, Sources, StageDiagnostics, V2xObject,
+    NonFinite, Outputs, Sources, StageDiagnostics,
 };
 use manager::{HoldRules, Phase, StageInput};
 use params::ValidParams;
@@ -275,25 +276,43 @@ impl<S: Real> Controller<S> {
         self.step_checked(now, &CheckedInputs::from_f32(inputs))
     }
 
-    /// The step, with `non_finite` marking inputs already known to be unusable.
+    /// The step, with `non_finite` marking inputs already known to be unusable: what the
+    /// inputs show ([`perception::find`]), then this controller's decision on it.
     fn run(&mut self, now: Instant, inputs: &Inputs<S>, non_finite: &NonFinite) -> Outputs<S> {
+        // The stop-aware mode's histories are read and updated by the perception; without
+        // the mode they stay empty and are not passed.
+        let histories = (stopping::BUILT && self.params.raw.stop_aware.enabled).then_some(
+            perception::Histories {
+                sensor: &mut self.sensor_seen,
+                v2x: &mut self.v2x_seen,
+            },
+        );
+        let found = perception::find(&self.params, now, inputs, non_finite, histories);
+        self.finish(now, inputs, non_finite, &found)
+    }
+
+    /// The part of the step that is this controller's own: counting, the driver override,
+    /// both stages' decisions on the predictions `found`, the fail-safe rules, the manager and
+    /// the actuator monitor.
+    fn finish(
+        &mut self,
+        now: Instant,
+        inputs: &Inputs<S>,
+        non_finite: &NonFinite,
+        found: &perception::Found<S>,
+    ) -> Outputs<S> {
         let p = &self.params;
-        let ego = if non_finite.ego {
-            None
-        } else {
-            valid_ego(&inputs.ego)
-        };
+        let ego = found.ego;
         if ego.is_none() {
             self.counters.ego_invalid = self.counters.ego_invalid.saturating_add(1);
-            // Without a usable ego no report is compared across this cycle.
-            self.sensor_seen.clear();
-            self.v2x_seen.clear();
         }
         let driver_finite = !non_finite.driver;
         let driver_usable = driver_finite && driver_override::is_plausible(&inputs.driver);
         if !driver_usable {
             self.counters.driver_invalid = self.counters.driver_invalid.saturating_add(1);
         }
+        // The scene's rejections: one saturating sum per counter is the sum of its steps.
+        self.counters.add_saturating(&found.counters);
         let overridden = driver_finite && driver_override::overrides(&inputs.driver, &p.raw);
 
         let mut diagnostics = Diagnostics {
@@ -311,95 +330,19 @@ impl<S: Real> Controller<S> {
             overridden: false,
         };
         let mut standstill = false;
-        // A timed-out list is ignored whatever it holds ([`io::Timeouts`]).
-        let v2x_in: &[V2xObject<S>] = if inputs.timeouts.v2x {
-            &[]
-        } else {
-            &inputs.v2x
-        };
-        let sensor_in: &[SensorObject<S>] = if inputs.timeouts.sensor {
-            &[]
-        } else {
-            &inputs.sensor
-        };
 
         if let Some(ego) = ego {
             standstill = ego.speed <= S::from_f32(p.raw.standstill_speed);
-            let scene = scene::understand_checked(
-                now,
-                &ego,
-                (v2x_in, &non_finite.v2x),
-                (sensor_in, &non_finite.sensor),
-                p,
-                &mut self.counters,
-            );
-            let ego_rect = MovingRect {
-                center: ego.position,
-                heading: ego.heading,
-                half_length: p.ego_half_length,
-                half_width: p.ego_half_width,
-                velocity: ego.velocity(),
-            };
-            // Each sensor object is predicted once: stage 1 reuses the AEB's predictions for
-            // the tracks the sensors saw (the same rectangles, so the same results). In the
-            // stop-aware mode an object stopping clear of the ego's corridor has none, nor one
-            // whose deceleration is not known yet (its first report).
-            let stop_aware = stopping::BUILT && p.raw.stop_aware.enabled;
-            let mut sensor: heapless::Vec<decision::ConfirmedPrediction<S>, MAX_SENSOR_OBJECTS> =
-                heapless::Vec::new();
-            let mut sensor_now: heapless::Vec<stopping::Seen<S>, MAX_SENSOR_OBJECTS> =
-                heapless::Vec::new();
-            for c in scene.confirmed.iter() {
-                let prediction = if stop_aware {
-                    let stamp = sensor_in
-                        .iter()
-                        .find(|o| o.id == c.id())
-                        .map(|o| o.timestamp);
-                    let seen = report(c.id(), stamp, c.rect().velocity, &self.sensor_seen);
-                    // Capacity equals the confirmed list's: this cannot fail; stay total.
-                    let _ = sensor_now.push(seen);
-                    if stopping::no_threat(&ego_rect, c.rect(), seen.decel, p) {
-                        decision::ConfirmedPrediction::without_threat(c)
-                    } else {
-                        decision::ConfirmedPrediction::of(&ego_rect, c, p)
-                    }
-                } else {
-                    decision::ConfirmedPrediction::of(&ego_rect, c, p)
-                };
-                // Capacity equals the confirmed list's: this cannot fail; stay total anyway.
-                let _ = sensor.push(prediction);
-            }
-            let mut v2x_now: heapless::Vec<stopping::Seen<S>, MAX_V2X_OBJECTS> =
-                heapless::Vec::new();
-            let v2x_seen = &self.v2x_seen;
-            let e1 = decision::partial_brake_gated(
-                &ego_rect,
-                ego.speed,
-                &scene.tracks,
-                &sensor,
-                |t| {
-                    if !stop_aware || t.sources.sensor {
-                        return false;
-                    }
-                    let stamp = v2x_in.iter().find(|o| o.id == t.id).map(|o| o.timestamp);
-                    let seen = report(t.id, stamp, t.rect.velocity, v2x_seen);
-                    let _ = v2x_now.push(seen);
-                    stopping::no_threat(&ego_rect, &t.rect, seen.decel, p)
-                },
-                p,
-            );
-            if stop_aware {
-                self.sensor_seen.update(now, sensor_now.into_iter());
-                self.v2x_seen.update(now, v2x_now.into_iter());
-            }
-            let e2 = decision::emergency_brake_predicted(ego.speed, &sensor, p);
+            let scene = &found.scene;
+            let e1 = decision::partial_brake_predicted(ego.speed, &found.tracks, p);
+            let e2 = decision::emergency_brake_predicted(ego.speed, &found.sensor, p);
             partial.triggered = e1.triggered;
             partial.threat = e1.threat;
             emergency.triggered = e2.triggered;
             emergency.threat = e2.threat;
             diagnostics.partial = stage_diagnostics(&e1);
             diagnostics.emergency = stage_diagnostics(&e2);
-            diagnostics.critical = critical_object(&scene, &e1, &e2, ego.speed);
+            diagnostics.critical = critical_object(scene, &e1, &e2, ego.speed);
             diagnostics.tracks = scene.tracks.len() as u8;
             diagnostics.sensor_objects = scene.confirmed.len() as u8;
         }

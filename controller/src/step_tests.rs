@@ -8,6 +8,8 @@ use crate::time::Instant;
 use crate::{Controller, MAX_SENSOR_OBJECTS, MAX_TRACKS, MAX_V2X_OBJECTS};
 use proptest::prelude::*;
 
+mod sharing;
+
 const CYCLE_MS: i64 = 10;
 
 fn controller_with(f: impl FnOnce(&mut Params)) -> Controller {

@@ -1,6 +1,7 @@
 //! Braking decision: stopping distance (paper Eq. 1) and the trigger conditions of one stage.
 
 use crate::geometry::MovingRect;
+use crate::io::ObjectClass;
 use crate::params::{StageScalars, ValidParams};
 use crate::prediction::first_overlap;
 use crate::scalar::Real;
@@ -214,18 +215,24 @@ fn evaluate<'a, S: Real + 'a>(
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
     let ttcs = rects.map(|r| first_overlap(ego, r, params.horizon));
-    decide(speed, ttcs, stage, params)
+    decide(speed, stop_of(speed, stage), ttcs, stage, params)
 }
 
-/// Decides for one stage over the predicted crash times of its objects, in their order
-/// (`None`: no overlap within the horizon).
+/// The stopping distance of `stage` from `speed`.
+pub(crate) fn stop_of<S: Real>(speed: S, stage: &StageScalars<S>) -> S {
+    stopping_distance(speed, stage.decel, stage.jerk, stage.application_delay)
+}
+
+/// Decides for one stage, whose stopping distance from `speed` is `x_stop`, over the
+/// predicted crash times of its objects, in their order (`None`: no overlap within the
+/// horizon).
 fn decide<S: Real>(
     speed: S,
+    x_stop: S,
     ttcs: impl Iterator<Item = Option<S>>,
     stage: &StageScalars<S>,
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    let x_stop = stopping_distance(speed, stage.decel, stage.jerk, stage.application_delay);
     let mut out = StageEvaluation {
         x_stop,
         distance_condition: false,
@@ -282,6 +289,7 @@ fn decide<S: Real>(
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConfirmedPrediction<S = f32> {
     id: u16,
+    class: ObjectClass,
     ttc: Option<S>,
 }
 
@@ -290,6 +298,7 @@ impl<S: Real> ConfirmedPrediction<S> {
     pub fn of(ego: &MovingRect<S>, c: &SensorConfirmed<S>, params: &ValidParams<S>) -> Self {
         ConfirmedPrediction {
             id: c.id(),
+            class: c.class(),
             ttc: first_overlap(ego, c.rect(), params.horizon),
         }
     }
@@ -298,6 +307,7 @@ impl<S: Real> ConfirmedPrediction<S> {
     pub(crate) fn without_threat(c: &SensorConfirmed<S>) -> Self {
         ConfirmedPrediction {
             id: c.id(),
+            class: c.class(),
             ttc: None,
         }
     }
@@ -310,6 +320,11 @@ impl<S: Real> ConfirmedPrediction<S> {
     /// The object's (sensor) id.
     pub fn id(&self) -> u16 {
         self.id
+    }
+
+    /// The object's class.
+    pub fn class(&self) -> ObjectClass {
+        self.class
     }
 }
 
@@ -328,12 +343,20 @@ pub fn emergency_brake_predicted<S: Real>(
     predictions: &[ConfirmedPrediction<S>],
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    decide(
-        speed,
-        predictions.iter().map(|c| c.ttc),
-        &params.emergency,
-        params,
-    )
+    let x_stop = stop_of(speed, &params.emergency);
+    emergency_brake_stopping(speed, x_stop, predictions, params)
+}
+
+/// [`emergency_brake_predicted`] with the AEB's stopping distance from `speed` known
+/// (`x_stop`).
+pub(crate) fn emergency_brake_stopping<S: Real>(
+    speed: S,
+    x_stop: S,
+    predictions: &[ConfirmedPrediction<S>],
+    params: &ValidParams<S>,
+) -> StageEvaluation<S> {
+    let ttcs = predictions.iter().map(|c| c.ttc);
+    decide(speed, x_stop, ttcs, &params.emergency, params)
 }
 
 /// [`partial_brake`] reusing the predictions of sensor-confirmed objects: a track the sensors
@@ -357,7 +380,13 @@ pub fn partial_brake_reusing<S: Real>(
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
     let ttcs = tracks.iter().map(|t| track_ttc(ego, t, confirmed, params));
-    decide(speed, ttcs, &params.partial, params)
+    decide(
+        speed,
+        stop_of(speed, &params.partial),
+        ttcs,
+        &params.partial,
+        params,
+    )
 }
 
 /// The predicted crash time of one track: a track the sensors saw takes the prediction of
@@ -381,13 +410,15 @@ pub(crate) fn track_ttc<S: Real>(
 }
 
 /// Stage 1's decision over the predicted crash times of its tracks, in track order (`None`:
-/// no overlap within the horizon): [`partial_brake`] without predicting again.
-pub(crate) fn partial_brake_predicted<S: Real>(
+/// no overlap within the horizon), with its stopping distance from `speed` known (`x_stop`):
+/// [`partial_brake`] without predicting again.
+pub(crate) fn partial_brake_stopping<S: Real>(
     speed: S,
-    ttcs: &[Option<S>],
+    x_stop: S,
+    ttcs: impl Iterator<Item = Option<S>>,
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    decide(speed, ttcs.iter().copied(), &params.partial, params)
+    decide(speed, x_stop, ttcs, &params.partial, params)
 }
 
 /// Stage 1, the partial brake: decides over fused tracks, which may come from V2X.

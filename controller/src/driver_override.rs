@@ -31,9 +31,13 @@ pub fn is_plausible<S: Real>(d: &DriverInputs<S>) -> bool {
 /// assert!(!overrides(&DriverInputs { brake_pedal: 1.0, ..DriverInputs::default() }, &p));
 /// ```
 pub fn overrides<S: Real>(d: &DriverInputs<S>, params: &Params) -> bool {
-    is_plausible(d)
-        && (d.accelerator >= S::from_f32(params.override_accelerator)
-            || d.steering_wheel_rate.abs() >= S::from_f32(params.override_steering_rate))
+    is_plausible(d) && exceeds(d, params)
+}
+
+/// Whether the pedal or the steering rate reach an override threshold, plausible or not.
+pub(crate) fn exceeds<S: Real>(d: &DriverInputs<S>, params: &Params) -> bool {
+    d.accelerator >= S::from_f32(params.override_accelerator)
+        || d.steering_wheel_rate.abs() >= S::from_f32(params.override_steering_rate)
 }
 
 #[cfg(test)]

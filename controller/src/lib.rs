@@ -65,7 +65,6 @@ use io::{
 use manager::{HoldRules, Phase, StageInput};
 use params::ValidParams;
 use scalar::Real;
-use scene::Scene;
 use time::Instant;
 
 /// Capacity of the V2X object list of one cycle.
@@ -287,8 +286,9 @@ impl<S: Real> Controller<S> {
                 v2x: &mut self.v2x_seen,
             },
         );
-        let found = perception::find(&self.params, now, inputs, non_finite, histories);
-        self.finish(now, inputs, non_finite, &found)
+        let mut found = perception::Found::nothing();
+        perception::find(&mut found, &self.params, now, inputs, non_finite, histories);
+        self.finish(now, inputs, &found)
     }
 
     /// The part of the step that is this controller's own: counting, the driver override,
@@ -298,7 +298,6 @@ impl<S: Real> Controller<S> {
         &mut self,
         now: Instant,
         inputs: &Inputs<S>,
-        non_finite: &NonFinite,
         found: &perception::Found<S>,
     ) -> Outputs<S> {
         let p = &self.params;
@@ -306,14 +305,15 @@ impl<S: Real> Controller<S> {
         if ego.is_none() {
             self.counters.ego_invalid = self.counters.ego_invalid.saturating_add(1);
         }
-        let driver_finite = !non_finite.driver;
-        let driver_usable = driver_finite && driver_override::is_plausible(&inputs.driver);
+        let driver_usable = found.driver_usable;
         if !driver_usable {
             self.counters.driver_invalid = self.counters.driver_invalid.saturating_add(1);
         }
         // The scene's rejections: one saturating sum per counter is the sum of its steps.
         self.counters.add_saturating(&found.counters);
-        let overridden = driver_finite && driver_override::overrides(&inputs.driver, &p.raw);
+        // Finite, plausible and beyond a threshold: `driver_override::overrides` on finite
+        // inputs.
+        let overridden = driver_usable && driver_override::exceeds(&inputs.driver, &p.raw);
 
         let mut diagnostics = Diagnostics {
             driver_override: overridden,
@@ -333,18 +333,20 @@ impl<S: Real> Controller<S> {
 
         if let Some(ego) = ego {
             standstill = ego.speed <= S::from_f32(p.raw.standstill_speed);
-            let scene = &found.scene;
-            let e1 = decision::partial_brake_predicted(ego.speed, &found.tracks, p);
-            let e2 = decision::emergency_brake_predicted(ego.speed, &found.sensor, p);
+            let ttcs = found.tracks.iter().map(|t| t.ttc);
+            let x1 = found.stop_of(ego.speed, &p.partial);
+            let e1 = decision::partial_brake_stopping(ego.speed, x1, ttcs, p);
+            let x2 = found.stop_of(ego.speed, &p.emergency);
+            let e2 = decision::emergency_brake_stopping(ego.speed, x2, &found.sensor, p);
             partial.triggered = e1.triggered;
             partial.threat = e1.threat;
             emergency.triggered = e2.triggered;
             emergency.threat = e2.threat;
             diagnostics.partial = stage_diagnostics(&e1);
             diagnostics.emergency = stage_diagnostics(&e2);
-            diagnostics.critical = critical_object(scene, &e1, &e2, ego.speed);
-            diagnostics.tracks = scene.tracks.len() as u8;
-            diagnostics.sensor_objects = scene.confirmed.len() as u8;
+            diagnostics.critical = critical_object(found, &e1, &e2, ego.speed);
+            diagnostics.tracks = found.tracks.len() as u8;
+            diagnostics.sensor_objects = found.sensor.len() as u8;
         }
 
         // Fail-safe: a braking stage does not release because its inputs vanished — the AEB
@@ -467,13 +469,13 @@ fn stage_diagnostics<S: Real>(e: &decision::StageEvaluation<S>) -> StageDiagnost
 
 /// The earliest predicted crash over both stages' objects.
 fn critical_object<S: Real>(
-    scene: &Scene<S>,
+    found: &perception::Found<S>,
     e1: &decision::StageEvaluation<S>,
     e2: &decision::StageEvaluation<S>,
     speed: S,
 ) -> Option<CriticalObject<S>> {
     let from_track = e1.earliest.and_then(|(i, ttc)| {
-        scene.tracks.get(i).map(|t| CriticalObject {
+        found.tracks.get(i).map(|t| CriticalObject {
             id: t.id,
             sources: t.sources,
             class: t.class,
@@ -482,7 +484,7 @@ fn critical_object<S: Real>(
         })
     });
     let from_sensor = e2.earliest.and_then(|(i, ttc)| {
-        scene.confirmed.get(i).map(|c| CriticalObject {
+        found.sensor.get(i).map(|c| CriticalObject {
             id: c.id(),
             sources: Sources {
                 v2x: false,

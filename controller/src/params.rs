@@ -317,6 +317,9 @@ pub struct ValidParams<S = f32> {
 /// One stage's parameters in the step's scalar.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct StageScalars<S> {
+    /// The bits of the `f32` deceleration, jerk and application delay these are made from:
+    /// stages with equal ones have the same stopping distance from any speed.
+    pub(crate) motion_bits: [u32; 3],
     pub(crate) enabled: bool,
     pub(crate) ttc_threshold: S,
     pub(crate) decel: S,
@@ -364,6 +367,7 @@ impl StageParams {
 
     fn scalars<S: Real>(&self) -> StageScalars<S> {
         StageScalars {
+            motion_bits: [self.decel, self.jerk, self.application_delay].map(f32::to_bits),
             enabled: self.enabled,
             ttc_threshold: S::from_f32(self.ttc_threshold),
             decel: S::from_f32(self.decel),

@@ -49,12 +49,13 @@
 //! ```
 
 use crate::decision::{self, ConfirmedPrediction};
+use crate::driver_override;
 use crate::geometry::MovingRect;
 use crate::io::{CheckedInputs, Counters, EgoState, Inputs, NonFinite, Outputs};
-use crate::io::{SensorObject, V2xObject};
-use crate::params::ValidParams;
+use crate::io::{ObjectClass, SensorObject, Sources, V2xObject};
+use crate::params::{StageScalars, ValidParams};
 use crate::scalar::Real;
-use crate::scene::{self, Scene};
+use crate::scene::{self, Scene, Track};
 use crate::time::Instant;
 use crate::{report, stopping, valid_ego, Controller};
 use crate::{MAX_SENSOR_OBJECTS, MAX_TRACKS, MAX_V2X_OBJECTS};
@@ -122,44 +123,77 @@ pub(crate) struct Histories<'h, S> {
     pub(crate) v2x: &'h mut stopping::History<S, { stopping::V2X_HISTORY }>,
 }
 
-/// What the inputs of one cycle show: part 1 of the step.
+/// What the inputs of one cycle show: part 1 of the step. Of the scene it keeps what the
+/// decisions and the diagnostics read (no shapes), so that it is small to pass on.
 #[derive(Clone, Debug)]
 pub(crate) struct Found<S> {
-    /// The ego state with a unit heading, `None` when unusable (then nothing else is found).
+    /// Whether the driver inputs are usable: finite and plausible.
+    pub(crate) driver_usable: bool,
+    /// The ego state with a unit heading, `None` when unusable (then no object is found).
     pub(crate) ego: Option<EgoState<S>>,
     /// The objects scene understanding rejected or dropped, by reason.
     pub(crate) counters: Counters,
-    pub(crate) scene: Scene<S>,
-    /// The prediction of each sensor-confirmed object, in the scene's order.
+    /// The prediction of each sensor-confirmed object (the AEB's objects), in the scene's
+    /// order.
     pub(crate) sensor: Vec<ConfirmedPrediction<S>, MAX_SENSOR_OBJECTS>,
-    /// The predicted crash time of each track, in the scene's order.
-    pub(crate) tracks: Vec<Option<S>, MAX_TRACKS>,
+    /// Each of stage 1's tracks, in the scene's order.
+    pub(crate) tracks: Vec<TrackFound<S>, MAX_TRACKS>,
+    /// The stopping distances of the perceiving controller's two stages from the ego's
+    /// speed, by the stage's motion ([`crate::params::StageScalars::motion_bits`]): a
+    /// controller whose stage moves alike takes its distance from here.
+    pub(crate) stops: [Option<([u32; 3], S)>; 2],
+}
+
+/// One of stage 1's tracks as the decision and the diagnostics read it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TrackFound<S> {
+    pub(crate) id: u16,
+    pub(crate) sources: Sources,
+    pub(crate) class: ObjectClass,
+    /// Its predicted crash time, if any within the horizon.
+    pub(crate) ttc: Option<S>,
 }
 
 impl<S> Found<S> {
-    fn nothing(ego: Option<EgoState<S>>) -> Self {
+    /// Nothing found yet.
+    pub(crate) fn nothing() -> Self {
         Found {
-            ego,
+            driver_usable: false,
+            ego: None,
             counters: Counters::default(),
-            scene: Scene {
-                tracks: Vec::new(),
-                confirmed: Vec::new(),
-            },
             sensor: Vec::new(),
             tracks: Vec::new(),
+            stops: [None, None],
         }
     }
 }
 
-/// Part 1 of the step on `inputs` at `now` (`non_finite`: those already known unusable).
-/// `histories` are the stop-aware mode's, passed exactly when the mode is on.
+impl<S: Real> Found<S> {
+    /// The stopping distance of `stage` from the ego's `speed`: found, or computed.
+    pub(crate) fn stop_of(&self, speed: S, stage: &StageScalars<S>) -> S {
+        let found = self.stops.iter().flatten();
+        match found
+            .into_iter()
+            .find(|(bits, _)| *bits == stage.motion_bits)
+        {
+            Some((_, x_stop)) => *x_stop,
+            None => decision::stop_of(speed, stage),
+        }
+    }
+}
+
+/// Part 1 of the step on `inputs` at `now` (`non_finite`: those already known unusable),
+/// into `found` ([`Found::nothing`]; written in place, not moved). `histories` are the
+/// stop-aware mode's, passed exactly when the mode is on.
 pub(crate) fn find<S: Real>(
+    found: &mut Found<S>,
     p: &ValidParams<S>,
     now: Instant,
     inputs: &Inputs<S>,
     non_finite: &NonFinite,
     histories: Option<Histories<'_, S>>,
-) -> Found<S> {
+) {
+    found.driver_usable = !non_finite.driver && driver_override::is_plausible(&inputs.driver);
     let ego = if non_finite.ego {
         None
     } else {
@@ -171,9 +205,11 @@ pub(crate) fn find<S: Real>(
             h.sensor.clear();
             h.v2x.clear();
         }
-        return Found::nothing(None);
+        return;
     };
-    let mut found = Found::nothing(Some(ego));
+    found.ego = Some(ego);
+    found.stops = [&p.partial, &p.emergency]
+        .map(|stage| Some((stage.motion_bits, decision::stop_of(ego.speed, stage))));
     // A timed-out list is ignored whatever it holds ([`crate::io::Timeouts`]).
     let v2x_in: &[V2xObject<S>] = if inputs.timeouts.v2x {
         &[]
@@ -185,7 +221,9 @@ pub(crate) fn find<S: Real>(
     } else {
         &inputs.sensor
     };
-    found.scene = scene::understand_checked(
+    let mut scene = Scene::empty();
+    scene::understand_checked(
+        &mut scene,
         now,
         &ego,
         (v2x_in, &non_finite.v2x),
@@ -200,7 +238,12 @@ pub(crate) fn find<S: Real>(
         half_width: p.ego_half_width,
         velocity: ego.velocity(),
     };
-    let scene = &found.scene;
+    let track = |t: &Track<S>, ttc| TrackFound {
+        id: t.id,
+        sources: t.sources,
+        class: t.class,
+        ttc,
+    };
     // Each sensor object is predicted once: stage 1 reuses the AEB's predictions for the
     // tracks the sensors saw (the same rectangles, so the same results).
     let Some(h) = histories else {
@@ -210,9 +253,9 @@ pub(crate) fn find<S: Real>(
         }
         for t in scene.tracks.iter() {
             let ttc = decision::track_ttc(&ego_rect, t, &found.sensor, p);
-            let _ = found.tracks.push(ttc);
+            let _ = found.tracks.push(track(t, ttc));
         }
-        return found;
+        return;
     };
     // In the stop-aware mode an object stopping clear of the ego's corridor has no
     // prediction, nor one whose deceleration is not known yet (its first report).
@@ -246,11 +289,10 @@ pub(crate) fn find<S: Real>(
         } else {
             decision::track_ttc(&ego_rect, t, &found.sensor, p)
         };
-        let _ = found.tracks.push(ttc);
+        let _ = found.tracks.push(track(t, ttc));
     }
     h.sensor.update(now, sensor_now.into_iter());
     h.v2x.update(now, v2x_now.into_iter());
-    found
 }
 
 /// What one cycle's inputs show, found once for every controller of its [`SharingKey`]
@@ -332,17 +374,24 @@ impl<S: Real> Controller<S> {
         non_finite: &'a NonFinite,
     ) -> Perception<'a, S> {
         let key = self.sharing_key();
-        let found = match key {
-            Some(_) => find(&self.params, now, inputs, non_finite, None),
-            None => Found::nothing(None),
-        };
-        Perception {
+        let mut perception = Perception {
             now,
             inputs,
             non_finite,
             key,
-            found,
+            found: Found::nothing(),
+        };
+        if key.is_some() {
+            find(
+                &mut perception.found,
+                &self.params,
+                now,
+                inputs,
+                non_finite,
+                None,
+            );
         }
+        perception
     }
 
     /// Whether [`Controller::step_perceived`] decides on `perception` (rather than stepping
@@ -358,7 +407,7 @@ impl<S: Real> Controller<S> {
     pub fn step_perceived(&mut self, perception: &Perception<'_, S>) -> Outputs<S> {
         let p = perception;
         if self.shares(p) {
-            self.finish(p.now, p.inputs, p.non_finite, &p.found)
+            self.finish(p.now, p.inputs, &p.found)
         } else {
             self.run(p.now, p.inputs, p.non_finite)
         }

@@ -359,32 +359,45 @@ pub fn understand<S: Real>(
     counters: &mut Counters,
 ) -> Scene<S> {
     let none = ([false; MAX_V2X_OBJECTS], [false; MAX_SENSOR_OBJECTS]);
+    let mut scene = Scene::empty();
     understand_checked(
+        &mut scene,
         now,
         ego,
         (v2x, &none.0),
         (sensor, &none.1),
         params,
         counters,
-    )
+    );
+    scene
 }
 
-/// [`understand`], each list paired with the flags of the objects that were non-finite before
-/// conversion to the scalar (in list order).
+impl<S> Scene<S> {
+    /// No track, no object.
+    pub(crate) const fn empty() -> Self {
+        Scene {
+            tracks: Vec::new(),
+            confirmed: Vec::new(),
+        }
+    }
+}
+
+/// [`understand`] into `scene` (which must be empty), each list paired with the flags of the
+/// objects that were non-finite before conversion to the scalar (in list order). Written in
+/// place: a scene is large to move.
 pub(crate) fn understand_checked<S: Real>(
+    scene: &mut Scene<S>,
     now: Instant,
     ego: &EgoState<S>,
     (v2x, v2x_non_finite): (&[V2xObject<S>], &[bool]),
     (sensor, sensor_non_finite): (&[SensorObject<S>], &[bool]),
     params: &ValidParams<S>,
     counters: &mut Counters,
-) -> Scene<S> {
-    let mut scene = Scene {
-        tracks: Vec::new(),
-        confirmed: Vec::new(),
-    };
+) {
     let standing = standing_v2x_heading(ego, params);
-    let v2x_states = validate_v2x(now, v2x, v2x_non_finite, params, standing, counters);
+    let mut v2x_states = Vec::new();
+    let flags = (v2x_non_finite, standing);
+    validate_v2x(&mut v2x_states, now, v2x, flags, params, counters);
     let sensor_ids = sensor.iter().map(|o| o.id);
     for (i, obj) in sensor.iter().take(MAX_SENSOR_OBJECTS).enumerate() {
         let confirmed = if is_duplicate(sensor_ids.clone(), i, obj.id) {
@@ -443,20 +456,20 @@ pub(crate) fn understand_checked<S: Real>(
             );
         }
     }
-    scene
 }
 
 type V2xState<S> = (u16, ObjectClass, MovingRect<S>);
 
+/// The valid V2X objects of `v2x` at `now`, into `out` (empty): those `non_finite` flags are
+/// rejected as such, one too slow for a heading of its own gets `standing`'s.
 fn validate_v2x<S: Real>(
+    out: &mut Vec<V2xState<S>, MAX_V2X_OBJECTS>,
     now: Instant,
     v2x: &[V2xObject<S>],
-    non_finite: &[bool],
+    (non_finite, standing): (&[bool], Vec2<S>),
     params: &ValidParams<S>,
-    standing: Vec2<S>,
     counters: &mut Counters,
-) -> Vec<V2xState<S>, MAX_V2X_OBJECTS> {
-    let mut out = Vec::new();
+) {
     let ids = v2x.iter().map(|o| o.id);
     for (i, obj) in v2x.iter().take(MAX_V2X_OBJECTS).enumerate() {
         let r = if is_duplicate(ids.clone(), i, obj.id) {
@@ -472,7 +485,6 @@ fn validate_v2x<S: Real>(
             Err(r) => r.count(counters),
         }
     }
-    out
 }
 
 /// The nearest unused V2X state within both gates of a sensor object.

@@ -149,13 +149,28 @@ const PERCEPTION_CHANGES: [fn(&mut Params); 8] = [
 ];
 
 prop_compose! {
-    /// Two to four configurations; one in three also changes a perception parameter.
+    /// Two to four configurations; one in three also changes a perception parameter. Their
+    /// stages move as they drew, or (as in the paper's Table V: the same stopping distances,
+    /// thresholds and availability their own) as the first one's, or only decelerate like it
+    /// (`motion` 2), or also jerk like it (3).
     fn configurations()(params in proptest::collection::vec(
                             (decision_params(), prop_oneof![
                                 2 => Just(None),
                                 1 => (0..PERCEPTION_CHANGES.len()).prop_map(Some)]),
-                            2..=4)) -> Vec<Params> {
+                            2..=4),
+                        motion in 0u8..4) -> Vec<Params> {
+        let first = params[0].0;
         params.into_iter().map(|(mut p, change)| {
+            let like = |s: StageParams, f: StageParams| StageParams {
+                decel: f.decel,
+                jerk: if motion != 2 { f.jerk } else { s.jerk },
+                application_delay: if motion == 1 { f.application_delay } else { s.application_delay },
+                ..s
+            };
+            if motion != 0 {
+                p.partial = like(p.partial, first.partial);
+                p.emergency = like(p.emergency, first.emergency);
+            }
             if let Some(f) = change.and_then(|i| PERCEPTION_CHANGES.get(i)) {
                 f(&mut p);
             }
@@ -435,14 +450,20 @@ fn the_key_holds_exactly_the_perception_parameters() {
         |p| p.fail_safe.actuator_min_share = 0.5,
     ];
     let i = busy_inputs();
+    // What is found, but the perceiving controller's own stopping distances (which a
+    // controller of other stage motions does not take, `Found::stop_of`).
+    let found = |ctl: &Controller| {
+        let mut found = ctl.perceive(ms(1000), &i).found().clone();
+        assert_eq!(found.tracks.len(), MAX_TRACKS);
+        found.stops = [None, None];
+        format!("{found:?}")
+    };
     let base = controller_with(|_| {});
-    let seen = base.perceive(ms(1000), &i);
-    let found = format!("{:?}", seen.found());
-    assert!(found.contains("Some(") && seen.found().scene.tracks.len() == MAX_TRACKS);
+    assert!(found(&base).contains("ttc: Some("));
     for f in decision_only {
         let other = controller_with(f);
         assert_eq!(other.sharing_key(), base.sharing_key());
-        assert_eq!(format!("{:?}", other.perceive(ms(1000), &i).found()), found);
+        assert_eq!(found(&other), found(&base));
     }
     for f in &PERCEPTION_CHANGES[..7] {
         assert_ne!(controller_with(f).sharing_key(), base.sharing_key());

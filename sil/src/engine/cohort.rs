@@ -12,6 +12,14 @@
 //! outcome is the same to the last bit. `tests/tests/reproduce.rs` checks every case against
 //! the slot-by-slot run of each configuration alone, and a sample of them against `sil run`'s
 //! path.
+//!
+//! Members that read the same inputs in a slot also share their controllers' perception
+//! (`controller::perception`): the inputs are filled once, the scene understood and every
+//! object predicted once, and each controller decides on that by itself, exactly as its own
+//! step would. Inputs are the same when the members connect directly, run no sensor
+//! cross-check, have controllers of one perception key and scalar, and read the same
+//! delivering sources: the same onboard sensor (or none delivers an object to either), the
+//! same V2X (the ideal one, the same CAM chain, or none delivers).
 
 use crate::engine::case::{
     advance_world, finish_outcome, link_failure, NoObserver, Observer, Outcome, SlotView,
@@ -19,8 +27,11 @@ use crate::engine::case::{
 use crate::link::crosscheck::{known_occluders, EgoCrossCheck};
 use crate::link::ecu::{Ctl, Ecu};
 use crate::link::error::HarnessError;
+use crate::link::harness::Transport;
 use crate::link::harness::{fault_seed, Harness};
-use crate::link::inputs::{class_of, ego_state, fill, sensor_message, v2x_message, Sightings};
+use crate::link::inputs::{
+    class_of, ego_state, fill, sensor_message, v2x_message, Delivered, Sightings,
+};
 use crate::link::timing::Histogram;
 use crate::link::v2x_feed::{CaseChain, V2xList, V2xSource};
 use crate::model::actuator::Actuator;
@@ -29,7 +40,8 @@ use crate::model::scenarios::Case;
 use crate::model::scenarios::ScenarioGeometry;
 use crate::model::sensors::Sensor;
 use crate::model::World;
-use controller::io::{Inputs, ObjectClass, Outputs};
+use controller::io::{CheckedInputs, Inputs, ObjectClass, Outputs};
+use controller::scalar::Fixed;
 use controller::time::Instant;
 use std::sync::Arc;
 use v2x::profile::ChainConfig;
@@ -44,6 +56,11 @@ pub(crate) struct Shared<'h> {
     /// is ideal or off, or it has none).
     chains: Vec<Arc<ChainConfig>>,
     chain_of: Vec<Option<usize>>,
+    /// Each configuration's perception class, of which there are `classes`: configurations
+    /// of one class that read the same delivering sources in a slot share one perception
+    /// (`None`: it perceives alone; over CAN, with its sensor cross-check, or stop-aware).
+    class_of: Vec<Option<usize>>,
+    classes: usize,
     /// Slots of history kept (the longer delay, plus the slot itself).
     ring: usize,
     /// A controller that never runs: whether a slot's ego state lets an idle controller with
@@ -91,12 +108,29 @@ impl<'h> Shared<'h> {
                 _ => None,
             })
             .collect();
+        let mut keys = Vec::new();
+        let class_of = harnesses
+            .iter()
+            .map(|h| {
+                let direct = h.transport() == Transport::Direct && h.fault().is_none();
+                if !direct || runs_crosscheck(h) {
+                    return None;
+                }
+                let key = Ctl::new(h, h.scalar()).sharing_key()?;
+                Some(keys.iter().position(|k| *k == key).unwrap_or_else(|| {
+                    keys.push(key);
+                    keys.len() - 1
+                }))
+            })
+            .collect();
         Shared {
             harnesses,
             sensors,
             sensor_of,
             chains,
             chain_of,
+            class_of,
+            classes: keys.len(),
             ring: first.v2x_delay().max(first.sensor_delay()) + 1,
             probe: Ctl::new(first, first.scalar()),
         }
@@ -235,15 +269,11 @@ struct Member {
 
 impl Member {
     fn new(c: usize, h: &Harness, fault_seed: u64) -> Member {
-        let checks = h.uses_v2x()
-            && h.v2x_source()
-                .chain()
-                .is_some_and(|c| c.security.defence.checks());
         Member {
             c,
             ecu: Ecu::new(h, fault_seed),
             triggers: Outcome::start(0.0),
-            crosscheck: checks.then(EgoCrossCheck::new),
+            crosscheck: runs_crosscheck(h).then(EgoCrossCheck::new),
         }
     }
 
@@ -268,6 +298,15 @@ impl Member {
         out.faults = self.ecu.fault_outcome();
         finish_outcome(out, &cohort.world, scene.case, h)
     }
+}
+
+/// Whether configuration `h` runs the sensor cross-check (its V2X runs the misbehaviour
+/// checks).
+fn runs_crosscheck(h: &Harness) -> bool {
+    h.uses_v2x()
+        && h.v2x_source()
+            .chain()
+            .is_some_and(|c| c.security.defence.checks())
 }
 
 /// Configurations that share one world, from slot `next` on.
@@ -300,6 +339,7 @@ impl Cohort {
         let dt = h0.cfg().world.slot_s;
         let mut inputs = Inputs::<f32>::default();
         let mut requests: Vec<(f64, f64)> = Vec::with_capacity(self.members.len());
+        let mut plan = Plan::new(shared, &self.members);
         let mut wanted = Wanted::of(&self.members, shared);
         for k in self.next..=h0.max_slots() {
             let t = k as f64 * dt;
@@ -314,7 +354,7 @@ impl Cohort {
             let watched = self.slot(
                 shared,
                 scene,
-                (&mut inputs, &mut requests),
+                (&mut inputs, &mut requests, &mut plan),
                 (k, t, stamp),
                 timers,
                 &mut watch,
@@ -323,6 +363,7 @@ impl Cohort {
             if requests.iter().any(|&r| !same(requests[0], r)) {
                 self.split_off(&requests, k, pending);
                 wanted = Wanted::of(&self.members, shared);
+                plan = Plan::new(shared, &self.members);
             }
             let (decel, jerk) = requests[0];
             self.act.request(decel, jerk);
@@ -334,14 +375,15 @@ impl Cohort {
     }
 
     /// The slot step: every member's controller reads its own sources of slot `k` and is
-    /// stepped (or, where it provably idles, skipped); their requests go into `requests`, in
-    /// member order. Returns what the watched member (the first configuration) was told and
-    /// answered, when it was stepped and someone watches.
+    /// stepped (or, where it provably idles, skipped); members that read the same inputs
+    /// share one perception of them. Their requests go into `requests`, in member order.
+    /// Returns what the watched member (the first configuration) was told and answered, when
+    /// it was stepped and someone watches.
     fn slot<O: Observer>(
         &mut self,
         shared: &Shared<'_>,
         scene: &Scene<'_>,
-        (inputs, requests): (&mut Inputs<f32>, &mut Vec<(f64, f64)>),
+        (inputs, requests, plan): (&mut Inputs<f32>, &mut Vec<(f64, f64)>, &mut Plan),
         (k, t, stamp): (usize, f64, Instant),
         timers: &mut [Option<&mut Histogram>],
         watch: &mut Watch<'_, O>,
@@ -354,57 +396,114 @@ impl Cohort {
         // state and the (default) driver inputs, with no object.
         let ego_lets_idle = watch.fast_forward && shared.probe.would_idle(inputs);
         let delivered = self.sightings.delivered(h0, k);
+        let quiet = ego_lets_idle
+            && !delivered.anything(shared.sensors.len())
+            && self.chain_out.iter().all(|l| l.is_empty());
+        if quiet && !plan.busy {
+            // Nothing delivered and every member idle: every one would idle.
+            requests.clear();
+            requests.extend_from_slice(&plan.idle);
+            return Ok(None);
+        }
+        plan.make(self, &delivered, ego_lets_idle, quiet);
         let observer = &mut *watch.observer;
         let mut watched = None;
         requests.clear();
-        for m in &mut self.members {
-            let h = &shared.harnesses[m.c];
-            let sensor = shared.sensor_of[m.c];
-            // would_idle on this member's inputs, without building them: its stages idle,
-            // nothing delivered from its sources, and the shared ego check.
-            let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
-            let idle = ego_lets_idle
-                && m.ecu.is_idle()
-                && chain.is_none_or(|l| l.is_empty())
-                && !delivered.to(h, sensor);
-            let request = if idle {
-                m.ecu.idle_request()
-            } else {
-                fill(inputs, &self.sightings, h, sensor, k);
-                for o in chain.into_iter().flatten() {
-                    let _ = inputs.v2x.push(*o);
+        requests.resize(self.members.len(), (0.0, 0.0));
+        for i in 0..self.members.len() {
+            let request = match plan.how[i] {
+                How::Follows => continue,
+                How::Idles => {
+                    requests[i] = plan.idle[i];
+                    continue;
                 }
-                if let Some(x) = m.crosscheck.as_mut() {
-                    let view = (
-                        &shared.sensors[sensor],
-                        &self.world.ego,
-                        &scene.occluders[..],
-                    );
-                    let failed = x.filter(&mut inputs.v2x, &inputs.sensor, view, stamp);
-                    if m.c == 0 && observer.wants_cams() {
-                        for id in failed {
-                            observer.cam(&sensor_mismatch(stamp, id));
+                How::Alone => {
+                    let m = &mut self.members[i];
+                    let h = &shared.harnesses[m.c];
+                    let sensor = shared.sensor_of[m.c];
+                    let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
+                    fill(inputs, &self.sightings, h, sensor, k);
+                    for o in chain.into_iter().flatten() {
+                        let _ = inputs.v2x.push(*o);
+                    }
+                    if let Some(x) = m.crosscheck.as_mut() {
+                        let view = (
+                            &shared.sensors[sensor],
+                            &self.world.ego,
+                            &scene.occluders[..],
+                        );
+                        let failed = x.filter(&mut inputs.v2x, &inputs.sensor, view, stamp);
+                        if m.c == 0 && observer.wants_cams() {
+                            for id in failed {
+                                observer.cam(&sensor_mismatch(stamp, id));
+                            }
                         }
                     }
+                    let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
+                    let watching = m.c == 0 && observer.watches();
+                    let (outputs, request) = m
+                        .ecu
+                        .step(stamp, inputs, timer, &mut |f| {
+                            if watching {
+                                observer.frame(stamp, f);
+                            }
+                        })
+                        .map_err(|e| link_failure(scene.case, t, e))?;
+                    m.triggers.note_triggers(&outputs, t);
+                    if watching {
+                        watched = Some((outputs, m.ecu.read(inputs).clone()));
+                    }
+                    request
                 }
-                let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
-                let watching = m.c == 0 && observer.watches();
-                let (outputs, request) = m
-                    .ecu
-                    .step(stamp, inputs, timer, &mut |f| {
-                        if watching {
-                            observer.frame(stamp, f);
+                How::Leads => {
+                    // The group's inputs are the leader's: every member's are the same.
+                    let m = &self.members[i];
+                    let h = &shared.harnesses[m.c];
+                    fill(inputs, &self.sightings, h, shared.sensor_of[m.c], k);
+                    let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
+                    for o in chain.into_iter().flatten() {
+                        let _ = inputs.v2x.push(*o);
+                    }
+                    // Each member's timer samples its own steps: take its turn first, so that
+                    // the perception is timed only when some member's step is.
+                    let mut any_due = false;
+                    let mut j = i;
+                    while j != END {
+                        let timer = timers.get_mut(self.members[j].c);
+                        plan.due[j] = timer
+                            .and_then(|t| t.as_deref_mut())
+                            .is_some_and(|h| h.due());
+                        any_due |= plan.due[j];
+                        j = plan.next[j];
+                    }
+                    let mut converted: Option<CheckedInputs<Fixed>> = None;
+                    let t0 = any_due.then(std::time::Instant::now);
+                    let perceived = m.ecu.perceive(stamp, inputs, &mut converted);
+                    let perceive_ns = t0.map_or(0, |t0| t0.elapsed().as_nanos() as u64);
+                    let mut j = i;
+                    while j != END {
+                        let m = &mut self.members[j];
+                        let timer = match timers.get_mut(m.c) {
+                            Some(Some(h)) if plan.due[j] => Some((&mut **h, perceive_ns)),
+                            _ => None,
+                        };
+                        let (outputs, request) = m
+                            .ecu
+                            .step_perceived(stamp, inputs, &perceived, timer, &mut |_| {})
+                            .map_err(|e| link_failure(scene.case, t, e))?;
+                        m.triggers.note_triggers(&outputs, t);
+                        if m.c == 0 && observer.watches() {
+                            watched = Some((outputs, inputs.clone()));
                         }
-                    })
-                    .map_err(|e| link_failure(scene.case, t, e))?;
-                m.triggers.note_triggers(&outputs, t);
-                if watching {
-                    watched = Some((outputs, m.ecu.read(inputs).clone()));
+                        requests[j] = (f64::from(request.target_decel), f64::from(request.jerk));
+                        j = plan.next[j];
+                    }
+                    continue;
                 }
-                request
             };
-            requests.push((f64::from(request.target_decel), f64::from(request.jerk)));
+            requests[i] = (f64::from(request.target_decel), f64::from(request.jerk));
         }
+        plan.busy = self.members.iter().any(|m| !m.ecu.is_idle());
         Ok(watched)
     }
 
@@ -513,6 +612,171 @@ impl Cohort {
                 members: ms,
                 next: k + 1,
             });
+        }
+    }
+}
+
+/// The end of a group's list of members ([`Plan::next`]).
+const END: usize = usize::MAX;
+
+/// How a member is stepped in a slot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum How {
+    /// It provably idles: not stepped, the idle request.
+    Idles,
+    /// Stepped on inputs of its own.
+    Alone,
+    /// The first of a group that reads the same inputs: fills them, perceives them, and
+    /// steps every member of its group on that perception.
+    Leads,
+    /// A later member of a group, stepped by its leader.
+    Follows,
+}
+
+/// How each member of a cohort is stepped in one slot, worked out before any is: which
+/// idle, which step alone, and the groups of those that read the same inputs. Made when the
+/// cohort's membership changes and reused, so that a slot allocates nothing.
+struct Plan {
+    /// Per member, what the plan reads of it that does not change.
+    members: Vec<Profile>,
+    /// Per member, its request in a slot in which it idles (`Ecu::idle_request`, which reads
+    /// only the parameters).
+    idle: Vec<(f64, f64)>,
+    /// Whether some member's stages may not both be idle (as after the last slot stepped;
+    /// `true` before the first).
+    busy: bool,
+    /// Per member.
+    how: Vec<How>,
+    /// Per member: the next member of its group ([`END`] for the last).
+    next: Vec<usize>,
+    /// Per member: whether its step is timed in this slot (set by its group's leader).
+    due: Vec<bool>,
+    /// Per group key ([`Plan::key`]): its first and last member in this slot.
+    groups: Vec<(usize, usize)>,
+    /// The keys in use in this slot.
+    used: Vec<usize>,
+    /// V2X keys (none, the ideal one, each chain) and sensor keys (none, each sensor).
+    v2x_keys: usize,
+    sensor_keys: usize,
+}
+
+/// What the plan reads of a member that does not change in a case.
+#[derive(Clone, Copy, Debug)]
+struct Profile {
+    sensor: usize,
+    chain: Option<usize>,
+    ideal_v2x: bool,
+    /// Its perception class, when it connects directly ([`Shared::class_of`]).
+    class: Option<usize>,
+}
+
+impl Plan {
+    fn new(shared: &Shared<'_>, members: &[Member]) -> Plan {
+        let v2x_keys = shared.chains.len() + 2;
+        let sensor_keys = shared.sensors.len() + 1;
+        let n = members.len();
+        let idle = members
+            .iter()
+            .map(|m| {
+                let idle = m.ecu.idle_request();
+                (f64::from(idle.target_decel), f64::from(idle.jerk))
+            })
+            .collect();
+        let members = members
+            .iter()
+            .map(|m| Profile {
+                sensor: shared.sensor_of[m.c],
+                chain: shared.chain_of[m.c],
+                ideal_v2x: shared.harnesses[m.c].uses_ideal_v2x(),
+                class: shared.class_of[m.c].filter(|_| m.ecu.is_direct()),
+            })
+            .collect();
+        Plan {
+            members,
+            idle,
+            busy: true,
+            how: vec![How::Alone; n],
+            next: vec![END; n],
+            due: vec![false; n],
+            groups: vec![(END, END); shared.classes * v2x_keys * sensor_keys],
+            used: Vec::new(),
+            v2x_keys,
+            sensor_keys,
+        }
+    }
+
+    /// The group key of a member of perception class `class`: its class, what it reads over
+    /// V2X (0: nothing delivered; 1: the ideal V2X's; 2 + i: chain `i`'s) and from its
+    /// onboard sensor (0: nothing delivered; 1 + s: sensor `s`'s). Members of one key read
+    /// the same inputs: the ego state is the world's, the driver's and the timeouts the
+    /// defaults of a direct link, and each list is its source's in this slot (empty when it
+    /// delivers nothing, whichever source it is).
+    fn key(&self, class: usize, v2x: usize, sensor: usize) -> usize {
+        (class * self.v2x_keys + v2x) * self.sensor_keys + sensor
+    }
+
+    /// Plans a slot of `cohort`, whose sources deliver `delivered`; the ego state lets idle
+    /// members be skipped when `ego_lets_idle`, and `quiet` says that it does and nothing is
+    /// delivered to anyone (then only a member whose stages are not idle steps).
+    fn make(&mut self, cohort: &Cohort, delivered: &Delivered, ego_lets_idle: bool, quiet: bool) {
+        let chain_delivers = |c: Option<usize>| {
+            c.and_then(|c| cohort.chain_out.get(c))
+                .is_some_and(|l| !l.is_empty())
+        };
+        for (i, (m, f)) in cohort.members.iter().zip(&self.members).enumerate() {
+            self.how[i] = How::Alone;
+            let chain = f.chain.is_some() && chain_delivers(f.chain);
+            // would_idle on this member's inputs, without building them: its stages idle,
+            // nothing delivered from its sources, and the shared ego check.
+            let idles = if quiet {
+                m.ecu.is_idle()
+            } else {
+                ego_lets_idle
+                    && m.ecu.is_idle()
+                    && !chain
+                    && !(f.ideal_v2x && delivered.ideal_v2x())
+                    && !delivered.sensor(f.sensor)
+            };
+            if idles {
+                self.how[i] = How::Idles;
+                continue;
+            }
+            let Some(class) = f.class else {
+                continue;
+            };
+            let v2x = match f.chain {
+                Some(c) if chain => 2 + c,
+                None if f.ideal_v2x && delivered.ideal_v2x() => 1,
+                _ => 0,
+            };
+            let seen = if delivered.sensor(f.sensor) {
+                1 + f.sensor
+            } else {
+                0
+            };
+            let key = self.key(class, v2x, seen);
+            let Some(group) = self.groups.get_mut(key) else {
+                continue;
+            };
+            self.next[i] = END;
+            if group.0 == END {
+                *group = (i, i);
+                self.used.push(key);
+                self.how[i] = How::Leads;
+            } else {
+                self.next[group.1] = i;
+                group.1 = i;
+                self.how[i] = How::Follows;
+            }
+        }
+        for key in self.used.drain(..) {
+            if let Some(group) = self.groups.get_mut(key) {
+                // A group of one steps alone, as it would without groups.
+                if group.0 == group.1 {
+                    self.how[group.0] = How::Alone;
+                }
+                *group = (END, END);
+            }
         }
     }
 }

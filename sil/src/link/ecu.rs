@@ -6,8 +6,9 @@ use crate::link::timing::Histogram;
 use crate::model::config::Scalar;
 use brake_can_bridge::fault::FaultStats;
 use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
-use controller::io::{BrakeLevel, BrakeRequest, Health, Inputs, Outputs};
+use controller::io::{BrakeLevel, BrakeRequest, CheckedInputs, Health, Inputs, Outputs};
 use controller::manager::Phase;
+use controller::perception::{Perception, SharingKey};
 use controller::scalar::Fixed;
 use controller::time::Instant;
 use controller::Controller;
@@ -65,6 +66,48 @@ impl Ctl {
         }
     }
 
+    /// The key of its perception, with its scalar: controllers of equal ones perceive the
+    /// same inputs alike (`None`: its perception is its own, the stop-aware mode).
+    pub(crate) fn sharing_key(&self) -> Option<(Scalar, SharingKey)> {
+        match self {
+            Ctl::F32(c) => c.sharing_key().map(|k| (Scalar::F32, k)),
+            Ctl::Fixed(c) => c.sharing_key().map(|k| (Scalar::Fixed, k)),
+        }
+    }
+
+    /// What `inputs` show at `now`, for every controller of this one's key and scalar; the
+    /// fixed-point one converts them once, into `converted`.
+    pub(crate) fn perceive<'a>(
+        &self,
+        now: Instant,
+        inputs: &'a Inputs<f32>,
+        converted: &'a mut Option<CheckedInputs<Fixed>>,
+    ) -> Perceived<'a> {
+        match self {
+            Ctl::F32(c) => Perceived::F32(c.perceive(now, inputs)),
+            Ctl::Fixed(c) => {
+                let checked = converted.insert(CheckedInputs::from_f32(inputs));
+                Perceived::Fixed(c.perceive_checked(now, checked))
+            }
+        }
+    }
+
+    /// [`Ctl::step`] on the inputs `perceived` shows (the world's `inputs`, at `now`): on the
+    /// perception when it is of this controller's scalar (`Controller::step_perceived`, which
+    /// steps by itself for another key), else a step of its own. Always exactly `step`'s.
+    pub(crate) fn step_perceived(
+        &mut self,
+        now: Instant,
+        inputs: &Inputs<f32>,
+        perceived: &Perceived<'_>,
+    ) -> Outputs<f32> {
+        match (self, perceived) {
+            (Ctl::F32(c), Perceived::F32(p)) => c.step_perceived(p),
+            (Ctl::Fixed(c), Perceived::Fixed(p)) => c.step_perceived(p).to_f32(),
+            (ctl, _) => ctl.step(now, inputs),
+        }
+    }
+
     /// The phases of both stages.
     pub(crate) fn phases(&self) -> (Phase, Phase) {
         match self {
@@ -80,6 +123,15 @@ impl Ctl {
             Ctl::Fixed(c) => c.idle_request().to_f32(),
         }
     }
+}
+
+/// One slot's perception in a controller's scalar ([`Ctl::perceive`]).
+#[allow(clippy::large_enum_variant)] // One per group of a slot, on the stack, never moved.
+pub(crate) enum Perceived<'a> {
+    /// Of the world's `f32` inputs.
+    F32(Perception<'a, f32>),
+    /// Of the inputs converted to fixed point at the controller's boundary.
+    Fixed(Perception<'a, Fixed>),
 }
 
 /// What an injected fault did in one case, and what the controller made of it.
@@ -153,6 +205,49 @@ impl Ecu {
             note_health(f, &out, &self.read);
         }
         Ok((out, request))
+    }
+
+    /// [`Ecu::step`] on the inputs `perceived` shows (`inputs`, at `now`), with the same
+    /// outputs and request: directly, the controller decides on the perception
+    /// ([`Ctl::step_perceived`]); over CAN it steps on what the adapter decodes, as `step`.
+    /// When `timer` is given this step is timed into it as the perception's `perceive_ns`
+    /// plus its own part (what its own step would have cost).
+    pub(crate) fn step_perceived<F: FnMut(&CanFrame)>(
+        &mut self,
+        now: Instant,
+        inputs: &Inputs<f32>,
+        perceived: &Perceived<'_>,
+        timer: Option<(&mut Histogram, u64)>,
+        on_frame: &mut F,
+    ) -> Result<(Outputs<f32>, BrakeRequest<f32>), LinkError> {
+        if self.link.is_some() {
+            return self.step(now, inputs, timer.map(|(h, _)| h), on_frame);
+        }
+        let out = match timer {
+            Some((hist, perceive_ns)) => {
+                let t0 = std::time::Instant::now();
+                let out = self.ctl.step_perceived(now, inputs, perceived);
+                hist.record(perceive_ns + t0.elapsed().as_nanos() as u64);
+                out
+            }
+            None => self.ctl.step_perceived(now, inputs, perceived),
+        };
+        Ok((out, out.request))
+    }
+
+    /// Whether it connects directly (no link, so no frames and no faults).
+    pub(crate) fn is_direct(&self) -> bool {
+        self.link.is_none()
+    }
+
+    /// What `inputs` show at `now` to its controller ([`Ctl::perceive`]).
+    pub(crate) fn perceive<'a>(
+        &self,
+        now: Instant,
+        inputs: &'a Inputs<f32>,
+        converted: &'a mut Option<CheckedInputs<Fixed>>,
+    ) -> Perceived<'a> {
+        self.ctl.perceive(now, inputs, converted)
     }
 
     /// What the injected fault did in this case so far (over a faulty link only).

@@ -69,7 +69,7 @@ impl Sightings {
             }
         }
         if let Some(o) = &self.others {
-            // Whether a member takes the ideal V2X is `Delivered::to`'s to say.
+            // Whether a member takes the ideal V2X is its own (`Harness::uses_ideal_v2x`).
             d.v2x |= o.delivers(k, Some(h.v2x_delay()), usize::MAX, 0);
             for (s, seen) in d.onboard.iter_mut().enumerate().take(self.sensors) {
                 *seen |= o.delivers(k, None, h.sensor_delay(), s);
@@ -90,9 +90,21 @@ pub(crate) struct Delivered {
 pub(crate) const MAX_SENSORS: usize = 8;
 
 impl Delivered {
-    /// Whether a configuration with onboard sensor `sensor` is delivered an object.
-    pub(crate) fn to(&self, h: &Harness, sensor: usize) -> bool {
-        (h.uses_ideal_v2x() && self.v2x) || self.onboard.get(sensor).is_none_or(|&d| d)
+    /// Whether the ideal V2X delivers an object ([`fill`] puts one in the V2X list of a
+    /// configuration that takes it); when not, that list stays empty.
+    pub(crate) fn ideal_v2x(&self) -> bool {
+        self.v2x
+    }
+
+    /// Whether any source delivers an object, to a cohort with `sensors` onboard sensors.
+    pub(crate) fn anything(&self, sensors: usize) -> bool {
+        self.v2x || sensors > MAX_SENSORS || self.onboard.iter().take(sensors).any(|&d| d)
+    }
+
+    /// Whether onboard sensor `sensor` delivers an object ([`fill`] puts one in the sensor
+    /// list of a configuration with it); when not, that list stays empty.
+    pub(crate) fn sensor(&self, sensor: usize) -> bool {
+        self.onboard.get(sensor).is_none_or(|&d| d)
     }
 }
 

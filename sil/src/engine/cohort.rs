@@ -464,32 +464,32 @@ impl Cohort {
                     for o in chain.into_iter().flatten() {
                         let _ = inputs.v2x.push(*o);
                     }
-                    // Each member's timer samples its own steps: take its turn first, so that
-                    // the perception is timed only when some member's step is.
-                    let mut any_due = false;
+                    // Each member's timer samples its own steps, whole: a member whose step is
+                    // timed in this slot steps by itself; the others share one perception
+                    // (none is made when every one is timed).
+                    let mut all_due = true;
                     let mut j = i;
                     while j != END {
                         let timer = timers.get_mut(self.members[j].c);
                         plan.due[j] = timer
                             .and_then(|t| t.as_deref_mut())
                             .is_some_and(|h| h.due());
-                        any_due |= plan.due[j];
+                        all_due &= plan.due[j];
                         j = plan.next[j];
                     }
                     let mut converted: Option<CheckedInputs<Fixed>> = None;
-                    let t0 = any_due.then(std::time::Instant::now);
-                    let perceived = m.ecu.perceive(stamp, inputs, &mut converted);
-                    let perceive_ns = t0.map_or(0, |t0| t0.elapsed().as_nanos() as u64);
+                    let perceived =
+                        (!all_due).then(|| m.ecu.perceive(stamp, inputs, &mut converted));
                     let mut j = i;
                     while j != END {
                         let m = &mut self.members[j];
-                        let timer = match timers.get_mut(m.c) {
-                            Some(Some(h)) if plan.due[j] => Some((&mut **h, perceive_ns)),
+                        let timed = match timers.get_mut(m.c) {
+                            Some(Some(h)) if plan.due[j] => Some(&mut **h),
                             _ => None,
                         };
                         let (outputs, request) = m
                             .ecu
-                            .step_perceived(stamp, inputs, &perceived, timer, &mut |_| {})
+                            .step_shared(stamp, inputs, perceived.as_ref(), timed, &mut |_| {})
                             .map_err(|e| link_failure(scene.case, t, e))?;
                         m.triggers.note_triggers(&outputs, t);
                         if m.c == 0 && observer.watches() {

@@ -207,30 +207,31 @@ impl Ecu {
         Ok((out, request))
     }
 
-    /// [`Ecu::step`] on the inputs `perceived` shows (`inputs`, at `now`), with the same
-    /// outputs and request: directly, the controller decides on the perception
-    /// ([`Ctl::step_perceived`]); over CAN it steps on what the adapter decodes, as `step`.
-    /// When `timer` is given this step is timed into it as the perception's `perceive_ns`
-    /// plus its own part (what its own step would have cost).
-    pub(crate) fn step_perceived<F: FnMut(&CanFrame)>(
+    /// [`Ecu::step`] on `inputs` at `now`, with the same outputs and request, when the
+    /// slot's inputs are `perceived` (if they were): directly, the controller decides on the
+    /// perception ([`Ctl::step_perceived`]). A step `timed` (one its histogram samples, whose
+    /// turn was taken) runs by itself and is timed whole, as [`Ecu::step`] times it; so does
+    /// one with no perception. Over CAN (which a shared slot never has) it is [`Ecu::step`].
+    pub(crate) fn step_shared<F: FnMut(&CanFrame)>(
         &mut self,
         now: Instant,
         inputs: &Inputs<f32>,
-        perceived: &Perceived<'_>,
-        timer: Option<(&mut Histogram, u64)>,
+        perceived: Option<&Perceived<'_>>,
+        timed: Option<&mut Histogram>,
         on_frame: &mut F,
     ) -> Result<(Outputs<f32>, BrakeRequest<f32>), LinkError> {
         if self.link.is_some() {
-            return self.step(now, inputs, timer.map(|(h, _)| h), on_frame);
+            return self.step(now, inputs, timed, on_frame);
         }
-        let out = match timer {
-            Some((hist, perceive_ns)) => {
+        let out = match (timed, perceived) {
+            (Some(hist), _) => {
                 let t0 = std::time::Instant::now();
-                let out = self.ctl.step_perceived(now, inputs, perceived);
-                hist.record(perceive_ns + t0.elapsed().as_nanos() as u64);
+                let out = self.ctl.step(now, inputs);
+                hist.record(t0.elapsed().as_nanos() as u64);
                 out
             }
-            None => self.ctl.step_perceived(now, inputs, perceived),
+            (None, Some(p)) => self.ctl.step_perceived(now, inputs, p),
+            (None, None) => self.ctl.step(now, inputs),
         };
         Ok((out, out.request))
     }

@@ -147,15 +147,9 @@ impl<'h> Shared<'h> {
         self.run_watched(case, timers, &mut NoObserver, true)
     }
 
-    /// [`Shared::run`], the first configuration watched by `observer` (its slots, frames and
-    /// CAM events); slots are skipped only when `fast_forward` says so.
-    pub(crate) fn run_watched<O: Observer>(
-        &self,
-        case: &Case,
-        timers: &mut [Option<&mut Histogram>],
-        observer: &mut O,
-        fast_forward: bool,
-    ) -> Result<Vec<Outcome>, HarnessError> {
+    /// The cohort of every configuration at the start of `case` (CAM events logged when
+    /// `log_cams`).
+    fn first_cohort(&self, case: &Case, log_cams: bool) -> Cohort {
         let h0 = &self.harnesses[0];
         let cfg = h0.cfg();
         let members = self
@@ -165,7 +159,6 @@ impl<'h> Shared<'h> {
             .map(|(c, h)| Member::new(c, h, fault_seed(h, case)))
             .collect();
         let world = World::place(case, cfg);
-        let log_cams = observer.wants_cams();
         let chains: Vec<CaseChain> = self
             .chains
             .iter()
@@ -181,7 +174,7 @@ impl<'h> Shared<'h> {
                 }
             })
             .collect();
-        let first = Cohort {
+        Cohort {
             chain_out: vec![V2xList::new(); chains.len()],
             chains,
             world,
@@ -190,7 +183,21 @@ impl<'h> Shared<'h> {
             sightings: Sightings::new(self.ring, self.sensors.len(), world.others.is_some()),
             members,
             next: 0,
-        };
+        }
+    }
+
+    /// [`Shared::run`], the first configuration watched by `observer` (its slots, frames and
+    /// CAM events); slots are skipped only when `fast_forward` says so.
+    pub(crate) fn run_watched<O: Observer>(
+        &self,
+        case: &Case,
+        timers: &mut [Option<&mut Histogram>],
+        observer: &mut O,
+        fast_forward: bool,
+    ) -> Result<Vec<Outcome>, HarnessError> {
+        let h0 = &self.harnesses[0];
+        let cfg = h0.cfg();
+        let first = self.first_cohort(case, observer.wants_cams());
         let scene = Scene {
             case,
             obstructions: case.scenario.obstructions(&cfg.obstruction),
@@ -824,5 +831,143 @@ fn sensor_mismatch(at: Instant, id: u16) -> v2x::chain::Event {
         why: Some(v2x::misbehaviour::Check::SensorMismatch.name()),
         secured: None,
         fields: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::link::harness::controller_params;
+    use crate::model::config::{Scalar, SimConfig};
+    use crate::model::scenarios::cases;
+
+    /// The paper's Table V configurations, in its order (the AEB for min, mid, prem, then the
+    /// 2-stage system at 2.0, 1.5 and 1.25 s for each).
+    fn table_v() -> (SimConfig, Vec<Harness>) {
+        let cfg = Config::default().sim;
+        let hs = cfg
+            .configurations
+            .iter()
+            .map(|s| Harness::new(&cfg, *s).unwrap())
+            .collect();
+        (cfg, hs)
+    }
+
+    /// Slot `k` of the first cohort of a case planned: the ideal V2X delivering when `v2x`,
+    /// the onboard sensors of `seen` delivering; idle members skipped when `ego_lets_idle`.
+    fn plan(shared: &Shared<'_>, v2x: bool, seen: &[usize], ego_lets_idle: bool) -> Plan {
+        let cfg = shared.harnesses[0].cfg();
+        let case = cases(cfg)[0];
+        let mut cohort = shared.first_cohort(&case, false);
+        let h0 = &shared.harnesses[0];
+        let k = 100;
+        let stamp = Instant::from_millis(0);
+        let w = cohort.world;
+        let slot = cohort.sightings.at(k - h0.v2x_delay());
+        cohort.sightings.v2x[slot] = v2x.then(|| v2x_message(&w, stamp, ObjectClass::Car));
+        let row = cohort.sightings.at(k - h0.sensor_delay()) * cohort.sightings.sensors;
+        for &s in seen {
+            cohort.sightings.onboard[row + s] = Some(sensor_message(&w, stamp, ObjectClass::Car));
+        }
+        let delivered = cohort.sightings.delivered(h0, k);
+        let mut plan = Plan::new(shared, &cohort.members);
+        plan.make(&cohort, &delivered, ego_lets_idle, false);
+        plan
+    }
+
+    /// The members of the group led by `leader`, in order.
+    fn group(plan: &Plan, leader: usize) -> Vec<usize> {
+        let mut out = vec![leader];
+        while let Some(&next) = out.last().and_then(|&j| plan.next.get(j)) {
+            if next == END {
+                break;
+            }
+            out.push(next);
+        }
+        out
+    }
+
+    #[test]
+    fn members_that_read_the_same_inputs_share_one_perception() {
+        use How::*;
+        let (_, hs) = table_v();
+        let shared = Shared::new(&hs).unwrap();
+        let min = shared.sensor_of[0];
+        // The ideal V2X and the min sensor deliver: each threshold of the 2-stage system with
+        // the min sensor reads V2X and sensor, those with mid or prem V2X alone (their sensors
+        // see nothing), the AEB with min its sensor alone; the AEB with mid or prem idles.
+        let p = plan(&shared, true, &[min], true);
+        assert_eq!(
+            p.how,
+            [
+                Alone, Idles, Idles, Leads, Leads, Follows, Follows, Follows, Follows, Follows,
+                Follows, Follows
+            ]
+        );
+        assert_eq!(group(&p, 3), [3, 6, 9]);
+        assert_eq!(group(&p, 4), [4, 5, 7, 8, 10, 11]);
+        // Every sensor delivers: one group per sensor for the 2-stage system, and the AEB
+        // alone for each (it reads no V2X).
+        let p = plan(&shared, true, &[0, 1, 2], true);
+        assert_eq!(p.how[..3], [Alone, Alone, Alone]);
+        assert_eq!(
+            (group(&p, 3), group(&p, 4), group(&p, 5)),
+            (vec![3, 6, 9], vec![4, 7, 10], vec![5, 8, 11])
+        );
+        // Nothing delivered and no idling (an unusable ego, say): all read the same.
+        let p = plan(&shared, false, &[], false);
+        assert_eq!(group(&p, 0), (0..12).collect::<Vec<_>>());
+        // Nothing delivered and the ego lets them idle: all idle.
+        let p = plan(&shared, false, &[], true);
+        assert!(p.how.iter().all(|&h| h == Idles));
+    }
+
+    #[test]
+    fn only_members_of_one_scalar_and_key_share_and_never_over_can() {
+        use How::*;
+        let (cfg, hs) = table_v();
+        let sys = *hs[3].sys();
+        let mut aware = controller_params(&sys);
+        aware.stop_aware.enabled = true;
+        let mixed = vec![
+            hs[3].clone(),
+            hs[3].clone().with_scalar(Scalar::Fixed),
+            Harness::with_params(&cfg, sys, aware).unwrap(),
+            hs[6].clone(),
+            hs[6].clone().with_scalar(Scalar::Fixed),
+            hs[9].clone().over(Transport::Can),
+        ];
+        let shared = Shared::new(&mixed).unwrap();
+        let p = plan(&shared, true, &[shared.sensor_of[0]], true);
+        assert_eq!(p.how, [Leads, Leads, Alone, Follows, Follows, Alone]);
+        assert_eq!((group(&p, 0), group(&p, 1)), (vec![0, 3], vec![1, 4]));
+    }
+
+    /// Shared perceptions change no outcome: every case of a sample, for configurations of
+    /// both scalars, the stop-aware mode, no V2X and the paper's, run together and each alone.
+    #[test]
+    fn shared_runs_give_every_configuration_its_own_outcome() {
+        let (cfg, mut hs) = table_v();
+        let sys = *hs[4].sys();
+        let mut aware = controller_params(&sys);
+        aware.stop_aware.enabled = true;
+        hs.push(hs[3].clone().with_scalar(Scalar::Fixed));
+        hs.push(hs[7].clone().with_scalar(Scalar::Fixed));
+        hs.push(hs[5].clone().with_v2x(V2xSource::Off));
+        hs.push(Harness::with_params(&cfg, sys, aware).unwrap());
+        let shared = Shared::new(&hs).unwrap();
+        let all = cases(&cfg);
+        let mut braked = 0;
+        for case in all.iter().step_by(997) {
+            let mut timers: Vec<Option<&mut Histogram>> = hs.iter().map(|_| None).collect();
+            let together = shared.run(case, &mut timers).unwrap();
+            for (h, out) in hs.iter().zip(&together) {
+                let alone = run_case(h, case, None, &mut NoObserver).unwrap();
+                assert_eq!(format!("{out:?}"), format!("{alone:?}"), "{:?}", h.sys());
+                braked += usize::from(out.braking_slots > 0);
+            }
+        }
+        assert!(braked > 50, "the sample brakes: {braked}");
     }
 }

@@ -1,7 +1,6 @@
 //! Braking decision: stopping distance (paper Eq. 1) and the trigger conditions of one stage.
 
 use crate::geometry::MovingRect;
-use crate::io::ObjectClass;
 use crate::params::{StageScalars, ValidParams};
 use crate::prediction::first_overlap;
 use crate::scalar::Real;
@@ -289,7 +288,6 @@ fn decide<S: Real>(
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConfirmedPrediction<S = f32> {
     id: u16,
-    class: ObjectClass,
     ttc: Option<S>,
 }
 
@@ -298,7 +296,6 @@ impl<S: Real> ConfirmedPrediction<S> {
     pub fn of(ego: &MovingRect<S>, c: &SensorConfirmed<S>, params: &ValidParams<S>) -> Self {
         ConfirmedPrediction {
             id: c.id(),
-            class: c.class(),
             ttc: first_overlap(ego, c.rect(), params.horizon),
         }
     }
@@ -307,7 +304,6 @@ impl<S: Real> ConfirmedPrediction<S> {
     pub(crate) fn without_threat(c: &SensorConfirmed<S>) -> Self {
         ConfirmedPrediction {
             id: c.id(),
-            class: c.class(),
             ttc: None,
         }
     }
@@ -320,11 +316,6 @@ impl<S: Real> ConfirmedPrediction<S> {
     /// The object's (sensor) id.
     pub fn id(&self) -> u16 {
         self.id
-    }
-
-    /// The object's class.
-    pub fn class(&self) -> ObjectClass {
-        self.class
     }
 }
 

@@ -484,16 +484,21 @@ fn critical_object<S: Real>(
         })
     });
     let from_sensor = e2.earliest.and_then(|(i, ttc)| {
-        found.sensor.get(i).map(|c| CriticalObject {
-            id: c.id(),
-            sources: Sources {
-                v2x: false,
-                sensor: true,
-            },
-            class: c.class(),
-            ttc,
-            x_crash: speed * ttc,
-        })
+        let class = found.sensor_class.get(i).copied();
+        found
+            .sensor
+            .get(i)
+            .zip(class)
+            .map(|(c, class)| CriticalObject {
+                id: c.id(),
+                sources: Sources {
+                    v2x: false,
+                    sensor: true,
+                },
+                class,
+                ttc,
+                x_crash: speed * ttc,
+            })
     });
     match (from_track, from_sensor) {
         (Some(t), Some(s)) if s.ttc < t.ttc => Some(s),

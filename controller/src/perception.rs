@@ -136,6 +136,8 @@ pub(crate) struct Found<S> {
     /// The prediction of each sensor-confirmed object (the AEB's objects), in the scene's
     /// order.
     pub(crate) sensor: Vec<ConfirmedPrediction<S>, MAX_SENSOR_OBJECTS>,
+    /// The class of each, in the same order.
+    pub(crate) sensor_class: Vec<ObjectClass, MAX_SENSOR_OBJECTS>,
     /// Each of stage 1's tracks, in the scene's order.
     pub(crate) tracks: Vec<TrackFound<S>, MAX_TRACKS>,
     /// The stopping distances of the perceiving controller's two stages from the ego's
@@ -162,6 +164,7 @@ impl<S> Found<S> {
             ego: None,
             counters: Counters::default(),
             sensor: Vec::new(),
+            sensor_class: Vec::new(),
             tracks: Vec::new(),
             stops: [None, None],
         }
@@ -250,6 +253,7 @@ pub(crate) fn find<S: Real>(
         for c in scene.confirmed.iter() {
             // Capacity equals the confirmed list's: this cannot fail; stay total anyway.
             let _ = found.sensor.push(ConfirmedPrediction::of(&ego_rect, c, p));
+            let _ = found.sensor_class.push(c.class());
         }
         for t in scene.tracks.iter() {
             let ttc = decision::track_ttc(&ego_rect, t, &found.sensor, p);
@@ -274,6 +278,7 @@ pub(crate) fn find<S: Real>(
             ConfirmedPrediction::of(&ego_rect, c, p)
         };
         let _ = found.sensor.push(prediction);
+        let _ = found.sensor_class.push(c.class());
     }
     let mut v2x_now: Vec<stopping::Seen<S>, MAX_V2X_OBJECTS> = Vec::new();
     for t in scene.tracks.iter() {

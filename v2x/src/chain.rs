@@ -108,6 +108,8 @@ pub struct Event {
     pub secured: Option<Box<Secured>>,
     /// What was meant to be sent (`sent` only).
     pub fields: Option<CamFields>,
+    /// What a CPM was meant to carry (a CPM's `sent` only).
+    pub cpm: Option<Box<crate::cpm::CpmFields>>,
 }
 
 impl Event {
@@ -116,6 +118,9 @@ impl Event {
     pub fn of_arrival(t_us: i64, station_id: u32, arrival: Arrival, bytes: &[u8]) -> Event {
         let (kind, station_id, age_us) = match arrival {
             Arrival::Kept {
+                station_id, age_us, ..
+            }
+            | Arrival::Perceived {
                 station_id, age_us, ..
             } => (EventKind::Received, station_id, Some(age_us)),
             Arrival::Stale { station_id } => (EventKind::Stale, station_id, None),
@@ -136,6 +141,7 @@ impl Event {
             why,
             secured: None,
             fields: None,
+            cpm: None,
         }
     }
 
@@ -388,7 +394,7 @@ impl Chain {
             let arrival = rx.receive_on_air(now_us, &message.bytes, message.attestation());
             let uper = message.payload();
             match arrival {
-                Arrival::Kept { age_us, .. } => {
+                Arrival::Kept { age_us, .. } | Arrival::Perceived { age_us, .. } => {
                     self.counters.received += 1;
                     let kind = EventKind::Received;
                     self.note_secured(now_us, kind, Some(age_us), uper, None, &message);
@@ -429,6 +435,7 @@ impl Chain {
                 why: None,
                 secured: message.secured.clone(),
                 fields,
+                cpm: None,
             });
         }
     }

@@ -5,6 +5,14 @@
 //! [`channel`] (lost or late) → [`receiver`] (the on-board unit: decode, [`geo`] WGS84 to
 //! the scenario's frame, latest CAM per station) → the controller's V2X objects.
 //!
+//! Collective perception beside it: [`roadside`] (a roadside unit's sensor and its CPM
+//! service, ETSI TS 103 324) → [`cpm`] (the CPM, UPER) → the channel → [`receiver`] (the ego
+//! recognised among the objects, CAM stations and CPM objects of one road user fused by
+//! [`association`]). A roadside
+//! unit's CPMs ([`roadside`], [`cpm`]) reach the same unit: each perceived object a track,
+//! the ego among them recognised and CAM stations and tracks of one road user fused
+//! ([`association`]).
+//!
 //! [`cam`] is a directory with one file per job: `mod.rs` the public types and the entry
 //! points `encode` and `decode`, `dictionary.rs` the data dictionary (fields, "unavailable"
 //! values, enumerations, ranges), `asn1.rs` the mapping to and from `c-its-parser`'s types and
@@ -15,10 +23,12 @@
 //! stage, so a run is reproducible and independent of the thread count.
 #![deny(missing_docs)]
 
+pub mod association;
 pub mod attack;
 pub mod cam;
 pub mod chain;
 pub mod channel;
+pub mod cpm;
 pub mod credentials;
 pub mod generation;
 pub mod geo;
@@ -29,4 +39,5 @@ pub mod misbehaviour;
 pub mod profile;
 pub mod receiver;
 pub mod rng;
+pub mod roadside;
 pub mod security;

@@ -90,6 +90,9 @@ pub struct ChainConfig {
     pub seed: u64,
     /// Probability that the opponent is equipped (sends CAMs), 0…1; drawn per case.
     pub penetration: f64,
+    /// Whether road users send CAMs at all (`false`: the V2X is the roadside unit's CPMs
+    /// alone, as the attribution by source switches the CAMs off).
+    pub cams: bool,
     /// The opponent's station id (ITS PDU header).
     pub station_id: u32,
     /// TimestampIts (ms since 2004-01-01 UTC, EN 302 637-2 / TS 102 894-2) of the SIL's
@@ -108,6 +111,8 @@ pub struct ChainConfig {
     pub channel: ChannelConfig,
     /// Signatures and misbehaviour checks (none unless the profile or the command asks).
     pub security: SecurityConfig,
+    /// The roadside unit and its collective perception (off unless the profile says so).
+    pub rsu: crate::roadside::RsuConfig,
 }
 
 /// What guards the on-board unit against forged and lying stations.
@@ -204,6 +209,7 @@ impl Default for ChainConfig {
         ChainConfig {
             seed: 1,
             penetration: 1.0,
+            cams: true,
             station_id: 100,
             epoch_its_ms: 725_846_400_000,
             anchor: Anchor::default(),
@@ -212,6 +218,7 @@ impl Default for ChainConfig {
             gnss: GnssConfig::default(),
             channel: ChannelConfig::default(),
             security: SecurityConfig::default(),
+            rsu: crate::roadside::RsuConfig::default(),
         }
     }
 }
@@ -244,6 +251,9 @@ impl ChainConfig {
         }
         if !(sec.certificate_interval_ms > 0.0 && sec.certificate_interval_ms <= 60_000.0) {
             return bad("chain.security.certificate_interval_ms outside 0…60 000 ms");
+        }
+        if self.rsu.enabled {
+            self.rsu.check()?;
         }
         Ok(())
     }

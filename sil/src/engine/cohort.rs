@@ -147,9 +147,9 @@ impl<'h> Shared<'h> {
         self.run_watched(case, timers, &mut NoObserver, true)
     }
 
-    /// The cohort of every configuration at the start of `case` (CAM events logged when
-    /// `log_cams`).
-    fn first_cohort(&self, case: &Case, log_cams: bool) -> Cohort {
+    /// The cohort of every configuration at the start of `case`, whose obstructions are
+    /// `obstructions` (CAM events logged when `log_cams`).
+    fn first_cohort(&self, case: &Case, obstructions: &[Aabb], log_cams: bool) -> Cohort {
         let h0 = &self.harnesses[0];
         let cfg = h0.cfg();
         let members = self
@@ -163,7 +163,8 @@ impl<'h> Shared<'h> {
             .chains
             .iter()
             .map(|c| {
-                let mut chain = CaseChain::new(c, case, &world, cfg.world.slot_s, log_cams);
+                let mut chain =
+                    CaseChain::new(c, case, &world, obstructions, cfg.world.slot_s, log_cams);
                 if let Some(injection) = h0.injection() {
                     chain = chain.injecting(injection.clone());
                 }
@@ -197,10 +198,11 @@ impl<'h> Shared<'h> {
     ) -> Result<Vec<Outcome>, HarnessError> {
         let h0 = &self.harnesses[0];
         let cfg = h0.cfg();
-        let first = self.first_cohort(case, observer.wants_cams());
+        let obstructions = case.scenario.obstructions(&cfg.obstruction);
+        let first = self.first_cohort(case, &obstructions, observer.wants_cams());
         let scene = Scene {
             case,
-            obstructions: case.scenario.obstructions(&cfg.obstruction),
+            obstructions,
             // Only a configuration with the sensor cross-check reads them.
             occluders: if first.members.iter().any(|m| m.crosscheck.is_some()) {
                 known_occluders(case, cfg, &first.world)
@@ -521,6 +523,9 @@ impl Cohort {
             for e in chain.take_events() {
                 observer.cam(&e);
             }
+            for e in chain.take_cpm_events() {
+                observer.cpm(&e);
+            }
         }
     }
 
@@ -831,6 +836,7 @@ fn sensor_mismatch(at: Instant, id: u16) -> v2x::chain::Event {
         why: Some(v2x::misbehaviour::Check::SensorMismatch.name()),
         secured: None,
         fields: None,
+        cpm: None,
     }
 }
 
@@ -859,7 +865,8 @@ mod tests {
     fn plan(shared: &Shared<'_>, v2x: bool, seen: &[usize], ego_lets_idle: bool) -> Plan {
         let cfg = shared.harnesses[0].cfg();
         let case = cases(cfg)[0];
-        let mut cohort = shared.first_cohort(&case, false);
+        let obstructions = case.scenario.obstructions(&cfg.obstruction);
+        let mut cohort = shared.first_cohort(&case, &obstructions, false);
         let h0 = &shared.harnesses[0];
         let k = 100;
         let stamp = Instant::from_millis(0);

@@ -214,18 +214,24 @@ fn evaluate<'a, S: Real + 'a>(
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
     let ttcs = rects.map(|r| first_overlap(ego, r, params.horizon));
-    decide(speed, ttcs, stage, params)
+    decide(speed, stop_of(speed, stage), ttcs, stage, params)
 }
 
-/// Decides for one stage over the predicted crash times of its objects, in their order
-/// (`None`: no overlap within the horizon).
+/// The stopping distance of `stage` from `speed`.
+pub(crate) fn stop_of<S: Real>(speed: S, stage: &StageScalars<S>) -> S {
+    stopping_distance(speed, stage.decel, stage.jerk, stage.application_delay)
+}
+
+/// Decides for one stage, whose stopping distance from `speed` is `x_stop`, over the
+/// predicted crash times of its objects, in their order (`None`: no overlap within the
+/// horizon).
 fn decide<S: Real>(
     speed: S,
+    x_stop: S,
     ttcs: impl Iterator<Item = Option<S>>,
     stage: &StageScalars<S>,
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    let x_stop = stopping_distance(speed, stage.decel, stage.jerk, stage.application_delay);
     let mut out = StageEvaluation {
         x_stop,
         distance_condition: false,
@@ -328,12 +334,20 @@ pub fn emergency_brake_predicted<S: Real>(
     predictions: &[ConfirmedPrediction<S>],
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    decide(
-        speed,
-        predictions.iter().map(|c| c.ttc),
-        &params.emergency,
-        params,
-    )
+    let x_stop = stop_of(speed, &params.emergency);
+    emergency_brake_stopping(speed, x_stop, predictions, params)
+}
+
+/// [`emergency_brake_predicted`] with the AEB's stopping distance from `speed` known
+/// (`x_stop`).
+pub(crate) fn emergency_brake_stopping<S: Real>(
+    speed: S,
+    x_stop: S,
+    predictions: &[ConfirmedPrediction<S>],
+    params: &ValidParams<S>,
+) -> StageEvaluation<S> {
+    let ttcs = predictions.iter().map(|c| c.ttc);
+    decide(speed, x_stop, ttcs, &params.emergency, params)
 }
 
 /// [`partial_brake`] reusing the predictions of sensor-confirmed objects: a track the sensors
@@ -356,35 +370,46 @@ pub fn partial_brake_reusing<S: Real>(
     confirmed: &[ConfirmedPrediction<S>],
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    partial_brake_gated(ego, speed, tracks, confirmed, |_| false, params)
+    let ttcs = tracks.iter().map(|t| track_ttc(ego, t, confirmed, params));
+    decide(
+        speed,
+        stop_of(speed, &params.partial),
+        ttcs,
+        &params.partial,
+        params,
+    )
 }
 
-/// [`partial_brake_reusing`] where a track for which `clear` holds (the stop-aware mode's
-/// verdict on a V2X-only track, asked once per such track in list order) has no predicted
-/// crash.
-pub(crate) fn partial_brake_gated<S: Real>(
+/// The predicted crash time of one track: a track the sensors saw takes the prediction of
+/// the confirmed object of its id (the same rectangle, so the same result), every other one
+/// is predicted here.
+pub(crate) fn track_ttc<S: Real>(
     ego: &MovingRect<S>,
-    speed: S,
-    tracks: &[Track<S>],
+    track: &Track<S>,
     confirmed: &[ConfirmedPrediction<S>],
-    mut clear: impl FnMut(&Track<S>) -> bool,
+    params: &ValidParams<S>,
+) -> Option<S> {
+    let known = track
+        .sources
+        .sensor
+        .then(|| confirmed.iter().find(|c| c.id == track.id))
+        .flatten();
+    match known {
+        Some(c) => c.ttc,
+        None => first_overlap(ego, &track.rect, params.horizon),
+    }
+}
+
+/// Stage 1's decision over the predicted crash times of its tracks, in track order (`None`:
+/// no overlap within the horizon), with its stopping distance from `speed` known (`x_stop`):
+/// [`partial_brake`] without predicting again.
+pub(crate) fn partial_brake_stopping<S: Real>(
+    speed: S,
+    x_stop: S,
+    ttcs: impl Iterator<Item = Option<S>>,
     params: &ValidParams<S>,
 ) -> StageEvaluation<S> {
-    let ttcs = tracks.iter().map(|t| {
-        if !t.sources.sensor && clear(t) {
-            return None;
-        }
-        let known = t
-            .sources
-            .sensor
-            .then(|| confirmed.iter().find(|c| c.id == t.id))
-            .flatten();
-        match known {
-            Some(c) => c.ttc,
-            None => first_overlap(ego, &t.rect, params.horizon),
-        }
-    });
-    decide(speed, ttcs, &params.partial, params)
+    decide(speed, x_stop, ttcs, &params.partial, params)
 }
 
 /// Stage 1, the partial brake: decides over fused tracks, which may come from V2X.

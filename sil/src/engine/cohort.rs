@@ -12,6 +12,14 @@
 //! outcome is the same to the last bit. `tests/tests/reproduce.rs` checks every case against
 //! the slot-by-slot run of each configuration alone, and a sample of them against `sil run`'s
 //! path.
+//!
+//! Members that read the same inputs in a slot also share their controllers' perception
+//! (`controller::perception`): the inputs are filled once, the scene understood and every
+//! object predicted once, and each controller decides on that by itself, exactly as its own
+//! step would. Inputs are the same when the members connect directly, run no sensor
+//! cross-check, have controllers of one perception key and scalar, and read the same
+//! delivering sources: the same onboard sensor (or none delivers an object to either), the
+//! same V2X (the ideal one, the same CAM chain, or none delivers).
 
 use crate::engine::case::{
     advance_world, finish_outcome, link_failure, NoObserver, Observer, Outcome, SlotView,
@@ -19,8 +27,11 @@ use crate::engine::case::{
 use crate::link::crosscheck::{known_occluders, EgoCrossCheck};
 use crate::link::ecu::{Ctl, Ecu};
 use crate::link::error::HarnessError;
+use crate::link::harness::Transport;
 use crate::link::harness::{fault_seed, Harness};
-use crate::link::inputs::{class_of, ego_state, fill, sensor_message, v2x_message, Sightings};
+use crate::link::inputs::{
+    class_of, ego_state, fill, sensor_message, v2x_message, Delivered, Sightings,
+};
 use crate::link::timing::Histogram;
 use crate::link::v2x_feed::{CaseChain, V2xList, V2xSource};
 use crate::model::actuator::Actuator;
@@ -29,7 +40,8 @@ use crate::model::scenarios::Case;
 use crate::model::scenarios::ScenarioGeometry;
 use crate::model::sensors::Sensor;
 use crate::model::World;
-use controller::io::{Inputs, ObjectClass, Outputs};
+use controller::io::{CheckedInputs, Inputs, ObjectClass, Outputs};
+use controller::scalar::Fixed;
 use controller::time::Instant;
 use std::sync::Arc;
 use v2x::profile::ChainConfig;
@@ -44,6 +56,11 @@ pub(crate) struct Shared<'h> {
     /// is ideal or off, or it has none).
     chains: Vec<Arc<ChainConfig>>,
     chain_of: Vec<Option<usize>>,
+    /// Each configuration's perception class, of which there are `classes`: configurations
+    /// of one class that read the same delivering sources in a slot share one perception
+    /// (`None`: it perceives alone; over CAN, with its sensor cross-check, or stop-aware).
+    class_of: Vec<Option<usize>>,
+    classes: usize,
     /// Slots of history kept (the longer delay, plus the slot itself).
     ring: usize,
     /// A controller that never runs: whether a slot's ego state lets an idle controller with
@@ -91,12 +108,29 @@ impl<'h> Shared<'h> {
                 _ => None,
             })
             .collect();
+        let mut keys = Vec::new();
+        let class_of = harnesses
+            .iter()
+            .map(|h| {
+                let direct = h.transport() == Transport::Direct && h.fault().is_none();
+                if !direct || runs_crosscheck(h) {
+                    return None;
+                }
+                let key = Ctl::new(h, h.scalar()).sharing_key()?;
+                Some(keys.iter().position(|k| *k == key).unwrap_or_else(|| {
+                    keys.push(key);
+                    keys.len() - 1
+                }))
+            })
+            .collect();
         Shared {
             harnesses,
             sensors,
             sensor_of,
             chains,
             chain_of,
+            class_of,
+            classes: keys.len(),
             ring: first.v2x_delay().max(first.sensor_delay()) + 1,
             probe: Ctl::new(first, first.scalar()),
         }
@@ -113,6 +147,46 @@ impl<'h> Shared<'h> {
         self.run_watched(case, timers, &mut NoObserver, true)
     }
 
+    /// The cohort of every configuration at the start of `case`, whose obstructions are
+    /// `obstructions` (CAM events logged when `log_cams`).
+    fn first_cohort(&self, case: &Case, obstructions: &[Aabb], log_cams: bool) -> Cohort {
+        let h0 = &self.harnesses[0];
+        let cfg = h0.cfg();
+        let members = self
+            .harnesses
+            .iter()
+            .enumerate()
+            .map(|(c, h)| Member::new(c, h, fault_seed(h, case)))
+            .collect();
+        let world = World::place(case, cfg);
+        let chains: Vec<CaseChain> = self
+            .chains
+            .iter()
+            .map(|c| {
+                let mut chain =
+                    CaseChain::new(c, case, &world, obstructions, cfg.world.slot_s, log_cams);
+                if let Some(injection) = h0.injection() {
+                    chain = chain.injecting(injection.clone());
+                }
+                if log_cams {
+                    chain.logging()
+                } else {
+                    chain
+                }
+            })
+            .collect();
+        Cohort {
+            chain_out: vec![V2xList::new(); chains.len()],
+            chains,
+            world,
+            act: Actuator::new(h0.dead_slots(), cfg.actuator.release_jerk_mps3),
+            out: Outcome::start(h0.max_slots() as f64 * cfg.world.slot_s),
+            sightings: Sightings::new(self.ring, self.sensors.len(), world.others.is_some()),
+            members,
+            next: 0,
+        }
+    }
+
     /// [`Shared::run`], the first configuration watched by `observer` (its slots, frames and
     /// CAM events); slots are skipped only when `fast_forward` says so.
     pub(crate) fn run_watched<O: Observer>(
@@ -124,41 +198,8 @@ impl<'h> Shared<'h> {
     ) -> Result<Vec<Outcome>, HarnessError> {
         let h0 = &self.harnesses[0];
         let cfg = h0.cfg();
-        let members = self
-            .harnesses
-            .iter()
-            .enumerate()
-            .map(|(c, h)| Member::new(c, h, fault_seed(h, case)))
-            .collect();
-        let world = World::place(case, cfg);
         let obstructions = case.scenario.obstructions(&cfg.obstruction);
-        let log_cams = observer.wants_cams();
-        let chains: Vec<CaseChain> = self
-            .chains
-            .iter()
-            .map(|c| {
-                let mut chain =
-                    CaseChain::new(c, case, &world, &obstructions, cfg.world.slot_s, log_cams);
-                if let Some(injection) = h0.injection() {
-                    chain = chain.injecting(injection.clone());
-                }
-                if log_cams {
-                    chain.logging()
-                } else {
-                    chain
-                }
-            })
-            .collect();
-        let first = Cohort {
-            chain_out: vec![V2xList::new(); chains.len()],
-            chains,
-            world,
-            act: Actuator::new(h0.dead_slots(), cfg.actuator.release_jerk_mps3),
-            out: Outcome::start(h0.max_slots() as f64 * cfg.world.slot_s),
-            sightings: Sightings::new(self.ring, self.sensors.len(), world.others.is_some()),
-            members,
-            next: 0,
-        };
+        let first = self.first_cohort(case, &obstructions, observer.wants_cams());
         let scene = Scene {
             case,
             obstructions,
@@ -237,15 +278,11 @@ struct Member {
 
 impl Member {
     fn new(c: usize, h: &Harness, fault_seed: u64) -> Member {
-        let checks = h.uses_v2x()
-            && h.v2x_source()
-                .chain()
-                .is_some_and(|c| c.security.defence.checks());
         Member {
             c,
             ecu: Ecu::new(h, fault_seed),
             triggers: Outcome::start(0.0),
-            crosscheck: checks.then(EgoCrossCheck::new),
+            crosscheck: runs_crosscheck(h).then(EgoCrossCheck::new),
         }
     }
 
@@ -270,6 +307,15 @@ impl Member {
         out.faults = self.ecu.fault_outcome();
         finish_outcome(out, &cohort.world, scene.case, h)
     }
+}
+
+/// Whether configuration `h` runs the sensor cross-check (its V2X runs the misbehaviour
+/// checks).
+fn runs_crosscheck(h: &Harness) -> bool {
+    h.uses_v2x()
+        && h.v2x_source()
+            .chain()
+            .is_some_and(|c| c.security.defence.checks())
 }
 
 /// Configurations that share one world, from slot `next` on.
@@ -302,6 +348,7 @@ impl Cohort {
         let dt = h0.cfg().world.slot_s;
         let mut inputs = Inputs::<f32>::default();
         let mut requests: Vec<(f64, f64)> = Vec::with_capacity(self.members.len());
+        let mut plan = Plan::new(shared, &self.members);
         let mut wanted = Wanted::of(&self.members, shared);
         for k in self.next..=h0.max_slots() {
             let t = k as f64 * dt;
@@ -316,7 +363,7 @@ impl Cohort {
             let watched = self.slot(
                 shared,
                 scene,
-                (&mut inputs, &mut requests),
+                (&mut inputs, &mut requests, &mut plan),
                 (k, t, stamp),
                 timers,
                 &mut watch,
@@ -325,6 +372,7 @@ impl Cohort {
             if requests.iter().any(|&r| !same(requests[0], r)) {
                 self.split_off(&requests, k, pending);
                 wanted = Wanted::of(&self.members, shared);
+                plan = Plan::new(shared, &self.members);
             }
             let (decel, jerk) = requests[0];
             self.act.request(decel, jerk);
@@ -336,14 +384,15 @@ impl Cohort {
     }
 
     /// The slot step: every member's controller reads its own sources of slot `k` and is
-    /// stepped (or, where it provably idles, skipped); their requests go into `requests`, in
-    /// member order. Returns what the watched member (the first configuration) was told and
-    /// answered, when it was stepped and someone watches.
+    /// stepped (or, where it provably idles, skipped); members that read the same inputs
+    /// share one perception of them. Their requests go into `requests`, in member order.
+    /// Returns what the watched member (the first configuration) was told and answered, when
+    /// it was stepped and someone watches.
     fn slot<O: Observer>(
         &mut self,
         shared: &Shared<'_>,
         scene: &Scene<'_>,
-        (inputs, requests): (&mut Inputs<f32>, &mut Vec<(f64, f64)>),
+        (inputs, requests, plan): (&mut Inputs<f32>, &mut Vec<(f64, f64)>, &mut Plan),
         (k, t, stamp): (usize, f64, Instant),
         timers: &mut [Option<&mut Histogram>],
         watch: &mut Watch<'_, O>,
@@ -356,57 +405,114 @@ impl Cohort {
         // state and the (default) driver inputs, with no object.
         let ego_lets_idle = watch.fast_forward && shared.probe.would_idle(inputs);
         let delivered = self.sightings.delivered(h0, k);
+        let quiet = ego_lets_idle
+            && !delivered.anything(shared.sensors.len())
+            && self.chain_out.iter().all(|l| l.is_empty());
+        if quiet && !plan.busy {
+            // Nothing delivered and every member idle: every one would idle.
+            requests.clear();
+            requests.extend_from_slice(&plan.idle);
+            return Ok(None);
+        }
+        plan.make(self, &delivered, ego_lets_idle, quiet);
         let observer = &mut *watch.observer;
         let mut watched = None;
         requests.clear();
-        for m in &mut self.members {
-            let h = &shared.harnesses[m.c];
-            let sensor = shared.sensor_of[m.c];
-            // would_idle on this member's inputs, without building them: its stages idle,
-            // nothing delivered from its sources, and the shared ego check.
-            let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
-            let idle = ego_lets_idle
-                && m.ecu.is_idle()
-                && chain.is_none_or(|l| l.is_empty())
-                && !delivered.to(h, sensor);
-            let request = if idle {
-                m.ecu.idle_request()
-            } else {
-                fill(inputs, &self.sightings, h, sensor, k);
-                for o in chain.into_iter().flatten() {
-                    let _ = inputs.v2x.push(*o);
+        requests.resize(self.members.len(), (0.0, 0.0));
+        for i in 0..self.members.len() {
+            let request = match plan.how[i] {
+                How::Follows => continue,
+                How::Idles => {
+                    requests[i] = plan.idle[i];
+                    continue;
                 }
-                if let Some(x) = m.crosscheck.as_mut() {
-                    let view = (
-                        &shared.sensors[sensor],
-                        &self.world.ego,
-                        &scene.occluders[..],
-                    );
-                    let failed = x.filter(&mut inputs.v2x, &inputs.sensor, view, stamp);
-                    if m.c == 0 && observer.wants_cams() {
-                        for id in failed {
-                            observer.cam(&sensor_mismatch(stamp, id));
+                How::Alone => {
+                    let m = &mut self.members[i];
+                    let h = &shared.harnesses[m.c];
+                    let sensor = shared.sensor_of[m.c];
+                    let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
+                    fill(inputs, &self.sightings, h, sensor, k);
+                    for o in chain.into_iter().flatten() {
+                        let _ = inputs.v2x.push(*o);
+                    }
+                    if let Some(x) = m.crosscheck.as_mut() {
+                        let view = (
+                            &shared.sensors[sensor],
+                            &self.world.ego,
+                            &scene.occluders[..],
+                        );
+                        let failed = x.filter(&mut inputs.v2x, &inputs.sensor, view, stamp);
+                        if m.c == 0 && observer.wants_cams() {
+                            for id in failed {
+                                observer.cam(&sensor_mismatch(stamp, id));
+                            }
                         }
                     }
+                    let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
+                    let watching = m.c == 0 && observer.watches();
+                    let (outputs, request) = m
+                        .ecu
+                        .step(stamp, inputs, timer, &mut |f| {
+                            if watching {
+                                observer.frame(stamp, f);
+                            }
+                        })
+                        .map_err(|e| link_failure(scene.case, t, e))?;
+                    m.triggers.note_triggers(&outputs, t);
+                    if watching {
+                        watched = Some((outputs, m.ecu.read(inputs).clone()));
+                    }
+                    request
                 }
-                let timer = timers.get_mut(m.c).and_then(|t| t.as_deref_mut());
-                let watching = m.c == 0 && observer.watches();
-                let (outputs, request) = m
-                    .ecu
-                    .step(stamp, inputs, timer, &mut |f| {
-                        if watching {
-                            observer.frame(stamp, f);
+                How::Leads => {
+                    // The group's inputs are the leader's: every member's are the same.
+                    let m = &self.members[i];
+                    let h = &shared.harnesses[m.c];
+                    fill(inputs, &self.sightings, h, shared.sensor_of[m.c], k);
+                    let chain = shared.chain_of[m.c].map(|i| &self.chain_out[i]);
+                    for o in chain.into_iter().flatten() {
+                        let _ = inputs.v2x.push(*o);
+                    }
+                    // Each member's timer samples its own steps, whole: a member whose step is
+                    // timed in this slot steps by itself; the others share one perception
+                    // (none is made when every one is timed).
+                    let mut all_due = true;
+                    let mut j = i;
+                    while j != END {
+                        let timer = timers.get_mut(self.members[j].c);
+                        plan.due[j] = timer
+                            .and_then(|t| t.as_deref_mut())
+                            .is_some_and(|h| h.due());
+                        all_due &= plan.due[j];
+                        j = plan.next[j];
+                    }
+                    let mut converted: Option<CheckedInputs<Fixed>> = None;
+                    let perceived =
+                        (!all_due).then(|| m.ecu.perceive(stamp, inputs, &mut converted));
+                    let mut j = i;
+                    while j != END {
+                        let m = &mut self.members[j];
+                        let timed = match timers.get_mut(m.c) {
+                            Some(Some(h)) if plan.due[j] => Some(&mut **h),
+                            _ => None,
+                        };
+                        let (outputs, request) = m
+                            .ecu
+                            .step_shared(stamp, inputs, perceived.as_ref(), timed, &mut |_| {})
+                            .map_err(|e| link_failure(scene.case, t, e))?;
+                        m.triggers.note_triggers(&outputs, t);
+                        if m.c == 0 && observer.watches() {
+                            watched = Some((outputs, inputs.clone()));
                         }
-                    })
-                    .map_err(|e| link_failure(scene.case, t, e))?;
-                m.triggers.note_triggers(&outputs, t);
-                if watching {
-                    watched = Some((outputs, m.ecu.read(inputs).clone()));
+                        requests[j] = (f64::from(request.target_decel), f64::from(request.jerk));
+                        j = plan.next[j];
+                    }
+                    continue;
                 }
-                request
             };
-            requests.push((f64::from(request.target_decel), f64::from(request.jerk)));
+            requests[i] = (f64::from(request.target_decel), f64::from(request.jerk));
         }
+        plan.busy = self.members.iter().any(|m| !m.ecu.is_idle());
         Ok(watched)
     }
 
@@ -522,6 +628,171 @@ impl Cohort {
     }
 }
 
+/// The end of a group's list of members ([`Plan::next`]).
+const END: usize = usize::MAX;
+
+/// How a member is stepped in a slot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum How {
+    /// It provably idles: not stepped, the idle request.
+    Idles,
+    /// Stepped on inputs of its own.
+    Alone,
+    /// The first of a group that reads the same inputs: fills them, perceives them, and
+    /// steps every member of its group on that perception.
+    Leads,
+    /// A later member of a group, stepped by its leader.
+    Follows,
+}
+
+/// How each member of a cohort is stepped in one slot, worked out before any is: which
+/// idle, which step alone, and the groups of those that read the same inputs. Made when the
+/// cohort's membership changes and reused, so that a slot allocates nothing.
+struct Plan {
+    /// Per member, what the plan reads of it that does not change.
+    members: Vec<Profile>,
+    /// Per member, its request in a slot in which it idles (`Ecu::idle_request`, which reads
+    /// only the parameters).
+    idle: Vec<(f64, f64)>,
+    /// Whether some member's stages may not both be idle (as after the last slot stepped;
+    /// `true` before the first).
+    busy: bool,
+    /// Per member.
+    how: Vec<How>,
+    /// Per member: the next member of its group ([`END`] for the last).
+    next: Vec<usize>,
+    /// Per member: whether its step is timed in this slot (set by its group's leader).
+    due: Vec<bool>,
+    /// Per group key ([`Plan::key`]): its first and last member in this slot.
+    groups: Vec<(usize, usize)>,
+    /// The keys in use in this slot.
+    used: Vec<usize>,
+    /// V2X keys (none, the ideal one, each chain) and sensor keys (none, each sensor).
+    v2x_keys: usize,
+    sensor_keys: usize,
+}
+
+/// What the plan reads of a member that does not change in a case.
+#[derive(Clone, Copy, Debug)]
+struct Profile {
+    sensor: usize,
+    chain: Option<usize>,
+    ideal_v2x: bool,
+    /// Its perception class, when it connects directly ([`Shared::class_of`]).
+    class: Option<usize>,
+}
+
+impl Plan {
+    fn new(shared: &Shared<'_>, members: &[Member]) -> Plan {
+        let v2x_keys = shared.chains.len() + 2;
+        let sensor_keys = shared.sensors.len() + 1;
+        let n = members.len();
+        let idle = members
+            .iter()
+            .map(|m| {
+                let idle = m.ecu.idle_request();
+                (f64::from(idle.target_decel), f64::from(idle.jerk))
+            })
+            .collect();
+        let members = members
+            .iter()
+            .map(|m| Profile {
+                sensor: shared.sensor_of[m.c],
+                chain: shared.chain_of[m.c],
+                ideal_v2x: shared.harnesses[m.c].uses_ideal_v2x(),
+                class: shared.class_of[m.c].filter(|_| m.ecu.is_direct()),
+            })
+            .collect();
+        Plan {
+            members,
+            idle,
+            busy: true,
+            how: vec![How::Alone; n],
+            next: vec![END; n],
+            due: vec![false; n],
+            groups: vec![(END, END); shared.classes * v2x_keys * sensor_keys],
+            used: Vec::new(),
+            v2x_keys,
+            sensor_keys,
+        }
+    }
+
+    /// The group key of a member of perception class `class`: its class, what it reads over
+    /// V2X (0: nothing delivered; 1: the ideal V2X's; 2 + i: chain `i`'s) and from its
+    /// onboard sensor (0: nothing delivered; 1 + s: sensor `s`'s). Members of one key read
+    /// the same inputs: the ego state is the world's, the driver's and the timeouts the
+    /// defaults of a direct link, and each list is its source's in this slot (empty when it
+    /// delivers nothing, whichever source it is).
+    fn key(&self, class: usize, v2x: usize, sensor: usize) -> usize {
+        (class * self.v2x_keys + v2x) * self.sensor_keys + sensor
+    }
+
+    /// Plans a slot of `cohort`, whose sources deliver `delivered`; the ego state lets idle
+    /// members be skipped when `ego_lets_idle`, and `quiet` says that it does and nothing is
+    /// delivered to anyone (then only a member whose stages are not idle steps).
+    fn make(&mut self, cohort: &Cohort, delivered: &Delivered, ego_lets_idle: bool, quiet: bool) {
+        let chain_delivers = |c: Option<usize>| {
+            c.and_then(|c| cohort.chain_out.get(c))
+                .is_some_and(|l| !l.is_empty())
+        };
+        for (i, (m, f)) in cohort.members.iter().zip(&self.members).enumerate() {
+            self.how[i] = How::Alone;
+            let chain = f.chain.is_some() && chain_delivers(f.chain);
+            // would_idle on this member's inputs, without building them: its stages idle,
+            // nothing delivered from its sources, and the shared ego check.
+            let idles = if quiet {
+                m.ecu.is_idle()
+            } else {
+                ego_lets_idle
+                    && m.ecu.is_idle()
+                    && !chain
+                    && !(f.ideal_v2x && delivered.ideal_v2x())
+                    && !delivered.sensor(f.sensor)
+            };
+            if idles {
+                self.how[i] = How::Idles;
+                continue;
+            }
+            let Some(class) = f.class else {
+                continue;
+            };
+            let v2x = match f.chain {
+                Some(c) if chain => 2 + c,
+                None if f.ideal_v2x && delivered.ideal_v2x() => 1,
+                _ => 0,
+            };
+            let seen = if delivered.sensor(f.sensor) {
+                1 + f.sensor
+            } else {
+                0
+            };
+            let key = self.key(class, v2x, seen);
+            let Some(group) = self.groups.get_mut(key) else {
+                continue;
+            };
+            self.next[i] = END;
+            if group.0 == END {
+                *group = (i, i);
+                self.used.push(key);
+                self.how[i] = How::Leads;
+            } else {
+                self.next[group.1] = i;
+                group.1 = i;
+                self.how[i] = How::Follows;
+            }
+        }
+        for key in self.used.drain(..) {
+            if let Some(group) = self.groups.get_mut(key) {
+                // A group of one steps alone, as it would without groups.
+                if group.0 == group.1 {
+                    self.how[group.0] = How::Alone;
+                }
+                *group = (END, END);
+            }
+        }
+    }
+}
+
 /// Which sources a cohort's members read: worked out when its membership changes, not in
 /// every slot (a sweep's cohort starts with hundreds of members and chains).
 struct Wanted {
@@ -566,5 +837,144 @@ fn sensor_mismatch(at: Instant, id: u16) -> v2x::chain::Event {
         secured: None,
         fields: None,
         cpm: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::link::harness::controller_params;
+    use crate::model::config::{Scalar, SimConfig};
+    use crate::model::scenarios::cases;
+
+    /// The paper's Table V configurations, in its order (the AEB for min, mid, prem, then the
+    /// 2-stage system at 2.0, 1.5 and 1.25 s for each).
+    fn table_v() -> (SimConfig, Vec<Harness>) {
+        let cfg = Config::default().sim;
+        let hs = cfg
+            .configurations
+            .iter()
+            .map(|s| Harness::new(&cfg, *s).unwrap())
+            .collect();
+        (cfg, hs)
+    }
+
+    /// Slot `k` of the first cohort of a case planned: the ideal V2X delivering when `v2x`,
+    /// the onboard sensors of `seen` delivering; idle members skipped when `ego_lets_idle`.
+    fn plan(shared: &Shared<'_>, v2x: bool, seen: &[usize], ego_lets_idle: bool) -> Plan {
+        let cfg = shared.harnesses[0].cfg();
+        let case = cases(cfg)[0];
+        let obstructions = case.scenario.obstructions(&cfg.obstruction);
+        let mut cohort = shared.first_cohort(&case, &obstructions, false);
+        let h0 = &shared.harnesses[0];
+        let k = 100;
+        let stamp = Instant::from_millis(0);
+        let w = cohort.world;
+        let slot = cohort.sightings.at(k - h0.v2x_delay());
+        cohort.sightings.v2x[slot] = v2x.then(|| v2x_message(&w, stamp, ObjectClass::Car));
+        let row = cohort.sightings.at(k - h0.sensor_delay()) * cohort.sightings.sensors;
+        for &s in seen {
+            cohort.sightings.onboard[row + s] = Some(sensor_message(&w, stamp, ObjectClass::Car));
+        }
+        let delivered = cohort.sightings.delivered(h0, k);
+        let mut plan = Plan::new(shared, &cohort.members);
+        plan.make(&cohort, &delivered, ego_lets_idle, false);
+        plan
+    }
+
+    /// The members of the group led by `leader`, in order.
+    fn group(plan: &Plan, leader: usize) -> Vec<usize> {
+        let mut out = vec![leader];
+        while let Some(&next) = out.last().and_then(|&j| plan.next.get(j)) {
+            if next == END {
+                break;
+            }
+            out.push(next);
+        }
+        out
+    }
+
+    #[test]
+    fn members_that_read_the_same_inputs_share_one_perception() {
+        use How::*;
+        let (_, hs) = table_v();
+        let shared = Shared::new(&hs).unwrap();
+        let min = shared.sensor_of[0];
+        // The ideal V2X and the min sensor deliver: each threshold of the 2-stage system with
+        // the min sensor reads V2X and sensor, those with mid or prem V2X alone (their sensors
+        // see nothing), the AEB with min its sensor alone; the AEB with mid or prem idles.
+        let p = plan(&shared, true, &[min], true);
+        assert_eq!(
+            p.how,
+            [
+                Alone, Idles, Idles, Leads, Leads, Follows, Follows, Follows, Follows, Follows,
+                Follows, Follows
+            ]
+        );
+        assert_eq!(group(&p, 3), [3, 6, 9]);
+        assert_eq!(group(&p, 4), [4, 5, 7, 8, 10, 11]);
+        // Every sensor delivers: one group per sensor for the 2-stage system, and the AEB
+        // alone for each (it reads no V2X).
+        let p = plan(&shared, true, &[0, 1, 2], true);
+        assert_eq!(p.how[..3], [Alone, Alone, Alone]);
+        assert_eq!(
+            (group(&p, 3), group(&p, 4), group(&p, 5)),
+            (vec![3, 6, 9], vec![4, 7, 10], vec![5, 8, 11])
+        );
+        // Nothing delivered and no idling (an unusable ego, say): all read the same.
+        let p = plan(&shared, false, &[], false);
+        assert_eq!(group(&p, 0), (0..12).collect::<Vec<_>>());
+        // Nothing delivered and the ego lets them idle: all idle.
+        let p = plan(&shared, false, &[], true);
+        assert!(p.how.iter().all(|&h| h == Idles));
+    }
+
+    #[test]
+    fn only_members_of_one_scalar_and_key_share_and_never_over_can() {
+        use How::*;
+        let (cfg, hs) = table_v();
+        let sys = *hs[3].sys();
+        let mut aware = controller_params(&sys);
+        aware.stop_aware.enabled = true;
+        let mixed = vec![
+            hs[3].clone(),
+            hs[3].clone().with_scalar(Scalar::Fixed),
+            Harness::with_params(&cfg, sys, aware).unwrap(),
+            hs[6].clone(),
+            hs[6].clone().with_scalar(Scalar::Fixed),
+            hs[9].clone().over(Transport::Can),
+        ];
+        let shared = Shared::new(&mixed).unwrap();
+        let p = plan(&shared, true, &[shared.sensor_of[0]], true);
+        assert_eq!(p.how, [Leads, Leads, Alone, Follows, Follows, Alone]);
+        assert_eq!((group(&p, 0), group(&p, 1)), (vec![0, 3], vec![1, 4]));
+    }
+
+    /// Shared perceptions change no outcome: every case of a sample, for configurations of
+    /// both scalars, the stop-aware mode, no V2X and the paper's, run together and each alone.
+    #[test]
+    fn shared_runs_give_every_configuration_its_own_outcome() {
+        let (cfg, mut hs) = table_v();
+        let sys = *hs[4].sys();
+        let mut aware = controller_params(&sys);
+        aware.stop_aware.enabled = true;
+        hs.push(hs[3].clone().with_scalar(Scalar::Fixed));
+        hs.push(hs[7].clone().with_scalar(Scalar::Fixed));
+        hs.push(hs[5].clone().with_v2x(V2xSource::Off));
+        hs.push(Harness::with_params(&cfg, sys, aware).unwrap());
+        let shared = Shared::new(&hs).unwrap();
+        let all = cases(&cfg);
+        let mut braked = 0;
+        for case in all.iter().step_by(997) {
+            let mut timers: Vec<Option<&mut Histogram>> = hs.iter().map(|_| None).collect();
+            let together = shared.run(case, &mut timers).unwrap();
+            for (h, out) in hs.iter().zip(&together) {
+                let alone = run_case(h, case, None, &mut NoObserver).unwrap();
+                assert_eq!(format!("{out:?}"), format!("{alone:?}"), "{:?}", h.sys());
+                braked += usize::from(out.braking_slots > 0);
+            }
+        }
+        assert!(braked > 50, "the sample brakes: {braked}");
     }
 }

@@ -24,6 +24,10 @@ echo "ci/test.sh: installs if missing: rustup rustfmt clippy + target thumbv7em-
     "asn1tools in target/asn1-venv, euroncap-rating-2026 in target/ncap-venv," \
     "ASAM's OpenSCENARIO and OpenDRIVE checkers in target/asam-venv (PyPI); Debian chromium"
 
+# A clean build gains nothing from incremental compilation (at opt-level 3 it only costs time
+# and disk): CI builds without it.
+export CARGO_INCREMENTAL=0
+
 ci_step "toolchain components and targets"
 rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
 rustup component list --installed | grep -q '^clippy' || rustup component add clippy

@@ -3,10 +3,12 @@
 
 use crate::cli::{progress_bar, CliError, CliResult};
 use sil::config::Config;
-use sil::engine::{run_harnesses, Harness};
+use sil::engine::{run_harnesses, CaseResult, Harness};
 use sil::link::v2x_feed::{load_profile, V2xSource};
+use sil::model::config::SystemConfig;
 use sil::model::scenarios::cases;
 use sil::report::kpi::{aggregate, CaseKpi};
+use sil::studies::families::bound::{seen_all, split, Seen};
 use sil::studies::families::plot::false_activation_bars;
 use sil::studies::families::report::{row, table, trade, trade_table, FamilyReport, FamilyRow};
 use sil::studies::families::Family;
@@ -74,6 +76,14 @@ pub fn false_activations(
     let table_v = cases(&base);
     let per_mode: usize = lists.iter().map(|(_, c)| c.len()).sum::<usize>() + table_v.len();
     let bar = progress_bar((2 * per_mode * systems.len()) as u64);
+    // What the sources see of each yielding opponent from its braking onset on.
+    let seen: Vec<Vec<Option<Seen>>> = lists
+        .iter()
+        .map(|(_, list)| seen_all(list, &base, &source))
+        .collect();
+    // The paper mode's results per family and configuration: its triggers decide what was
+    // observable in time, in both modes.
+    let mut paper: Vec<Vec<(SystemConfig, Vec<CaseResult>)>> = Vec::new();
     let mut rows: Vec<FamilyRow> = Vec::new();
     let mut trades = Vec::new();
     let mut kpis = Vec::new();
@@ -84,8 +94,11 @@ pub fn false_activations(
             .iter()
             .map(|s| Ok(Harness::new(&cfg, *s)?.with_v2x(source.clone())))
             .collect::<Result<Vec<_>, CliError>>()?;
-        for (family, list) in &lists {
+        for (f, (family, list)) in lists.iter().enumerate() {
             let runs = run_harnesses(&harnesses, list, &|n| bar.inc(n))?;
+            if paper.len() <= f {
+                paper.push(runs.iter().map(|r| (r.sys, r.results.clone())).collect());
+            }
             for run in &runs {
                 let mut r = row(
                     mode,
@@ -94,6 +107,13 @@ pub fn false_activations(
                     &run.results,
                     cfg.world.slot_s,
                 );
+                let times: Vec<_> = seen[f]
+                    .iter()
+                    .map(|s| s.map(|s| s.stage_times(&cfg, &run.sys, &source)))
+                    .collect();
+                if let Some((_, p)) = paper[f].iter().find(|(s, _)| *s == run.sys) {
+                    r.observable = Some(split(&run.sys, &run.results, p, &times));
+                }
                 r.v2x.clone_from(&v2x_name);
                 if let Some(p) = v2x.filter(|_| v2x_name != "ideal") {
                     for w in &mut r.worst {

@@ -69,6 +69,22 @@ pub struct Stop {
 }
 
 impl Stop {
+    /// When the opponent `v` (front `remaining` metres short of the stop) starts to brake,
+    /// in seconds from now: once only its braking distance `v² / (2 decel)` is left (0 when
+    /// that is already so; `None` when it stands). The same rule as [`Stop::motion`].
+    ///
+    /// ```
+    /// use sil::model::{geometry::Point2, Stop};
+    /// let stop = Stop { point: Point2::new(0.0, 0.0), decel: 2.0 };
+    /// // 10 m/s, 45 m short: 25 m of braking distance, so 20 m (2 s) at speed first.
+    /// assert_eq!(stop.onset_s(45.0, 10.0), Some(2.0));
+    /// assert_eq!(stop.onset_s(10.0, 10.0), Some(0.0));
+    /// assert_eq!(stop.onset_s(10.0, 0.0), None);
+    /// ```
+    pub fn onset_s(&self, remaining: f64, v: f64) -> Option<f64> {
+        (v > 0.0).then(|| ((remaining - v * v / (2.0 * self.decel)) / v).max(0.0))
+    }
+
     /// How far the opponent `v` (front `remaining` metres short of the stop) moves in `h`
     /// seconds and its speed then: at `v` until its braking distance is all that is left,
     /// then braking at `decel` to rest exactly at the stop.
@@ -200,13 +216,25 @@ impl World {
                 self.opp.drive(d);
             }
             Some(stop) => {
-                let to_stop =
-                    (stop.point - self.opp.front_center()).dot(&direction(&self.opp.heading));
+                let to_stop = self.opp_to_stop(&stop);
                 let (ds, v) = stop.motion(to_stop, self.opp.speed, h);
                 self.opp.drive(ds);
                 self.opp.speed = v;
             }
         }
+    }
+
+    /// How far the opponent's front is short of `stop`, along its heading (m).
+    fn opp_to_stop(&self, stop: &Stop) -> f64 {
+        (stop.point - self.opp.front_center()).dot(&direction(&self.opp.heading))
+    }
+
+    /// When a yielding opponent starts to brake, in seconds from this state (for a placed
+    /// world: from the case's start); `None` when it does not brake for a stop (or stands).
+    /// The motion itself is [`Stop::motion`]'s: this only reads when its braking begins.
+    pub fn opp_braking_onset_s(&self) -> Option<f64> {
+        let stop = self.opp_stop?;
+        stop.onset_s(self.opp_to_stop(&stop), self.opp.speed)
     }
 
     /// The world `t` seconds into a slot that starts in `self` with the ego's `motion`.

@@ -16,6 +16,7 @@
 //! runs them, and Table V, in the paper's mode and the improved one (`[controller]
 //! stop_aware`).
 
+pub mod bound;
 pub mod plot;
 pub mod report;
 

@@ -152,6 +152,7 @@ mod tests {
             mean_brake_s: None,
             mean_speed_lost_kph: None,
             worst: Vec::new(),
+            observable: None,
         }
     }
 

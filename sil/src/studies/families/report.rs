@@ -6,6 +6,7 @@ use crate::engine::CaseResult;
 use crate::model::config::{SensorSet, System, SystemConfig};
 use crate::model::scenarios::{Case, Encounter};
 use crate::report::names::{self, Name};
+use crate::studies::families::bound::Observable;
 use crate::studies::families::Family;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt::Write as _;
@@ -90,6 +91,11 @@ pub struct FamilyRow {
     pub mean_speed_lost_kph: Option<f64>,
     /// The worst encounters, most speed lost first.
     pub worst: Vec<Worst>,
+    /// The activations among the encounters whose braking was observable by the paper
+    /// mode's trigger ([`crate::studies::families::bound`]; every encounter of a family
+    /// without yielding); absent where it was not computed (the fault sweep's rows).
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub observable: Option<Observable>,
 }
 
 impl FamilyRow {
@@ -201,6 +207,7 @@ pub fn row(
                 command: replay_command(&r.case, sys),
             })
             .collect(),
+        observable: None,
     }
 }
 
@@ -298,6 +305,26 @@ pub struct FamilyReport {
     pub trade: Vec<Trade>,
 }
 
+/// The second line of a yielding row: its activations split into observable (the braking
+/// was observable by the paper mode's trigger) and unobservable ones (the family's floor).
+fn observable_line(r: &FamilyRow) -> Option<String> {
+    let o = r.observable.as_ref().filter(|_| r.family == "yield")?;
+    Some(format!(
+        "{:<8} {:<6} {:<14} |   observable: {:>5} enc. (AEB {:>5}) | stage 1 {:>5} ({:.2} /1000), unobservable {:>5} | AEB {:>5} ({:.2} /1000), unobservable {:>5}",
+        "",
+        "",
+        "",
+        o.observable_encounters,
+        o.observable_aeb_encounters,
+        o.observable_partial_activations,
+        o.observable_partial_per_1000,
+        r.partial_activations.saturating_sub(o.observable_partial_activations),
+        o.observable_aeb_activations,
+        o.observable_aeb_per_1000,
+        r.aeb_activations.saturating_sub(o.observable_aeb_activations)
+    ))
+}
+
 /// The table `sil false-activations` prints, one line per row, then each row's worst case.
 pub fn table(rows: &[FamilyRow]) -> String {
     let mut out = String::new();
@@ -339,6 +366,9 @@ pub fn table(rows: &[FamilyRow]) -> String {
             f(r.mean_brake_s),
             f(r.mean_speed_lost_kph)
         );
+        if let Some(line) = observable_line(r) {
+            let _ = writeln!(out, "{line}");
+        }
     }
     let worst: Vec<&FamilyRow> = rows.iter().filter(|r| !r.worst.is_empty()).collect();
     if !worst.is_empty() {

@@ -217,6 +217,35 @@ mod tests {
                 })
         };
         let ideal = rows(None, None);
+        // Every row is split by observability; without yielding every encounter is
+        // observable, with it the observable activations are a part of all.
+        for r in &ideal {
+            let n = |k: &str| r[k].as_u64().unwrap();
+            assert!(n("observable_encounters") <= n("encounters"), "{r}");
+            assert!(n("observable_partial_activations") <= n("partial_activations"));
+            assert!(n("observable_aeb_activations") <= n("aeb_activations"));
+            if r["family"] != "yield" {
+                assert_eq!(n("observable_encounters"), n("encounters"));
+                assert_eq!(n("observable_aeb_encounters"), n("encounters"));
+                assert_eq!(
+                    n("observable_partial_activations"),
+                    n("partial_activations")
+                );
+                assert_eq!(n("observable_aeb_activations"), n("aeb_activations"));
+            }
+        }
+        let unobservable: u64 = ideal
+            .iter()
+            .filter(|r| r["family"] == "yield")
+            .map(|r| {
+                r["partial_activations"].as_u64().unwrap()
+                    - r["observable_partial_activations"].as_u64().unwrap()
+            })
+            .sum();
+        assert!(
+            unobservable > 0,
+            "stage 1 fires before some yielding brakes show"
+        );
         // The parked-and-oncoming family runs under every V2X; its rows draw to the figure.
         let svg = cfg.with_extension("svg");
         false_activations(Some(&cfg), None, None, None, Some(&svg)).unwrap();

@@ -343,3 +343,256 @@ pub fn split(
         observable_aeb_per_1000: per_1000(aeb, enc_aeb),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{system_config, Config};
+    use crate::engine::run_all;
+    use crate::model::config::ObstructionKind;
+    use crate::model::scenarios::Encounter;
+    use crate::studies::families::Family;
+    use std::sync::Arc;
+
+    /// A yielding car at 30 km/h, impact 50 %, 3.5 m/s² to 1.5 m before the lane, the ego at
+    /// 60 km/h, on the open crossing (no obstruction: every source sees it at onset).
+    fn open_yield(cfg: &Config) -> Case {
+        let fam = cfg.families.clone().unwrap();
+        let mut case = *fam
+            .cases(cfg, Family::Yield)
+            .iter()
+            .find(|c| {
+                c.scenario.opponent == OpponentKind::Car
+                    && c.variation.opp_kph == 30.0
+                    && c.variation.ego_kph == 60.0
+                    && c.encounter
+                        == Encounter::Yield {
+                            decel_mps2: 3.5,
+                            stop_gap_m: 1.5,
+                        }
+            })
+            .unwrap();
+        case.scenario.obstruction = ObstructionKind::None;
+        case
+    }
+
+    #[test]
+    fn a_yielding_car_is_observable_one_delay_and_one_report_after_its_onset() {
+        let cfg = Config::families_default();
+        let case = open_yield(&cfg);
+        // By hand: its front starts v t_c − L/2 = 83.33 − 2.3 m from the crossing's centre,
+        // stops 1.75 + 1.5 m from it, and brakes over v²/(2a) = 9.92 m:
+        // onset = (81.03 − 3.25 − 9.92) / 8.33 = 8.1435 s.
+        let v: f64 = 30.0 / 3.6;
+        let hand = (v * 10.0 - 2.3 - 3.25 - v * v / 7.0) / v;
+        assert!((hand - 8.143_53).abs() < 1e-4, "{hand}");
+        let s = seen(&case, &cfg, &V2xSource::Ideal).unwrap();
+        assert!((s.onset_s - hand).abs() < 1e-9, "{}", s.onset_s);
+        // The exported scenario's trigger says the same, and the world's motion agrees: at
+        // its speed up to the onset's slot, slower after it.
+        let w0 = World::place(&case, &cfg);
+        let xosc =
+            crate::model::openscenario::xosc::yield_brake_time(&w0, 3.5, 1.5, case.scenario.side());
+        assert!((xosc - hand).abs() < 1e-9, "{xosc}");
+        let (mut w, dt) = (w0, cfg.world.slot_s);
+        let mut act = Actuator::new(0, 45.0);
+        let k_on = (hand / dt).floor() as usize;
+        for k in 0..=k_on + 1 {
+            if k == k_on {
+                assert_eq!(w.opp.speed, v);
+            }
+            let m = act.advance(w.ego.speed, dt);
+            w.advance(&m, dt);
+        }
+        assert!(w.opp.speed < v);
+        // At onset the ego is 34 m short of the crossing, the car's front 13 m out: inside
+        // every sector, nothing in the way.
+        assert_eq!(s.v2x_sector_s, Some(s.onset_s));
+        assert_eq!(s.onboard_s, [Some(s.onset_s); 3]);
+        assert_eq!(s.cam_s, None, "the ideal V2X sends no CAMs");
+        let two = system_config(SensorSet::Mid, System::TwoStage, Some(2.0));
+        let t = s.stage_times(&cfg, &two, &V2xSource::Ideal);
+        // The sensors (0.2 s + one 10 ms slot) beat the ideal V2X (0.3 s + one slot).
+        assert!((t.partial_s.unwrap() - (hand + 0.21)).abs() < 1e-9, "{t:?}");
+        assert!((t.aeb_s.unwrap() - (hand + 0.21)).abs() < 1e-9, "{t:?}");
+        let aeb = system_config(SensorSet::Mid, System::Aeb, None);
+        let t = s.stage_times(&cfg, &aeb, &V2xSource::Ideal);
+        assert_eq!(t.partial_s, None, "the AEB alone has no stage 1");
+        // The etsi chain: the car sends (penetration 1), 0.3 s latency, a CAM every 0.5 s
+        // at 30 km/h (the 4 m rule on the 100 ms checks).
+        let etsi = crate::link::v2x_feed::load_profile("etsi").unwrap();
+        let chain = *etsi.chain().unwrap();
+        let r = cam_report(&chain, v);
+        assert!(
+            (r.delay_s - 0.3).abs() < 1e-12 && r.interval_s == 0.5,
+            "{r:?}"
+        );
+        let src = V2xSource::Chain(Arc::new(chain));
+        let s = seen(&case, &cfg, &src).unwrap();
+        assert_eq!(s.cam_s, Some(s.onset_s));
+        let t = s.stage_times(&cfg, &two, &src);
+        assert!((t.partial_s.unwrap() - (hand + 0.21)).abs() < 1e-9);
+        // Without V2X and without sensors: never.
+        let blind = Seen {
+            onboard_s: [None; 3],
+            ..s
+        };
+        let t = blind.stage_times(&cfg, &two, &src);
+        assert!((t.partial_s.unwrap() - (hand + 0.8)).abs() < 1e-9, "{t:?}");
+        assert_eq!(t.aeb_s, None);
+        assert_eq!(
+            blind.stage_times(&cfg, &two, &V2xSource::Off).partial_s,
+            None
+        );
+        // A paper case does not yield.
+        let mut paper = case;
+        paper.encounter = Encounter::Paper;
+        assert_eq!(seen(&paper, &cfg, &V2xSource::Ideal), None);
+    }
+
+    #[test]
+    fn behind_the_building_the_sensors_see_the_braking_car_only_later() {
+        let cfg = Config::families_default();
+        let mut case = open_yield(&cfg);
+        case.scenario.obstruction = ObstructionKind::Building;
+        let s = seen(&case, &cfg, &V2xSource::Ideal).unwrap();
+        // The V2X sector is not occluded; the sensors are.
+        assert_eq!(s.v2x_sector_s, Some(s.onset_s));
+        let mid = s.onboard_s[1].unwrap();
+        assert!(mid > s.onset_s, "{s:?}");
+        // Seen on the slot grid.
+        let k = mid / cfg.world.slot_s;
+        assert!((k - k.round()).abs() < 1e-6, "{mid}");
+        let two = system_config(SensorSet::Mid, System::TwoStage, Some(2.0));
+        let t = s.stage_times(&cfg, &two, &V2xSource::Ideal);
+        assert!((t.partial_s.unwrap() - (s.onset_s + 0.31)).abs() < 1e-9);
+        assert!((t.aeb_s.unwrap() - (mid + 0.21)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn observable_by_the_trigger_or_when_there_is_none() {
+        assert!(observable_by(None, None));
+        assert!(observable_by(Some(3.0), None));
+        assert!(!observable_by(None, Some(3.0)));
+        assert!(observable_by(Some(3.0), Some(3.0)));
+        assert!(observable_by(Some(2.99), Some(3.0)));
+        assert!(!observable_by(Some(3.01), Some(3.0)));
+    }
+
+    #[test]
+    fn cam_intervals_follow_the_generation_rules() {
+        let g = GenerationConfig::default();
+        // > 4 m between CAMs on 100 ms checks: 60 km/h 0.3 s, 20 km/h 0.8 s, 10 km/h 1 s
+        // (T_GenCamMax), 200 km/h T_GenCamMin.
+        for (kph, gap) in [(60.0, 0.3), (20.0, 0.8), (10.0, 1.0), (200.0, 0.1)] {
+            assert_eq!(cam_interval_s(&g, kph / 3.6), gap, "{kph}");
+        }
+    }
+
+    #[test]
+    fn the_split_adds_up_and_counts_what_a_direct_computation_counts() {
+        let mut cfg = Config::families_default();
+        let fam = cfg.families.as_mut().unwrap();
+        fam.scenarios = Some(vec![1, 2, 21, 28]);
+        fam.car.ego_kph = vec![30.0, 60.0];
+        fam.car.opp_kph = vec![30.0, 50.0];
+        let fam = fam.clone();
+        let systems = [
+            system_config(SensorSet::Mid, System::TwoStage, Some(2.0)),
+            system_config(SensorSet::Min, System::TwoStage, Some(1.5)),
+            system_config(SensorSet::Prem, System::Aeb, None),
+        ];
+        let cases = fam.cases(&cfg, Family::Yield);
+        assert_eq!(cases.len(), 4 * 4 * 9);
+        let paper = run_all(&cfg, &systems, &cases, &|_| {}).unwrap();
+        let mut improved_cfg = cfg.clone();
+        improved_cfg.controller.stop_aware = true;
+        let improved = run_all(&improved_cfg, &systems, &cases, &|_| {}).unwrap();
+        let seen = seen_all(&cases, &cfg, &V2xSource::Ideal);
+        assert!(seen.iter().all(Option::is_some));
+        let (mut unobservable, mut activations) = (0, 0);
+        for (p, i) in paper.iter().zip(&improved) {
+            let sys = p.sys;
+            let times: Vec<_> = seen
+                .iter()
+                .map(|s| s.map(|s| s.stage_times(&cfg, &sys, &V2xSource::Ideal)))
+                .collect();
+            for run in [p, i] {
+                let o = split(&sys, &run.results, &p.results, &times);
+                // Directly: per case, the stage's time against the paper's trigger.
+                let (mut enc, mut enc_aeb, mut part, mut aeb) = (0, 0, 0, 0);
+                for ((r, pr), t) in run.results.iter().zip(&p.results).zip(&times) {
+                    let t = t.unwrap();
+                    let ok = |obs: Option<f64>, trig: Option<f64>| match trig {
+                        None => true,
+                        Some(trig) => obs.is_some_and(|o| o <= trig + 1e-9),
+                    };
+                    let ok_p = ok(t.partial_s, pr.outcome.partial_trigger_s);
+                    let ok_a = ok(t.aeb_s, pr.outcome.emergency_trigger_s);
+                    enc += u64::from(if sys.system == System::Aeb {
+                        ok_a
+                    } else {
+                        ok_p
+                    });
+                    enc_aeb += u64::from(ok_a);
+                    part += u64::from(ok_p && r.outcome.partial_trigger_s.is_some());
+                    aeb += u64::from(ok_a && r.outcome.emergency_trigger_s.is_some());
+                }
+                assert_eq!(
+                    (
+                        o.observable_encounters,
+                        o.observable_aeb_encounters,
+                        o.observable_partial_activations,
+                        o.observable_aeb_activations
+                    ),
+                    (enc, enc_aeb, part, aeb),
+                    "{sys:?}"
+                );
+                let fired =
+                    |f: fn(&CaseResult) -> bool| run.results.iter().filter(|r| f(r)).count() as u64;
+                let all_p = fired(|r| r.outcome.partial_trigger_s.is_some());
+                let all_a = fired(|r| r.outcome.emergency_trigger_s.is_some());
+                // Observable + unobservable = activations: the observable are a part.
+                assert!(o.observable_partial_activations <= all_p);
+                assert!(o.observable_aeb_activations <= all_a);
+                assert!(o.observable_encounters <= cases.len() as u64);
+                activations += all_p + all_a;
+                unobservable +=
+                    all_p + all_a - o.observable_partial_activations - o.observable_aeb_activations;
+            }
+            // In the paper mode a stage that fires before the braking was observable makes
+            // the encounter unobservable for it: its own activation is then unobservable.
+            let o = split(&sys, &p.results, &p.results, &times);
+            let fired_in_time = p
+                .results
+                .iter()
+                .zip(&times)
+                .filter(|(r, t)| {
+                    r.outcome.partial_trigger_s.is_some()
+                        && observable_by(t.unwrap().partial_s, r.outcome.partial_trigger_s)
+                })
+                .count() as u64;
+            assert_eq!(o.observable_partial_activations, fired_in_time);
+        }
+        assert!(activations > 0);
+        assert!(
+            unobservable > 0,
+            "some activations come before the braking shows"
+        );
+        assert!(unobservable < activations, "and not all of them");
+        // A family without yielding: every encounter observable.
+        let gap = fam.cases(&cfg, Family::Gap);
+        let runs = run_all(&cfg, &systems[..1], &gap, &|_| {}).unwrap();
+        let none = seen_all(&gap, &cfg, &V2xSource::Ideal);
+        assert!(none.iter().all(Option::is_none));
+        let times: Vec<_> = none.iter().map(|_| None).collect();
+        let o = split(&runs[0].sys, &runs[0].results, &runs[0].results, &times);
+        assert_eq!(o.observable_encounters, gap.len() as u64);
+        let p = runs[0]
+            .results
+            .iter()
+            .filter(|r| r.outcome.partial_trigger_s.is_some())
+            .count() as u64;
+        assert_eq!(o.observable_partial_activations, p);
+    }
+}

@@ -485,5 +485,46 @@ mod tests {
         assert!((t.partial_per_1000 - r2.partial_per_1000).abs() < 1e-9);
         let text = trade_table(&[t.clone(), t]);
         assert_eq!(text.lines().count(), 2, "{text}");
+        // Without the split a row's JSON has no new field; with it, the same text plus the
+        // split's fields.
+        let plain = serde_json::to_string_pretty(&r2).unwrap();
+        assert!(!plain.contains("observable"));
+        let mut split = r2.clone();
+        split.observable = Some(Observable {
+            observable_encounters: 7,
+            observable_aeb_encounters: 8,
+            observable_partial_activations: 1,
+            observable_aeb_activations: 0,
+            observable_partial_per_1000: 1000.0 / 7.0,
+            observable_aeb_per_1000: 0.0,
+        });
+        let with = serde_json::to_string_pretty(&split).unwrap();
+        // Line by line, apart from the comma the last old field gains.
+        let bare = |t: &str| -> Vec<String> {
+            t.lines()
+                .filter(|l| !l.trim_start().starts_with("\"observable_"))
+                .map(|l| l.trim_end_matches(',').to_owned())
+                .collect()
+        };
+        assert_eq!(bare(&with), bare(&plain));
+        assert!(with.len() > plain.len() + 100);
+        let back: FamilyRow = serde_json::from_str(&with).unwrap();
+        assert_eq!(back, split);
+        let back: FamilyRow = serde_json::from_str(&plain).unwrap();
+        assert_eq!(back, r2);
+        // The yielding row's second line: observable and unobservable activations.
+        split.worst.clear();
+        let lines = table(&[split.clone()]);
+        assert_eq!(lines.lines().count(), 3, "{lines}");
+        let second = lines.lines().nth(2).unwrap();
+        assert!(
+            second.contains("observable:     7 enc. (AEB     8)"),
+            "{second}"
+        );
+        let unobs = r2.partial_activations - 1;
+        assert!(
+            second.contains(&format!("unobservable {unobs:>5} | AEB")),
+            "{second}"
+        );
     }
 }

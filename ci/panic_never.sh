@@ -71,21 +71,43 @@ build() {
     return 1
 }
 
-ci_step "ecu f32: build (release, fat LTO), panic-never link"
-build f32 thumbv7em-none-eabihf
+# build_set SCALAR VARIANT:TARGET…: the strict build of every target of one scalar in one cargo
+# call, side by side (each fat-LTO link runs on one core); when it fails, each variant alone
+# through `build`, which names the panic sites.
+build_set() {
+    local scalar="$1" pair status=0
+    shift
+    local args=(--release)
+    [ "$scalar" = fixed ] && args+=(--features fixed)
+    for pair in "$@"; do args+=(--target "${pair#*:}"); done
+    mkdir -p "$images"
+    if (cd firmware/ecu && cargo build -q "${args[@]}" 2>"$images/link-$scalar-all.log"); then
+        for pair in "$@"; do
+            cp "$CARGO_TARGET_DIR/${pair#*:}/release/ecu" "$images/ecu-${pair%%:*}.elf"
+            echo "ecu (${pair%%:*}): links with the panic-never handler: no reachable panic"
+        done
+        return 0
+    fi
+    for pair in "$@"; do
+        if [ "$scalar" = fixed ]; then
+            build "${pair%%:*}" "${pair#*:}" --features fixed || status=1
+        else
+            build "${pair%%:*}" "${pair#*:}" || status=1
+        fi
+    done
+    return "$status"
+}
 
-ci_step "ecu fixed: build (release, fat LTO, --features fixed), panic-never link"
-build fixed thumbv7em-none-eabihf --features fixed
+ci_step "ecu f32, M4F and M3: build (release, fat LTO), panic-never link"
+build_set f32 f32:thumbv7em-none-eabihf m3-f32:thumbv7m-none-eabi
 
-ci_step "ecu on the cores without an FPU: M3 f32 and fixed, M0 fixed; panic-never link"
-build m3-f32 thumbv7m-none-eabi
-build m3-fixed thumbv7m-none-eabi --features fixed
-build m0-fixed thumbv6m-none-eabi --features fixed
+ci_step "ecu fixed, M4F, M3 and M0: build (release, fat LTO, --features fixed), panic-never link"
+build_set fixed fixed:thumbv7em-none-eabihf m3-fixed:thumbv7m-none-eabi m0-fixed:thumbv6m-none-eabi
 
 ci_step "ecu images: flash and static RAM"
-(cd firmware && cargo build -q --release -p pil-host)
+(cd firmware && cargo build -q --profile host-tool -p pil-host)
 for v in f32 fixed m3-f32 m3-fixed m0-fixed; do
-    "$CARGO_TARGET_DIR/release/pil-host" sizes "$images/ecu-$v.elf"
+    "$CARGO_TARGET_DIR/host-tool/pil-host" sizes "$images/ecu-$v.elf"
 done
 
 ci_summary

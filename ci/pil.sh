@@ -69,20 +69,31 @@ ci_step "firmware: fmt, clippy, host tests"
 # assertions and overflow checks on), not --release: fat LTO on every test binary made this
 # step 368 s against 120 s for the same 51 + fixed-point tests and the pil-host build below
 # (measured from an empty firmware target on the 2-core machine under other builds).
-(cd firmware && cargo test)
+# Line tables only: a failing test still names its file and line, and the build is lighter.
+(cd firmware && CARGO_PROFILE_DEV_DEBUG=line-tables-only cargo test)
 # The task in fixed point (the ECU image's second variant) on the host.
 (cd firmware && cargo clippy -p fw-app --features fixed --all-targets -- -D warnings)
-(cd firmware && cargo test -p fw-app --features fixed --tests) # doc tests: run above
+(cd firmware && CARGO_PROFILE_DEV_DEBUG=line-tables-only cargo test -p fw-app --features fixed --tests) # doc tests: run above
 
-ci_step "build the firmware images (release; once each)"
+ci_step "build the firmware images (release; once each, the targets of one feature set in one cargo call)"
 mkdir -p "$images"
-for v in "${variants[@]}"; do
-  read -r name target _ features _ <<<"$v"
-  args=(--release --target "$target")
-  [ "$features" = "-" ] || args+=(--features "$features")
+# One cargo call per feature set builds its targets side by side: each image's fat-LTO link
+# runs on one core, so two of them fill the machine.
+for set in - fixed; do
+  args=(--release)
+  [ "$set" = "-" ] || args+=(--features "$set")
+  for v in "${variants[@]}"; do
+    read -r _ target _ features _ <<<"$v"
+    [ "$features" = "$set" ] && args+=(--target "$target")
+  done
   (cd firmware/board && cargo build -q "${args[@]}")
-  cp "$CARGO_TARGET_DIR/$target/release/board" "$images/$name.elf"
-  echo "$name: $images/$name.elf"
+  # Copied before the next set's build writes the same paths.
+  for v in "${variants[@]}"; do
+    read -r name target _ features _ <<<"$v"
+    [ "$features" = "$set" ] || continue
+    cp "$CARGO_TARGET_DIR/$target/release/board" "$images/$name.elf"
+    echo "$name: $images/$name.elf"
+  done
 done
 
 ci_step "panic-never: the ECU images, f32 and fixed (ci/panic_never.sh)"
@@ -103,8 +114,8 @@ done < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$cases")
 echo "$n cases recorded, twice"
 
 ci_step "traces from the SIL's logs (f32: target/pil, fixed point: target/pil/fixed)"
-(cd firmware && cargo build -q --release -p pil-host)
-host="$CARGO_TARGET_DIR/release/pil-host"
+(cd firmware && cargo build -q --profile host-tool -p pil-host)
+host="$CARGO_TARGET_DIR/host-tool/pil-host"
 "$host" record "$pil" --cases "$cases"
 "$host" record "$pil/fixed" --cases "$cases"
 

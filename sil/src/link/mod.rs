@@ -5,8 +5,8 @@
 //! its step ([`timing`]) and what can go wrong on the way ([`error`]); the attacker of an
 //! attack encounter on the air ([`attack_feed`]) and each configuration's sensor
 //! cross-check of its V2X objects ([`crosscheck`]), the radio path of every station
-//! ([`radio_path`]), and the roadside unit's site and what it sees of the world
-//! ([`rsu_feed`]).
+//! ([`radio_path`]), the V2X station a road user is ([`station`]), and the roadside unit's
+//! site and what it sees of the world ([`rsu_feed`]).
 
 pub mod attack_feed;
 pub mod clutter;
@@ -17,5 +17,6 @@ pub mod harness;
 pub mod inputs;
 pub mod radio_path;
 pub mod rsu_feed;
+pub mod station;
 pub mod timing;
 pub mod v2x_feed;

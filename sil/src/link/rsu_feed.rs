@@ -2,7 +2,8 @@
 //! world's road users its sensor has a line of sight to, and its radio path to the ego. The
 //! `v2x` crate's [`Roadside`] does the rest (sensor errors, the CPM service, the radio).
 
-use crate::model::config::{ObstructionKind, OpponentKind};
+use crate::link::station::station_type;
+use crate::model::config::ObstructionKind;
 use crate::model::geometry::{direction, Aabb, Point2};
 use crate::model::scenarios::{Case, ScenarioGeometry as _};
 use crate::model::vehicle::Vehicle;
@@ -123,10 +124,7 @@ impl Targets {
         Targets {
             last_speed: [None; 3],
             slot_s,
-            opponent_type: match case.scenario.opponent {
-                OpponentKind::Car => 5,
-                OpponentKind::Bicycle => 2,
-            },
+            opponent_type: station_type(case.scenario.opponent),
         }
     }
 

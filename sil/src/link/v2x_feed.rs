@@ -7,8 +7,8 @@ use crate::link::attack_feed::Hostile;
 use crate::link::clutter;
 use crate::link::radio_path::link;
 use crate::link::rsu_feed::{Site, Targets};
+use crate::link::station::opponent_station;
 use crate::model::config::ObstructionKind;
-use crate::model::config::OpponentKind;
 use crate::model::geometry::{direction, Aabb};
 use crate::model::scenarios::{Case, Encounter, ScenarioGeometry as _};
 use crate::model::World;
@@ -221,14 +221,7 @@ impl CaseChain {
         full_crypto: bool,
     ) -> CaseChain {
         let shape = world.opp.shape;
-        let opponent = Station {
-            station_type: match case.scenario.opponent {
-                OpponentKind::Car => 5,
-                OpponentKind::Bicycle => 2,
-            },
-            length_m: shape.length_m,
-            width_m: shape.width_m,
-        };
+        let opponent = opponent_station(case.scenario.opponent, &shape);
         let seed = chain_seed(cfg, case);
         let mut security = Security::new(&cfg.security, cfg.seed, cfg.epoch_its_ms, seed);
         if full_crypto {

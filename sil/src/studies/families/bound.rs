@@ -19,14 +19,15 @@
 //! the unobservable activations are a lower bound of the floor.
 
 use crate::engine::CaseResult;
+use crate::link::station::opponent_station;
 use crate::link::v2x_feed::{chain_seed, V2xSource};
 use crate::model::actuator::Actuator;
-use crate::model::config::{OpponentKind, SensorSet, SimConfig, System, SystemConfig};
+use crate::model::config::{SensorSet, SimConfig, System, SystemConfig};
 use crate::model::scenarios::{Case, ScenarioGeometry as _};
 use crate::model::sensors::Sensor;
 use crate::model::{opponent_shape, World};
 use serde::{Deserialize, Serialize};
-use v2x::chain::{Chain, Station};
+use v2x::chain::Chain;
 use v2x::generation::{CamGenerator, GenerationConfig, Kinematics};
 use v2x::profile::ChainConfig;
 
@@ -153,14 +154,7 @@ fn set_index(set: SensorSet) -> usize {
 fn sends_cams(chain: &ChainConfig, case: &Case, cfg: &SimConfig) -> bool {
     let shape = opponent_shape(cfg, case.scenario.opponent);
     // The station as `link::v2x_feed::CaseChain` makes it (its type draws nothing).
-    let station = Station {
-        station_type: match case.scenario.opponent {
-            OpponentKind::Car => 5,
-            OpponentKind::Bicycle => 2,
-        },
-        length_m: shape.length_m,
-        width_m: shape.width_m,
-    };
+    let station = opponent_station(case.scenario.opponent, &shape);
     chain.cams && Chain::new(chain, chain_seed(chain, case), station).equipped()
 }
 
@@ -349,7 +343,7 @@ mod tests {
     use super::*;
     use crate::config::{system_config, Config};
     use crate::engine::run_all;
-    use crate::model::config::ObstructionKind;
+    use crate::model::config::{ObstructionKind, OpponentKind};
     use crate::model::scenarios::Encounter;
     use crate::studies::families::Family;
     use std::sync::Arc;

@@ -33,6 +33,9 @@ fn v2x(i: usize) -> V2xObject {
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        motion: Default::default(),
+        confidence: Default::default(),
+        origin: Default::default(),
     }
 }
 
@@ -47,6 +50,8 @@ fn sensor(i: usize) -> SensorObject {
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        accel: None,
+        existence: None,
     }
 }
 

@@ -277,7 +277,7 @@ fn decide<S: Real>(
 /// let ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
 /// let seen = SensorObject { id: 7, timestamp: Instant::from_millis(0),
 ///     position: Vec2::new(20.0, 0.0), velocity: Vec2::new(-10.0, 0.0),
-///     length: 4.6, width: 1.8, class: ObjectClass::Car };
+///     length: 4.6, width: 1.8, class: ObjectClass::Car, accel: None, existence: None, };
 /// let c = SensorConfirmed::from_sensor(&seen, &ego, Instant::from_millis(0), &p).unwrap();
 /// let ego_rect = MovingRect { center: ego.position, heading: ego.heading, half_length: 2.3,
 ///     half_width: 0.9, velocity: ego.velocity() };

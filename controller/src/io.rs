@@ -110,6 +110,224 @@ pub struct V2xObject<S = f32> {
     pub width: S,
     /// Class.
     pub class: ObjectClass,
+    /// What the message says of the object's own motion: heading, yaw rate, acceleration.
+    /// As the wire states it, in `f32` whatever the step's scalar (the improved mode converts
+    /// what it reads): the paper's mode reads none of it, and a fixed-point list of details
+    /// would double their memory on the targets.
+    #[serde(default = "ReportedMotion::unknown")]
+    pub motion: ReportedMotion,
+    /// How sure the sender is of the position, speed and heading (95 % level), in `f32`.
+    #[serde(default = "Confidence::unknown")]
+    pub confidence: Confidence,
+    /// Which message reported it and what kind of station sent that.
+    #[serde(default)]
+    pub origin: V2xOrigin,
+}
+
+/// What a V2X message reports of an object's own motion beyond position and velocity, each
+/// field `None` where the message says *unavailable* (ETSI TS 102 894-2 `Heading`,
+/// `YawRate`, `LongitudinalAcceleration`; a CPM's `yawAngle`, `zAngularVelocity` and
+/// acceleration).
+///
+/// The paper's mode reads none of it. A value that is not finite counts as not reported.
+///
+/// ```
+/// use controller::io::ReportedMotion;
+/// let m = ReportedMotion::<f32>::UNKNOWN;
+/// assert_eq!((m.heading, m.yaw_rate, m.accel), (None, None, None));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ReportedMotion<S = f32> {
+    /// Unit vector of the object's heading (local frame): where its body points, also at
+    /// standstill, when a velocity has no direction.
+    pub heading: Option<Vec2<S>>,
+    /// Yaw rate (rad/s, counter-clockwise positive).
+    pub yaw_rate: Option<S>,
+    /// Longitudinal acceleration along its heading (m/s², negative when braking).
+    pub accel: Option<S>,
+}
+
+impl<S> ReportedMotion<S> {
+    /// Nothing reported.
+    pub const UNKNOWN: Self = ReportedMotion {
+        heading: None,
+        yaw_rate: None,
+        accel: None,
+    };
+}
+
+impl<S> ReportedMotion<S> {
+    fn unknown() -> Self {
+        Self::UNKNOWN
+    }
+}
+
+impl<S> Default for ReportedMotion<S> {
+    fn default() -> Self {
+        Self::UNKNOWN
+    }
+}
+
+/// The sender's confidence in what it reports, at the 95 % level of the CAM's and CPM's
+/// confidence fields (ETSI TS 102 894-2 `PosConfidenceEllipse`, `SpeedConfidence`,
+/// `HeadingConfidence`); `None` where *unavailable*.
+///
+/// ```
+/// use controller::geometry::Vec2;
+/// use controller::io::{Confidence, Ellipse};
+/// let c = Confidence::<f32> {
+///     position: Some(Ellipse { semi_major: 3.0, semi_minor: 2.0, major_axis: Vec2::new(0.0, 1.0) }),
+///     ..Confidence::UNKNOWN
+/// };
+/// // 3 m along north, 2 m along east:
+/// assert_eq!(c.position.unwrap().half_extent_along(Vec2::new(1.0, 0.0)), 2.0);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Confidence<S = f32> {
+    /// The position's confidence ellipse.
+    pub position: Option<Ellipse<S>>,
+    /// The speed's confidence (m/s).
+    pub speed: Option<S>,
+    /// The heading's confidence (rad).
+    pub heading: Option<S>,
+}
+
+impl<S> Confidence<S> {
+    /// Nothing reported.
+    pub const UNKNOWN: Self = Confidence {
+        position: None,
+        speed: None,
+        heading: None,
+    };
+}
+
+impl<S> Confidence<S> {
+    fn unknown() -> Self {
+        Self::UNKNOWN
+    }
+}
+
+impl<S> Default for Confidence<S> {
+    fn default() -> Self {
+        Self::UNKNOWN
+    }
+}
+
+/// Serde's default of an optional field that older recordings do not have.
+fn none<T>() -> Option<T> {
+    None
+}
+
+/// A confidence ellipse: the true position lies within it with the stated probability.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Ellipse<S = f32> {
+    /// Half the major axis (m).
+    pub semi_major: S,
+    /// Half the minor axis (m).
+    pub semi_minor: S,
+    /// Unit vector along the major axis (local frame).
+    pub major_axis: Vec2<S>,
+}
+
+impl<S: Real> Ellipse<S> {
+    /// How far the ellipse reaches from its centre along the unit vector `u` (m): its support
+    /// function, `√((a·u_major)² + (b·u_minor)²)`.
+    pub fn half_extent_along(&self, u: Vec2<S>) -> S {
+        let major = self.semi_major * u.dot(self.major_axis);
+        let minor = self.semi_minor * u.dot(self.major_axis.perp());
+        (major * major + minor * minor).sqrt()
+    }
+}
+
+/// Which message reported a V2X object: the object's own CAM (cooperative awareness), or a
+/// CPM (collective perception) of a station that perceived it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
+pub enum V2xMessage {
+    /// A CAM of the object itself (EN 302 637-2).
+    #[default]
+    Cam = 0,
+    /// A CPM of another station (TS 103 324).
+    Cpm = 1,
+}
+
+/// ETSI station types (TS 102 894-2 `StationType`, the values 0–15).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
+#[allow(missing_docs)] // the standard's names
+pub enum StationType {
+    #[default]
+    Unknown = 0,
+    Pedestrian = 1,
+    Cyclist = 2,
+    Moped = 3,
+    Motorcycle = 4,
+    PassengerCar = 5,
+    Bus = 6,
+    LightTruck = 7,
+    HeavyTruck = 8,
+    Trailer = 9,
+    SpecialVehicle = 10,
+    Tram = 11,
+    LightVruVehicle = 12,
+    Animal = 13,
+    Agricultural = 14,
+    RoadSideUnit = 15,
+}
+
+impl StationType {
+    /// Every station type, in the order of its value.
+    pub const ALL: [StationType; 16] = [
+        StationType::Unknown,
+        StationType::Pedestrian,
+        StationType::Cyclist,
+        StationType::Moped,
+        StationType::Motorcycle,
+        StationType::PassengerCar,
+        StationType::Bus,
+        StationType::LightTruck,
+        StationType::HeavyTruck,
+        StationType::Trailer,
+        StationType::SpecialVehicle,
+        StationType::Tram,
+        StationType::LightVruVehicle,
+        StationType::Animal,
+        StationType::Agricultural,
+        StationType::RoadSideUnit,
+    ];
+
+    /// The station type of an ETSI value; `None` above 15.
+    ///
+    /// ```
+    /// use controller::io::StationType;
+    /// assert_eq!(StationType::from_value(5), Some(StationType::PassengerCar));
+    /// assert_eq!(StationType::from_value(16), None);
+    /// ```
+    pub fn from_value(v: u8) -> Option<Self> {
+        Self::ALL.get(usize::from(v)).copied()
+    }
+}
+
+/// Where a V2X object came from: the message, and the type of the station that sent it (for
+/// a CAM the object itself, for a CPM the perceiving station, e.g. a roadside unit).
+///
+/// ```
+/// use controller::io::{StationType, V2xMessage, V2xOrigin};
+/// let s = V2xOrigin { message: V2xMessage::Cpm, sender: StationType::RoadSideUnit };
+/// assert_ne!(s, V2xOrigin::default());
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct V2xOrigin {
+    /// The message.
+    pub message: V2xMessage,
+    /// The sending station's type.
+    pub sender: StationType,
 }
 
 /// A road user reported by the onboard sensor fusion (camera/radar): the only source the AEB
@@ -134,6 +352,14 @@ pub struct SensorObject<S = f32> {
     pub width: S,
     /// Class.
     pub class: ObjectClass,
+    /// The tracker's estimate of the object's longitudinal acceleration over ground along its
+    /// direction of travel (m/s², negative when braking); `None` when not reported. In `f32`
+    /// whatever the step's scalar, as [`V2xObject::motion`].
+    #[serde(default = "none")]
+    pub accel: Option<f32>,
+    /// The tracker's probability (0…1) that the object exists; `None` when not reported.
+    #[serde(default = "none")]
+    pub existence: Option<f32>,
 }
 
 /// Everything one step reads.
@@ -386,9 +612,21 @@ pub struct Diagnostics<S = f32> {
     pub sensor_objects: u8,
     /// Rejection counters.
     pub counters: Counters,
-    /// What failed this cycle; [`Faults::health`] sums it up.
+    /// What failed, as reported: each of this cycle's checks ([`Diagnostics::raw_faults`])
+    /// through its qualification and dequalification time ([`crate::fail_safe`]);
+    /// [`Faults::health`] sums it up.
     #[serde(default)]
     pub faults: Faults,
+    /// What this cycle's checks found, before qualification: what the controller's
+    /// behaviour acts on (diagnostics only; the health is reported from
+    /// [`Diagnostics::faults`]).
+    #[serde(default)]
+    pub raw_faults: Faults,
+    /// The warning lamp is held on: its terms ([`Outputs::warning_lamp`]) were on less than
+    /// the fault dequalification time ago, so a term that flickers (a TTC condition under
+    /// frame loss) does not make the lamp flicker.
+    #[serde(default)]
+    pub lamp_held: bool,
 }
 
 /// The controller's health: what the brake request's `FaultState` reports.
@@ -406,8 +644,8 @@ pub enum Health {
     /// Stage 1 works with less than it should: no V2X list, or no usable driver inputs (no
     /// override possible). The AEB is fully available.
     Degraded,
-    /// The AEB is not available (no usable ego state, no sensor list) or the brake actuator
-    /// does not answer: the driver must be warned.
+    /// The AEB is not available (no usable ego state, an implausible ego speed, no sensor
+    /// list) or the brake actuator does not answer: the driver must be warned.
     Fault,
 }
 
@@ -418,6 +656,7 @@ pub enum Health {
 /// assert_eq!(Faults::default().health(), Health::Ok);
 /// assert_eq!(Faults { v2x: true, ..Faults::default() }.health(), Health::Degraded);
 /// assert_eq!(Faults { sensor: true, ..Faults::default() }.health(), Health::Fault);
+/// assert_eq!(Faults { ego_speed: true, ..Faults::default() }.health(), Health::Fault);
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -432,12 +671,17 @@ pub struct Faults {
     pub driver: bool,
     /// The brake actuator did not answer a request (latched until [`crate::Controller::reset`]).
     pub actuator: bool,
+    /// The ego speed is implausible against the ego's own longitudinal acceleration (frozen
+    /// or jumping; latched until [`crate::Controller::reset`]): the ego state is then
+    /// treated as unusable ([`crate::fail_safe`]).
+    #[serde(default)]
+    pub ego_speed: bool,
 }
 
 impl Faults {
     /// The health these faults leave.
     pub fn health(&self) -> Health {
-        if self.ego || self.sensor || self.actuator {
+        if self.ego || self.sensor || self.actuator || self.ego_speed {
             Health::Fault
         } else if self.v2x || self.driver {
             Health::Degraded
@@ -460,8 +704,10 @@ pub struct Outputs<S = f32> {
 impl<S> Outputs<S> {
     /// Whether the driver's warning lamp is on: while a request is out, while either stage's
     /// TTC condition holds (a crash near enough to matter, before or while the brake acts),
-    /// and while the health is [`Health::Fault`] (the AEB cannot help, or the brake does not
-    /// answer).
+    /// and while the reported health is [`Health::Fault`] (the AEB cannot help, or the brake
+    /// does not answer). Only the last term is qualified ([`Diagnostics::faults`]); the
+    /// request and the TTC conditions are this cycle's. It goes on at once and off only when
+    /// no term has been on for the dequalification time ([`Diagnostics::lamp_held`]).
     ///
     /// ```
     /// use controller::io::{BrakeRequest, Diagnostics, Outputs};
@@ -471,6 +717,11 @@ impl<S> Outputs<S> {
     /// assert!(out.warning_lamp());
     /// ```
     pub fn warning_lamp(&self) -> bool {
+        self.lamp_terms() || self.diagnostics.lamp_held
+    }
+
+    /// The lamp's terms in this cycle, before its hold.
+    pub(crate) fn lamp_terms(&self) -> bool {
         let d = &self.diagnostics;
         self.request.level != BrakeLevel::None
             || d.partial.ttc_condition
@@ -531,6 +782,8 @@ impl<S: Real> Diagnostics<S> {
             sensor_objects: self.sensor_objects,
             counters: self.counters,
             faults: self.faults,
+            raw_faults: self.raw_faults,
+            lamp_held: self.lamp_held,
         }
     }
 }
@@ -656,6 +909,21 @@ impl<S: Real> CheckedInputs<S> {
                 length: f(o.length),
                 width: f(o.width),
                 class: o.class,
+                motion: ReportedMotion {
+                    heading: o.motion.heading.filter(|h| h.is_finite()),
+                    yaw_rate: o.motion.yaw_rate.filter(|v| v.is_finite()),
+                    accel: o.motion.accel.filter(|v| v.is_finite()),
+                },
+                confidence: Confidence {
+                    position: o.confidence.position.filter(|e| {
+                        e.semi_major.is_finite()
+                            && e.semi_minor.is_finite()
+                            && e.major_axis.is_finite()
+                    }),
+                    speed: o.confidence.speed.filter(|v| v.is_finite()),
+                    heading: o.confidence.heading.filter(|v| v.is_finite()),
+                },
+                origin: o.origin,
             });
         }
         for o in &wire.sensor {
@@ -667,6 +935,8 @@ impl<S: Real> CheckedInputs<S> {
                 length: f(o.length),
                 width: f(o.width),
                 class: o.class,
+                accel: o.accel.filter(|v| v.is_finite()),
+                existence: o.existence.filter(|v| v.is_finite()),
             });
         }
         CheckedInputs { inputs, non_finite }
@@ -731,6 +1001,8 @@ mod tests {
                 sensor_objects: d.sensor_objects,
                 counters: d.counters,
                 faults: d.faults,
+                raw_faults: d.raw_faults,
+                lamp_held: d.lamp_held,
             },
         }
     }
@@ -783,7 +1055,17 @@ mod tests {
                     v2x: true,
                     driver: false,
                     actuator: true,
+                    ego_speed: false,
                 },
+                raw_faults: Faults {
+                    ego: false,
+                    sensor: true,
+                    v2x: false,
+                    driver: true,
+                    actuator: false,
+                    ego_speed: true,
+                },
+                lamp_held: true,
             },
         }
     }

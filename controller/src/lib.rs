@@ -20,7 +20,7 @@
 //!     id: 1, timestamp: Instant::from_millis(0),
 //!     position: Vec2::new(9.0, 12.0), velocity: Vec2::new(-8.0, 0.0),
 //!     length: 4.6, width: 1.8, class: ObjectClass::Car,
-//! }).unwrap();
+//!     motion: Default::default(), confidence: Default::default(), origin: Default::default(), }).unwrap();
 //! let out = ctl.step(Instant::from_millis(0), &inputs);
 //! assert_eq!(out.request.level, BrakeLevel::Partial);
 //! assert!(!out.diagnostics.emergency.threat, "the AEB never sees V2X objects");
@@ -56,7 +56,7 @@ pub mod time;
 #[cfg(test)]
 mod step_tests;
 
-use fail_safe::{ActuatorMonitor, LossHold, Response};
+use fail_safe::{ActuatorMonitor, LossHold, Qualifier, Response, SpeedCheck, SpeedTolerance};
 use geometry::Vec2;
 use io::{
     BrakeRequest, CheckedInputs, Counters, CriticalObject, Diagnostics, EgoState, Faults, Inputs,
@@ -114,12 +114,22 @@ pub struct Controller<S: Real = f32> {
     partial_loss: LossHold,
     /// Whether the actuator answers.
     actuator: ActuatorMonitor,
+    /// Whether the ego speed agrees with the ego's acceleration, and its tolerance.
+    speed_check: SpeedCheck<S>,
+    speed_tolerance: SpeedTolerance<S>,
+    /// What the faults' reports are, and their qualification and dequalification times (µs).
+    qualifier: Qualifier,
+    qualify_us: i64,
+    dequalify_us: i64,
+    /// When the warning lamp's terms were last on, while its hold lasts.
+    lamp_on_at: Option<Instant>,
 }
 
 impl<S: Real> Controller<S> {
     /// A controller in its initial state (no stage braking).
     pub fn new(params: ValidParams<S>) -> Self {
         let to_us = |s: f32| (s as f64 * 1.0e6) as i64;
+        let fs = params.raw.fail_safe;
         let rules = HoldRules {
             release_us: to_us(params.raw.release_after_threat_absent),
             standstill_hold_us: to_us(params.raw.standstill_hold),
@@ -137,6 +147,16 @@ impl<S: Real> Controller<S> {
             loss: LossHold::default(),
             partial_loss: LossHold::default(),
             actuator: ActuatorMonitor::default(),
+            speed_check: SpeedCheck::default(),
+            speed_tolerance: SpeedTolerance {
+                window_us: to_us(fs.speed_check_window),
+                speed: S::from_f32(fs.speed_check_speed_tolerance),
+                accel: S::from_f32(fs.speed_check_accel_tolerance),
+            },
+            qualifier: Qualifier::default(),
+            qualify_us: to_us(fs.fault_qualification_time),
+            dequalify_us: to_us(fs.fault_dequalification_time),
+            lamp_on_at: None,
         }
     }
 
@@ -166,6 +186,9 @@ impl<S: Real> Controller<S> {
         self.loss = LossHold::default();
         self.partial_loss = LossHold::default();
         self.actuator = ActuatorMonitor::default();
+        self.speed_check = SpeedCheck::default();
+        self.qualifier = Qualifier::default();
+        self.lamp_on_at = None;
     }
 
     /// The phases of stage 1 and stage 2.
@@ -179,8 +202,41 @@ impl<S: Real> Controller<S> {
         (self.partial, self.emergency)
     }
 
+    /// Whether the controller's own state lets a cycle idle ([`Controller::would_idle`] less
+    /// what it reads of the inputs, for inputs without a timeout): both stages idle, the
+    /// ego speed check resting, and no fault being qualified or cleared.
+    ///
+    /// ```
+    /// use controller::{Controller, params::Params};
+    /// let ctl: Controller = Controller::new(Params::default().validate().unwrap());
+    /// assert!(ctl.rests());
+    /// ```
+    pub fn rests(&self) -> bool {
+        self.partial == Phase::Idle
+            && self.emergency == Phase::Idle
+            && self.lamp_on_at.is_none()
+            && self.speed_check.rests()
+            && self
+                .qualifier
+                .settled(&self.resting_faults(&io::Timeouts::default()))
+    }
+
+    /// The faults a cycle with a usable ego state and driver inputs and these timeouts
+    /// finds: its timeouts and the latched faults.
+    fn resting_faults(&self, timeouts: &io::Timeouts) -> Faults {
+        Faults {
+            ego: false,
+            sensor: timeouts.sensor,
+            v2x: timeouts.v2x,
+            driver: false,
+            actuator: self.actuator.failed,
+            ego_speed: self.speed_check.failed,
+        }
+    }
+
     /// Whether a step on `inputs` is known to change nothing: both stages idle, no object in
-    /// either list, a usable ego state and plausible driver inputs.
+    /// either list, a usable ego state and plausible driver inputs, the ego speed check
+    /// resting and no fault being qualified or cleared.
     ///
     /// Such a step triggers neither stage, requests [`Controller::idle_request`] and leaves the
     /// controller exactly as it was (phases and counters; only its diagnostics would describe
@@ -206,6 +262,11 @@ impl<S: Real> Controller<S> {
             && inputs.sensor.is_empty()
             && driver_override::is_plausible(&inputs.driver)
             && valid_ego(&inputs.ego).is_some()
+            && self.lamp_on_at.is_none()
+            && self.speed_check.rests()
+            && self
+                .qualifier
+                .settled(&self.resting_faults(&inputs.timeouts))
     }
 
     /// [`Controller::would_idle`] for inputs that enter through [`Controller::step_checked`]:
@@ -301,6 +362,19 @@ impl<S: Real> Controller<S> {
         found: &perception::Found<S>,
     ) -> Outputs<S> {
         let p = &self.params;
+        // The ego speed's plausibility, while the speed is used for a decision (an object
+        // in either list, or a stage braking).
+        let deciding = self.partial != Phase::Idle
+            || self.emergency != Phase::Idle
+            || !inputs.v2x.is_empty()
+            || !inputs.sensor.is_empty();
+        if deciding {
+            let sample = found.ego.map(|e| (e.speed, e.accel));
+            self.speed_check.observe(sample, now, &self.speed_tolerance);
+        } else {
+            self.speed_check.rest();
+        }
+        // A latched implausible speed is reported, not acted on (`fail_safe`).
         let ego = found.ego;
         if ego.is_none() {
             self.counters.ego_invalid = self.counters.ego_invalid.saturating_add(1);
@@ -389,35 +463,61 @@ impl<S: Real> Controller<S> {
         diagnostics.partial.active = self.partial.is_braking();
         diagnostics.emergency.active = self.emergency.is_braking();
         diagnostics.counters = self.counters;
-        diagnostics.faults = Faults {
-            ego: ego.is_none(),
+        diagnostics.raw_faults = Faults {
+            ego: found.ego.is_none(),
             sensor: inputs.timeouts.sensor,
             v2x: inputs.timeouts.v2x,
             driver: !driver_usable,
             actuator: self.actuator.failed,
+            ego_speed: self.speed_check.failed,
         };
-        Outputs {
+        diagnostics.faults = self.qualifier.qualify(
+            &diagnostics.raw_faults,
+            now,
+            self.qualify_us,
+            self.dequalify_us,
+        );
+        let mut out = Outputs {
             request,
             diagnostics,
+        };
+        // The lamp's hold: on at once, off once no term has been on for the
+        // dequalification time.
+        if out.lamp_terms() {
+            self.lamp_on_at = Some(now);
+        } else if self
+            .lamp_on_at
+            .is_some_and(|t| now.micros().saturating_sub(t.micros()) >= self.dequalify_us)
+        {
+            self.lamp_on_at = None;
         }
+        out.diagnostics.lamp_held = !out.lamp_terms() && self.lamp_on_at.is_some();
+        out
     }
 }
 
 /// This cycle's report of object `id`, stamped `stamp` (its velocity at the cycle time),
-/// with its deceleration from its source's history `seen`.
+/// with its deceleration: the one its report states (`stated`, its longitudinal
+/// acceleration, when usable), otherwise from its source's history `seen`.
 fn report<S: Real, const N: usize>(
     id: u16,
     stamp: Option<Instant>,
     velocity: Vec2<S>,
+    stated: Option<S>,
     seen: &stopping::History<S, N>,
 ) -> stopping::Seen<S> {
     // Every object of the scene came from this cycle's list: the stamp is always found.
     let stamp = stamp.unwrap_or(Instant::from_millis(0));
+    let limit = S::from_f32(stopping::MAX_STATED_ACCEL);
+    let stated = stated.filter(|a| a.is_finite() && a.abs() <= limit);
     stopping::Seen {
         id,
         stamp,
         velocity,
-        decel: seen.decel_of(id, stamp, velocity),
+        decel: match stated {
+            Some(a) => Some(-a),
+            None => seen.decel_of(id, stamp, velocity),
+        },
     }
 }
 

@@ -107,6 +107,7 @@ pub struct Params {
 /// use controller::params::FailSafe;
 /// let f = FailSafe::default();
 /// assert_eq!((f.lost_input_hold, f.actuator_response_time), (3.0, 0.5));
+/// assert_eq!((f.fault_qualification_time, f.fault_dequalification_time), (0.1, 1.0));
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -126,6 +127,39 @@ pub struct FailSafe {
     /// Share of the requested deceleration (0…1] below which the actuator is not answering:
     /// 0.25 (1 m/s² of the partial brake), far below what any working brake delivers.
     pub actuator_min_share: f32,
+    /// A fault found by a cycle's checks is reported (`Faults`, `FaultState`, the lamp) once
+    /// it has held for this long (s), in every cycle: 0.1 s, ten cycles. The time-based
+    /// debouncing of AUTOSAR's Diagnostic Event Manager (SWS DEM, `DemDebounceTimeBase`,
+    /// its `DemDebounceTimeFailedThreshold`). The behaviour does not wait for it (it acts on
+    /// each cycle's checks), so it only delays the warning, by less than a tenth of a
+    /// driver's ~1 s reaction time (assumption), inside any fault tolerant time interval
+    /// (ISO 26262-1:2018, 3.61) the warning has to meet. A lost message reaches the
+    /// controller after the adapter's three cycles; to be reported it must then stay away
+    /// ten more, which frame loss alone does at 10 % loss with probability 10⁻¹² per cycle.
+    /// 0 reports every cycle's checks as they are.
+    pub fault_qualification_time: f32,
+    /// A reported fault is cleared once the checks have passed for this long (s), in every
+    /// cycle: 1.0 s, so the fault term of the warning lamp changes at most once a second
+    /// (the issue's goal; AUTOSAR's `DemDebounceTimePassedThreshold`, slower than the failed
+    /// one: quick to warn, slow to clear; the value is an assumption). Latched faults never
+    /// clear.
+    pub fault_dequalification_time: f32,
+    /// The ego speed's plausibility check ([`crate::fail_safe`]) compares the speed's change
+    /// since a reference cycle with the integral of the reported acceleration over the same
+    /// time, the reference renewed every half window, kept at most this long (s): 0.5 s,
+    /// the time budget for detecting a frozen speed (the issue's goal) against an
+    /// acceleration bias that grows into the tolerance with the reference's age.
+    pub speed_check_window: f32,
+    /// The check's tolerance at a fresh reference (m/s): 0.4 m/s. Over CAN the speed and
+    /// the acceleration are quantised at 0.01 m/s and 0.01 m/s² (`EgoMotion`); one cycle of
+    /// lag between the two is at most 9 m/s² × 10 ms = 0.09 m/s; up to three stale
+    /// `EgoMotion` frames (a lost or late frame before the adapter's timeout) integrate an
+    /// AEB's 9 m/s² for 30 ms more, 0.27 m/s: 0.37 m/s together, rounded up.
+    pub speed_check_speed_tolerance: f32,
+    /// The tolerance's growth with the reference's age (m/s²): 0.5 m/s², the bias of an
+    /// accelerometer on a 5 % grade (g · 0.05; assumption: urban roads and the paper's
+    /// crossings, steeper grades need more) and sensor offsets.
+    pub speed_check_accel_tolerance: f32,
 }
 
 impl Default for FailSafe {
@@ -134,6 +168,11 @@ impl Default for FailSafe {
             lost_input_hold: 3.0,
             actuator_response_time: 0.5,
             actuator_min_share: 0.25,
+            fault_qualification_time: 0.1,
+            fault_dequalification_time: 1.0,
+            speed_check_window: 0.5,
+            speed_check_speed_tolerance: 0.4,
+            speed_check_accel_tolerance: 0.5,
         }
     }
 }
@@ -162,8 +201,44 @@ pub struct StopAware {
     /// above the speed noise of a tracked object and below the 2–5 m/s² of a yielding car.
     pub min_decel: f32,
     /// Margin beyond the ego's half width (m) that the stopped object must keep from the
-    /// ego's path: 0.3 m, a lateral clearance below which a passing driver would swerve.
+    /// ego's path: 0 m, the ego's own corridor. The first choice, 0.3 m (a lateral clearance
+    /// below which a passing driver would swerve), was dominated on the trade-off chart
+    /// (`sil false-activations --trade`): 0 m keeps Table V and cuts the false activations
+    /// under both V2X (mid 1.5 s, ideal: stage 1 212.7 → 201.4, AEB 21.1 → 14.8 per 1,000).
     pub corridor_margin: f32,
+    /// Take a V2X object's deceleration from the longitudinal acceleration its message
+    /// states (a CAM's, a CPM's) where it states one, and from consecutive reports only where
+    /// it does not. Read for V2X-only tracks of stage 1: V2X can neither trigger nor suppress
+    /// the AEB.
+    pub reported_accel: bool,
+    /// The same for sensor objects, from the tracker's acceleration estimate (both stages).
+    /// Off by default: with the velocities a sensor reports every cycle the differences of
+    /// consecutive reports are known a cycle after first sight, before a tracker's estimate
+    /// has settled (measured in the SIL: the estimate's lag costs more false activations than
+    /// it saves; `docs/results.md`).
+    pub tracker_accel: bool,
+    /// Orient a V2X object too slow to have a direction of travel by the heading its message
+    /// reports (a CAM's `heading`), rather than by the ego's. Off by default: a standing car's
+    /// CAM heading comes from its GNSS, and under `urban` it fired stage 1 more often than the
+    /// ego's heading does (V2X clutter 530.3 against 522.9 per 1,000 at mid 1.5 s; measured).
+    pub reported_heading: bool,
+    /// How stage 1 takes a V2X object's position confidence (its 95 % ellipse): each half
+    /// extent of the object's rectangle grows by this share of the ellipse's reach along it
+    /// (negative: shrinks, down to [`StopAware::MIN_HALF_EXTENT`]). 0 takes the rectangle as
+    /// reported, as the paper does; 1 covers every position the ellipse allows (earlier
+    /// triggers, more false activations); −1 keeps only what is certain (fewer false
+    /// activations from a GNSS error that puts a parked car in the lane, later triggers).
+    pub confidence_scale: f32,
+    /// A sensor object whose tracker states an existence probability below this is no threat
+    /// yet, for either stage (0: every object counts, as in the paper's mode). Objects
+    /// without a stated probability always count.
+    pub min_existence: f32,
+}
+
+impl StopAware {
+    /// The smallest half extent (m) a V2X rectangle shrinks to under a negative
+    /// [`StopAware::confidence_scale`]: 5 cm, so the rectangle keeps an area.
+    pub const MIN_HALF_EXTENT: f32 = 0.05;
 }
 
 impl Default for StopAware {
@@ -171,7 +246,12 @@ impl Default for StopAware {
         StopAware {
             enabled: false,
             min_decel: 1.0,
-            corridor_margin: 0.3,
+            corridor_margin: 0.0,
+            reported_accel: true,
+            tracker_accel: false,
+            reported_heading: false,
+            confidence_scale: 0.0,
+            min_existence: 0.0,
         }
     }
 }
@@ -238,7 +318,8 @@ pub enum ParamError {
     Override,
     /// Release and hold times outside [0, 10] s, standstill speed outside [0, 1] m/s.
     Hold,
-    /// The stop-aware mode's deceleration outside (0, 15] m/s² or margin outside [0, 5] m.
+    /// The stop-aware mode's deceleration outside (0, 15] m/s², margin outside [0, 5] m,
+    /// confidence scale outside [−1, 1] or existence threshold outside [0, 1].
     StopAware,
     /// The stop-aware mode enabled in a build without it (the `stop-aware` feature).
     StopAwareNotBuilt,
@@ -281,15 +362,21 @@ impl fmt::Display for ParamError {
                  standstill_speed outside [0, 1] m/s"
             }
             ParamError::StopAware => {
-                "stop_aware.min_decel outside (0, 15] m/s² or stop_aware.corridor_margin \
-                 outside [0, 5] m"
+                "stop_aware.min_decel outside (0, 15] m/s², stop_aware.corridor_margin \
+                 outside [0, 5] m, stop_aware.confidence_scale outside [-1, 1] or \
+                 stop_aware.min_existence outside [0, 1]"
             }
             ParamError::StopAwareNotBuilt => {
                 "stop_aware.enabled in a controller built without the stop-aware feature"
             }
             ParamError::FailSafe => {
                 "fail_safe.lost_input_hold outside [0, 10] s, fail_safe.actuator_response_time \
-                 outside (0, 5] s or fail_safe.actuator_min_share outside (0, 1]"
+                 outside (0, 5] s, fail_safe.actuator_min_share outside (0, 1], \
+                 fail_safe.fault_qualification_time outside [0, 1] s, \
+                 fail_safe.fault_dequalification_time outside [0, 10] s, \
+                 fail_safe.speed_check_window outside (0, 2] s, \
+                 fail_safe.speed_check_speed_tolerance outside (0, 5] m/s or \
+                 fail_safe.speed_check_accel_tolerance outside [0, 5] m/s²"
             }
         })
     }
@@ -428,7 +515,9 @@ impl Params {
             ),
             (
                 within(self.stop_aware.min_decel, 0.0, 15.0)
-                    && within_incl(self.stop_aware.corridor_margin, 0.0, 5.0),
+                    && within_incl(self.stop_aware.corridor_margin, 0.0, 5.0)
+                    && within_incl(self.stop_aware.confidence_scale, -1.0, 1.0)
+                    && within_incl(self.stop_aware.min_existence, 0.0, 1.0),
                 ParamError::StopAware,
             ),
             (
@@ -438,7 +527,12 @@ impl Params {
             (
                 within_incl(self.fail_safe.lost_input_hold, 0.0, 10.0)
                     && within(self.fail_safe.actuator_response_time, 0.0, 5.0)
-                    && within(self.fail_safe.actuator_min_share, 0.0, 1.0),
+                    && within(self.fail_safe.actuator_min_share, 0.0, 1.0)
+                    && within_incl(self.fail_safe.fault_qualification_time, 0.0, 1.0)
+                    && within_incl(self.fail_safe.fault_dequalification_time, 0.0, 10.0)
+                    && within(self.fail_safe.speed_check_window, 0.0, 2.0)
+                    && within(self.fail_safe.speed_check_speed_tolerance, 0.0, 5.0)
+                    && within_incl(self.fail_safe.speed_check_accel_tolerance, 0.0, 5.0),
                 ParamError::FailSafe,
             ),
         ])?;
@@ -576,8 +670,28 @@ mod tests {
     #[test]
     fn each_side_of_every_combined_check_is_required() {
         type Mutation = fn(&mut Params);
-        let cases: [(Mutation, ParamError); 15] = [
+        let cases: [(Mutation, ParamError); 20] = [
             (|p| p.fail_safe.lost_input_hold = 10.5, ParamError::FailSafe),
+            (
+                |p| p.fail_safe.fault_qualification_time = 1.5,
+                ParamError::FailSafe,
+            ),
+            (
+                |p| p.fail_safe.fault_dequalification_time = -0.1,
+                ParamError::FailSafe,
+            ),
+            (
+                |p| p.fail_safe.speed_check_window = 0.0,
+                ParamError::FailSafe,
+            ),
+            (
+                |p| p.fail_safe.speed_check_speed_tolerance = f32::NAN,
+                ParamError::FailSafe,
+            ),
+            (
+                |p| p.fail_safe.speed_check_accel_tolerance = 5.5,
+                ParamError::FailSafe,
+            ),
             (
                 |p| p.fail_safe.actuator_response_time = 0.0,
                 ParamError::FailSafe,
@@ -618,8 +732,11 @@ mod tests {
     #[test]
     fn range_limits_are_inclusive_where_documented() {
         type Mutation = fn(&mut Params);
-        let at_limits: [Mutation; 8] = [
+        let at_limits: [Mutation; 11] = [
             |p| p.fail_safe.lost_input_hold = 0.0,
+            |p| p.fail_safe.fault_qualification_time = 0.0,
+            |p| p.fail_safe.fault_dequalification_time = 10.0,
+            |p| p.fail_safe.speed_check_accel_tolerance = 0.0,
             |p| p.fail_safe.actuator_min_share = 1.0,
             |p| p.ego_length = 20.0,
             |p| p.ego_width = 5.0,

@@ -36,7 +36,7 @@
 //!     id: 1, timestamp: Instant::from_millis(0),
 //!     position: Vec2::new(12.0, 15.0), velocity: Vec2::new(-8.0, 0.0),
 //!     length: 4.6, width: 1.8, class: ObjectClass::Car,
-//! }).unwrap();
+//!     motion: Default::default(), confidence: Default::default(), origin: Default::default(), }).unwrap();
 //! assert_eq!(early.sharing_key(), late.sharing_key());
 //! let now = Instant::from_millis(0);
 //! let seen = early.perceive(now, &inputs);
@@ -264,15 +264,23 @@ pub(crate) fn find<S: Real>(
     // In the stop-aware mode an object stopping clear of the ego's corridor has no
     // prediction, nor one whose deceleration is not known yet (its first report).
     let mut sensor_now: Vec<stopping::Seen<S>, MAX_SENSOR_OBJECTS> = Vec::new();
+    let mode = &p.raw.stop_aware;
     for c in scene.confirmed.iter() {
-        let stamp = sensor_in
-            .iter()
-            .find(|o| o.id == c.id())
-            .map(|o| o.timestamp);
-        let seen = report(c.id(), stamp, c.rect().velocity, h.sensor);
+        let obj = sensor_in.iter().find(|o| o.id == c.id());
+        let stated = stated_accel(obj.and_then(|o| o.accel), mode.tracker_accel);
+        let seen = report(
+            c.id(),
+            obj.map(|o| o.timestamp),
+            c.rect().velocity,
+            stated,
+            h.sensor,
+        );
         // Capacity equals the confirmed list's: this cannot fail; stay total.
         let _ = sensor_now.push(seen);
-        let prediction = if stopping::no_threat(&ego_rect, c.rect(), seen.decel, p) {
+        let unconfirmed = obj
+            .and_then(|o| o.existence)
+            .is_some_and(|e| e < mode.min_existence);
+        let prediction = if unconfirmed || stopping::no_threat(&ego_rect, c.rect(), seen.decel, p) {
             ConfirmedPrediction::without_threat(c)
         } else {
             ConfirmedPrediction::of(&ego_rect, c, p)
@@ -284,8 +292,15 @@ pub(crate) fn find<S: Real>(
     for t in scene.tracks.iter() {
         // A V2X-only track's verdict is asked once, in list order.
         let clear = !t.sources.sensor && {
-            let stamp = v2x_in.iter().find(|o| o.id == t.id).map(|o| o.timestamp);
-            let seen = report(t.id, stamp, t.rect.velocity, h.v2x);
+            let obj = v2x_in.iter().find(|o| o.id == t.id);
+            let stated = stated_accel(obj.and_then(|o| o.motion.accel), mode.reported_accel);
+            let seen = report(
+                t.id,
+                obj.map(|o| o.timestamp),
+                t.rect.velocity,
+                stated,
+                h.v2x,
+            );
             let _ = v2x_now.push(seen);
             stopping::no_threat(&ego_rect, &t.rect, seen.decel, p)
         };
@@ -298,6 +313,12 @@ pub(crate) fn find<S: Real>(
     }
     h.sensor.update(now, sensor_now.into_iter());
     h.v2x.update(now, v2x_now.into_iter());
+}
+
+/// A stated acceleration (wire `f32`) in the step's scalar, when its rule is on and it is
+/// finite.
+fn stated_accel<S: Real>(stated: Option<f32>, on: bool) -> Option<S> {
+    stated.filter(|a| on && a.is_finite()).map(S::from_f32)
 }
 
 /// What one cycle's inputs show, found once for every controller of its [`SharingKey`]

@@ -218,6 +218,9 @@ mod tests {
                                 length: 30.0,
                                 width: 5.0,
                                 class: ObjectClass::Truck,
+                                motion: Default::default(),
+                                confidence: Default::default(),
+                                origin: Default::default(),
                             });
                             let _ = inputs.sensor.push(SensorObject {
                                 id: 100 + k,
@@ -227,6 +230,8 @@ mod tests {
                                 length: 30.0,
                                 width: 5.0,
                                 class: ObjectClass::Car,
+                                accel: None,
+                                existence: None,
                             });
                         }
                         let (_, _, tracks, sat) = both(&params, &inputs);
@@ -270,6 +275,9 @@ mod tests {
             length: 30.0,
             width: 5.0,
             class: ObjectClass::Truck,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         });
         let _ = inputs.sensor.push(SensorObject {
             id: 2,
@@ -279,6 +287,8 @@ mod tests {
             length: 30.0,
             width: 5.0,
             class: ObjectClass::Car,
+            accel: None,
+            existence: None,
         });
         let (f, q, tracks, sat) = both(&params, &inputs);
         assert_eq!(sat, Saturations::ZERO);
@@ -302,6 +312,9 @@ mod tests {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         });
         let (f, q, tracks, sat) = both(&params, &inputs);
         assert_eq!(tracks, 1);
@@ -328,6 +341,9 @@ mod tests {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         });
         inputs.ego.position = Vec2::new(5.0e9, 0.0);
         let now = Instant::from_millis(10_000);

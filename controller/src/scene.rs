@@ -8,7 +8,7 @@
 //! sensor-confirmed one assembled from parts) with the compiler error each must give.
 
 use crate::geometry::{unit_or_none, MovingRect, Vec2};
-use crate::io::{Counters, EgoState, ObjectClass, SensorObject, Sources, V2xObject};
+use crate::io::{Counters, EgoState, Ellipse, ObjectClass, SensorObject, Sources, V2xObject};
 use crate::params::ValidParams;
 use crate::scalar::Real;
 use crate::time::Instant;
@@ -100,7 +100,7 @@ pub struct Track<S = f32> {
 ///     id: 7, timestamp: Instant::from_millis(0),
 ///     position: Vec2::new(20.0, 0.0), velocity: Vec2::new(-10.0, 0.0),
 ///     length: 4.6, width: 1.8, class: ObjectClass::Car,
-/// };
+///     accel: None, existence: None, };
 /// let c = SensorConfirmed::from_sensor(&obj, &ego, Instant::from_millis(200), &p).unwrap();
 /// // 0.2 s old: moved 2 m closer along the ego's axis, which is north here.
 /// assert!((c.rect().center.y - 18.0).abs() < 1e-4);
@@ -181,7 +181,7 @@ impl<S: Real> SensorConfirmed<S> {
 ///     id: 1, timestamp: Instant::from_millis(0),
 ///     position: Vec2::new(30.0, 0.0), velocity: Vec2::new(-10.0, 0.0),
 ///     length: 4.6, width: 1.8, class: ObjectClass::Car,
-/// };
+///     motion: Default::default(), confidence: Default::default(), origin: Default::default(), };
 /// let r = v2x_rect(&obj, Instant::from_millis(300), &p).unwrap();
 /// assert!((r.center.x - 27.0).abs() < 1e-4);
 /// obj.length = f32::NAN;
@@ -225,8 +225,54 @@ fn v2x_rect_checked<S: Real>(
     let fields = (obj.position, obj.velocity, obj.length, obj.width);
     check_fields(fields, non_finite, reach)?;
     let center = obj.position + obj.velocity * age;
+    let improved = crate::stopping::BUILT && params.raw.stop_aware.enabled;
+    let standing = match obj.motion.heading.filter(|h| h.is_finite()) {
+        Some(h) if improved && params.raw.stop_aware.reported_heading => {
+            unit_or_none(Vec2::from_f32(h), S::from_f32(0.5)).unwrap_or(standing)
+        }
+        _ => standing,
+    };
     let heading = unit_or_none(obj.velocity, S::from_f32(MIN_HEADING_SPEED)).unwrap_or(standing);
-    Ok(rect(center, heading, obj.length, obj.width, obj.velocity))
+    let r = rect(center, heading, obj.length, obj.width, obj.velocity);
+    Ok(if improved {
+        with_confidence(r, obj, params.raw.stop_aware.confidence_scale)
+    } else {
+        r
+    })
+}
+
+/// The improved mode's V2X rectangle under its position confidence: each half extent grows
+/// by `scale` times the 95 % ellipse's reach along it, or shrinks for a negative `scale`
+/// (down to [`StopAware::MIN_HALF_EXTENT`]); unchanged without an ellipse or at 0.
+///
+/// [`StopAware::MIN_HALF_EXTENT`]: crate::params::StopAware::MIN_HALF_EXTENT
+fn with_confidence<S: Real>(r: MovingRect<S>, obj: &V2xObject<S>, scale: f32) -> MovingRect<S> {
+    let Some(e) = obj.confidence.position else {
+        return r;
+    };
+    let valid = e.semi_major.is_finite()
+        && e.semi_minor.is_finite()
+        && e.semi_major >= 0.0
+        && e.semi_minor >= 0.0
+        && e.major_axis.is_finite();
+    if scale == 0.0 || !valid {
+        return r;
+    }
+    let e = Ellipse {
+        semi_major: S::from_f32(e.semi_major),
+        semi_minor: S::from_f32(e.semi_minor),
+        major_axis: Vec2::from_f32(e.major_axis),
+    };
+    let (k, floor) = (
+        S::from_f32(scale),
+        S::from_f32(crate::params::StopAware::MIN_HALF_EXTENT),
+    );
+    let grow = |half: S, along: Vec2<S>| (half + k * e.half_extent_along(along)).max(floor);
+    MovingRect {
+        half_length: grow(r.half_length, r.heading),
+        half_width: grow(r.half_width, r.heading.perp()),
+        ..r
+    }
 }
 
 fn rect<S: Real>(
@@ -339,10 +385,10 @@ pub struct Scene<S = f32> {
 /// let ego = EgoState { heading: Vec2::new(0.0, 1.0), speed: 10.0, ..EgoState::default() };
 /// // The same car over V2X (local frame, 0.3 s old) and from the sensors (ego frame, 0.2 s old).
 /// let v2x = V2xObject { id: 1, timestamp: Instant::from_millis(0), position: Vec2::new(8.0, 20.0),
-///     velocity: Vec2::new(-5.0, 0.0), length: 4.6, width: 1.8, class: ObjectClass::Car };
+///     velocity: Vec2::new(-5.0, 0.0), length: 4.6, width: 1.8, class: ObjectClass::Car, motion: Default::default(), confidence: Default::default(), origin: Default::default(), };
 /// let seen = SensorObject { id: 7, timestamp: Instant::from_millis(100),
 ///     position: Vec2::new(22.0, -7.0), velocity: Vec2::new(-10.0, 5.0),
-///     length: 4.6, width: 1.8, class: ObjectClass::Car };
+///     length: 4.6, width: 1.8, class: ObjectClass::Car, accel: None, existence: None, };
 /// let mut counters = Counters::default();
 /// let scene = understand(now, &ego, &[v2x], &[seen], &p, &mut counters);
 /// assert_eq!(scene.tracks.len(), 1, "associated into one track");
@@ -553,6 +599,9 @@ mod tests {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         }
     }
 
@@ -566,6 +615,8 @@ mod tests {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            accel: None,
+            existence: None,
         }
     }
 

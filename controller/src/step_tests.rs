@@ -8,6 +8,8 @@ use crate::time::Instant;
 use crate::{Controller, MAX_SENSOR_OBJECTS, MAX_TRACKS, MAX_V2X_OBJECTS};
 use proptest::prelude::*;
 
+#[cfg(feature = "stop-aware")]
+mod reported;
 mod sharing;
 
 const CYCLE_MS: i64 = 10;
@@ -46,6 +48,9 @@ fn v2x_at(id: u16, stamp: Instant, position: Vec2<f32>, velocity: Vec2<f32>) -> 
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        motion: Default::default(),
+        confidence: Default::default(),
+        origin: Default::default(),
     }
 }
 
@@ -68,6 +73,8 @@ fn sensor_at(
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        accel: None,
+        existence: None,
     }
 }
 
@@ -738,7 +745,7 @@ prop_compose! {
     fn any_v2x()(id in 0u16..6, age_ms in -5i64..400, px in any_f32(), py in any_f32(),
                  vx in any_f32(), vy in any_f32(), l in 0.5f32..6.0, w in 0.5f32..2.5) -> (V2xObject, i64) {
         (V2xObject { id, timestamp: ms(0), position: Vec2::new(px, py), velocity: Vec2::new(vx, vy),
-                     length: l, width: w, class: ObjectClass::Car }, age_ms)
+                     length: l, width: w, class: ObjectClass::Car, motion: Default::default(), confidence: Default::default(), origin: Default::default(), }, age_ms)
     }
 }
 
@@ -809,8 +816,10 @@ proptest! {
         }
         let car = v2x_at(7, ms(2000), Vec2::new(0.0, 20.0), Vec2::new(0.0, 0.0));
         let seen = sensor_at(8, ms(2000), &ego0, Vec2::new(0.0, 20.0), Vec2::new(0.0, 0.0));
-        let (partial, emergency) = ctl.phases();
-        if partial == Phase::Idle && emergency == Phase::Idle {
+        // Idle phases are not enough: a fault of the step (implausible driver inputs) is
+        // still being qualified.
+        if ctl.rests() {
+            prop_assert!(ctl.phases() == (Phase::Idle, Phase::Idle));
             prop_assert!(ctl.would_idle(&inputs(ego0, &[], &[])));
             prop_assert!(!ctl.would_idle(&inputs(ego0, &[car], &[])));
             prop_assert!(!ctl.would_idle(&inputs(ego0, &[], &[seen])));
@@ -1015,7 +1024,7 @@ mod fixed_point {
                       vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
                       -> (V2xObject, i64) {
             (V2xObject { id, timestamp: ms(0), position: Vec2::new(px, py),
-                         velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
+                         velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car, motion: Default::default(), confidence: Default::default(), origin: Default::default(), },
              age_ms)
         }
     }
@@ -1025,7 +1034,7 @@ mod fixed_point {
                          vx in wire_f32(), vy in wire_f32(), l in wire_size(), w in wire_size())
                          -> (SensorObject, i64) {
             (SensorObject { id, timestamp: ms(0), position: Vec2::new(px, py),
-                            velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car },
+                            velocity: Vec2::new(vx, vy), length: l, width: w, class: ObjectClass::Car, accel: None, existence: None, },
              age_ms)
         }
     }
@@ -1334,8 +1343,13 @@ fn a_parked_car_beside_the_lane_is_no_threat_in_the_stop_aware_mode_only() {
 // --- fail-safe ---------------------------------------------------------------------------------
 
 /// An AEB braking on a sensor car 7 m ahead of an ego at 10 m/s (it decelerates as asked).
+/// The ego keeps reporting 10 m/s at −9 m/s², which the speed check rightly finds
+/// implausible: its tolerance is widened out of the way of the loss rules tested here.
 fn braking_aeb() -> (Controller, EgoState) {
-    let mut ctl = controller_with(|_| {});
+    let mut ctl = controller_with(|p| {
+        p.fail_safe.speed_check_speed_tolerance = 5.0;
+        p.fail_safe.speed_check_accel_tolerance = 5.0;
+    });
     let mut ego = ego_north(0.0, 10.0);
     ego.accel = -9.0;
     let pos = standing_car_ahead(&ego, 7.0);
@@ -1371,8 +1385,13 @@ fn an_empty_sensor_list_releases_the_aeb_after_the_release_time_but_a_lost_one_h
         ..inputs(ego, &[], &[])
     };
     let out = ctl.step(ms(10), &lost(10));
-    assert_eq!(out.diagnostics.faults.health(), Health::Fault);
-    assert!(out.warning_lamp());
+    assert_eq!(out.diagnostics.raw_faults.health(), Health::Fault);
+    assert_eq!(
+        out.diagnostics.faults.health(),
+        Health::Ok,
+        "not yet qualified"
+    );
+    assert!(out.warning_lamp(), "the request is out");
     // Blind from 10 ms: held 3 s, then the 0.5 s release time.
     assert_eq!(aeb_released_at(&mut ctl, lost), Some(3500));
 }
@@ -1398,7 +1417,7 @@ fn an_unusable_ego_state_holds_either_braking_stage_but_a_lost_v2x_list_does_not
         inputs(e, &[], &[])
     };
     let out = ctl.step(ms(10), &no_ego(10));
-    assert!(out.diagnostics.faults.ego && out.warning_lamp());
+    assert!(out.diagnostics.raw_faults.ego && !out.diagnostics.faults.ego && out.warning_lamp());
     assert_eq!(aeb_released_at(&mut ctl, no_ego), Some(3500));
 
     let mut ctl = controller_with(|_| {});
@@ -1442,7 +1461,14 @@ fn stage_1_losing_v2x_releases_after_the_release_time_and_reports_degraded() {
     for k in 1..50 {
         let out = ctl.step(ms(k * CYCLE_MS), &lost(k * CYCLE_MS));
         assert_eq!(out.request.level, BrakeLevel::Partial, "early at {k}");
-        assert_eq!(out.diagnostics.faults.health(), Health::Degraded);
+        assert_eq!(out.diagnostics.raw_faults.health(), Health::Degraded);
+        // Lost from 10 ms on: reported once lost for the 0.1 s qualification time.
+        let reported = if k >= 11 {
+            Health::Degraded
+        } else {
+            Health::Ok
+        };
+        assert_eq!(out.diagnostics.faults.health(), reported, "at {k}");
         assert!(
             !out.diagnostics.partial.threat,
             "a timed-out list is ignored"
@@ -1502,4 +1528,89 @@ fn a_decelerating_ego_keeps_the_actuator_healthy() {
         let out = ctl.step(ms(t), &inputs(ego, &[], &[car]));
         assert!(!out.diagnostics.faults.actuator);
     }
+}
+
+#[test]
+fn a_lost_list_is_reported_after_the_qualification_time_and_cleared_after_the_dequalification_time()
+{
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let at = |ctl: &mut Controller, t: i64, lost: bool| {
+        let mut i = inputs(ego, &[], &[]);
+        i.timeouts.sensor = lost;
+        let out = ctl.step(ms(t), &i);
+        assert_eq!(out.diagnostics.raw_faults.sensor, lost, "raw at {t} ms");
+        (out.diagnostics.faults.sensor, out.warning_lamp())
+    };
+    // One lost cycle in five (a list flickering under frame loss): never reported.
+    for k in 0..200 {
+        assert_eq!(at(&mut ctl, k * CYCLE_MS, k % 5 == 0), (false, false));
+    }
+    // Lost from 2000 ms: reported at 2100 ms, not before.
+    for t in (2000..2100).step_by(10) {
+        assert_eq!(at(&mut ctl, t, true), (false, false), "{t} ms");
+    }
+    assert_eq!(at(&mut ctl, 2100, true), (true, true));
+    // Back from 2500 ms: cleared at 3500 ms, not before.
+    for t in (2110..2500).step_by(10) {
+        assert_eq!(at(&mut ctl, t, true), (true, true));
+    }
+    for t in (2500..3500).step_by(10) {
+        assert_eq!(at(&mut ctl, t, false), (true, true), "{t} ms");
+    }
+    // The fault cleared; the lamp is held a dequalification time after its last term.
+    assert_eq!(at(&mut ctl, 3500, false), (false, true));
+    for t in (3510..4490).step_by(10) {
+        assert_eq!(at(&mut ctl, t, false), (false, true), "{t} ms");
+    }
+    assert_eq!(at(&mut ctl, 4490, false), (false, false));
+    assert!(ctl.rests());
+}
+
+#[test]
+fn a_speed_frozen_while_braking_is_latched_and_reported_while_the_aeb_brakes_on() {
+    let mut ctl = controller_with(|_| {});
+    let mut ego = ego_north(0.0, 10.0);
+    let pos = standing_car_ahead(&ego, 7.0);
+    let car = |t: i64, ego: &EgoState| sensor_at(5, ms(t), ego, pos, Vec2::zero());
+    let out = ctl.step(ms(0), &inputs(ego, &[], &[car(0, &ego)]));
+    assert_eq!(out.request.level, BrakeLevel::Emergency);
+    // The ego decelerates at 9 m/s² but its speed stays at 10 m/s.
+    ego.accel = -9.0;
+    let found = (1..100).map(|k| k * CYCLE_MS).find(|&t| {
+        let out = ctl.step(ms(t), &inputs(ego, &[], &[car(t, &ego)]));
+        assert_eq!(out.request.level, BrakeLevel::Emergency, "{t} ms");
+        out.diagnostics.faults.ego_speed
+    });
+    // 9 m/s² against 0.4 m/s + 0.5 m/s² × age: more than 0.4 m/s after 50 ms.
+    assert_eq!(found, Some(60));
+    let out = ctl.step(ms(70), &inputs(ego, &[], &[car(70, &ego)]));
+    assert!(out.diagnostics.faults.ego_speed && out.diagnostics.faults.health() == Health::Fault);
+    // Reported, not acted on: the AEB goes on braking for the car ahead.
+    assert!(out.diagnostics.emergency.threat && out.request.level == BrakeLevel::Emergency);
+    ctl.reset();
+    assert!(ctl.rests());
+}
+
+#[test]
+fn the_lamp_goes_on_at_once_and_off_a_dequalification_time_after_its_last_term() {
+    let mut ctl = controller_with(|_| {});
+    let ego = ego_north(0.0, 10.0);
+    let lamp = |ctl: &mut Controller, t: i64, lost: bool| {
+        let mut i = inputs(ego, &[], &[]);
+        i.timeouts.sensor = lost;
+        ctl.step(ms(t), &i).warning_lamp()
+    };
+    // The sensor list lost from 0 to 190 ms: reported (and the lamp on) from 100 ms.
+    let on: Vec<bool> = (0..20)
+        .map(|k| lamp(&mut ctl, k * CYCLE_MS, true))
+        .collect();
+    assert!(!on[9] && on[10], "{on:?}");
+    // Back from 200 ms: the fault clears at 1,200 ms (1 s absent), the lamp 1 s after its
+    // last term (1,190 ms).
+    let off = (20..300)
+        .map(|k| k * CYCLE_MS)
+        .find(|&t| !lamp(&mut ctl, t, false));
+    assert_eq!(off, Some(2190));
+    assert!(ctl.rests());
 }

@@ -22,6 +22,11 @@ pub(crate) const SENSOR_HISTORY: usize = if BUILT { crate::MAX_SENSOR_OBJECTS } 
 /// The V2X history's capacity: the V2X list's, or none without the feature.
 pub(crate) const V2X_HISTORY: usize = if BUILT { crate::MAX_V2X_OBJECTS } else { 0 };
 
+/// A stated acceleration beyond this (m/s²) is not believed and the reports are compared
+/// instead: 16 m/s², the end of the CAM's `LongitudinalAccelerationValue` range (TS 102 894-2)
+/// and beyond any car's braking.
+pub(crate) const MAX_STATED_ACCEL: f32 = 16.0;
+
 /// Below this speed an object's heading is undefined and it is taken as not braking (m/s).
 const MIN_SPEED: f32 = 0.1;
 

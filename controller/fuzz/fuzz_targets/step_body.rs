@@ -139,6 +139,9 @@ fn cycle(b: &mut Bytes<'_>, now: i64) -> Inputs<f32> {
             length,
             width,
             class,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         };
         // One past the capacity does not fit: the list is full, as a bus adapter leaves it.
         let _ = i.v2x.push(o);
@@ -153,6 +156,8 @@ fn cycle(b: &mut Bytes<'_>, now: i64) -> Inputs<f32> {
             length,
             width,
             class,
+            accel: None,
+            existence: None,
         };
         let _ = i.sensor.push(o);
     }

@@ -8,6 +8,9 @@
    the bytes with ours.
 4. Encodes random in-range messages with cantools, has our decoder read them back, and
    compares values (half an LSB) and our re-encoded bytes with cantools' bytes.
+5. Compares every value table (VAL_) our generated code carries, the enums of valid values
+   and the special values (OutOfRange, Unavailable) alike, with cantools' choices, and has
+   cantools name the special raw values of the log's frames as our tables do.
 
 usage: cantools_check.py DBC LOG DECODER
   DECODER is the `crossing` example binary (it decodes logs and writes the encode set).
@@ -160,6 +163,49 @@ def check_cantools_encoded(db, decoder, tmp, fail):
     return len(sent)
 
 
+def check_tables(db, decoder, tmp, log, fail):
+    """Step 5: our value tables against cantools' choices; the log's special values named."""
+    path = os.path.join(tmp, "tables.json")
+    run_decoder(decoder, "--tables", path)
+    with open(path) as f:
+        ours = json.load(f)
+    tables = {}
+    for t in ours:
+        db_msg = db.get_message_by_frame_id(t["id"])
+        sig = db_msg.get_signal_by_name(t["signal"])
+        theirs = {int(k): str(v) for k, v in (sig.choices or {}).items()}
+        mine = {int(k): v for k, v in t["choices"]}
+        if theirs != mine:
+            fail.add("table %s.%s: cantools %s, ours %s" % (db_msg.name, sig.name, theirs, mine))
+        tables[(t["id"], t["signal"])] = mine
+    for msg in db.messages:
+        for sig in msg.signals:
+            if sig.choices and (msg.frame_id, sig.name) not in tables:
+                fail.add("table %s.%s: cantools has it, our code does not" % (msg.name, sig.name))
+    named = 0
+    with open(log) as f:
+        entries = [e for e in Parser(f) if e is not None]
+    for entry in entries:
+        db_msg = db.get_message_by_frame_id(entry.frame_id)
+        theirs = db_msg.decode(bytes(entry.data), decode_choices=True, scaling=True)
+        for name, value in theirs.items():
+            table = tables.get((entry.frame_id, name))
+            if table is None:
+                continue
+            raw = db_msg.get_signal_by_name(name)
+            if isinstance(value, (int, float)):
+                # cantools gave a number: our table must not name its raw value.
+                code = round((float(value) - raw.offset) / raw.scale)
+                if code in table:
+                    fail.add("0x%X %s: raw %d is %s in our table, a number to cantools"
+                             % (entry.frame_id, name, code, table[code]))
+            else:
+                named += 1
+                if str(value) not in table.values():
+                    fail.add("0x%X %s: cantools names %s, our table %s" % (entry.frame_id, name, value, table))
+    return len(ours), named
+
+
 def main():
     if len(sys.argv) != 4:
         sys.exit(__doc__)
@@ -176,6 +222,9 @@ def main():
         print("encode set: %d messages, our bytes vs cantools.encode" % n)
         n = check_cantools_encoded(db, decoder, tmp, fail)
         print("cantools-encoded: %d messages decoded and re-encoded by us" % n)
+        n, named = check_tables(db, decoder, tmp, log, fail)
+        print("value tables: %d compared with cantools' choices; %d named values in the log"
+              % (n, named))
     if fail.items:
         sys.exit("cantools cross-check FAILED: %d mismatches" % len(fail.items))
     print("cantools cross-check passed")

@@ -43,6 +43,9 @@ fn full_inputs() -> Inputs {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         };
         inputs.v2x.push(v).unwrap();
         let s = SensorObject {
@@ -53,6 +56,8 @@ fn full_inputs() -> Inputs {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            accel: None,
+            existence: None,
         };
         inputs.sensor.push(s).unwrap();
     }

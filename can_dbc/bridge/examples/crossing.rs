@@ -5,6 +5,7 @@
 //! crossing --candump OUT.log                 simulate, write the bus traffic
 //! crossing --decode IN.log --json OUT.json   decode every frame of a log (e.g. from `sil run --candump`)
 //! crossing --encode-set OUT.json             messages encoded by us, with the values set
+//! crossing --tables OUT.json                 every signal's value table (VAL_) as our code has it
 //! ```
 //!
 //! The world: the ego drives north along x = 0 at 10 m/s towards a crossing at the origin; a
@@ -19,7 +20,10 @@ use brake_can_bridge::messages::{meta_by_id, MESSAGES};
 use brake_can_bridge::signal::MessageMeta;
 use brake_can_bridge::CanFrame;
 use controller::geometry::Vec2;
-use controller::io::{BrakeLevel, EgoState, Inputs, ObjectClass, Outputs, SensorObject, V2xObject};
+use controller::io::{
+    BrakeLevel, Confidence, EgoState, Ellipse, Inputs, ObjectClass, Outputs, ReportedMotion,
+    SensorObject, StationType, V2xMessage, V2xObject, V2xOrigin,
+};
 use controller::time::Instant;
 use controller::{params::Params, Controller};
 use embedded_can::Frame;
@@ -43,8 +47,9 @@ fn main() -> ExitCode {
         ["--candump", out] => simulate(out),
         ["--decode", log, "--json", out] => decode_log(log, out),
         ["--encode-set", out] => encode_set(out),
+        ["--tables", out] => tables(out),
         _ => {
-            Err("usage: crossing --candump OUT | --decode LOG --json OUT | --encode-set OUT".into())
+            Err("usage: crossing --candump OUT | --decode LOG --json OUT | --encode-set OUT | --tables OUT".into())
         }
     };
     match result {
@@ -131,6 +136,27 @@ fn simulate(out: &str) -> Res {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            // What the car's CAM says: heading west (180°), no turn, no acceleration, a GNSS
+            // fix of 2.5 m × 1.2 m along the road, 0.1 m/s speed and 1.5° heading
+            // confidence (illustrative values; the controller's paper mode reads none).
+            motion: ReportedMotion {
+                heading: Some(Vec2::new(-1.0, 0.0)),
+                yaw_rate: Some(0.0),
+                accel: Some(0.0),
+            },
+            confidence: Confidence {
+                position: Some(Ellipse {
+                    semi_major: 2.5,
+                    semi_minor: 1.2,
+                    major_axis: Vec2::new(1.0, 0.0),
+                }),
+                speed: Some(0.1),
+                heading: Some(1.5_f32.to_radians()),
+            },
+            origin: V2xOrigin {
+                message: V2xMessage::Cam,
+                sender: StationType::PassengerCar,
+            },
         };
         v2x_queue.push_back(Some(v2x));
         let seen = sensor_view(&state, pos, vel).map(|(p, v)| SensorObject {
@@ -141,6 +167,8 @@ fn simulate(out: &str) -> Res {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            accel: Some(0.0),
+            existence: Some(0.97),
         });
         sensor_queue.push_back(seen);
         let mut world = Inputs {
@@ -203,11 +231,13 @@ fn reencode(meta: &MessageMeta, data: &[u8; 8]) -> Result<[u8; 8], String> {
     let mut out = [0u8; 8];
     for s in meta.signals {
         let raw = s.read_raw(data);
-        if s.is_invalid(raw) {
-            s.write_invalid(&mut out);
-        } else {
+        if s.in_range(raw) {
             let r = s.to_raw(s.to_phys(raw)).map_err(|e| format!("{e:?}"))?;
             s.write_raw(&mut out, r).map_err(|e| format!("{e:?}"))?;
+        } else {
+            // The invalid value or another special value of the signal's table.
+            s.write_special(&mut out, raw)
+                .map_err(|e| format!("{e:?}"))?;
         }
     }
     Ok(out)
@@ -256,6 +286,17 @@ fn write_json(out: &str, v: &Value) -> Res {
     std::fs::write(out, text).map_err(|e| format!("{out}: {e}"))
 }
 
+/// Every value table of the generated code: message id, signal, (raw, name) pairs.
+fn tables(out: &str) -> Res {
+    let mut all = Vec::new();
+    for meta in MESSAGES {
+        for s in meta.signals.iter().filter(|s| !s.choices.is_empty()) {
+            all.push(json!({ "id": meta.id, "signal": s.name, "choices": s.choices }));
+        }
+    }
+    write_json(out, &Value::Array(all))
+}
+
 /// Deterministic pseudo-random numbers (xorshift), so the set is the same on every run.
 struct Rng(u64);
 
@@ -268,7 +309,8 @@ impl Rng {
     }
 }
 
-/// For every message: its extremes, its invalid values, and random in-range values.
+/// For every message: its extremes, its invalid values, its other special values (the
+/// CAM's `OutOfRange`), and random in-range values.
 fn encode_set(out: &str) -> Res {
     let mut rng = Rng(0x2545_F491_4F6C_DD1D);
     let mut set = Vec::new();
@@ -281,13 +323,20 @@ fn encode_set(out: &str) -> Res {
                     0 => s.raw_min,
                     1 => s.raw_max,
                     2 => s.invalid.unwrap_or(s.raw_min),
+                    3 => s
+                        .choices
+                        .iter()
+                        .map(|(v, _)| *v)
+                        .find(|v| !s.in_range(*v) && !s.is_invalid(*v))
+                        .unwrap_or(s.raw_max),
                     _ => s.raw_min + ((s.raw_max - s.raw_min) as f64 * rng.unit()).round() as i64,
                 };
-                if s.is_invalid(raw) {
-                    s.write_invalid(&mut data);
-                } else {
+                if s.in_range(raw) {
                     let r = s.to_raw(s.to_phys(raw)).map_err(|e| format!("{e:?}"))?;
                     s.write_raw(&mut data, r).map_err(|e| format!("{e:?}"))?;
+                } else {
+                    s.write_special(&mut data, raw)
+                        .map_err(|e| format!("{e:?}"))?;
                 }
                 values.insert(s.name.into(), json!(f64::from(s.to_phys(raw))));
             }

@@ -10,8 +10,9 @@
 use crate::e2e::{self, check_counter, CounterCheck};
 use crate::frame::{pad8, standard_parts};
 use crate::messages::{
-    meta_by_id, Class, DriverInputs, EgoMotion, EgoPose, Message, SensorListHeader, SensorObjA,
-    SensorObjB, V2xListHeader, V2xObjA, V2xObjB,
+    Class, DriverInputs, EgoMotion, EgoPose, HeadingConf, Message, SemiMajor, SemiMinor,
+    SensorListHeader, SensorObjA, SensorObjB, SensorObjC, SpeedConf, V2xListHeader, V2xObjA,
+    V2xObjB, V2xObjC, V2xObjCMessage, V2xObjD,
 };
 use crate::signal::DecodeError;
 use controller::geometry::Vec2;
@@ -19,6 +20,7 @@ use controller::io::{
     DriverInputs as Driver, EgoState, Health, Inputs, ObjectClass, SensorObject, Timeouts,
     V2xObject,
 };
+use controller::io::{Ellipse, StationType, V2xMessage, V2xOrigin};
 use controller::time::Instant;
 use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
 use embedded_can::Frame;
@@ -29,6 +31,25 @@ pub const LIST_CAPACITY: usize = 8;
 
 // The bus must carry the controller's full capacity, and no more than it can take.
 const _: () = assert!(MAX_V2X_OBJECTS == LIST_CAPACITY && MAX_SENSOR_OBJECTS == LIST_CAPACITY);
+
+/// Ranges of the confidence signals (ETSI TS 102 894-2 `HeadingConfidence`,
+/// `SemiAxisLength`, `SpeedConfidence`): the largest value is what their `OutOfRange` code
+/// decodes to (a confidence at least that large), the smallest (one LSB, "within") what the
+/// encoder sends for a smaller confidence. Checked against the DBC in `tests/dbc_contract.rs`.
+pub mod confidence_range {
+    /// `V2xObjC.HeadingConf`, smallest (°).
+    pub const HEADING_DEG_MIN: f32 = 0.1;
+    /// `V2xObjC.HeadingConf`, largest (°).
+    pub const HEADING_DEG_MAX: f32 = 12.5;
+    /// `V2xObjD.SemiMajor` and `SemiMinor`, smallest (m).
+    pub const SEMI_AXIS_MIN: f32 = 0.0;
+    /// `V2xObjD.SemiMajor` and `SemiMinor`, largest (m).
+    pub const SEMI_AXIS_MAX: f32 = 40.93;
+    /// `V2xObjD.SpeedConf`, smallest (m/s).
+    pub const SPEED_MIN: f32 = 0.01;
+    /// `V2xObjD.SpeedConf`, largest (m/s).
+    pub const SPEED_MAX: f32 = 1.25;
+}
 
 /// Why a frame was rejected (or, for `Timeout`, why a message is no longer used).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -259,15 +280,35 @@ macro_rules! list_part {
         }
     )*};
 }
-list_part!(SensorObjA, SensorObjB, V2xObjA, V2xObjB);
+list_part!(SensorObjA, SensorObjB, SensorObjC, V2xObjA, V2xObjB, V2xObjC, V2xObjD);
 
-/// The two object lists differ in their frames and object type only.
+/// The part a list does not have (the sensor list's D): never received.
+#[derive(Clone, Copy)]
+enum NoPart {}
+
+impl ListPart for NoPart {
+    fn obj_index(&self) -> u8 {
+        match *self {}
+    }
+    fn counter(&self) -> u8 {
+        match *self {}
+    }
+}
+
+/// The two object lists differ in their frames and object type only. A and B make an
+/// object; C and D are optional details, filled in when they arrive in the same list.
 trait ListKind {
     type A: ListPart;
     type B: ListPart;
+    type C: ListPart;
+    type D: ListPart;
     type Object: Copy;
-    /// The object, or `None` when a signal is at its invalid value.
+    /// The object with unknown details, or `None` when a signal is at its invalid value.
     fn object(a: &Self::A, b: &Self::B, cycle: Instant) -> Option<Self::Object>;
+    /// Fills the details part C carries.
+    fn with_c(o: &mut Self::Object, c: &Self::C);
+    /// Fills the details part D carries.
+    fn with_d(o: &mut Self::Object, d: &Self::D);
 }
 
 /// The controller's class of an object's `Class` (invalid: `Unknown`).
@@ -283,12 +324,20 @@ fn class_of(class: Option<Class>) -> ObjectClass {
 }
 
 macro_rules! list_kind {
-    ($kind:ident, $a:ty, $b:ty, $obj:ident) => {
+    ($kind:ident, $a:ty, $b:ty, $c:ty, $d:ty, $with_c:path, $with_d:path, $obj:ident { $($detail:ident: $value:expr),* }) => {
         struct $kind;
         impl ListKind for $kind {
             type A = $a;
             type B = $b;
+            type C = $c;
+            type D = $d;
             type Object = $obj;
+            fn with_c(o: &mut $obj, c: &$c) {
+                $with_c(o, c)
+            }
+            fn with_d(o: &mut $obj, d: &$d) {
+                $with_d(o, d)
+            }
             fn object(a: &$a, b: &$b, cycle: Instant) -> Option<$obj> {
                 let age_us = i64::from(a.age()?) * 1000;
                 Some($obj {
@@ -299,21 +348,136 @@ macro_rules! list_kind {
                     length: b.length()?,
                     width: b.width()?,
                     class: class_of(a.class()),
+                    $($detail: $value,)*
                 })
             }
         }
     };
 }
-list_kind!(SensorKind, SensorObjA, SensorObjB, SensorObject);
-list_kind!(V2xKind, V2xObjA, V2xObjB, V2xObject);
+list_kind!(
+    SensorKind,
+    SensorObjA,
+    SensorObjB,
+    SensorObjC,
+    NoPart,
+    sensor_details,
+    no_details,
+    SensorObject {
+        accel: None,
+        existence: None
+    }
+);
+list_kind!(
+    V2xKind,
+    V2xObjA,
+    V2xObjB,
+    V2xObjC,
+    V2xObjD,
+    v2x_motion,
+    v2x_confidence,
+    V2xObject {
+        motion: controller::io::ReportedMotion::UNKNOWN,
+        confidence: controller::io::Confidence::UNKNOWN,
+        origin: V2xOrigin::default()
+    }
+);
 
-/// A list being assembled: its header and the parts received so far.
+/// Radians per degree.
+const RAD_PER_DEG: f32 = core::f32::consts::PI / 180.0;
+
+/// `libm::sincosf`, in one place: the ego's heading and the objects' angles share one copy
+/// of it in the ECU's flash (about 6.8 KB on the Cortex-M4F) instead of one inlined per use.
+#[inline(never)]
+fn sin_cos(rad: f32) -> (f32, f32) {
+    libm::sincosf(rad)
+}
+
+/// The unit vector of an angle in degrees, counter-clockwise from +x.
+fn unit_vector_deg(deg: f32) -> Vec2<f32> {
+    let (sin, cos) = sin_cos(deg * RAD_PER_DEG);
+    Vec2::new(cos, sin)
+}
+
+/// A confidence signal's value: in range as is, `OutOfRange` as the largest value (a
+/// confidence at least that large), `Unavailable` as `None`.
+fn confidence(value: Option<f32>, out_of_range: bool, max: f32) -> Option<f32> {
+    if out_of_range {
+        Some(max)
+    } else {
+        value
+    }
+}
+
+/// `SensorObjC`: the tracker's acceleration and existence probability (% → 0…1).
+fn sensor_details(o: &mut SensorObject, c: &SensorObjC) {
+    o.accel = c.long_accel();
+    o.existence = c.existence().map(|p| f32::from(p) / 100.0);
+}
+
+fn no_details<O>(_: &mut O, d: &NoPart) {
+    match *d {}
+}
+
+/// `V2xObjC`: reported motion (° → rad), heading confidence and origin.
+fn v2x_motion(o: &mut V2xObject, c: &V2xObjC) {
+    o.motion.heading = c.heading().map(unit_vector_deg);
+    o.motion.yaw_rate = c.yaw_rate().map(|r| r * RAD_PER_DEG);
+    o.motion.accel = c.long_accel();
+    let out_of_range = c.heading_conf_special() == Some(HeadingConf::OutOfRange);
+    o.confidence.heading = confidence(
+        c.heading_conf(),
+        out_of_range,
+        confidence_range::HEADING_DEG_MAX,
+    )
+    .map(|d| d * RAD_PER_DEG);
+    o.origin = V2xOrigin {
+        message: match c.message() {
+            V2xObjCMessage::Cam => V2xMessage::Cam,
+            V2xObjCMessage::Cpm => V2xMessage::Cpm,
+        },
+        // The bus table and the controller's enum are both TS 102 894-2's values 0–15.
+        sender: StationType::from_value(c.station_type().raw()).unwrap_or_default(),
+    };
+}
+
+/// `V2xObjD`: the position's confidence ellipse (needs both axes and the orientation) and the
+/// speed confidence.
+fn v2x_confidence(o: &mut V2xObject, d: &V2xObjD) {
+    let max = confidence_range::SEMI_AXIS_MAX;
+    let major = confidence(
+        d.semi_major(),
+        d.semi_major_special() == Some(SemiMajor::OutOfRange),
+        max,
+    );
+    let minor = confidence(
+        d.semi_minor(),
+        d.semi_minor_special() == Some(SemiMinor::OutOfRange),
+        max,
+    );
+    o.confidence.position = match (major, minor, d.major_orientation()) {
+        (Some(semi_major), Some(semi_minor), Some(deg)) => Some(Ellipse {
+            semi_major,
+            semi_minor,
+            major_axis: unit_vector_deg(deg),
+        }),
+        _ => None,
+    };
+    let out_of_range = d.speed_conf_special() == Some(SpeedConf::OutOfRange);
+    o.confidence.speed = confidence(d.speed_conf(), out_of_range, confidence_range::SPEED_MAX);
+}
+
+/// A list being assembled: its header and the parts received so far. Once A and B of every
+/// object are in, it is published and stays open for details (C, D) until the next header.
 struct OpenList<K: ListKind> {
     counter: u8,
     count: u8,
     cycle: Instant,
     a: [Option<K::A>; LIST_CAPACITY],
     b: [Option<K::B>; LIST_CAPACITY],
+    c: [Option<K::C>; LIST_CAPACITY],
+    d: [Option<K::D>; LIST_CAPACITY],
+    /// Published: where each index's object went in the published list (`None`: dropped).
+    published: Option<[Option<u8>; LIST_CAPACITY]>,
 }
 
 impl<K: ListKind> OpenList<K> {
@@ -393,13 +557,16 @@ impl<K: ListKind> ListRx<K> {
             cycle: now,
             a: [None; LIST_CAPACITY],
             b: [None; LIST_CAPACITY],
+            c: [None; LIST_CAPACITY],
+            d: [None; LIST_CAPACITY],
+            published: None,
         });
         self.try_publish(now, counters);
         Ok(())
     }
 
     fn abandon(&mut self, counters: &mut RejectCounters) {
-        if self.open.take().is_some() {
+        if self.open.take().is_some_and(|o| o.published.is_none()) {
             counters.incomplete_lists = counters.incomplete_lists.saturating_add(1);
         }
     }
@@ -410,7 +577,7 @@ impl<K: ListKind> ListRx<K> {
         a: K::A,
         counters: &mut RejectCounters,
     ) -> Result<(), RejectReason> {
-        let open = self.open.as_mut().ok_or(RejectReason::Inconsistent)?;
+        let open = self.unpublished()?;
         let i = OpenList::<K>::slot(open.counter, open.count, &mut open.a, &a)?;
         if let Some(s) = open.a.get_mut(i) {
             *s = Some(a);
@@ -425,7 +592,7 @@ impl<K: ListKind> ListRx<K> {
         b: K::B,
         counters: &mut RejectCounters,
     ) -> Result<(), RejectReason> {
-        let open = self.open.as_mut().ok_or(RejectReason::Inconsistent)?;
+        let open = self.unpublished()?;
         let i = OpenList::<K>::slot(open.counter, open.count, &mut open.b, &b)?;
         if let Some(s) = open.b.get_mut(i) {
             *s = Some(b);
@@ -434,19 +601,80 @@ impl<K: ListKind> ListRx<K> {
         Ok(())
     }
 
+    /// The open list while it still takes A and B parts (before it is published).
+    fn unpublished(&mut self) -> Result<&mut OpenList<K>, RejectReason> {
+        self.open
+            .as_mut()
+            .filter(|o| o.published.is_none())
+            .ok_or(RejectReason::Inconsistent)
+    }
+
+    /// Part C of an object of the open list: kept for publication, or filled into the
+    /// published object.
+    fn on_c(&mut self, c: K::C) -> Result<(), RejectReason> {
+        let open = self.open.as_mut().ok_or(RejectReason::Inconsistent)?;
+        let i = OpenList::<K>::slot(open.counter, open.count, &mut open.c, &c)?;
+        if let Some(s) = open.c.get_mut(i) {
+            *s = Some(c);
+        }
+        if let Some(o) = Self::published_object(open, &mut self.published, i) {
+            K::with_c(o, &c);
+        }
+        Ok(())
+    }
+
+    /// Part D, as [`Self::on_c`].
+    fn on_d(&mut self, d: K::D) -> Result<(), RejectReason> {
+        let open = self.open.as_mut().ok_or(RejectReason::Inconsistent)?;
+        let i = OpenList::<K>::slot(open.counter, open.count, &mut open.d, &d)?;
+        if let Some(s) = open.d.get_mut(i) {
+            *s = Some(d);
+        }
+        if let Some(o) = Self::published_object(open, &mut self.published, i) {
+            K::with_d(o, &d);
+        }
+        Ok(())
+    }
+
+    /// The published object of index `i` of `open`, if `open` is published and kept it.
+    fn published_object<'a>(
+        open: &OpenList<K>,
+        published: &'a mut Vec<K::Object, LIST_CAPACITY>,
+        i: usize,
+    ) -> Option<&'a mut K::Object> {
+        let at = open.published.as_ref()?.get(i).copied().flatten()?;
+        published.get_mut(usize::from(at))
+    }
+
     fn try_publish(&mut self, now: Instant, counters: &mut RejectCounters) {
-        let Some(open) = self.open.take_if(|o| o.complete()) else {
+        let Some(open) = self
+            .open
+            .as_mut()
+            .filter(|o| o.published.is_none() && o.complete())
+        else {
             return;
         };
         self.published.clear();
-        for (a, b) in open.parts() {
+        let mut at = [None; LIST_CAPACITY];
+        let details = open.c.iter().zip(open.d.iter());
+        for ((slot, (a, b)), (c, d)) in at.iter_mut().zip(open.parts()).zip(details) {
             let object = a.zip(b).and_then(|(a, b)| K::object(a, b, open.cycle));
             match object {
-                // Cannot fail: at most LIST_CAPACITY parts.
-                Some(o) => drop(self.published.push(o)),
+                Some(mut o) => {
+                    if let Some(c) = c {
+                        K::with_c(&mut o, c);
+                    }
+                    if let Some(d) = d {
+                        K::with_d(&mut o, d);
+                    }
+                    *slot = u8::try_from(self.published.len()).ok();
+                    // Cannot fail: at most LIST_CAPACITY parts.
+                    let _ = self.published.push(o);
+                }
                 None => counters.invalid_objects = counters.invalid_objects.saturating_add(1),
             }
         }
+        open.published = Some(at);
         self.complete.accept(now, open.counter);
     }
 
@@ -546,15 +774,17 @@ impl Adapter {
 
     fn accept<F: Frame>(&mut self, now: Instant, frame: &F) -> Result<(), RejectReason> {
         let (id, data) = standard_parts(frame).ok_or(RejectReason::UnknownId)?;
-        let meta = meta_by_id(id)
-            .filter(|m| !OWN_MESSAGES.contains(&m.id))
+        // The frame's format from the generated match, not the messages' descriptions: those
+        // need not be in the ECU's flash.
+        let (dlc, protected) = Message::frame_format(id)
+            .filter(|_| !OWN_MESSAGES.contains(&id))
             .ok_or(RejectReason::UnknownId)?;
-        if data.len() != usize::from(meta.dlc) {
+        if data.len() != dlc {
             return Err(RejectReason::WrongLength);
         }
         let raw = pad8(data);
         // The CRC is checked before ranges: a corrupted frame is a CRC error.
-        if meta.e2e && !e2e::crc_ok(id, &raw) {
+        if protected && !e2e::crc_ok(id, &raw) {
             return Err(RejectReason::Crc);
         }
         // One range check of every signal, inside decode.
@@ -579,6 +809,9 @@ impl Adapter {
             Message::SensorObjB(b) => self.sensor.on_b(now, b, c),
             Message::V2xObjA(a) => self.v2x.on_a(now, a, c),
             Message::V2xObjB(b) => self.v2x.on_b(now, b, c),
+            Message::SensorObjC(p) => self.sensor.on_c(p),
+            Message::V2xObjC(p) => self.v2x.on_c(p),
+            Message::V2xObjD(p) => self.v2x.on_d(p),
             // The controller's own transmissions are not inputs.
             Message::BrakeRequest(_) | Message::ControllerStatus(_) => Err(RejectReason::UnknownId),
         }
@@ -676,7 +909,7 @@ fn or_nan(v: Option<f32>) -> f32 {
 
 fn ego_state(motion: Option<&EgoMotion>, pose: Option<&EgoPose>) -> EgoState {
     let heading = pose.and_then(EgoPose::heading);
-    let (sin, cos) = heading.map_or((f32::NAN, f32::NAN), libm::sincosf);
+    let (sin, cos) = heading.map_or((f32::NAN, f32::NAN), sin_cos);
     EgoState {
         position: Vec2::new(
             or_nan(pose.and_then(EgoPose::pos_x)),

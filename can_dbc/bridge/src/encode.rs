@@ -4,26 +4,39 @@
 //! Non-finite values become the signal's invalid value, so a NaN the world produces arrives
 //! as "not available"; finite values outside a signal's range are errors.
 
-use crate::adapter::{fault_state_of, FaultState, LIST_CAPACITY};
+use crate::adapter::{confidence_range, fault_state_of, FaultState, LIST_CAPACITY};
 use crate::frame::CanFrame;
 use crate::messages::{
-    BrakeRequest, Class, ControllerStatus, DriverInputs, EgoMotion, EgoPose, SensorListHeader,
-    SensorObjA, SensorObjB, Stage, TriggerCause, V2xListHeader, V2xObjA, V2xObjB, WarningLamp,
+    BrakeRequest, Class, ControllerStatus, DriverInputs, EgoMotion, EgoPose, FaultActuator,
+    FaultDriver, FaultEgo, FaultEgoSpeed, FaultSensor, FaultV2x, HeadingConf, SemiMajor, SemiMinor,
+    SensorListHeader, SensorObjA, SensorObjB, SensorObjC, SpeedConf, Stage, StationType,
+    TriggerCause, V2xListHeader, V2xObjA, V2xObjB, V2xObjC, V2xObjCMessage, V2xObjD, WarningLamp,
 };
 use crate::signal::RangeError;
 use controller::geometry::Vec2;
 use controller::io::{
     BrakeLevel, DriverInputs as Driver, EgoState, Inputs, ObjectClass, Outputs, SensorObject,
-    V2xObject,
+    V2xMessage, V2xObject,
 };
 use controller::time::Instant;
 use heapless::Vec;
 
-/// Frames of one object list: the header and two frames per object.
-pub type ListFrames = Vec<CanFrame, { 1 + 2 * LIST_CAPACITY }>;
+/// Frames per sensor object: A, B and C.
+pub const SENSOR_OBJECT_FRAMES: usize = 3;
 
-/// Frames of one input cycle: ego motion, ego pose, driver inputs, sensor list, V2X list.
-pub type CycleFrames = Vec<CanFrame, { 3 + 2 * (1 + 2 * LIST_CAPACITY) }>;
+/// Frames per V2X object: A, B, C and D.
+pub const V2X_OBJECT_FRAMES: usize = 4;
+
+/// Frames of one object list: the header and up to four frames per object (three for a
+/// sensor object).
+pub type ListFrames = Vec<CanFrame, { 1 + V2X_OBJECT_FRAMES * LIST_CAPACITY }>;
+
+/// Frames of one input cycle: ego motion, ego pose, driver inputs, sensor list, V2X list
+/// (61 at full lists).
+pub type CycleFrames = Vec<
+    CanFrame,
+    { 3 + (1 + SENSOR_OBJECT_FRAMES * LIST_CAPACITY) + (1 + V2X_OBJECT_FRAMES * LIST_CAPACITY) },
+>;
 
 /// Sets a float signal, or marks it invalid when the value is not finite.
 macro_rules! set_or_invalid {
@@ -132,8 +145,152 @@ fn age_ms(now: Instant, timestamp: Instant) -> i64 {
     (us + 500).div_euclid(1000)
 }
 
+/// Degrees per radian.
+const DEG_PER_RAD: f32 = 180.0 / core::f32::consts::PI;
+
+/// The angle of a unit vector in degrees, counter-clockwise from +x, on the bus's grid of
+/// 0.1° in `[0, 359.9]` (359.95° and above wrap to 0); `None` when it is not a unit vector.
+fn angle_deg(h: Vec2<f32>) -> Option<f32> {
+    let deg = heading_angle(h)? * DEG_PER_RAD;
+    let deg = if deg < 0.0 { deg + 360.0 } else { deg };
+    let tenths = libm::roundf(deg * 10.0);
+    Some(if tenths >= 3600.0 { 0.0 } else { tenths / 10.0 })
+}
+
+/// Sets an optional value: `None` or not finite → the invalid value (`Unavailable`); out of
+/// range → an error, as every other signal.
+macro_rules! set_opt {
+    ($msg:expr, $set:ident, $inv:ident, $v:expr) => {{
+        match $v {
+            Some(v) if v.is_finite() => drop($msg.$set(v)?),
+            _ => drop($msg.$inv()),
+        }
+    }};
+}
+
+/// Sets a confidence (ETSI TS 102 894-2 coding): `None` or not finite → `Unavailable`; beyond
+/// the largest value → `OutOfRange`; below the smallest (one LSB: "within") → the smallest;
+/// negative → an error.
+macro_rules! set_confidence {
+    ($msg:expr, $set:ident, $special:ident, $ty:ident, $signal:literal, $min:expr, $v:expr) => {{
+        match $v {
+            Some(v) if v.is_finite() => {
+                if v < 0.0 {
+                    return Err(RangeError::OutOfRange { signal: $signal });
+                }
+                if $msg.$set(v.max($min)).is_err() {
+                    // Only from above: v ≥ min and finite.
+                    $msg.$special(<$ty>::OutOfRange);
+                }
+            }
+            _ => drop($msg.$special(<$ty>::Unavailable)),
+        }
+    }};
+}
+
+/// `SensorObjC` of object `i`: acceleration and existence (0…1 → whole %).
+fn sensor_c(o: &SensorObject, i: u8, counter: u8) -> Result<CanFrame, RangeError> {
+    let mut c = SensorObjC::new();
+    c.set_obj_index(i)?;
+    set_opt!(c, set_long_accel, set_long_accel_invalid, o.accel);
+    match o.existence {
+        Some(p) if p.is_finite() => {
+            let pct = libm::roundf(p * 100.0);
+            if !(0.0..=100.0).contains(&pct) {
+                return Err(RangeError::OutOfRange {
+                    signal: "Existence",
+                });
+            }
+            c.set_existence(pct as u8)?;
+        }
+        _ => drop(c.set_existence_invalid()),
+    }
+    c.seal(counter);
+    Ok(c.to_frame())
+}
+
+/// `V2xObjC` of object `i`: reported motion (rad → °), heading confidence, origin.
+fn v2x_c(o: &V2xObject, i: u8, counter: u8) -> Result<CanFrame, RangeError> {
+    let mut c = V2xObjC::new();
+    c.set_obj_index(i)?;
+    set_opt!(
+        c,
+        set_heading,
+        set_heading_invalid,
+        o.motion.heading.and_then(angle_deg)
+    );
+    set_opt!(
+        c,
+        set_yaw_rate,
+        set_yaw_rate_invalid,
+        o.motion.yaw_rate.map(|r| r * DEG_PER_RAD)
+    );
+    set_opt!(c, set_long_accel, set_long_accel_invalid, o.motion.accel);
+    set_confidence!(
+        c,
+        set_heading_conf,
+        set_heading_conf_special,
+        HeadingConf,
+        "HeadingConf",
+        confidence_range::HEADING_DEG_MIN,
+        o.confidence.heading.map(|r| r * DEG_PER_RAD)
+    );
+    c.set_message(match o.origin.message {
+        V2xMessage::Cam => V2xObjCMessage::Cam,
+        V2xMessage::Cpm => V2xObjCMessage::Cpm,
+    });
+    // The bus table and the controller's enum are both TS 102 894-2's values 0–15.
+    c.set_station_type(
+        StationType::from_raw(o.origin.sender as u8).unwrap_or(StationType::Unknown),
+    );
+    c.seal(counter);
+    Ok(c.to_frame())
+}
+
+/// `V2xObjD` of object `i`: the position's confidence ellipse and the speed confidence.
+fn v2x_d(o: &V2xObject, i: u8, counter: u8) -> Result<CanFrame, RangeError> {
+    let mut d = V2xObjD::new();
+    d.set_obj_index(i)?;
+    let e = o.confidence.position;
+    set_confidence!(
+        d,
+        set_semi_major,
+        set_semi_major_special,
+        SemiMajor,
+        "SemiMajor",
+        confidence_range::SEMI_AXIS_MIN,
+        e.map(|e| e.semi_major)
+    );
+    set_confidence!(
+        d,
+        set_semi_minor,
+        set_semi_minor_special,
+        SemiMinor,
+        "SemiMinor",
+        confidence_range::SEMI_AXIS_MIN,
+        e.map(|e| e.semi_minor)
+    );
+    set_opt!(
+        d,
+        set_major_orientation,
+        set_major_orientation_invalid,
+        e.and_then(|e| angle_deg(e.major_axis))
+    );
+    set_confidence!(
+        d,
+        set_speed_conf,
+        set_speed_conf_special,
+        SpeedConf,
+        "SpeedConf",
+        confidence_range::SPEED_MIN,
+        o.confidence.speed
+    );
+    d.seal(counter);
+    Ok(d.to_frame())
+}
+
 macro_rules! encode_list {
-    ($(#[$doc:meta])* $fn:ident, $obj:ty, $hdr:ident, $a:ident, $b:ident) => {
+    ($(#[$doc:meta])* $fn:ident, $obj:ty, $hdr:ident, $a:ident, $b:ident, [$($detail:ident),*]) => {
         $(#[$doc])*
         pub fn $fn(now: Instant, objects: &[$obj], counter: u8) -> Result<ListFrames, RangeError> {
             let mut frames = ListFrames::new();
@@ -159,6 +316,7 @@ macro_rules! encode_list {
                 b.seal(counter);
                 let _ = frames.push(a.to_frame());
                 let _ = frames.push(b.to_frame());
+                $(let _ = frames.push($detail(o, i as u8, counter)?);)*
             }
             Ok(frames)
         }
@@ -166,7 +324,7 @@ macro_rules! encode_list {
 }
 
 encode_list!(
-    /// The sensor fusion's list for the cycle at `now`: header, then A and B per object.
+    /// The sensor fusion's list for the cycle at `now`: header, then A, B and C per object.
     /// At most 8 objects go out (the rest are cut: the producer keeps the nearest);
     /// ids must be ≤ 254 and ages 0…1000 ms.
     ///
@@ -176,10 +334,11 @@ encode_list!(
     /// let frames = encode_sensor_list(Instant::from_millis(10), &[], 0).unwrap();
     /// assert_eq!(frames.len(), 1);
     /// ```
-    encode_sensor_list, SensorObject, SensorListHeader, SensorObjA, SensorObjB
+    encode_sensor_list, SensorObject, SensorListHeader, SensorObjA, SensorObjB, [sensor_c]
 );
 encode_list!(
-    /// The V2X unit's list for the cycle at `now`, laid out like [`encode_sensor_list`].
+    /// The V2X unit's list for the cycle at `now`, laid out like [`encode_sensor_list`], with
+    /// A, B, C and D per object.
     ///
     /// ```
     /// use brake_can_bridge::encode::encode_v2x_list;
@@ -187,7 +346,7 @@ encode_list!(
     /// let frames = encode_v2x_list(Instant::from_millis(10), &[], 0).unwrap();
     /// assert_eq!(frames.len(), 1);
     /// ```
-    encode_v2x_list, V2xObject, V2xListHeader, V2xObjA, V2xObjB
+    encode_v2x_list, V2xObject, V2xListHeader, V2xObjA, V2xObjB, [v2x_c, v2x_d]
 );
 
 /// Every input frame of one cycle, in transmission order.
@@ -324,6 +483,14 @@ fn encode_status(out: &Outputs, counter: u8) -> Result<ControllerStatus, RangeEr
 /// let frames = encode_outputs(&out, FaultState::Ok, 7).unwrap();
 /// let m = BrakeRequest::from_bytes(embedded_can::Frame::data(&frames.brake_request)).unwrap();
 /// assert_eq!((m.stage(), m.target_decel(), m.jerk()), (Some(Stage::Emergency), Some(9.0), Some(45.0)));
+/// // Each reported fault has a signal of its own.
+/// use brake_can_bridge::messages::{FaultEgoSpeed, FaultSensor};
+/// let mut out = out;
+/// out.diagnostics.faults.ego_speed = true;
+/// let frames = encode_outputs(&out, FaultState::Ok, 8).unwrap();
+/// let m = BrakeRequest::from_bytes(embedded_can::Frame::data(&frames.brake_request)).unwrap();
+/// assert_eq!((m.fault_ego_speed(), m.fault_sensor()), (Some(FaultEgoSpeed::Fault), Some(FaultSensor::Ok)));
+/// assert_eq!(m.fault_state(), Some(FaultState::Fault));
 /// ```
 pub fn encode_outputs(
     out: &Outputs,
@@ -337,8 +504,32 @@ pub fn encode_outputs(
         BrakeLevel::Partial => Stage::Partial,
         BrakeLevel::Emergency => Stage::Emergency,
     };
+    // The reported (qualified) faults, one signal each: zero bits when none.
+    let f = &out.diagnostics.faults;
     m.set_stage(stage)
-        .set_fault_state(fault.max(fault_state_of(out.diagnostics.faults.health())))
+        .set_fault_state(fault.max(fault_state_of(f.health())))
+        .set_fault_ego(if f.ego { FaultEgo::Fault } else { FaultEgo::Ok })
+        .set_fault_sensor(if f.sensor {
+            FaultSensor::Fault
+        } else {
+            FaultSensor::Ok
+        })
+        .set_fault_v2x(if f.v2x { FaultV2x::Fault } else { FaultV2x::Ok })
+        .set_fault_driver(if f.driver {
+            FaultDriver::Fault
+        } else {
+            FaultDriver::Ok
+        })
+        .set_fault_actuator(if f.actuator {
+            FaultActuator::Fault
+        } else {
+            FaultActuator::Ok
+        })
+        .set_fault_ego_speed(if f.ego_speed {
+            FaultEgoSpeed::Fault
+        } else {
+            FaultEgoSpeed::Ok
+        })
         .set_target_decel(r.target_decel)?
         .set_jerk(r.jerk)?
         .seal(counter);

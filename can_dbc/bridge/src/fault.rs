@@ -17,8 +17,8 @@
 
 use crate::frame::{pad8, CanFrame};
 use crate::messages::{
-    DriverInputs, EgoMotion, EgoPose, SensorListHeader, SensorObjA, SensorObjB, V2xListHeader,
-    V2xObjA, V2xObjB,
+    DriverInputs, EgoMotion, EgoPose, SensorListHeader, SensorObjA, SensorObjB, SensorObjC,
+    V2xListHeader, V2xObjA, V2xObjB, V2xObjC, V2xObjD,
 };
 use controller::io::{BrakeLevel, Inputs};
 use controller::time::Instant;
@@ -64,8 +64,19 @@ impl Message {
             Message::EgoMotion => &[EgoMotion::ID],
             Message::EgoPose => &[EgoPose::ID],
             Message::DriverInputs => &[DriverInputs::ID],
-            Message::SensorList => &[SensorListHeader::ID, SensorObjA::ID, SensorObjB::ID],
-            Message::V2xList => &[V2xListHeader::ID, V2xObjA::ID, V2xObjB::ID],
+            Message::SensorList => &[
+                SensorListHeader::ID,
+                SensorObjA::ID,
+                SensorObjB::ID,
+                SensorObjC::ID,
+            ],
+            Message::V2xList => &[
+                V2xListHeader::ID,
+                V2xObjA::ID,
+                V2xObjB::ID,
+                V2xObjC::ID,
+                V2xObjD::ID,
+            ],
         };
         ids.contains(&id)
     }

@@ -42,6 +42,9 @@ fn v2x_threat(now: Instant) -> Inputs {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         })
         .unwrap();
     w
@@ -59,6 +62,8 @@ fn sensor_threat(now: Instant) -> Inputs {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            accel: None,
+            existence: None,
         })
         .unwrap();
     w
@@ -236,8 +241,8 @@ fn repeated_counter_is_rejected() {
         .count();
     assert_eq!(
         (counter, orphan),
-        (5, 2),
-        "3 single messages and 2 headers; the 2 object frames have no list"
+        (5, 4),
+        "3 single messages and 2 headers; the object's 4 frames (A, B, C, D) have no list"
     );
     assert!(
         inputs.v2x.is_empty(),
@@ -249,7 +254,7 @@ fn repeated_counter_is_rejected() {
     );
     assert_eq!(level, BrakeLevel::None);
     let c = rig.counters();
-    assert_eq!((c.counter, c.inconsistent, c.rejected_frames()), (5, 2, 7));
+    assert_eq!((c.counter, c.inconsistent, c.rejected_frames()), (5, 4, 9));
 }
 
 #[test]

@@ -50,7 +50,15 @@ fn every_message_is_cyclic_protected_and_every_value_signal_has_an_invalid_value
         assert!(m.e2e, "{} carries AliveCounter and Crc", m.name);
         for s in m.signals {
             let exempt = matches!(s.name, "Crc" | "AliveCounter" | "ObjIndex");
-            assert!(exempt || s.invalid.is_some(), "{}.{}", m.name, s.name);
+            // A value table naming every code of the field leaves none for an invalid value
+            // (`V2xObjC.Message`, `V2xObjC.StationType`).
+            let every_code = (0..1i64 << s.len).all(|raw| s.choices.iter().any(|(v, _)| *v == raw));
+            assert!(
+                exempt || s.invalid.is_some() || (every_code && !s.signed),
+                "{}.{}",
+                m.name,
+                s.name
+            );
         }
     }
 }
@@ -64,7 +72,15 @@ fn object_lists_carry_the_controllers_capacity() {
             controller::MAX_V2X_OBJECTS as i64
         );
     }
-    for name in ["V2xObjA", "V2xObjB", "SensorObjA", "SensorObjB"] {
+    for name in [
+        "V2xObjA",
+        "V2xObjB",
+        "V2xObjC",
+        "V2xObjD",
+        "SensorObjA",
+        "SensorObjB",
+        "SensorObjC",
+    ] {
         let m = MESSAGES.iter().find(|m| m.name == name).unwrap();
         assert_eq!(
             m.signal("ObjIndex").unwrap().raw_max + 1,
@@ -80,7 +96,27 @@ fn heading_limit_matches_the_dbc() {
     assert_eq!((h.min, h.max), (-3.1415, 3.1415));
 }
 
-/// 39 frames per 10 ms at full capacity: 52.7 % of 1 Mbit/s with worst-case stuffing.
+/// The confidence ranges the bridge codes with are the DBC's.
+#[test]
+fn confidence_ranges_match_the_dbc() {
+    use brake_can_bridge::adapter::confidence_range as r;
+    let range = |m: &str, s: &str| {
+        let m = MESSAGES.iter().find(|x| x.name == m).unwrap();
+        let s = m.signal(s).unwrap();
+        (s.min, s.max)
+    };
+    assert_eq!(
+        range("V2xObjC", "HeadingConf"),
+        (r::HEADING_DEG_MIN, r::HEADING_DEG_MAX)
+    );
+    for s in ["SemiMajor", "SemiMinor"] {
+        assert_eq!(range("V2xObjD", s), (r::SEMI_AXIS_MIN, r::SEMI_AXIS_MAX));
+    }
+    assert_eq!(range("V2xObjD", "SpeedConf"), (r::SPEED_MIN, r::SPEED_MAX));
+}
+
+/// 63 frames per 10 ms at full capacity (3 + 4 per V2X object, 2 + 3 per sensor object of
+/// each list, plus 5 single messages): 85.1 % of 1 Mbit/s with worst-case stuffing.
 #[test]
 fn worst_case_bus_load_is_known() {
     let frames: u32 = MESSAGES.iter().map(|m| frames_per_cycle(m)).sum();
@@ -89,6 +125,6 @@ fn worst_case_bus_load_is_known() {
         .map(|m| frames_per_cycle(m) * worst_case_bits(u32::from(m.dlc)))
         .sum();
     let load = f64::from(bits) / (f64::from(BAUDRATE) * 0.010);
-    assert_eq!((frames, worst_case_bits(8), BAUDRATE), (39, 135, 1_000_000));
-    assert!((load - 0.5265).abs() < 1e-4, "{load}");
+    assert_eq!((frames, worst_case_bits(8), BAUDRATE), (63, 135, 1_000_000));
+    assert!((load - 0.8505).abs() < 1e-4, "{load}");
 }

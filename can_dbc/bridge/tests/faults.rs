@@ -39,6 +39,9 @@ fn world(cycle: i64) -> Inputs {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         };
         w.v2x.push(o).unwrap();
     }
@@ -51,6 +54,8 @@ fn world(cycle: i64) -> Inputs {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            accel: None,
+            existence: None,
         };
         w.sensor.push(o).unwrap();
     }
@@ -147,7 +152,8 @@ fn frames_delayed_by_one_cycle_arrive_late_and_the_lists_still_assemble() {
         2,
         50,
     );
-    assert_eq!(link.fault_stats().unwrap().delayed, 50 * 15);
+    // 22 frames a cycle: 3 singles, the sensor list (1 + 3 × 3), the V2X list (1 + 2 × 4).
+    assert_eq!(link.fault_stats().unwrap().delayed, 50 * 22);
     assert!(
         read[0].timeouts.sensor,
         "nothing arrived in the first cycle"
@@ -173,7 +179,8 @@ fn a_silent_sensor_list_times_out_and_comes_back() {
     assert!(read
         .iter()
         .all(|r| !r.timeouts.v2x && r.ego.speed.is_finite()));
-    assert_eq!(link.fault_stats().unwrap().silenced, 20 * 7);
+    // 20 cycles of the sensor list: its header and A, B, C of three objects.
+    assert_eq!(link.fault_stats().unwrap().silenced, 20 * 10);
 }
 
 #[test]
@@ -226,6 +233,8 @@ fn a_dead_actuator_ignores_requests_from_the_first_one_on_and_the_controller_say
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            accel: None,
+            existence: None,
         })
         .unwrap();
     let mut faults = Vec::new();

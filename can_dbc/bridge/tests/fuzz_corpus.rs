@@ -13,7 +13,7 @@ fn corpus_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/frames")
 }
 
-/// Three cycles of a crossing with one V2X and one sensor object: 9 frames each.
+/// Three cycles of a crossing with one V2X and one sensor object: 12 frames each.
 fn valid_cycles() -> Vec<u8> {
     let mut world = Inputs::default();
     world.ego.speed = 10.0;
@@ -25,6 +25,9 @@ fn valid_cycles() -> Vec<u8> {
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        motion: Default::default(),
+        confidence: Default::default(),
+        origin: Default::default(),
     };
     world.v2x.push(object(1)).unwrap();
     let o = object(2);
@@ -38,6 +41,8 @@ fn valid_cycles() -> Vec<u8> {
             length: o.length,
             width: o.width,
             class: o.class,
+            accel: None,
+            existence: None,
         })
         .unwrap();
     let mut enc = VehicleEncoder::new();
@@ -67,7 +72,7 @@ fn generated_seeds_are_current() {
     );
     assert_eq!(
         run(&now),
-        27,
+        36,
         "every frame of three clean cycles is accepted"
     );
 }
@@ -108,7 +113,7 @@ fn corrupted_seeds_are_rejected() {
 #[test]
 fn known_seeds_give_known_results() {
     let accepted = |name: &str| run(&std::fs::read(corpus_dir().join(name)).unwrap());
-    assert_eq!(accepted("valid_cycles"), 27);
+    assert_eq!(accepted("valid_cycles"), 36);
     assert_eq!(accepted("truncated"), 12, "only whole records count");
     assert_eq!(
         accepted("silent_gap"),

@@ -109,6 +109,9 @@ fn v2x(f: Fields) -> V2xObject {
         length,
         width,
         class,
+        motion: Default::default(),
+        confidence: Default::default(),
+        origin: Default::default(),
     }
 }
 
@@ -122,6 +125,8 @@ fn sensor(f: Fields) -> SensorObject {
         length: o.length,
         width: o.width,
         class: o.class,
+        accel: None,
+        existence: None,
     }
 }
 

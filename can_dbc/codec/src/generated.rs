@@ -65,7 +65,7 @@ impl TryFrom<u8> for Stage {
     }
 }
 
-/// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost) or the brake does not answer.
+/// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost, or with an implausible ego speed) or the brake does not answer. Reported after qualification (see FaultEgo).
 ///
 /// The value table (`VAL_`) of `BrakeRequest.FaultState`: raw 0 `Ok`, 1 `Degraded`, 2 `Fault`.
 /// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
@@ -123,6 +123,348 @@ impl TryFrom<u8> for FaultState {
 
     fn try_from(raw: u8) -> Result<Self, RangeError> {
         Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultState" })
+    }
+}
+
+/// Reported fault (qualified: held 0.1 s, cleared after 1 s absent): the ego state is unusable (timed out, NaN or out of range).
+///
+/// The value table (`VAL_`) of `BrakeRequest.FaultEgo`: raw 0 `Ok`, 1 `Fault`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_fault_ego_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum FaultEgo {
+    /// `Ok`, raw 0.
+    Ok = 0,
+    /// `Fault`, raw 1.
+    Fault = 1,
+}
+
+impl FaultEgo {
+    /// Every variant, by raw value.
+    pub const ALL: [FaultEgo; 2] = [FaultEgo::Ok, FaultEgo::Fault];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(FaultEgo::Ok),
+            1 => Some(FaultEgo::Fault),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultEgo::Ok => "Ok",
+            FaultEgo::Fault => "Fault",
+        }
+    }
+}
+
+impl From<FaultEgo> for u8 {
+    fn from(v: FaultEgo) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for FaultEgo {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultEgo" })
+    }
+}
+
+/// Reported fault (qualified as FaultEgo): the sensor object list timed out.
+///
+/// The value table (`VAL_`) of `BrakeRequest.FaultSensor`: raw 0 `Ok`, 1 `Fault`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_fault_sensor_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum FaultSensor {
+    /// `Ok`, raw 0.
+    Ok = 0,
+    /// `Fault`, raw 1.
+    Fault = 1,
+}
+
+impl FaultSensor {
+    /// Every variant, by raw value.
+    pub const ALL: [FaultSensor; 2] = [FaultSensor::Ok, FaultSensor::Fault];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(FaultSensor::Ok),
+            1 => Some(FaultSensor::Fault),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultSensor::Ok => "Ok",
+            FaultSensor::Fault => "Fault",
+        }
+    }
+}
+
+impl From<FaultSensor> for u8 {
+    fn from(v: FaultSensor) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for FaultSensor {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultSensor" })
+    }
+}
+
+/// Reported fault (qualified as FaultEgo): the V2X object list timed out.
+///
+/// The value table (`VAL_`) of `BrakeRequest.FaultV2x`: raw 0 `Ok`, 1 `Fault`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_fault_v2x_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum FaultV2x {
+    /// `Ok`, raw 0.
+    Ok = 0,
+    /// `Fault`, raw 1.
+    Fault = 1,
+}
+
+impl FaultV2x {
+    /// Every variant, by raw value.
+    pub const ALL: [FaultV2x; 2] = [FaultV2x::Ok, FaultV2x::Fault];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(FaultV2x::Ok),
+            1 => Some(FaultV2x::Fault),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultV2x::Ok => "Ok",
+            FaultV2x::Fault => "Fault",
+        }
+    }
+}
+
+impl From<FaultV2x> for u8 {
+    fn from(v: FaultV2x) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for FaultV2x {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultV2x" })
+    }
+}
+
+/// Reported fault (qualified as FaultEgo): the driver inputs are unusable.
+///
+/// The value table (`VAL_`) of `BrakeRequest.FaultDriver`: raw 0 `Ok`, 1 `Fault`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_fault_driver_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum FaultDriver {
+    /// `Ok`, raw 0.
+    Ok = 0,
+    /// `Fault`, raw 1.
+    Fault = 1,
+}
+
+impl FaultDriver {
+    /// Every variant, by raw value.
+    pub const ALL: [FaultDriver; 2] = [FaultDriver::Ok, FaultDriver::Fault];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(FaultDriver::Ok),
+            1 => Some(FaultDriver::Fault),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultDriver::Ok => "Ok",
+            FaultDriver::Fault => "Fault",
+        }
+    }
+}
+
+impl From<FaultDriver> for u8 {
+    fn from(v: FaultDriver) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for FaultDriver {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultDriver" })
+    }
+}
+
+/// Reported fault, latched until a new ignition cycle: the brake did not answer a request.
+///
+/// The value table (`VAL_`) of `BrakeRequest.FaultActuator`: raw 0 `Ok`, 1 `Fault`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_fault_actuator_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum FaultActuator {
+    /// `Ok`, raw 0.
+    Ok = 0,
+    /// `Fault`, raw 1.
+    Fault = 1,
+}
+
+impl FaultActuator {
+    /// Every variant, by raw value.
+    pub const ALL: [FaultActuator; 2] = [FaultActuator::Ok, FaultActuator::Fault];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(FaultActuator::Ok),
+            1 => Some(FaultActuator::Fault),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultActuator::Ok => "Ok",
+            FaultActuator::Fault => "Fault",
+        }
+    }
+}
+
+impl From<FaultActuator> for u8 {
+    fn from(v: FaultActuator) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for FaultActuator {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultActuator" })
+    }
+}
+
+/// Reported fault, latched until a new ignition cycle: the ego speed is implausible against the ego's longitudinal acceleration (frozen or jumping); the ego state is then unusable.
+///
+/// The value table (`VAL_`) of `BrakeRequest.FaultEgoSpeed`: raw 0 `Ok`, 1 `Fault`.
+/// Raw 3 (`Invalid`) is the signal's invalid value (`GenSigInvalidValue`), not a variant:
+/// the getter's `None`, written by `set_fault_ego_speed_invalid`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum FaultEgoSpeed {
+    /// `Ok`, raw 0.
+    Ok = 0,
+    /// `Fault`, raw 1.
+    Fault = 1,
+}
+
+impl FaultEgoSpeed {
+    /// Every variant, by raw value.
+    pub const ALL: [FaultEgoSpeed; 2] = [FaultEgoSpeed::Ok, FaultEgoSpeed::Fault];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (the invalid value 3 included).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(FaultEgoSpeed::Ok),
+            1 => Some(FaultEgoSpeed::Fault),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultEgoSpeed::Ok => "Ok",
+            FaultEgoSpeed::Fault => "Fault",
+        }
+    }
+}
+
+impl From<FaultEgoSpeed> for u8 {
+    fn from(v: FaultEgoSpeed) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for FaultEgoSpeed {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "FaultEgoSpeed" })
     }
 }
 
@@ -196,6 +538,538 @@ impl TryFrom<u8> for Class {
 
     fn try_from(raw: u8) -> Result<Self, RangeError> {
         Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "Class" })
+    }
+}
+
+/// Special values of `LongAccel`, outside its range [-16, 16].
+///
+/// The value table (`VAL_`) of `SensorObjC.LongAccel`, `V2xObjC.LongAccel`: raw 161 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`long_accel()`) returns `None` for them; `long_accel_special()` returns the
+/// variant and `set_long_accel_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum LongAccel {
+    /// `Unavailable`, raw 161.
+    Unavailable,
+}
+
+impl LongAccel {
+    /// Every variant, by raw value.
+    pub const ALL: [LongAccel; 1] = [LongAccel::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            LongAccel::Unavailable => 161,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            161 => Some(LongAccel::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            LongAccel::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Special values of `Existence`, outside its range [0, 100].
+///
+/// The value table (`VAL_`) of `SensorObjC.Existence`: raw 127 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`existence()`) returns `None` for them; `existence_special()` returns the
+/// variant and `set_existence_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Existence {
+    /// `Unavailable`, raw 127.
+    Unavailable,
+}
+
+impl Existence {
+    /// Every variant, by raw value.
+    pub const ALL: [Existence; 1] = [Existence::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            Existence::Unavailable => 127,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            127 => Some(Existence::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Existence::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Special values of `Heading`, outside its range [0, 359.9].
+///
+/// The value table (`VAL_`) of `V2xObjC.Heading`: raw 4095 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`heading()`) returns `None` for them; `heading_special()` returns the
+/// variant and `set_heading_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Heading {
+    /// `Unavailable`, raw 4095.
+    Unavailable,
+}
+
+impl Heading {
+    /// Every variant, by raw value.
+    pub const ALL: [Heading; 1] = [Heading::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            Heading::Unavailable => 4095,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            4095 => Some(Heading::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Heading::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Special values of `YawRate`, outside its range [-327.66, 327.66].
+///
+/// The value table (`VAL_`) of `V2xObjC.YawRate`: raw 32767 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`yaw_rate()`) returns `None` for them; `yaw_rate_special()` returns the
+/// variant and `set_yaw_rate_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum YawRate {
+    /// `Unavailable`, raw 32767.
+    Unavailable,
+}
+
+impl YawRate {
+    /// Every variant, by raw value.
+    pub const ALL: [YawRate; 1] = [YawRate::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            YawRate::Unavailable => 32767,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            32767 => Some(YawRate::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            YawRate::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Special values of `HeadingConf`, outside its range [0.1, 12.5].
+///
+/// The value table (`VAL_`) of `V2xObjC.HeadingConf`: raw 126 `OutOfRange`, 127 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`heading_conf()`) returns `None` for them; `heading_conf_special()` returns the
+/// variant and `set_heading_conf_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum HeadingConf {
+    /// `OutOfRange`, raw 126.
+    OutOfRange,
+    /// `Unavailable`, raw 127.
+    Unavailable,
+}
+
+impl HeadingConf {
+    /// Every variant, by raw value.
+    pub const ALL: [HeadingConf; 2] = [HeadingConf::OutOfRange, HeadingConf::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            HeadingConf::OutOfRange => 126,
+            HeadingConf::Unavailable => 127,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            126 => Some(HeadingConf::OutOfRange),
+            127 => Some(HeadingConf::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            HeadingConf::OutOfRange => "OutOfRange",
+            HeadingConf::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Message that reported the object: its own CAM or another station's CPM.
+///
+/// The value table (`VAL_`) of `V2xObjC.Message`: raw 0 `Cam`, 1 `Cpm`.
+/// The table names every code of the field, so the signal has no invalid value:
+/// the getter returns a variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum V2xObjCMessage {
+    /// `Cam`, raw 0.
+    Cam = 0,
+    /// `Cpm`, raw 1.
+    Cpm = 1,
+}
+
+impl V2xObjCMessage {
+    /// Every variant, by raw value.
+    pub const ALL: [V2xObjCMessage; 2] = [V2xObjCMessage::Cam, V2xObjCMessage::Cpm];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (every code of the field is one).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(V2xObjCMessage::Cam),
+            1 => Some(V2xObjCMessage::Cpm),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            V2xObjCMessage::Cam => "Cam",
+            V2xObjCMessage::Cpm => "Cpm",
+        }
+    }
+}
+
+impl From<V2xObjCMessage> for u8 {
+    fn from(v: V2xObjCMessage) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for V2xObjCMessage {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "Message" })
+    }
+}
+
+/// Type of the sending station (TS 102 894-2 StationType).
+///
+/// The value table (`VAL_`) of `V2xObjC.StationType`: raw 0 `Unknown`, 1 `Pedestrian`, 2 `Cyclist`, 3 `Moped`, 4 `Motorcycle`, 5 `PassengerCar`, 6 `Bus`, 7 `LightTruck`, 8 `HeavyTruck`, 9 `Trailer`, 10 `SpecialVehicle`, 11 `Tram`, 12 `LightVruVehicle`, 13 `Animal`, 14 `Agricultural`, 15 `RoadSideUnit`.
+/// The table names every code of the field, so the signal has no invalid value:
+/// the getter returns a variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum StationType {
+    /// `Unknown`, raw 0.
+    Unknown = 0,
+    /// `Pedestrian`, raw 1.
+    Pedestrian = 1,
+    /// `Cyclist`, raw 2.
+    Cyclist = 2,
+    /// `Moped`, raw 3.
+    Moped = 3,
+    /// `Motorcycle`, raw 4.
+    Motorcycle = 4,
+    /// `PassengerCar`, raw 5.
+    PassengerCar = 5,
+    /// `Bus`, raw 6.
+    Bus = 6,
+    /// `LightTruck`, raw 7.
+    LightTruck = 7,
+    /// `HeavyTruck`, raw 8.
+    HeavyTruck = 8,
+    /// `Trailer`, raw 9.
+    Trailer = 9,
+    /// `SpecialVehicle`, raw 10.
+    SpecialVehicle = 10,
+    /// `Tram`, raw 11.
+    Tram = 11,
+    /// `LightVruVehicle`, raw 12.
+    LightVruVehicle = 12,
+    /// `Animal`, raw 13.
+    Animal = 13,
+    /// `Agricultural`, raw 14.
+    Agricultural = 14,
+    /// `RoadSideUnit`, raw 15.
+    RoadSideUnit = 15,
+}
+
+impl StationType {
+    /// Every variant, by raw value.
+    pub const ALL: [StationType; 16] = [StationType::Unknown, StationType::Pedestrian, StationType::Cyclist, StationType::Moped, StationType::Motorcycle, StationType::PassengerCar, StationType::Bus, StationType::LightTruck, StationType::HeavyTruck, StationType::Trailer, StationType::SpecialVehicle, StationType::Tram, StationType::LightVruVehicle, StationType::Animal, StationType::Agricultural, StationType::RoadSideUnit];
+
+    /// The raw value.
+    pub const fn raw(self) -> u8 {
+        self as u8
+    }
+
+    /// The variant of `raw`; `None` for a value the table does not name as valid
+    /// (every code of the field is one).
+    pub const fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(StationType::Unknown),
+            1 => Some(StationType::Pedestrian),
+            2 => Some(StationType::Cyclist),
+            3 => Some(StationType::Moped),
+            4 => Some(StationType::Motorcycle),
+            5 => Some(StationType::PassengerCar),
+            6 => Some(StationType::Bus),
+            7 => Some(StationType::LightTruck),
+            8 => Some(StationType::HeavyTruck),
+            9 => Some(StationType::Trailer),
+            10 => Some(StationType::SpecialVehicle),
+            11 => Some(StationType::Tram),
+            12 => Some(StationType::LightVruVehicle),
+            13 => Some(StationType::Animal),
+            14 => Some(StationType::Agricultural),
+            15 => Some(StationType::RoadSideUnit),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            StationType::Unknown => "Unknown",
+            StationType::Pedestrian => "Pedestrian",
+            StationType::Cyclist => "Cyclist",
+            StationType::Moped => "Moped",
+            StationType::Motorcycle => "Motorcycle",
+            StationType::PassengerCar => "PassengerCar",
+            StationType::Bus => "Bus",
+            StationType::LightTruck => "LightTruck",
+            StationType::HeavyTruck => "HeavyTruck",
+            StationType::Trailer => "Trailer",
+            StationType::SpecialVehicle => "SpecialVehicle",
+            StationType::Tram => "Tram",
+            StationType::LightVruVehicle => "LightVruVehicle",
+            StationType::Animal => "Animal",
+            StationType::Agricultural => "Agricultural",
+            StationType::RoadSideUnit => "RoadSideUnit",
+        }
+    }
+}
+
+impl From<StationType> for u8 {
+    fn from(v: StationType) -> u8 {
+        v.raw()
+    }
+}
+
+/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.
+impl TryFrom<u8> for StationType {
+    type Error = RangeError;
+
+    fn try_from(raw: u8) -> Result<Self, RangeError> {
+        Self::from_raw(raw).ok_or(RangeError::OutOfRange { signal: "StationType" })
+    }
+}
+
+/// Special values of `SemiMajor`, outside its range [0, 40.93].
+///
+/// The value table (`VAL_`) of `V2xObjD.SemiMajor`: raw 4094 `OutOfRange`, 4095 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`semi_major()`) returns `None` for them; `semi_major_special()` returns the
+/// variant and `set_semi_major_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SemiMajor {
+    /// `OutOfRange`, raw 4094.
+    OutOfRange,
+    /// `Unavailable`, raw 4095.
+    Unavailable,
+}
+
+impl SemiMajor {
+    /// Every variant, by raw value.
+    pub const ALL: [SemiMajor; 2] = [SemiMajor::OutOfRange, SemiMajor::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            SemiMajor::OutOfRange => 4094,
+            SemiMajor::Unavailable => 4095,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            4094 => Some(SemiMajor::OutOfRange),
+            4095 => Some(SemiMajor::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SemiMajor::OutOfRange => "OutOfRange",
+            SemiMajor::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Special values of `SemiMinor`, outside its range [0, 40.93].
+///
+/// The value table (`VAL_`) of `V2xObjD.SemiMinor`: raw 4094 `OutOfRange`, 4095 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`semi_minor()`) returns `None` for them; `semi_minor_special()` returns the
+/// variant and `set_semi_minor_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SemiMinor {
+    /// `OutOfRange`, raw 4094.
+    OutOfRange,
+    /// `Unavailable`, raw 4095.
+    Unavailable,
+}
+
+impl SemiMinor {
+    /// Every variant, by raw value.
+    pub const ALL: [SemiMinor; 2] = [SemiMinor::OutOfRange, SemiMinor::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            SemiMinor::OutOfRange => 4094,
+            SemiMinor::Unavailable => 4095,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            4094 => Some(SemiMinor::OutOfRange),
+            4095 => Some(SemiMinor::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SemiMinor::OutOfRange => "OutOfRange",
+            SemiMinor::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Special values of `MajorOrientation`, outside its range [0, 359.9].
+///
+/// The value table (`VAL_`) of `V2xObjD.MajorOrientation`: raw 4095 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`major_orientation()`) returns `None` for them; `major_orientation_special()` returns the
+/// variant and `set_major_orientation_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum MajorOrientation {
+    /// `Unavailable`, raw 4095.
+    Unavailable,
+}
+
+impl MajorOrientation {
+    /// Every variant, by raw value.
+    pub const ALL: [MajorOrientation; 1] = [MajorOrientation::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            MajorOrientation::Unavailable => 4095,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            4095 => Some(MajorOrientation::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            MajorOrientation::Unavailable => "Unavailable",
+        }
+    }
+}
+
+/// Special values of `SpeedConf`, outside its range [0.01, 1.25].
+///
+/// The value table (`VAL_`) of `V2xObjD.SpeedConf`: raw 126 `OutOfRange`, 127 `Unavailable` (the invalid value, `GenSigInvalidValue`).
+/// The value getter (`speed_conf()`) returns `None` for them; `speed_conf_special()` returns the
+/// variant and `set_speed_conf_special` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SpeedConf {
+    /// `OutOfRange`, raw 126.
+    OutOfRange,
+    /// `Unavailable`, raw 127.
+    Unavailable,
+}
+
+impl SpeedConf {
+    /// Every variant, by raw value.
+    pub const ALL: [SpeedConf; 2] = [SpeedConf::OutOfRange, SpeedConf::Unavailable];
+
+    /// The raw value.
+    pub const fn raw(self) -> i64 {
+        match self {
+            SpeedConf::OutOfRange => 126,
+            SpeedConf::Unavailable => 127,
+        }
+    }
+
+    /// The variant of `raw`; `None` for a raw value the table does not name.
+    pub const fn from_raw(raw: i64) -> Option<Self> {
+        match raw {
+            126 => Some(SpeedConf::OutOfRange),
+            127 => Some(SpeedConf::Unavailable),
+            _ => None,
+        }
+    }
+
+    /// The value's name in the DBC.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SpeedConf::OutOfRange => "OutOfRange",
+            SpeedConf::Unavailable => "Unavailable",
+        }
     }
 }
 
@@ -350,6 +1224,12 @@ impl BrakeRequest {
     const SIG_FAULT_STATE: SignalMeta = SignalMeta { name: "FaultState", start: 14, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 2.0_f32, raw_min: 0, raw_max: 2, invalid: Some(3), unit: "", choices: &[(0, "Ok"), (1, "Degraded"), (2, "Fault"), (3, "Invalid")] };
     const SIG_TARGET_DECEL: SignalMeta = SignalMeta { name: "TargetDecel", start: 16, len: 11, signed: false, factor: 0.01_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(100.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 20.0_f32, raw_min: 0, raw_max: 2000, invalid: Some(2047), unit: "m/s^2", choices: &[] };
     const SIG_JERK: SignalMeta = SignalMeta { name: "Jerk", start: 27, len: 10, signed: false, factor: 0.1_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(10.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 100.0_f32, raw_min: 0, raw_max: 1000, invalid: Some(1023), unit: "m/s^3", choices: &[] };
+    const SIG_FAULT_EGO: SignalMeta = SignalMeta { name: "FaultEgo", start: 37, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: Some(3), unit: "", choices: &[(0, "Ok"), (1, "Fault"), (3, "Invalid")] };
+    const SIG_FAULT_SENSOR: SignalMeta = SignalMeta { name: "FaultSensor", start: 39, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: Some(3), unit: "", choices: &[(0, "Ok"), (1, "Fault"), (3, "Invalid")] };
+    const SIG_FAULT_V2X: SignalMeta = SignalMeta { name: "FaultV2x", start: 41, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: Some(3), unit: "", choices: &[(0, "Ok"), (1, "Fault"), (3, "Invalid")] };
+    const SIG_FAULT_DRIVER: SignalMeta = SignalMeta { name: "FaultDriver", start: 43, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: Some(3), unit: "", choices: &[(0, "Ok"), (1, "Fault"), (3, "Invalid")] };
+    const SIG_FAULT_ACTUATOR: SignalMeta = SignalMeta { name: "FaultActuator", start: 45, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: Some(3), unit: "", choices: &[(0, "Ok"), (1, "Fault"), (3, "Invalid")] };
+    const SIG_FAULT_EGO_SPEED: SignalMeta = SignalMeta { name: "FaultEgoSpeed", start: 47, len: 2, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: Some(3), unit: "", choices: &[(0, "Ok"), (1, "Fault"), (3, "Invalid")] };
     /// The DBC's description of this message.
     pub const META: &'static MessageMeta = &MessageMeta {
         name: "BrakeRequest", id: 256, dlc: 8, cycle_ms: 10, e2e: true, sender: "BrakeCtrl", comment: "Brake request to the brake system: the controller's one request per cycle.",
@@ -360,6 +1240,12 @@ impl BrakeRequest {
             Self::SIG_FAULT_STATE,
             Self::SIG_TARGET_DECEL,
             Self::SIG_JERK,
+            Self::SIG_FAULT_EGO,
+            Self::SIG_FAULT_SENSOR,
+            Self::SIG_FAULT_V2X,
+            Self::SIG_FAULT_DRIVER,
+            Self::SIG_FAULT_ACTUATOR,
+            Self::SIG_FAULT_EGO_SPEED,
         ],
     };
     /// A message with every signal at its invalid value (counters and CRC at 0).
@@ -367,9 +1253,54 @@ impl BrakeRequest {
         BrakeRequest{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| BrakeRequest { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_STAGE.read_raw(&data);
+        if !((0..=2).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "Stage" });
+        }
+        let raw = Self::SIG_FAULT_STATE.read_raw(&data);
+        if !((0..=2).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "FaultState" });
+        }
+        let raw = Self::SIG_TARGET_DECEL.read_raw(&data);
+        if !((0..=2000).contains(&raw) || raw == 2047) {
+            return Err(DecodeError::Range { signal: "TargetDecel" });
+        }
+        let raw = Self::SIG_JERK.read_raw(&data);
+        if !((0..=1000).contains(&raw) || raw == 1023) {
+            return Err(DecodeError::Range { signal: "Jerk" });
+        }
+        let raw = Self::SIG_FAULT_EGO.read_raw(&data);
+        if !((0..=1).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "FaultEgo" });
+        }
+        let raw = Self::SIG_FAULT_SENSOR.read_raw(&data);
+        if !((0..=1).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "FaultSensor" });
+        }
+        let raw = Self::SIG_FAULT_V2X.read_raw(&data);
+        if !((0..=1).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "FaultV2x" });
+        }
+        let raw = Self::SIG_FAULT_DRIVER.read_raw(&data);
+        if !((0..=1).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "FaultDriver" });
+        }
+        let raw = Self::SIG_FAULT_ACTUATOR.read_raw(&data);
+        if !((0..=1).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "FaultActuator" });
+        }
+        let raw = Self::SIG_FAULT_EGO_SPEED.read_raw(&data);
+        if !((0..=1).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "FaultEgoSpeed" });
+        }
+        Ok(BrakeRequest { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -454,7 +1385,7 @@ impl BrakeRequest {
         self
     }
 
-    /// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost) or the brake does not answer. `FaultState`: [0, 2], LSB 1, invalid raw 3; 0 = Ok; 1 = Degraded; 2 = Fault; 3 = Invalid; as [`FaultState`], `None` when invalid.
+    /// Controller health: Degraded when stage 1 is reduced (V2X list or driver inputs lost), Fault when the AEB is unavailable (ego state or sensor list lost, or with an implausible ego speed) or the brake does not answer. Reported after qualification (see FaultEgo). `FaultState`: [0, 2], LSB 1, invalid raw 3; 0 = Ok; 1 = Degraded; 2 = Fault; 3 = Invalid; as [`FaultState`], `None` when invalid.
     pub fn fault_state(&self) -> Option<FaultState> {
         let raw = Self::SIG_FAULT_STATE.read_raw(&self.data);
         u8::try_from(raw).ok().and_then(FaultState::from_raw)
@@ -529,6 +1460,144 @@ impl BrakeRequest {
         self
     }
 
+    /// Reported fault (qualified: held 0.1 s, cleared after 1 s absent): the ego state is unusable (timed out, NaN or out of range). `FaultEgo`: [0, 1], LSB 1, invalid raw 3; 0 = Ok; 1 = Fault; 3 = Invalid; as [`FaultEgo`], `None` when invalid.
+    pub fn fault_ego(&self) -> Option<FaultEgo> {
+        let raw = Self::SIG_FAULT_EGO.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(FaultEgo::from_raw)
+    }
+
+    /// Raw value of `FaultEgo`.
+    pub fn fault_ego_raw(&self) -> i64 {
+        Self::SIG_FAULT_EGO.read_raw(&self.data)
+    }
+
+    /// Sets `FaultEgo`; every variant is in range.
+    pub fn set_fault_ego(&mut self, v: FaultEgo) -> &mut Self {
+        Self::SIG_FAULT_EGO.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+    /// Marks `FaultEgo` as not available.
+    pub fn set_fault_ego_invalid(&mut self) -> &mut Self {
+        Self::SIG_FAULT_EGO.write_invalid(&mut self.data);
+        self
+    }
+
+    /// Reported fault (qualified as FaultEgo): the sensor object list timed out. `FaultSensor`: [0, 1], LSB 1, invalid raw 3; 0 = Ok; 1 = Fault; 3 = Invalid; as [`FaultSensor`], `None` when invalid.
+    pub fn fault_sensor(&self) -> Option<FaultSensor> {
+        let raw = Self::SIG_FAULT_SENSOR.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(FaultSensor::from_raw)
+    }
+
+    /// Raw value of `FaultSensor`.
+    pub fn fault_sensor_raw(&self) -> i64 {
+        Self::SIG_FAULT_SENSOR.read_raw(&self.data)
+    }
+
+    /// Sets `FaultSensor`; every variant is in range.
+    pub fn set_fault_sensor(&mut self, v: FaultSensor) -> &mut Self {
+        Self::SIG_FAULT_SENSOR.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+    /// Marks `FaultSensor` as not available.
+    pub fn set_fault_sensor_invalid(&mut self) -> &mut Self {
+        Self::SIG_FAULT_SENSOR.write_invalid(&mut self.data);
+        self
+    }
+
+    /// Reported fault (qualified as FaultEgo): the V2X object list timed out. `FaultV2x`: [0, 1], LSB 1, invalid raw 3; 0 = Ok; 1 = Fault; 3 = Invalid; as [`FaultV2x`], `None` when invalid.
+    pub fn fault_v2x(&self) -> Option<FaultV2x> {
+        let raw = Self::SIG_FAULT_V2X.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(FaultV2x::from_raw)
+    }
+
+    /// Raw value of `FaultV2x`.
+    pub fn fault_v2x_raw(&self) -> i64 {
+        Self::SIG_FAULT_V2X.read_raw(&self.data)
+    }
+
+    /// Sets `FaultV2x`; every variant is in range.
+    pub fn set_fault_v2x(&mut self, v: FaultV2x) -> &mut Self {
+        Self::SIG_FAULT_V2X.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+    /// Marks `FaultV2x` as not available.
+    pub fn set_fault_v2x_invalid(&mut self) -> &mut Self {
+        Self::SIG_FAULT_V2X.write_invalid(&mut self.data);
+        self
+    }
+
+    /// Reported fault (qualified as FaultEgo): the driver inputs are unusable. `FaultDriver`: [0, 1], LSB 1, invalid raw 3; 0 = Ok; 1 = Fault; 3 = Invalid; as [`FaultDriver`], `None` when invalid.
+    pub fn fault_driver(&self) -> Option<FaultDriver> {
+        let raw = Self::SIG_FAULT_DRIVER.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(FaultDriver::from_raw)
+    }
+
+    /// Raw value of `FaultDriver`.
+    pub fn fault_driver_raw(&self) -> i64 {
+        Self::SIG_FAULT_DRIVER.read_raw(&self.data)
+    }
+
+    /// Sets `FaultDriver`; every variant is in range.
+    pub fn set_fault_driver(&mut self, v: FaultDriver) -> &mut Self {
+        Self::SIG_FAULT_DRIVER.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+    /// Marks `FaultDriver` as not available.
+    pub fn set_fault_driver_invalid(&mut self) -> &mut Self {
+        Self::SIG_FAULT_DRIVER.write_invalid(&mut self.data);
+        self
+    }
+
+    /// Reported fault, latched until a new ignition cycle: the brake did not answer a request. `FaultActuator`: [0, 1], LSB 1, invalid raw 3; 0 = Ok; 1 = Fault; 3 = Invalid; as [`FaultActuator`], `None` when invalid.
+    pub fn fault_actuator(&self) -> Option<FaultActuator> {
+        let raw = Self::SIG_FAULT_ACTUATOR.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(FaultActuator::from_raw)
+    }
+
+    /// Raw value of `FaultActuator`.
+    pub fn fault_actuator_raw(&self) -> i64 {
+        Self::SIG_FAULT_ACTUATOR.read_raw(&self.data)
+    }
+
+    /// Sets `FaultActuator`; every variant is in range.
+    pub fn set_fault_actuator(&mut self, v: FaultActuator) -> &mut Self {
+        Self::SIG_FAULT_ACTUATOR.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+    /// Marks `FaultActuator` as not available.
+    pub fn set_fault_actuator_invalid(&mut self) -> &mut Self {
+        Self::SIG_FAULT_ACTUATOR.write_invalid(&mut self.data);
+        self
+    }
+
+    /// Reported fault, latched until a new ignition cycle: the ego speed is implausible against the ego's longitudinal acceleration (frozen or jumping); the ego state is then unusable. `FaultEgoSpeed`: [0, 1], LSB 1, invalid raw 3; 0 = Ok; 1 = Fault; 3 = Invalid; as [`FaultEgoSpeed`], `None` when invalid.
+    pub fn fault_ego_speed(&self) -> Option<FaultEgoSpeed> {
+        let raw = Self::SIG_FAULT_EGO_SPEED.read_raw(&self.data);
+        u8::try_from(raw).ok().and_then(FaultEgoSpeed::from_raw)
+    }
+
+    /// Raw value of `FaultEgoSpeed`.
+    pub fn fault_ego_speed_raw(&self) -> i64 {
+        Self::SIG_FAULT_EGO_SPEED.read_raw(&self.data)
+    }
+
+    /// Sets `FaultEgoSpeed`; every variant is in range.
+    pub fn set_fault_ego_speed(&mut self, v: FaultEgoSpeed) -> &mut Self {
+        Self::SIG_FAULT_EGO_SPEED.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+    /// Marks `FaultEgoSpeed` as not available.
+    pub fn set_fault_ego_speed_invalid(&mut self) -> &mut Self {
+        Self::SIG_FAULT_EGO_SPEED.write_invalid(&mut self.data);
+        self
+    }
+
 }
 
 impl Default for BrakeRequest {
@@ -575,9 +1644,30 @@ impl EgoMotion {
         EgoMotion{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| EgoMotion { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_SPEED.read_raw(&data);
+        if !((0..=10000).contains(&raw) || raw == 16383) {
+            return Err(DecodeError::Range { signal: "Speed" });
+        }
+        let raw = Self::SIG_LONG_ACCEL.read_raw(&data);
+        if !((-3000..=3000).contains(&raw) || raw == -4096) {
+            return Err(DecodeError::Range { signal: "LongAccel" });
+        }
+        let raw = Self::SIG_YAW_RATE.read_raw(&data);
+        if !((-2500..=2500).contains(&raw) || raw == -4096) {
+            return Err(DecodeError::Range { signal: "YawRate" });
+        }
+        let raw = Self::SIG_STEERING_ANGLE.read_raw(&data);
+        if !((-1500..=1500).contains(&raw) || raw == -2048) {
+            return Err(DecodeError::Range { signal: "SteeringAngle" });
+        }
+        Ok(EgoMotion { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -787,9 +1877,26 @@ impl EgoPose {
         EgoPose{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| EgoPose { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_POS_X.read_raw(&data);
+        if !((-130000..=130000).contains(&raw) || raw == -131072) {
+            return Err(DecodeError::Range { signal: "PosX" });
+        }
+        let raw = Self::SIG_POS_Y.read_raw(&data);
+        if !((-130000..=130000).contains(&raw) || raw == -131072) {
+            return Err(DecodeError::Range { signal: "PosY" });
+        }
+        let raw = Self::SIG_HEADING.read_raw(&data);
+        if !((-32767..=32767).contains(&raw) || raw == -32768) {
+            return Err(DecodeError::Range { signal: "Heading" });
+        }
+        Ok(EgoPose { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -973,9 +2080,26 @@ impl DriverInputs {
         DriverInputs{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| DriverInputs { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_ACCEL_PEDAL.read_raw(&data);
+        if !((0..=1000).contains(&raw) || raw == 1023) {
+            return Err(DecodeError::Range { signal: "AccelPedal" });
+        }
+        let raw = Self::SIG_BRAKE_PEDAL.read_raw(&data);
+        if !((0..=1000).contains(&raw) || raw == 1023) {
+            return Err(DecodeError::Range { signal: "BrakePedal" });
+        }
+        let raw = Self::SIG_STEERING_WHEEL_RATE.read_raw(&data);
+        if !((-30000..=30000).contains(&raw) || raw == -32768) {
+            return Err(DecodeError::Range { signal: "SteeringWheelRate" });
+        }
+        Ok(DriverInputs { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -1155,9 +2279,18 @@ impl SensorListHeader {
         SensorListHeader{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| SensorListHeader { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_NUM_OBJECTS.read_raw(&data);
+        if !((0..=8).contains(&raw) || raw == 15) {
+            return Err(DecodeError::Range { signal: "NumObjects" });
+        }
+        Ok(SensorListHeader { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -1292,9 +2425,30 @@ impl SensorObjA {
         SensorObjA{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| SensorObjA { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_CLASS.read_raw(&data);
+        if !((0..=5).contains(&raw) || raw == 7) {
+            return Err(DecodeError::Range { signal: "Class" });
+        }
+        let raw = Self::SIG_AGE.read_raw(&data);
+        if !((0..=1000).contains(&raw) || raw == 1023) {
+            return Err(DecodeError::Range { signal: "Age" });
+        }
+        let raw = Self::SIG_POS_X.read_raw(&data);
+        if !((-30000..=30000).contains(&raw) || raw == -131072) {
+            return Err(DecodeError::Range { signal: "PosX" });
+        }
+        let raw = Self::SIG_POS_Y.read_raw(&data);
+        if !((-30000..=30000).contains(&raw) || raw == -131072) {
+            return Err(DecodeError::Range { signal: "PosY" });
+        }
+        Ok(SensorObjA { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -1525,9 +2679,34 @@ impl SensorObjB {
         SensorObjB{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| SensorObjB { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_OBJ_ID.read_raw(&data);
+        if !((0..=254).contains(&raw) || raw == 255) {
+            return Err(DecodeError::Range { signal: "ObjId" });
+        }
+        let raw = Self::SIG_VEL_X.read_raw(&data);
+        if !((-8000..=8000).contains(&raw) || raw == -8192) {
+            return Err(DecodeError::Range { signal: "VelX" });
+        }
+        let raw = Self::SIG_VEL_Y.read_raw(&data);
+        if !((-8000..=8000).contains(&raw) || raw == -8192) {
+            return Err(DecodeError::Range { signal: "VelY" });
+        }
+        let raw = Self::SIG_LENGTH.read_raw(&data);
+        if !((0..=250).contains(&raw) || raw == 255) {
+            return Err(DecodeError::Range { signal: "Length" });
+        }
+        let raw = Self::SIG_WIDTH.read_raw(&data);
+        if !((0..=30).contains(&raw) || raw == 31) {
+            return Err(DecodeError::Range { signal: "Width" });
+        }
+        Ok(SensorObjB { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -1745,6 +2924,219 @@ impl Default for SensorObjB {
     }
 }
 
+/// Sensor fusion object, part C (optional): the tracker's longitudinal acceleration and existence probability.
+///
+/// `SensorObjC` (0x203), 8 bytes, every 10 ms, E2E protected. Used as in the [module example](self).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SensorObjC {
+    data: [u8; 8],
+}
+
+impl SensorObjC {
+    /// CAN id (standard, 11 bit).
+    pub const ID: u16 = 0x203;
+    /// Data length.
+    pub const DLC: usize = 8;
+    /// Cycle time (ms), from `GenMsgCycleTime`.
+    pub const CYCLE_TIME_MS: u32 = 10;
+    const SIG_CRC: SignalMeta = SignalMeta { name: "Crc", start: 0, len: 8, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 255.0_f32, raw_min: 0, raw_max: 255, invalid: None, unit: "", choices: &[] };
+    const SIG_ALIVE_COUNTER: SignalMeta = SignalMeta { name: "AliveCounter", start: 8, len: 4, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 15.0_f32, raw_min: 0, raw_max: 15, invalid: None, unit: "", choices: &[] };
+    const SIG_OBJ_INDEX: SignalMeta = SignalMeta { name: "ObjIndex", start: 12, len: 3, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 7.0_f32, raw_min: 0, raw_max: 7, invalid: None, unit: "", choices: &[] };
+    const SIG_LONG_ACCEL: SignalMeta = SignalMeta { name: "LongAccel", start: 15, len: 9, signed: true, factor: 0.1_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(10.0_f32), offset: 0.0_f32 }, min: -16.0_f32, max: 16.0_f32, raw_min: -160, raw_max: 160, invalid: Some(161), unit: "m/s^2", choices: &[(161, "Unavailable")] };
+    const SIG_EXISTENCE: SignalMeta = SignalMeta { name: "Existence", start: 24, len: 7, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 100.0_f32, raw_min: 0, raw_max: 100, invalid: Some(127), unit: "%", choices: &[(127, "Unavailable")] };
+    /// The DBC's description of this message.
+    pub const META: &'static MessageMeta = &MessageMeta {
+        name: "SensorObjC", id: 515, dlc: 8, cycle_ms: 10, e2e: true, sender: "SensorFusion", comment: "Sensor fusion object, part C (optional): the tracker's longitudinal acceleration and existence probability.",
+        signals: &[
+            Self::SIG_CRC,
+            Self::SIG_ALIVE_COUNTER,
+            Self::SIG_OBJ_INDEX,
+            Self::SIG_LONG_ACCEL,
+            Self::SIG_EXISTENCE,
+        ],
+    };
+    /// A message with every signal at its invalid value (counters and CRC at 0).
+    pub fn new() -> Self {
+        SensorObjC{ data: Self::META.initial_data() }
+    }
+
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
+    pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_LONG_ACCEL.read_raw(&data);
+        if !((-160..=160).contains(&raw) || raw == 161) {
+            return Err(DecodeError::Range { signal: "LongAccel" });
+        }
+        let raw = Self::SIG_EXISTENCE.read_raw(&data);
+        if !((0..=100).contains(&raw) || raw == 127) {
+            return Err(DecodeError::Range { signal: "Existence" });
+        }
+        Ok(SensorObjC { data })
+    }
+
+    /// The payload (all 8 bytes; only `DLC` go on the bus).
+    pub fn data(&self) -> &[u8; 8] {
+        &self.data
+    }
+
+    /// The frame that carries this message.
+    pub fn to_frame(&self) -> CanFrame {
+        CanFrame::from_parts(Self::ID, &self.data, Self::DLC)
+    }
+
+    /// Sets `AliveCounter` (mod 16) and then `Crc` over the data id and payload.
+    pub fn seal(&mut self, counter: u8) -> &mut Self {
+        crate::e2e::seal(Self::ID, &mut self.data, counter);
+        self
+    }
+
+    /// Whether `Crc` matches the data id and payload.
+    pub fn crc_ok(&self) -> bool {
+        crate::e2e::crc_ok(Self::ID, &self.data)
+    }
+
+    /// Crc `Crc`: [0, 255], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn crc(&self) -> u8 {
+        let sig = &Self::SIG_CRC;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `Crc`.
+    pub fn crc_raw(&self) -> i64 {
+        Self::SIG_CRC.read_raw(&self.data)
+    }
+
+    /// Sets `Crc`; an error, and no change, when `v` is outside [0, 255] or not finite.
+    pub fn set_crc(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_CRC.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// AliveCounter `AliveCounter`: [0, 15], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn alive_counter(&self) -> u8 {
+        let sig = &Self::SIG_ALIVE_COUNTER;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `AliveCounter`.
+    pub fn alive_counter_raw(&self) -> i64 {
+        Self::SIG_ALIVE_COUNTER.read_raw(&self.data)
+    }
+
+    /// Sets `AliveCounter`; an error, and no change, when `v` is outside [0, 15] or not finite.
+    pub fn set_alive_counter(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_ALIVE_COUNTER.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// ObjIndex `ObjIndex`: [0, 7], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn obj_index(&self) -> u8 {
+        let sig = &Self::SIG_OBJ_INDEX;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `ObjIndex`.
+    pub fn obj_index_raw(&self) -> i64 {
+        Self::SIG_OBJ_INDEX.read_raw(&self.data)
+    }
+
+    /// Sets `ObjIndex`; an error, and no change, when `v` is outside [0, 7] or not finite.
+    pub fn set_obj_index(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_OBJ_INDEX.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// Longitudinal acceleration over ground along the object's direction of travel, negative when braking; the CAM's resolution and range (ETSI TS 102 894-2 LongitudinalAccelerationValue). `LongAccel`: [-16, 16] m/s^2, LSB 0.1, invalid raw 161; 161 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn long_accel(&self) -> Option<f32> {
+        let sig = &Self::SIG_LONG_ACCEL;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `LongAccel`.
+    pub fn long_accel_raw(&self) -> i64 {
+        Self::SIG_LONG_ACCEL.read_raw(&self.data)
+    }
+
+    /// Sets `LongAccel`; an error, and no change, when `v` is outside [-16, 16] or not finite.
+    pub fn set_long_accel(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_LONG_ACCEL;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `LongAccel` as not available.
+    pub fn set_long_accel_invalid(&mut self) -> &mut Self {
+        Self::SIG_LONG_ACCEL.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `LongAccel` holds, as [`LongAccel`]; `None` when it holds a value in range.
+    pub fn long_accel_special(&self) -> Option<LongAccel> {
+        LongAccel::from_raw(Self::SIG_LONG_ACCEL.read_raw(&self.data))
+    }
+
+    /// Sets `LongAccel` to a special value; every variant fits the field.
+    pub fn set_long_accel_special(&mut self, v: LongAccel) -> &mut Self {
+        Self::SIG_LONG_ACCEL.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Probability that the object exists. `Existence`: [0, 100] %, LSB 1, invalid raw 127; 127 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn existence(&self) -> Option<u8> {
+        let sig = &Self::SIG_EXISTENCE;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(raw as u8) } else { None }
+    }
+
+    /// Raw value of `Existence`.
+    pub fn existence_raw(&self) -> i64 {
+        Self::SIG_EXISTENCE.read_raw(&self.data)
+    }
+
+    /// Sets `Existence`; an error, and no change, when `v` is outside [0, 100] or not finite.
+    pub fn set_existence(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_EXISTENCE.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// Marks `Existence` as not available.
+    pub fn set_existence_invalid(&mut self) -> &mut Self {
+        Self::SIG_EXISTENCE.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `Existence` holds, as [`Existence`]; `None` when it holds a value in range.
+    pub fn existence_special(&self) -> Option<Existence> {
+        Existence::from_raw(Self::SIG_EXISTENCE.read_raw(&self.data))
+    }
+
+    /// Sets `Existence` to a special value; every variant fits the field.
+    pub fn set_existence_special(&mut self, v: Existence) -> &mut Self {
+        Self::SIG_EXISTENCE.put(&mut self.data, v.raw());
+        self
+    }
+
+}
+
+impl Default for SensorObjC {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// V2X object list header: opens a list of NumObjects objects.
 ///
 /// `V2xListHeader` (0x300), 8 bytes, every 10 ms, E2E protected. Used as in the [module example](self).
@@ -1777,9 +3169,18 @@ impl V2xListHeader {
         V2xListHeader{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| V2xListHeader { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_NUM_OBJECTS.read_raw(&data);
+        if !((0..=8).contains(&raw) || raw == 15) {
+            return Err(DecodeError::Range { signal: "NumObjects" });
+        }
+        Ok(V2xListHeader { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -1914,9 +3315,30 @@ impl V2xObjA {
         V2xObjA{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| V2xObjA { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_CLASS.read_raw(&data);
+        if !((0..=5).contains(&raw) || raw == 7) {
+            return Err(DecodeError::Range { signal: "Class" });
+        }
+        let raw = Self::SIG_AGE.read_raw(&data);
+        if !((0..=1000).contains(&raw) || raw == 1023) {
+            return Err(DecodeError::Range { signal: "Age" });
+        }
+        let raw = Self::SIG_POS_X.read_raw(&data);
+        if !((-130000..=130000).contains(&raw) || raw == -131072) {
+            return Err(DecodeError::Range { signal: "PosX" });
+        }
+        let raw = Self::SIG_POS_Y.read_raw(&data);
+        if !((-130000..=130000).contains(&raw) || raw == -131072) {
+            return Err(DecodeError::Range { signal: "PosY" });
+        }
+        Ok(V2xObjA { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -2147,9 +3569,34 @@ impl V2xObjB {
         V2xObjB{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| V2xObjB { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_OBJ_ID.read_raw(&data);
+        if !((0..=254).contains(&raw) || raw == 255) {
+            return Err(DecodeError::Range { signal: "ObjId" });
+        }
+        let raw = Self::SIG_VEL_X.read_raw(&data);
+        if !((-8000..=8000).contains(&raw) || raw == -8192) {
+            return Err(DecodeError::Range { signal: "VelX" });
+        }
+        let raw = Self::SIG_VEL_Y.read_raw(&data);
+        if !((-8000..=8000).contains(&raw) || raw == -8192) {
+            return Err(DecodeError::Range { signal: "VelY" });
+        }
+        let raw = Self::SIG_LENGTH.read_raw(&data);
+        if !((0..=250).contains(&raw) || raw == 255) {
+            return Err(DecodeError::Range { signal: "Length" });
+        }
+        let raw = Self::SIG_WIDTH.read_raw(&data);
+        if !((0..=30).contains(&raw) || raw == 31) {
+            return Err(DecodeError::Range { signal: "Width" });
+        }
+        Ok(V2xObjB { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -2367,6 +3814,646 @@ impl Default for V2xObjB {
     }
 }
 
+/// V2X object, part C (optional): reported motion, heading confidence and origin, at the CAM's resolutions (ETSI TS 102 894-2).
+///
+/// `V2xObjC` (0x303), 8 bytes, every 10 ms, E2E protected. Used as in the [module example](self).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct V2xObjC {
+    data: [u8; 8],
+}
+
+impl V2xObjC {
+    /// CAN id (standard, 11 bit).
+    pub const ID: u16 = 0x303;
+    /// Data length.
+    pub const DLC: usize = 8;
+    /// Cycle time (ms), from `GenMsgCycleTime`.
+    pub const CYCLE_TIME_MS: u32 = 10;
+    const SIG_CRC: SignalMeta = SignalMeta { name: "Crc", start: 0, len: 8, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 255.0_f32, raw_min: 0, raw_max: 255, invalid: None, unit: "", choices: &[] };
+    const SIG_ALIVE_COUNTER: SignalMeta = SignalMeta { name: "AliveCounter", start: 8, len: 4, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 15.0_f32, raw_min: 0, raw_max: 15, invalid: None, unit: "", choices: &[] };
+    const SIG_OBJ_INDEX: SignalMeta = SignalMeta { name: "ObjIndex", start: 12, len: 3, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 7.0_f32, raw_min: 0, raw_max: 7, invalid: None, unit: "", choices: &[] };
+    const SIG_HEADING: SignalMeta = SignalMeta { name: "Heading", start: 15, len: 12, signed: false, factor: 0.1_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(10.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 359.9_f32, raw_min: 0, raw_max: 3599, invalid: Some(4095), unit: "deg", choices: &[(4095, "Unavailable")] };
+    const SIG_YAW_RATE: SignalMeta = SignalMeta { name: "YawRate", start: 27, len: 16, signed: true, factor: 0.01_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(100.0_f32), offset: 0.0_f32 }, min: -327.66_f32, max: 327.66_f32, raw_min: -32766, raw_max: 32766, invalid: Some(32767), unit: "deg/s", choices: &[(32767, "Unavailable")] };
+    const SIG_LONG_ACCEL: SignalMeta = SignalMeta { name: "LongAccel", start: 43, len: 9, signed: true, factor: 0.1_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(10.0_f32), offset: 0.0_f32 }, min: -16.0_f32, max: 16.0_f32, raw_min: -160, raw_max: 160, invalid: Some(161), unit: "m/s^2", choices: &[(161, "Unavailable")] };
+    const SIG_HEADING_CONF: SignalMeta = SignalMeta { name: "HeadingConf", start: 52, len: 7, signed: false, factor: 0.1_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(10.0_f32), offset: 0.0_f32 }, min: 0.1_f32, max: 12.5_f32, raw_min: 1, raw_max: 125, invalid: Some(127), unit: "deg", choices: &[(126, "OutOfRange"), (127, "Unavailable")] };
+    const SIG_MESSAGE: SignalMeta = SignalMeta { name: "Message", start: 59, len: 1, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 1.0_f32, raw_min: 0, raw_max: 1, invalid: None, unit: "", choices: &[(0, "Cam"), (1, "Cpm")] };
+    const SIG_STATION_TYPE: SignalMeta = SignalMeta { name: "StationType", start: 60, len: 4, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 15.0_f32, raw_min: 0, raw_max: 15, invalid: None, unit: "", choices: &[(0, "Unknown"), (1, "Pedestrian"), (2, "Cyclist"), (3, "Moped"), (4, "Motorcycle"), (5, "PassengerCar"), (6, "Bus"), (7, "LightTruck"), (8, "HeavyTruck"), (9, "Trailer"), (10, "SpecialVehicle"), (11, "Tram"), (12, "LightVruVehicle"), (13, "Animal"), (14, "Agricultural"), (15, "RoadSideUnit")] };
+    /// The DBC's description of this message.
+    pub const META: &'static MessageMeta = &MessageMeta {
+        name: "V2xObjC", id: 771, dlc: 8, cycle_ms: 10, e2e: true, sender: "V2xUnit", comment: "V2X object, part C (optional): reported motion, heading confidence and origin, at the CAM's resolutions (ETSI TS 102 894-2).",
+        signals: &[
+            Self::SIG_CRC,
+            Self::SIG_ALIVE_COUNTER,
+            Self::SIG_OBJ_INDEX,
+            Self::SIG_HEADING,
+            Self::SIG_YAW_RATE,
+            Self::SIG_LONG_ACCEL,
+            Self::SIG_HEADING_CONF,
+            Self::SIG_MESSAGE,
+            Self::SIG_STATION_TYPE,
+        ],
+    };
+    /// A message with every signal at its invalid value (counters and CRC at 0).
+    pub fn new() -> Self {
+        V2xObjC{ data: Self::META.initial_data() }
+    }
+
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
+    pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_HEADING.read_raw(&data);
+        if !((0..=3599).contains(&raw) || raw == 4095) {
+            return Err(DecodeError::Range { signal: "Heading" });
+        }
+        let raw = Self::SIG_YAW_RATE.read_raw(&data);
+        if !((-32766..=32766).contains(&raw) || raw == 32767) {
+            return Err(DecodeError::Range { signal: "YawRate" });
+        }
+        let raw = Self::SIG_LONG_ACCEL.read_raw(&data);
+        if !((-160..=160).contains(&raw) || raw == 161) {
+            return Err(DecodeError::Range { signal: "LongAccel" });
+        }
+        let raw = Self::SIG_HEADING_CONF.read_raw(&data);
+        if !((1..=125).contains(&raw) || raw == 127 || raw == 126) {
+            return Err(DecodeError::Range { signal: "HeadingConf" });
+        }
+        Ok(V2xObjC { data })
+    }
+
+    /// The payload (all 8 bytes; only `DLC` go on the bus).
+    pub fn data(&self) -> &[u8; 8] {
+        &self.data
+    }
+
+    /// The frame that carries this message.
+    pub fn to_frame(&self) -> CanFrame {
+        CanFrame::from_parts(Self::ID, &self.data, Self::DLC)
+    }
+
+    /// Sets `AliveCounter` (mod 16) and then `Crc` over the data id and payload.
+    pub fn seal(&mut self, counter: u8) -> &mut Self {
+        crate::e2e::seal(Self::ID, &mut self.data, counter);
+        self
+    }
+
+    /// Whether `Crc` matches the data id and payload.
+    pub fn crc_ok(&self) -> bool {
+        crate::e2e::crc_ok(Self::ID, &self.data)
+    }
+
+    /// Crc `Crc`: [0, 255], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn crc(&self) -> u8 {
+        let sig = &Self::SIG_CRC;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `Crc`.
+    pub fn crc_raw(&self) -> i64 {
+        Self::SIG_CRC.read_raw(&self.data)
+    }
+
+    /// Sets `Crc`; an error, and no change, when `v` is outside [0, 255] or not finite.
+    pub fn set_crc(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_CRC.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// AliveCounter `AliveCounter`: [0, 15], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn alive_counter(&self) -> u8 {
+        let sig = &Self::SIG_ALIVE_COUNTER;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `AliveCounter`.
+    pub fn alive_counter_raw(&self) -> i64 {
+        Self::SIG_ALIVE_COUNTER.read_raw(&self.data)
+    }
+
+    /// Sets `AliveCounter`; an error, and no change, when `v` is outside [0, 15] or not finite.
+    pub fn set_alive_counter(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_ALIVE_COUNTER.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// ObjIndex `ObjIndex`: [0, 7], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn obj_index(&self) -> u8 {
+        let sig = &Self::SIG_OBJ_INDEX;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `ObjIndex`.
+    pub fn obj_index_raw(&self) -> i64 {
+        Self::SIG_OBJ_INDEX.read_raw(&self.data)
+    }
+
+    /// Sets `ObjIndex`; an error, and no change, when `v` is outside [0, 7] or not finite.
+    pub fn set_obj_index(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_OBJ_INDEX.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// Heading angle in the local frame, counter-clockwise from +x (east), 0 to 359.9; the V2X unit converts the CAM's WGS84 north-clockwise HeadingValue. `Heading`: [0, 359.9] deg, LSB 0.1, invalid raw 4095; 4095 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn heading(&self) -> Option<f32> {
+        let sig = &Self::SIG_HEADING;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `Heading`.
+    pub fn heading_raw(&self) -> i64 {
+        Self::SIG_HEADING.read_raw(&self.data)
+    }
+
+    /// Sets `Heading`; an error, and no change, when `v` is outside [0, 359.9] or not finite.
+    pub fn set_heading(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_HEADING;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `Heading` as not available.
+    pub fn set_heading_invalid(&mut self) -> &mut Self {
+        Self::SIG_HEADING.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `Heading` holds, as [`Heading`]; `None` when it holds a value in range.
+    pub fn heading_special(&self) -> Option<Heading> {
+        Heading::from_raw(Self::SIG_HEADING.read_raw(&self.data))
+    }
+
+    /// Sets `Heading` to a special value; every variant fits the field.
+    pub fn set_heading_special(&mut self, v: Heading) -> &mut Self {
+        Self::SIG_HEADING.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Yaw rate, counter-clockwise positive (TS 102 894-2 YawRateValue). `YawRate`: [-327.66, 327.66] deg/s, LSB 0.01, invalid raw 32767; 32767 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn yaw_rate(&self) -> Option<f32> {
+        let sig = &Self::SIG_YAW_RATE;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `YawRate`.
+    pub fn yaw_rate_raw(&self) -> i64 {
+        Self::SIG_YAW_RATE.read_raw(&self.data)
+    }
+
+    /// Sets `YawRate`; an error, and no change, when `v` is outside [-327.66, 327.66] or not finite.
+    pub fn set_yaw_rate(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_YAW_RATE;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `YawRate` as not available.
+    pub fn set_yaw_rate_invalid(&mut self) -> &mut Self {
+        Self::SIG_YAW_RATE.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `YawRate` holds, as [`YawRate`]; `None` when it holds a value in range.
+    pub fn yaw_rate_special(&self) -> Option<YawRate> {
+        YawRate::from_raw(Self::SIG_YAW_RATE.read_raw(&self.data))
+    }
+
+    /// Sets `YawRate` to a special value; every variant fits the field.
+    pub fn set_yaw_rate_special(&mut self, v: YawRate) -> &mut Self {
+        Self::SIG_YAW_RATE.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Longitudinal acceleration along the heading, negative when braking (TS 102 894-2 LongitudinalAccelerationValue). `LongAccel`: [-16, 16] m/s^2, LSB 0.1, invalid raw 161; 161 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn long_accel(&self) -> Option<f32> {
+        let sig = &Self::SIG_LONG_ACCEL;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `LongAccel`.
+    pub fn long_accel_raw(&self) -> i64 {
+        Self::SIG_LONG_ACCEL.read_raw(&self.data)
+    }
+
+    /// Sets `LongAccel`; an error, and no change, when `v` is outside [-16, 16] or not finite.
+    pub fn set_long_accel(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_LONG_ACCEL;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `LongAccel` as not available.
+    pub fn set_long_accel_invalid(&mut self) -> &mut Self {
+        Self::SIG_LONG_ACCEL.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `LongAccel` holds, as [`LongAccel`]; `None` when it holds a value in range.
+    pub fn long_accel_special(&self) -> Option<LongAccel> {
+        LongAccel::from_raw(Self::SIG_LONG_ACCEL.read_raw(&self.data))
+    }
+
+    /// Sets `LongAccel` to a special value; every variant fits the field.
+    pub fn set_long_accel_special(&mut self, v: LongAccel) -> &mut Self {
+        Self::SIG_LONG_ACCEL.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Heading confidence at the 95 % level (TS 102 894-2 HeadingConfidence). `HeadingConf`: [0.1, 12.5] deg, LSB 0.1, invalid raw 127; 126 = OutOfRange; 127 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn heading_conf(&self) -> Option<f32> {
+        let sig = &Self::SIG_HEADING_CONF;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `HeadingConf`.
+    pub fn heading_conf_raw(&self) -> i64 {
+        Self::SIG_HEADING_CONF.read_raw(&self.data)
+    }
+
+    /// Sets `HeadingConf`; an error, and no change, when `v` is outside [0.1, 12.5] or not finite.
+    pub fn set_heading_conf(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_HEADING_CONF;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `HeadingConf` as not available.
+    pub fn set_heading_conf_invalid(&mut self) -> &mut Self {
+        Self::SIG_HEADING_CONF.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `HeadingConf` holds, as [`HeadingConf`]; `None` when it holds a value in range.
+    pub fn heading_conf_special(&self) -> Option<HeadingConf> {
+        HeadingConf::from_raw(Self::SIG_HEADING_CONF.read_raw(&self.data))
+    }
+
+    /// Sets `HeadingConf` to a special value; every variant fits the field.
+    pub fn set_heading_conf_special(&mut self, v: HeadingConf) -> &mut Self {
+        Self::SIG_HEADING_CONF.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Message that reported the object: its own CAM or another station's CPM. `Message`: [0, 1], LSB 1; 0 = Cam; 1 = Cpm; as [`V2xObjCMessage`] (every code of the field is a variant).
+    pub fn message(&self) -> V2xObjCMessage {
+        let raw = Self::SIG_MESSAGE.read_raw(&self.data);
+        // Every code of the field is a variant: the fallback is never taken.
+        u8::try_from(raw).ok().and_then(V2xObjCMessage::from_raw).unwrap_or(V2xObjCMessage::Cam)
+    }
+
+    /// Raw value of `Message`.
+    pub fn message_raw(&self) -> i64 {
+        Self::SIG_MESSAGE.read_raw(&self.data)
+    }
+
+    /// Sets `Message`; every variant is in range.
+    pub fn set_message(&mut self, v: V2xObjCMessage) -> &mut Self {
+        Self::SIG_MESSAGE.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+    /// Type of the sending station (TS 102 894-2 StationType). `StationType`: [0, 15], LSB 1; 0 = Unknown; 1 = Pedestrian; 2 = Cyclist; 3 = Moped; 4 = Motorcycle; 5 = PassengerCar; 6 = Bus; 7 = LightTruck; 8 = HeavyTruck; 9 = Trailer; 10 = SpecialVehicle; 11 = Tram; 12 = LightVruVehicle; 13 = Animal; 14 = Agricultural; 15 = RoadSideUnit; as [`StationType`] (every code of the field is a variant).
+    pub fn station_type(&self) -> StationType {
+        let raw = Self::SIG_STATION_TYPE.read_raw(&self.data);
+        // Every code of the field is a variant: the fallback is never taken.
+        u8::try_from(raw).ok().and_then(StationType::from_raw).unwrap_or(StationType::Unknown)
+    }
+
+    /// Raw value of `StationType`.
+    pub fn station_type_raw(&self) -> i64 {
+        Self::SIG_STATION_TYPE.read_raw(&self.data)
+    }
+
+    /// Sets `StationType`; every variant is in range.
+    pub fn set_station_type(&mut self, v: StationType) -> &mut Self {
+        Self::SIG_STATION_TYPE.put(&mut self.data, i64::from(v.raw()));
+        self
+    }
+
+}
+
+impl Default for V2xObjC {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// V2X object, part D (optional): the position's confidence ellipse and the speed confidence at the 95 % level (ETSI TS 102 894-2 PosConfidenceEllipse, SpeedConfidence).
+///
+/// `V2xObjD` (0x304), 8 bytes, every 10 ms, E2E protected. Used as in the [module example](self).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct V2xObjD {
+    data: [u8; 8],
+}
+
+impl V2xObjD {
+    /// CAN id (standard, 11 bit).
+    pub const ID: u16 = 0x304;
+    /// Data length.
+    pub const DLC: usize = 8;
+    /// Cycle time (ms), from `GenMsgCycleTime`.
+    pub const CYCLE_TIME_MS: u32 = 10;
+    const SIG_CRC: SignalMeta = SignalMeta { name: "Crc", start: 0, len: 8, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 255.0_f32, raw_min: 0, raw_max: 255, invalid: None, unit: "", choices: &[] };
+    const SIG_ALIVE_COUNTER: SignalMeta = SignalMeta { name: "AliveCounter", start: 8, len: 4, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 15.0_f32, raw_min: 0, raw_max: 15, invalid: None, unit: "", choices: &[] };
+    const SIG_OBJ_INDEX: SignalMeta = SignalMeta { name: "ObjIndex", start: 12, len: 3, signed: false, factor: 1.0_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(1.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 7.0_f32, raw_min: 0, raw_max: 7, invalid: None, unit: "", choices: &[] };
+    const SIG_SEMI_MAJOR: SignalMeta = SignalMeta { name: "SemiMajor", start: 15, len: 12, signed: false, factor: 0.01_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(100.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 40.93_f32, raw_min: 0, raw_max: 4093, invalid: Some(4095), unit: "m", choices: &[(4094, "OutOfRange"), (4095, "Unavailable")] };
+    const SIG_SEMI_MINOR: SignalMeta = SignalMeta { name: "SemiMinor", start: 27, len: 12, signed: false, factor: 0.01_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(100.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 40.93_f32, raw_min: 0, raw_max: 4093, invalid: Some(4095), unit: "m", choices: &[(4094, "OutOfRange"), (4095, "Unavailable")] };
+    const SIG_MAJOR_ORIENTATION: SignalMeta = SignalMeta { name: "MajorOrientation", start: 39, len: 12, signed: false, factor: 0.1_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(10.0_f32), offset: 0.0_f32 }, min: 0.0_f32, max: 359.9_f32, raw_min: 0, raw_max: 3599, invalid: Some(4095), unit: "deg", choices: &[(4095, "Unavailable")] };
+    const SIG_SPEED_CONF: SignalMeta = SignalMeta { name: "SpeedConf", start: 51, len: 7, signed: false, factor: 0.01_f64, offset: 0.0_f64, scale: Scale { kind: ScaleKind::StepsPerUnit(100.0_f32), offset: 0.0_f32 }, min: 0.01_f32, max: 1.25_f32, raw_min: 1, raw_max: 125, invalid: Some(127), unit: "m/s", choices: &[(126, "OutOfRange"), (127, "Unavailable")] };
+    /// The DBC's description of this message.
+    pub const META: &'static MessageMeta = &MessageMeta {
+        name: "V2xObjD", id: 772, dlc: 8, cycle_ms: 10, e2e: true, sender: "V2xUnit", comment: "V2X object, part D (optional): the position's confidence ellipse and the speed confidence at the 95 % level (ETSI TS 102 894-2 PosConfidenceEllipse, SpeedConfidence).",
+        signals: &[
+            Self::SIG_CRC,
+            Self::SIG_ALIVE_COUNTER,
+            Self::SIG_OBJ_INDEX,
+            Self::SIG_SEMI_MAJOR,
+            Self::SIG_SEMI_MINOR,
+            Self::SIG_MAJOR_ORIENTATION,
+            Self::SIG_SPEED_CONF,
+        ],
+    };
+    /// A message with every signal at its invalid value (counters and CRC at 0).
+    pub fn new() -> Self {
+        V2xObjD{ data: Self::META.initial_data() }
+    }
+
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
+    pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_SEMI_MAJOR.read_raw(&data);
+        if !((0..=4093).contains(&raw) || raw == 4095 || raw == 4094) {
+            return Err(DecodeError::Range { signal: "SemiMajor" });
+        }
+        let raw = Self::SIG_SEMI_MINOR.read_raw(&data);
+        if !((0..=4093).contains(&raw) || raw == 4095 || raw == 4094) {
+            return Err(DecodeError::Range { signal: "SemiMinor" });
+        }
+        let raw = Self::SIG_MAJOR_ORIENTATION.read_raw(&data);
+        if !((0..=3599).contains(&raw) || raw == 4095) {
+            return Err(DecodeError::Range { signal: "MajorOrientation" });
+        }
+        let raw = Self::SIG_SPEED_CONF.read_raw(&data);
+        if !((1..=125).contains(&raw) || raw == 127 || raw == 126) {
+            return Err(DecodeError::Range { signal: "SpeedConf" });
+        }
+        Ok(V2xObjD { data })
+    }
+
+    /// The payload (all 8 bytes; only `DLC` go on the bus).
+    pub fn data(&self) -> &[u8; 8] {
+        &self.data
+    }
+
+    /// The frame that carries this message.
+    pub fn to_frame(&self) -> CanFrame {
+        CanFrame::from_parts(Self::ID, &self.data, Self::DLC)
+    }
+
+    /// Sets `AliveCounter` (mod 16) and then `Crc` over the data id and payload.
+    pub fn seal(&mut self, counter: u8) -> &mut Self {
+        crate::e2e::seal(Self::ID, &mut self.data, counter);
+        self
+    }
+
+    /// Whether `Crc` matches the data id and payload.
+    pub fn crc_ok(&self) -> bool {
+        crate::e2e::crc_ok(Self::ID, &self.data)
+    }
+
+    /// Crc `Crc`: [0, 255], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn crc(&self) -> u8 {
+        let sig = &Self::SIG_CRC;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `Crc`.
+    pub fn crc_raw(&self) -> i64 {
+        Self::SIG_CRC.read_raw(&self.data)
+    }
+
+    /// Sets `Crc`; an error, and no change, when `v` is outside [0, 255] or not finite.
+    pub fn set_crc(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_CRC.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// AliveCounter `AliveCounter`: [0, 15], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn alive_counter(&self) -> u8 {
+        let sig = &Self::SIG_ALIVE_COUNTER;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `AliveCounter`.
+    pub fn alive_counter_raw(&self) -> i64 {
+        Self::SIG_ALIVE_COUNTER.read_raw(&self.data)
+    }
+
+    /// Sets `AliveCounter`; an error, and no change, when `v` is outside [0, 15] or not finite.
+    pub fn set_alive_counter(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_ALIVE_COUNTER.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// ObjIndex `ObjIndex`: [0, 7], LSB 1.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn obj_index(&self) -> u8 {
+        let sig = &Self::SIG_OBJ_INDEX;
+        let raw = sig.read_raw(&self.data);
+        raw as u8
+    }
+
+    /// Raw value of `ObjIndex`.
+    pub fn obj_index_raw(&self) -> i64 {
+        Self::SIG_OBJ_INDEX.read_raw(&self.data)
+    }
+
+    /// Sets `ObjIndex`; an error, and no change, when `v` is outside [0, 7] or not finite.
+    pub fn set_obj_index(&mut self, v: u8) -> Result<&mut Self, RangeError> {
+        Self::SIG_OBJ_INDEX.write_raw(&mut self.data, v as i64)?;
+        Ok(self)
+    }
+
+    /// Half the major axis of the position's confidence ellipse (SemiAxisLength). `SemiMajor`: [0, 40.93] m, LSB 0.01, invalid raw 4095; 4094 = OutOfRange; 4095 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn semi_major(&self) -> Option<f32> {
+        let sig = &Self::SIG_SEMI_MAJOR;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `SemiMajor`.
+    pub fn semi_major_raw(&self) -> i64 {
+        Self::SIG_SEMI_MAJOR.read_raw(&self.data)
+    }
+
+    /// Sets `SemiMajor`; an error, and no change, when `v` is outside [0, 40.93] or not finite.
+    pub fn set_semi_major(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_SEMI_MAJOR;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `SemiMajor` as not available.
+    pub fn set_semi_major_invalid(&mut self) -> &mut Self {
+        Self::SIG_SEMI_MAJOR.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `SemiMajor` holds, as [`SemiMajor`]; `None` when it holds a value in range.
+    pub fn semi_major_special(&self) -> Option<SemiMajor> {
+        SemiMajor::from_raw(Self::SIG_SEMI_MAJOR.read_raw(&self.data))
+    }
+
+    /// Sets `SemiMajor` to a special value; every variant fits the field.
+    pub fn set_semi_major_special(&mut self, v: SemiMajor) -> &mut Self {
+        Self::SIG_SEMI_MAJOR.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Half the minor axis of the position's confidence ellipse (SemiAxisLength). `SemiMinor`: [0, 40.93] m, LSB 0.01, invalid raw 4095; 4094 = OutOfRange; 4095 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn semi_minor(&self) -> Option<f32> {
+        let sig = &Self::SIG_SEMI_MINOR;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `SemiMinor`.
+    pub fn semi_minor_raw(&self) -> i64 {
+        Self::SIG_SEMI_MINOR.read_raw(&self.data)
+    }
+
+    /// Sets `SemiMinor`; an error, and no change, when `v` is outside [0, 40.93] or not finite.
+    pub fn set_semi_minor(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_SEMI_MINOR;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `SemiMinor` as not available.
+    pub fn set_semi_minor_invalid(&mut self) -> &mut Self {
+        Self::SIG_SEMI_MINOR.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `SemiMinor` holds, as [`SemiMinor`]; `None` when it holds a value in range.
+    pub fn semi_minor_special(&self) -> Option<SemiMinor> {
+        SemiMinor::from_raw(Self::SIG_SEMI_MINOR.read_raw(&self.data))
+    }
+
+    /// Sets `SemiMinor` to a special value; every variant fits the field.
+    pub fn set_semi_minor_special(&mut self, v: SemiMinor) -> &mut Self {
+        Self::SIG_SEMI_MINOR.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Direction of the major axis in the local frame, counter-clockwise from +x (east). `MajorOrientation`: [0, 359.9] deg, LSB 0.1, invalid raw 4095; 4095 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn major_orientation(&self) -> Option<f32> {
+        let sig = &Self::SIG_MAJOR_ORIENTATION;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `MajorOrientation`.
+    pub fn major_orientation_raw(&self) -> i64 {
+        Self::SIG_MAJOR_ORIENTATION.read_raw(&self.data)
+    }
+
+    /// Sets `MajorOrientation`; an error, and no change, when `v` is outside [0, 359.9] or not finite.
+    pub fn set_major_orientation(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_MAJOR_ORIENTATION;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `MajorOrientation` as not available.
+    pub fn set_major_orientation_invalid(&mut self) -> &mut Self {
+        Self::SIG_MAJOR_ORIENTATION.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `MajorOrientation` holds, as [`MajorOrientation`]; `None` when it holds a value in range.
+    pub fn major_orientation_special(&self) -> Option<MajorOrientation> {
+        MajorOrientation::from_raw(Self::SIG_MAJOR_ORIENTATION.read_raw(&self.data))
+    }
+
+    /// Sets `MajorOrientation` to a special value; every variant fits the field.
+    pub fn set_major_orientation_special(&mut self, v: MajorOrientation) -> &mut Self {
+        Self::SIG_MAJOR_ORIENTATION.put(&mut self.data, v.raw());
+        self
+    }
+
+    /// Speed confidence (SpeedConfidence). `SpeedConf`: [0.01, 1.25] m/s, LSB 0.01, invalid raw 127; 126 = OutOfRange; 127 = Unavailable; `None` when invalid or at a special value.
+    #[allow(clippy::let_and_return, unused_variables)]
+    pub fn speed_conf(&self) -> Option<f32> {
+        let sig = &Self::SIG_SPEED_CONF;
+        let raw = sig.read_raw(&self.data);
+        if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }
+    }
+
+    /// Raw value of `SpeedConf`.
+    pub fn speed_conf_raw(&self) -> i64 {
+        Self::SIG_SPEED_CONF.read_raw(&self.data)
+    }
+
+    /// Sets `SpeedConf`; an error, and no change, when `v` is outside [0.01, 1.25] or not finite.
+    pub fn set_speed_conf(&mut self, v: f32) -> Result<&mut Self, RangeError> {
+        let sig = &Self::SIG_SPEED_CONF;
+        sig.write_raw(&mut self.data, sig.to_raw(v)?)?;
+        Ok(self)
+    }
+
+    /// Marks `SpeedConf` as not available.
+    pub fn set_speed_conf_invalid(&mut self) -> &mut Self {
+        Self::SIG_SPEED_CONF.write_invalid(&mut self.data);
+        self
+    }
+
+    /// The special value `SpeedConf` holds, as [`SpeedConf`]; `None` when it holds a value in range.
+    pub fn speed_conf_special(&self) -> Option<SpeedConf> {
+        SpeedConf::from_raw(Self::SIG_SPEED_CONF.read_raw(&self.data))
+    }
+
+    /// Sets `SpeedConf` to a special value; every variant fits the field.
+    pub fn set_speed_conf_special(&mut self, v: SpeedConf) -> &mut Self {
+        Self::SIG_SPEED_CONF.put(&mut self.data, v.raw());
+        self
+    }
+
+}
+
+impl Default for V2xObjD {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Controller status: diagnostics of the cycle's critical object.
 ///
 /// `ControllerStatus` (0x400), 8 bytes, every 10 ms, E2E protected. Used as in the [module example](self).
@@ -2411,9 +4498,42 @@ impl ControllerStatus {
         ControllerStatus{ data: Self::META.initial_data() }
     }
 
-    /// Checks the length and that every signal is in range or at its invalid value.
+    /// Checks the length and that every signal is in range, at its invalid value or at a
+    /// special value its table names (as `META.validate`).
     pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {
-        Self::META.validate(data).map(|data| ControllerStatus { data })
+        if data.len() != Self::DLC {
+            return Err(DecodeError::WrongLength);
+        }
+        let data = crate::frame::pad8(data);
+        let raw = Self::SIG_TTC.read_raw(&data);
+        if !((0..=1000).contains(&raw) || raw == 1023) {
+            return Err(DecodeError::Range { signal: "Ttc" });
+        }
+        let raw = Self::SIG_X_CRASH.read_raw(&data);
+        if !((0..=4000).contains(&raw) || raw == 4095) {
+            return Err(DecodeError::Range { signal: "XCrash" });
+        }
+        let raw = Self::SIG_X_STOP_PARTIAL.read_raw(&data);
+        if !((0..=2000).contains(&raw) || raw == 2047) {
+            return Err(DecodeError::Range { signal: "XStopPartial" });
+        }
+        let raw = Self::SIG_X_STOP_EMERGENCY.read_raw(&data);
+        if !((0..=2000).contains(&raw) || raw == 2047) {
+            return Err(DecodeError::Range { signal: "XStopEmergency" });
+        }
+        let raw = Self::SIG_TRIGGER_CAUSE.read_raw(&data);
+        if !((0..=5).contains(&raw) || raw == 7) {
+            return Err(DecodeError::Range { signal: "TriggerCause" });
+        }
+        let raw = Self::SIG_CRITICAL_SOURCES.read_raw(&data);
+        if !((0..=3).contains(&raw) || raw == 7) {
+            return Err(DecodeError::Range { signal: "CriticalSources" });
+        }
+        let raw = Self::SIG_WARNING_LAMP.read_raw(&data);
+        if !((0..=1).contains(&raw) || raw == 3) {
+            return Err(DecodeError::Range { signal: "WarningLamp" });
+        }
+        Ok(ControllerStatus { data })
     }
 
     /// The payload (all 8 bytes; only `DLC` go on the bus).
@@ -2675,18 +4795,24 @@ pub enum Message {
     SensorObjA(SensorObjA),
     /// `SensorObjB`.
     SensorObjB(SensorObjB),
+    /// `SensorObjC`.
+    SensorObjC(SensorObjC),
     /// `V2xListHeader`.
     V2xListHeader(V2xListHeader),
     /// `V2xObjA`.
     V2xObjA(V2xObjA),
     /// `V2xObjB`.
     V2xObjB(V2xObjB),
+    /// `V2xObjC`.
+    V2xObjC(V2xObjC),
+    /// `V2xObjD`.
+    V2xObjD(V2xObjD),
     /// `ControllerStatus`.
     ControllerStatus(ControllerStatus),
 }
 
 /// Every message of the database, in DBC order.
-pub static MESSAGES: [&MessageMeta; 11] = [
+pub static MESSAGES: [&MessageMeta; 14] = [
     BrakeRequest::META,
     EgoMotion::META,
     EgoPose::META,
@@ -2694,9 +4820,12 @@ pub static MESSAGES: [&MessageMeta; 11] = [
     SensorListHeader::META,
     SensorObjA::META,
     SensorObjB::META,
+    SensorObjC::META,
     V2xListHeader::META,
     V2xObjA::META,
     V2xObjB::META,
+    V2xObjC::META,
+    V2xObjD::META,
     ControllerStatus::META,
 ];
 
@@ -2711,11 +4840,37 @@ impl Message {
             SensorListHeader::ID => SensorListHeader::from_bytes(data).map(Message::SensorListHeader),
             SensorObjA::ID => SensorObjA::from_bytes(data).map(Message::SensorObjA),
             SensorObjB::ID => SensorObjB::from_bytes(data).map(Message::SensorObjB),
+            SensorObjC::ID => SensorObjC::from_bytes(data).map(Message::SensorObjC),
             V2xListHeader::ID => V2xListHeader::from_bytes(data).map(Message::V2xListHeader),
             V2xObjA::ID => V2xObjA::from_bytes(data).map(Message::V2xObjA),
             V2xObjB::ID => V2xObjB::from_bytes(data).map(Message::V2xObjB),
+            V2xObjC::ID => V2xObjC::from_bytes(data).map(Message::V2xObjC),
+            V2xObjD::ID => V2xObjD::from_bytes(data).map(Message::V2xObjD),
             ControllerStatus::ID => ControllerStatus::from_bytes(data).map(Message::ControllerStatus),
             _ => Err(DecodeError::UnknownId),
+        }
+    }
+
+    /// `(DLC, E2E protected)` of the message with `id`, `None` for an id the database does
+    /// not have: what a receiver checks before decoding, without reaching for the messages'
+    /// descriptions (`MESSAGES`), which then need not be in an ECU's flash.
+    pub const fn frame_format(id: u16) -> Option<(usize, bool)> {
+        match id {
+            BrakeRequest::ID => Some((BrakeRequest::DLC, true)),
+            EgoMotion::ID => Some((EgoMotion::DLC, true)),
+            EgoPose::ID => Some((EgoPose::DLC, true)),
+            DriverInputs::ID => Some((DriverInputs::DLC, true)),
+            SensorListHeader::ID => Some((SensorListHeader::DLC, true)),
+            SensorObjA::ID => Some((SensorObjA::DLC, true)),
+            SensorObjB::ID => Some((SensorObjB::DLC, true)),
+            SensorObjC::ID => Some((SensorObjC::DLC, true)),
+            V2xListHeader::ID => Some((V2xListHeader::DLC, true)),
+            V2xObjA::ID => Some((V2xObjA::DLC, true)),
+            V2xObjB::ID => Some((V2xObjB::DLC, true)),
+            V2xObjC::ID => Some((V2xObjC::DLC, true)),
+            V2xObjD::ID => Some((V2xObjD::DLC, true)),
+            ControllerStatus::ID => Some((ControllerStatus::DLC, true)),
+            _ => None,
         }
     }
 
@@ -2729,9 +4884,12 @@ impl Message {
             Message::SensorListHeader(_) => SensorListHeader::META,
             Message::SensorObjA(_) => SensorObjA::META,
             Message::SensorObjB(_) => SensorObjB::META,
+            Message::SensorObjC(_) => SensorObjC::META,
             Message::V2xListHeader(_) => V2xListHeader::META,
             Message::V2xObjA(_) => V2xObjA::META,
             Message::V2xObjB(_) => V2xObjB::META,
+            Message::V2xObjC(_) => V2xObjC::META,
+            Message::V2xObjD(_) => V2xObjD::META,
             Message::ControllerStatus(_) => ControllerStatus::META,
         }
     }
@@ -2746,9 +4904,12 @@ impl Message {
             Message::SensorListHeader(m) => m.data(),
             Message::SensorObjA(m) => m.data(),
             Message::SensorObjB(m) => m.data(),
+            Message::SensorObjC(m) => m.data(),
             Message::V2xListHeader(m) => m.data(),
             Message::V2xObjA(m) => m.data(),
             Message::V2xObjB(m) => m.data(),
+            Message::V2xObjC(m) => m.data(),
+            Message::V2xObjD(m) => m.data(),
             Message::ControllerStatus(m) => m.data(),
         }
     }

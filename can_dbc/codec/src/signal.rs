@@ -123,14 +123,42 @@ impl SignalMeta {
         self.invalid == Some(raw)
     }
 
-    /// Whether `raw` may appear on the bus: in range, or the invalid value.
+    /// Whether `raw` is in the signal's valid range.
+    pub fn in_range(&self, raw: i64) -> bool {
+        (self.raw_min..=self.raw_max).contains(&raw)
+    }
+
+    /// Whether `raw` may appear on the bus: in range, the invalid value, or a special value
+    /// its value table names (`OutOfRange`, …).
     pub fn accepts(&self, raw: i64) -> bool {
-        (self.raw_min..=self.raw_max).contains(&raw) || self.is_invalid(raw)
+        self.in_range(raw)
+            || self.is_invalid(raw)
+            || (!self.choices.is_empty() && names(self.choices, raw))
     }
 
     /// Writes `raw` after checking it is in range (the invalid value is not accepted here).
     pub fn write_raw(&self, data: &mut [u8; 8], raw: i64) -> Result<(), RangeError> {
         if !(self.raw_min..=self.raw_max).contains(&raw) {
+            return Err(RangeError::OutOfRange { signal: self.name });
+        }
+        self.put(data, raw);
+        Ok(())
+    }
+
+    /// Writes a special value its value table names outside the range (`OutOfRange`, the
+    /// invalid value, …); an error, and no change, for any other raw value.
+    ///
+    /// ```
+    /// use brake_can_codec::messages::V2xObjC;
+    /// let conf = V2xObjC::META.signal("HeadingConf").unwrap();
+    /// let mut data = [0u8; 8];
+    /// conf.write_special(&mut data, 126).unwrap();
+    /// assert_eq!(conf.read_raw(&data), 126);
+    /// assert!(conf.write_special(&mut data, 125).is_err(), "in range: no special value");
+    /// ```
+    pub fn write_special(&self, data: &mut [u8; 8], raw: i64) -> Result<(), RangeError> {
+        let named = self.choices.iter().any(|(v, _)| *v == raw);
+        if self.in_range(raw) || !(named || self.is_invalid(raw)) {
             return Err(RangeError::OutOfRange { signal: self.name });
         }
         self.put(data, raw);
@@ -176,6 +204,14 @@ impl SignalMeta {
         }
         Ok(raw as i64)
     }
+}
+
+/// Whether a value table names `raw`. Out of line: [`MessageMeta::validate`] over a
+/// message's constant signals then still unrolls into immediate range checks (no signal
+/// descriptions in the ECU's flash), with one call per signal that has a table.
+#[inline(never)]
+fn names(choices: &[(i64, &str)], raw: i64) -> bool {
+    choices.iter().any(|(v, _)| *v == raw)
 }
 
 /// A signal's scaling in single precision: the ECU's FPU has no double precision.

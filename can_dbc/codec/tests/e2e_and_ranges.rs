@@ -387,3 +387,50 @@ fn offsets_are_added_on_decode_and_subtracted_on_encode() {
     assert_eq!(factor.to_phys(100), 10.0);
     assert_eq!(factor.to_raw(10.0), Ok(100));
 }
+
+/// The generated `from_bytes` (the checks written out per message) agrees with
+/// `MessageMeta::validate` on every message: random payloads, and every signal at each raw
+/// value around its range, its invalid value and its table's values.
+#[test]
+fn generated_checks_agree_with_validate() {
+    use brake_can_codec::messages::{Message, MESSAGES};
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    let mut compared = 0;
+    for meta in MESSAGES {
+        let check = |data: &[u8; 8]| {
+            let ours = Message::decode(meta.id, data).map(|m| *m.data());
+            assert_eq!(ours, meta.validate(data), "{} {data:02X?}", meta.name);
+        };
+        for _ in 0..2000 {
+            check(&next().to_le_bytes());
+            compared += 1;
+        }
+        let base = meta.initial_data();
+        for s in meta.signals {
+            let mut raws = vec![s.raw_min - 1, s.raw_min, s.raw_max, s.raw_max + 1];
+            raws.extend(s.invalid);
+            raws.extend(s.choices.iter().map(|(v, _)| *v));
+            raws.extend(raws.clone().iter().map(|r| r + 1));
+            for raw in raws {
+                let mut data = base;
+                let bits = u64::from_le_bytes(data) & !(((1u64 << s.len) - 1) << s.start);
+                let field = (raw as u64) & ((1u64 << s.len) - 1);
+                data = (bits | field << s.start).to_le_bytes();
+                check(&data);
+                compared += 1;
+            }
+        }
+        // A wrong length is refused first.
+        assert_eq!(
+            Message::decode(meta.id, &[0u8; 7]),
+            Err(DecodeError::WrongLength)
+        );
+    }
+    assert!(compared > 2000 * MESSAGES.len());
+}

@@ -112,3 +112,75 @@ fn typed_setters_write_the_raw_codes_and_getters_read_them_back() {
     }
     assert_eq!(SensorObjA::new().class(), None, "a new message is invalid");
 }
+
+/// Tables of special values (the CAM's `OutOfRange`, `Unavailable`) become enums of exactly
+/// those codes; the codec accepts them on the bus; the value getter reads them as `None`.
+#[test]
+fn special_value_enums_hold_exactly_their_tables_and_decode() {
+    use brake_can_codec::messages::{
+        Existence, Heading, HeadingConf, LongAccel, MajorOrientation, SemiMajor, SemiMinor,
+        SensorObjC, SpeedConf, V2xObjC, V2xObjD, YawRate,
+    };
+    macro_rules! check_special {
+        ($ty:ident, $meta:expr, $signal:literal) => {{
+            let s = sig($meta, $signal);
+            let variants: Vec<(i64, &str)> = $ty::ALL.iter().map(|v| (v.raw(), v.name())).collect();
+            assert_eq!(variants, s.choices.to_vec(), "{}", $signal);
+            for (raw, _) in &variants {
+                assert!(!s.in_range(*raw) && s.accepts(*raw), "{} {raw}", $signal);
+                assert_eq!($ty::from_raw(*raw).map($ty::raw), Some(*raw));
+            }
+            assert_eq!($ty::from_raw(s.raw_max), None);
+            assert!(!s.accepts(s.raw_max + 1) || variants.iter().any(|(v, _)| *v == s.raw_max + 1));
+        }};
+    }
+    check_special!(Heading, V2xObjC::META, "Heading");
+    check_special!(YawRate, V2xObjC::META, "YawRate");
+    check_special!(LongAccel, V2xObjC::META, "LongAccel");
+    check_special!(LongAccel, SensorObjC::META, "LongAccel");
+    check_special!(HeadingConf, V2xObjC::META, "HeadingConf");
+    check_special!(Existence, SensorObjC::META, "Existence");
+    check_special!(SemiMajor, V2xObjD::META, "SemiMajor");
+    check_special!(SemiMinor, V2xObjD::META, "SemiMinor");
+    check_special!(MajorOrientation, V2xObjD::META, "MajorOrientation");
+    check_special!(SpeedConf, V2xObjD::META, "SpeedConf");
+
+    let mut c = V2xObjC::new();
+    assert_eq!(c.heading_conf_special(), Some(HeadingConf::Unavailable));
+    c.set_heading_conf_special(HeadingConf::OutOfRange).seal(0);
+    let back = V2xObjC::from_bytes(c.data()).unwrap();
+    assert_eq!((back.heading_conf_raw(), back.heading_conf()), (126, None));
+    assert_eq!(back.heading_conf_special(), Some(HeadingConf::OutOfRange));
+    c.set_heading_conf(12.5).unwrap();
+    assert_eq!(
+        (c.heading_conf(), c.heading_conf_special()),
+        (Some(12.5), None)
+    );
+    // 128 and above do not fit; 0 is below the range and no special value.
+    // HeadingConf is bits 52..59.
+    let data = (u64::from_le_bytes(*c.data()) & !(0x7F << 52)).to_le_bytes();
+    assert_eq!(sig(V2xObjC::META, "HeadingConf").read_raw(&data), 0);
+    assert!(
+        V2xObjC::from_bytes(&data).is_err(),
+        "raw 0 is no HeadingConf"
+    );
+}
+
+/// A table naming every code of the field: no invalid value, the getter returns a variant.
+#[test]
+fn total_value_tables_need_no_invalid_value() {
+    use brake_can_codec::messages::{StationType, V2xObjC, V2xObjCMessage};
+    let mut c = V2xObjC::new();
+    assert_eq!(
+        (c.message(), c.station_type()),
+        (V2xObjCMessage::Cam, StationType::Unknown)
+    );
+    assert_eq!(sig(V2xObjC::META, "StationType").invalid, None);
+    for st in StationType::ALL {
+        c.set_station_type(st).set_message(V2xObjCMessage::Cpm);
+        assert_eq!((c.station_type(), c.message()), (st, V2xObjCMessage::Cpm));
+        assert_eq!(c.station_type_raw(), i64::from(st.raw()));
+    }
+    assert_eq!(StationType::ALL.len(), 16);
+    assert_eq!(StationType::RoadSideUnit.raw(), 15);
+}

@@ -136,7 +136,9 @@ pub enum CodegenError {
     /// A value table (`VAL_`) the generator cannot make an enum of: it must belong to an
     /// unscaled, unsigned signal of at most 8 bits with an invalid value, name every valid
     /// raw value once (and may name the invalid value), nothing else, with distinct Rust
-    /// identifiers as names.
+    /// identifiers as names; or name every code of such a signal's field (which then needs
+    /// no invalid value); or name only special raw values outside the valid range that fit
+    /// the field (any signal: `OutOfRange`, `Unavailable`, …).
     BadValueTable {
         /// The signal.
         signal: String,
@@ -495,6 +497,27 @@ impl Signal {
         format!("Scale {{ kind: {kind}, offset: {} }}", f32_lit(self.offset))
     }
 
+    /// A table of special values (`VAL_` naming raw values outside the valid range only, such
+    /// as the CAM's `outOfRange` and `unavailable`): it becomes an enum of those codes, not of
+    /// the signal's values.
+    fn has_special_table(&self) -> bool {
+        let (lo, hi) = self.raw_range();
+        !self.choices.is_empty() && self.choices.iter().all(|(v, _)| !(lo..=hi).contains(v))
+    }
+
+    /// A value table that names every code of the field (which leaves no code for an invalid
+    /// value, so the signal needs none): an unscaled, unsigned signal of at most 8 bits whose
+    /// range is the whole field.
+    fn has_total_table(&self) -> bool {
+        let (lo, hi) = self.raw_range();
+        let (flo, fhi) = self.field_bounds();
+        self.is_integer()
+            && !self.signed
+            && self.len <= 8
+            && (lo, hi) == (flo, fhi)
+            && (flo..=fhi).all(|raw| self.choices.iter().any(|(v, _)| *v == raw))
+    }
+
     /// Integer signals (factor 1, offset 0) get integer accessors; the rest `f32`.
     fn is_integer(&self) -> bool {
         self.factor == 1.0 && self.offset == 0.0
@@ -615,31 +638,56 @@ fn validate_signal(m: &Message, s: &Signal, used: &mut u64) -> Result<()> {
         Some(value) if value < flo || value > fhi || (lo..=hi).contains(&value) => {
             return Err(CodegenError::BadInvalidValue { signal, value })
         }
-        None if !exempt => return Err(CodegenError::NoInvalidValue { signal }),
+        None if !exempt && !s.has_total_table() => {
+            return Err(CodegenError::NoInvalidValue { signal })
+        }
         _ => {}
     }
     validate_value_table(s).map_err(|reason| CodegenError::BadValueTable { signal, reason })
 }
 
 /// The rules a value table must follow to become an enum whose variants are exactly the
-/// signal's valid raw values (the invalid value is the getter's `None`, not a variant).
+/// signal's valid raw values (the invalid value is the getter's `None`, not a variant), or,
+/// naming only raw values outside the valid range, an enum of those special values (any
+/// signal; they must fit the field).
 fn validate_value_table(s: &Signal) -> core::result::Result<(), String> {
     if s.choices.is_empty() {
         return Ok(());
     }
+    validate_table_names(s)?;
+    if s.has_special_table() {
+        let (flo, fhi) = s.field_bounds();
+        return match s.choices.iter().find(|(v, _)| !(flo..=fhi).contains(v)) {
+            Some((v, _)) => Err(format!("names raw value {v}, outside the field")),
+            None => Ok(()),
+        };
+    }
     if !s.is_integer() || s.signed || s.len > 8 {
         return Err("needs an unscaled, unsigned signal of at most 8 bits".into());
+    }
+    if s.has_total_table() {
+        return Ok(());
     }
     let Some(invalid) = s.invalid else {
         return Err("needs a signal with GenSigInvalidValue".into());
     };
     let (lo, hi) = s.raw_range();
-    for (i, (value, name)) in s.choices.iter().enumerate() {
+    for (value, _) in &s.choices {
         if !(lo..=hi).contains(value) && *value != invalid {
             return Err(format!(
                 "names raw value {value}, neither valid nor invalid"
             ));
         }
+    }
+    match (lo..=hi).find(|raw| !s.choices.iter().any(|(v, _)| v == raw)) {
+        Some(raw) => Err(format!("does not name raw value {raw}")),
+        None => Ok(()),
+    }
+}
+
+/// Every name of a table is a Rust type identifier, and no raw value or name comes twice.
+fn validate_table_names(s: &Signal) -> core::result::Result<(), String> {
+    for (i, (value, name)) in s.choices.iter().enumerate() {
         if !is_type_ident(name) {
             return Err(format!(
                 "name {name:?} is not an UpperCamelCase Rust identifier"
@@ -650,10 +698,7 @@ fn validate_value_table(s: &Signal) -> core::result::Result<(), String> {
             return Err(format!("names raw value {value} or {name:?} twice"));
         }
     }
-    match (lo..=hi).find(|raw| !s.choices.iter().any(|(v, _)| v == raw)) {
-        Some(raw) => Err(format!("does not name raw value {raw}")),
-        None => Ok(()),
-    }
+    Ok(())
 }
 
 /// An ASCII identifier starting with an upper-case letter, other than `Self`.
@@ -788,15 +833,22 @@ fn gen_value_enums(o: &mut String, db: &Db) {
                 .filter(|(o, t)| enum_name(db, o, t).as_ref() == Some(&name))
                 .map(|(o, t)| format!("`{}.{}`", o.name, t.name))
                 .collect();
-            gen_value_enum(o, &name, s, &users);
+            if s.has_special_table() {
+                gen_special_enum(o, &name, s, &users);
+            } else {
+                gen_value_enum(o, &name, s, &users);
+            }
             done.push(name);
         }
     }
 }
 
 fn gen_value_enum(o: &mut String, name: &str, s: &Signal, users: &[String]) {
-    let invalid = s.invalid.unwrap_or_default();
-    let variants: Vec<&(i64, String)> = s.choices.iter().filter(|(v, _)| *v != invalid).collect();
+    let variants: Vec<&(i64, String)> = s
+        .choices
+        .iter()
+        .filter(|(v, _)| Some(*v) != s.invalid)
+        .collect();
     let mut variants = variants;
     variants.sort_by_key(|(v, _)| *v);
     let doc = if s.comment.is_empty() {
@@ -805,18 +857,32 @@ fn gen_value_enum(o: &mut String, name: &str, s: &Signal, users: &[String]) {
         s.comment.clone()
     };
     let table: Vec<String> = variants.iter().map(|(v, n)| format!("{v} `{n}`")).collect();
-    let invalid_name = s
-        .choices
-        .iter()
-        .find(|(v, _)| *v == invalid)
-        .map(|(_, n)| format!(" (`{n}`)"))
-        .unwrap_or_default();
+    let (invalid_doc, from_raw_doc) = match s.invalid {
+        Some(invalid) => {
+            let invalid_name = s
+                .choices
+                .iter()
+                .find(|(v, _)| *v == invalid)
+                .map(|(_, n)| format!(" (`{n}`)"))
+                .unwrap_or_default();
+            (
+                format!(
+                    "Raw {invalid}{invalid_name} is the signal's invalid value (`GenSigInvalidValue`), not a variant:\n/// the getter's `None`, written by `set_{}_invalid`.",
+                    snake(&s.name)
+                ),
+                format!("(the invalid value {invalid} included)"),
+            )
+        }
+        None => (
+            "The table names every code of the field, so the signal has no invalid value:\n/// the getter returns a variant.".to_string(),
+            "(every code of the field is one)".to_string(),
+        ),
+    };
     let _ = writeln!(
         o,
-        "/// {doc}\n///\n/// The value table (`VAL_`) of {}: raw {}.\n/// Raw {invalid}{invalid_name} is the signal's invalid value (`GenSigInvalidValue`), not a variant:\n/// the getter's `None`, written by `set_{}_invalid`.",
+        "/// {doc}\n///\n/// The value table (`VAL_`) of {}: raw {}.\n/// {invalid_doc}",
         users.join(", "),
         table.join(", "),
-        snake(&s.name)
     );
     let _ = writeln!(
         o,
@@ -842,7 +908,7 @@ fn gen_value_enum(o: &mut String, name: &str, s: &Signal, users: &[String]) {
     );
     let _ = writeln!(
         o,
-        "    /// The variant of `raw`; `None` for a value the table does not name as valid\n    /// (the invalid value {invalid} included).\n    pub const fn from_raw(raw: u8) -> Option<Self> {{\n        match raw {{"
+        "    /// The variant of `raw`; `None` for a value the table does not name as valid\n    /// {from_raw_doc}.\n    pub const fn from_raw(raw: u8) -> Option<Self> {{\n        match raw {{"
     );
     for (v, n) in &variants {
         let _ = writeln!(o, "            {v} => Some({name}::{n}),");
@@ -862,6 +928,70 @@ fn gen_value_enum(o: &mut String, name: &str, s: &Signal, users: &[String]) {
         "/// Fails with [`RangeError::OutOfRange`] for a raw value that is no variant.\nimpl TryFrom<u8> for {name} {{\n    type Error = RangeError;\n\n    fn try_from(raw: u8) -> Result<Self, RangeError> {{\n        Self::from_raw(raw).ok_or(RangeError::OutOfRange {{ signal: {:?} }})\n    }}\n}}\n",
         s.name
     );
+}
+
+/// The enum of a table of special values: its variants are the named raw values outside the
+/// signal's range (`OutOfRange`, `Unavailable`, …), which the value getter returns as `None`.
+fn gen_special_enum(o: &mut String, name: &str, s: &Signal, users: &[String]) {
+    let mut variants: Vec<&(i64, String)> = s.choices.iter().collect();
+    variants.sort_by_key(|(v, _)| *v);
+    let table: Vec<String> = variants
+        .iter()
+        .map(|(v, n)| {
+            let inv = if Some(*v) == s.invalid {
+                " (the invalid value, `GenSigInvalidValue`)"
+            } else {
+                ""
+            };
+            format!("{v} `{n}`{inv}")
+        })
+        .collect();
+    let sn = snake(&s.name);
+    let _ = writeln!(
+        o,
+        "/// Special values of `{}`, outside its range [{}, {}].\n///\n/// The value table (`VAL_`) of {}: raw {}.\n/// The value getter (`{sn}()`) returns `None` for them; `{sn}_special()` returns the\n/// variant and `set_{sn}_special` writes it.",
+        s.name,
+        s.min,
+        s.max,
+        users.join(", "),
+        table.join(", "),
+    );
+    let _ = writeln!(
+        o,
+        "#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]\npub enum {name} {{"
+    );
+    for (v, n) in &variants {
+        let _ = writeln!(o, "    /// `{n}`, raw {v}.\n    {n},");
+    }
+    o.push_str("}\n\n");
+    let _ = writeln!(o, "impl {name} {{");
+    let all: Vec<String> = variants
+        .iter()
+        .map(|(_, n)| format!("{name}::{n}"))
+        .collect();
+    let _ = writeln!(
+        o,
+        "    /// Every variant, by raw value.\n    pub const ALL: [{name}; {}] = [{}];\n",
+        all.len(),
+        all.join(", ")
+    );
+    o.push_str(
+        "    /// The raw value.\n    pub const fn raw(self) -> i64 {\n        match self {\n",
+    );
+    for (v, n) in &variants {
+        let _ = writeln!(o, "            {name}::{n} => {v},");
+    }
+    o.push_str("        }\n    }\n\n");
+    o.push_str("    /// The variant of `raw`; `None` for a raw value the table does not name.\n    pub const fn from_raw(raw: i64) -> Option<Self> {\n        match raw {\n");
+    for (v, n) in &variants {
+        let _ = writeln!(o, "            {v} => Some({name}::{n}),");
+    }
+    o.push_str("            _ => None,\n        }\n    }\n\n");
+    o.push_str("    /// The value's name in the DBC.\n    pub const fn name(self) -> &'static str {\n        match self {\n");
+    for (_, n) in &variants {
+        let _ = writeln!(o, "            {name}::{n} => {n:?},");
+    }
+    o.push_str("        }\n    }\n}\n\n");
 }
 
 fn gen_message(o: &mut String, db: &Db, m: &Message) {
@@ -906,11 +1036,7 @@ fn gen_message(o: &mut String, db: &Db, m: &Message) {
         "    /// A message with every signal at its invalid value (counters and CRC at 0).\n    pub fn new() -> Self {{\n        {}{{ data: Self::META.initial_data() }}\n    }}\n",
         m.name
     );
-    let _ = writeln!(
-        o,
-        "    /// Checks the length and that every signal is in range or at its invalid value.\n    pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {{\n        Self::META.validate(data).map(|data| {} {{ data }})\n    }}\n",
-        m.name
-    );
+    gen_from_bytes(o, m);
     o.push_str("    /// The payload (all 8 bytes; only `DLC` go on the bus).\n    pub fn data(&self) -> &[u8; 8] {\n        &self.data\n    }\n\n");
     o.push_str("    /// The frame that carries this message.\n    pub fn to_frame(&self) -> CanFrame {\n        CanFrame::from_parts(Self::ID, &self.data, Self::DLC)\n    }\n\n");
     if e2e(m) {
@@ -919,6 +1045,10 @@ fn gen_message(o: &mut String, db: &Db, m: &Message) {
     }
     for s in &m.signals {
         match enum_name(db, m, s) {
+            Some(name) if s.has_special_table() => {
+                gen_accessors(o, s);
+                gen_special_accessors(o, s, &name);
+            }
             Some(name) => gen_enum_accessors(o, s, &name),
             None => gen_accessors(o, s),
         }
@@ -929,6 +1059,39 @@ fn gen_message(o: &mut String, db: &Db, m: &Message) {
         "impl Default for {} {{\n    fn default() -> Self {{\n        Self::new()\n    }}\n}}\n",
         m.name
     );
+}
+
+/// `from_bytes`: the checks of `MessageMeta::validate` (length, then every signal in DBC
+/// order: in range, the invalid value or a value its table names), written out with the
+/// signal's constants, so that no signal description has to be in an ECU's flash. A signal
+/// whose range is its whole field needs no check.
+fn gen_from_bytes(o: &mut String, m: &Message) {
+    let _ = writeln!(
+        o,
+        "    /// Checks the length and that every signal is in range, at its invalid value or at a\n    /// special value its table names (as `META.validate`).\n    pub fn from_bytes(data: &[u8]) -> Result<Self, DecodeError> {{\n        if data.len() != Self::DLC {{\n            return Err(DecodeError::WrongLength);\n        }}\n        let data = crate::frame::pad8(data);"
+    );
+    for s in &m.signals {
+        let (lo, hi) = s.raw_range();
+        if (lo, hi) == s.field_bounds() {
+            continue;
+        }
+        let mut accepted = vec![format!("({lo}..={hi}).contains(&raw)")];
+        let mut extra: Vec<i64> = s.invalid.into_iter().collect();
+        for (v, _) in &s.choices {
+            if !(lo..=hi).contains(v) && !extra.contains(v) {
+                extra.push(*v);
+            }
+        }
+        accepted.extend(extra.iter().map(|v| format!("raw == {v}")));
+        let _ = writeln!(
+            o,
+            "        let raw = Self::{}.read_raw(&data);\n        if !({}) {{\n            return Err(DecodeError::Range {{ signal: {:?} }});\n        }}",
+            sig_const(s),
+            accepted.join(" || "),
+            s.name
+        );
+    }
+    let _ = writeln!(o, "        Ok({} {{ data }})\n    }}\n", m.name);
 }
 
 fn signal_doc(s: &Signal) -> String {
@@ -971,14 +1134,18 @@ fn gen_accessors(o: &mut String, s: &Signal) {
     } else {
         ty.to_string()
     };
-    let body = if s.invalid.is_some() {
+    let body = if s.has_special_table() {
+        format!("let sig = &{sig};\n        let raw = sig.read_raw(&self.data);\n        if sig.in_range(raw) {{ Some({from_raw}) }} else {{ None }}")
+    } else if s.invalid.is_some() {
         format!("let sig = &{sig};\n        let raw = sig.read_raw(&self.data);\n        if sig.is_invalid(raw) {{ None }} else {{ Some({from_raw}) }}")
     } else {
         format!(
             "let sig = &{sig};\n        let raw = sig.read_raw(&self.data);\n        {from_raw}"
         )
     };
-    let none = if s.invalid.is_some() {
+    let none = if s.has_special_table() {
+        "; `None` when invalid or at a special value"
+    } else if s.invalid.is_some() {
         "; `None` when invalid"
     } else {
         ""
@@ -1011,12 +1178,32 @@ fn gen_accessors(o: &mut String, s: &Signal) {
     }
 }
 
+/// The special-value accessors of a signal with a table of special values.
+fn gen_special_accessors(o: &mut String, s: &Signal, ty: &str) {
+    let name = snake(&s.name);
+    let sig = format!("Self::{}", sig_const(s));
+    let _ = writeln!(
+        o,
+        "    /// The special value `{}` holds, as [`{ty}`]; `None` when it holds a value in range.\n    pub fn {name}_special(&self) -> Option<{ty}> {{\n        {ty}::from_raw({sig}.read_raw(&self.data))\n    }}\n",
+        s.name
+    );
+    let _ = writeln!(
+        o,
+        "    /// Sets `{}` to a special value; every variant fits the field.\n    pub fn set_{name}_special(&mut self, v: {ty}) -> &mut Self {{\n        {sig}.put(&mut self.data, v.raw());\n        self\n    }}\n",
+        s.name
+    );
+}
+
 /// Accessors of a value-table signal: the getter and setter take its enum (see
 /// [`validate_value_table`]: every variant is in range, every valid raw value a variant).
 fn gen_enum_accessors(o: &mut String, s: &Signal, ty: &str) {
     let name = snake(&s.name);
     let doc = signal_doc(s);
     let sig = format!("Self::{}", sig_const(s));
+    if s.invalid.is_none() {
+        gen_total_enum_accessors(o, s, ty);
+        return;
+    }
     let _ = writeln!(
         o,
         "    /// {doc}; as [`{ty}`], `None` when invalid.\n    pub fn {name}(&self) -> Option<{ty}> {{\n        let raw = {sig}.read_raw(&self.data);\n        u8::try_from(raw).ok().and_then({ty}::from_raw)\n    }}\n"
@@ -1034,6 +1221,34 @@ fn gen_enum_accessors(o: &mut String, s: &Signal, ty: &str) {
     let _ = writeln!(
         o,
         "    /// Marks `{}` as not available.\n    pub fn set_{name}_invalid(&mut self) -> &mut Self {{\n        {sig}.write_invalid(&mut self.data);\n        self\n    }}\n",
+        s.name
+    );
+}
+
+/// Accessors of a signal whose table names every code of its field: no invalid value, the
+/// getter returns a variant.
+fn gen_total_enum_accessors(o: &mut String, s: &Signal, ty: &str) {
+    let name = snake(&s.name);
+    let doc = signal_doc(s);
+    let sig = format!("Self::{}", sig_const(s));
+    let first = s
+        .choices
+        .iter()
+        .min_by_key(|(v, _)| *v)
+        .map(|(_, n)| n.as_str())
+        .unwrap_or_default();
+    let _ = writeln!(
+        o,
+        "    /// {doc}; as [`{ty}`] (every code of the field is a variant).\n    pub fn {name}(&self) -> {ty} {{\n        let raw = {sig}.read_raw(&self.data);\n        // Every code of the field is a variant: the fallback is never taken.\n        u8::try_from(raw).ok().and_then({ty}::from_raw).unwrap_or({ty}::{first})\n    }}\n"
+    );
+    let _ = writeln!(
+        o,
+        "    /// Raw value of `{}`.\n    pub fn {name}_raw(&self) -> i64 {{\n        {sig}.read_raw(&self.data)\n    }}\n",
+        s.name
+    );
+    let _ = writeln!(
+        o,
+        "    /// Sets `{}`; every variant is in range.\n    pub fn set_{name}(&mut self, v: {ty}) -> &mut Self {{\n        {sig}.put(&mut self.data, i64::from(v.raw()));\n        self\n    }}\n",
         s.name
     );
 }
@@ -1062,6 +1277,17 @@ fn gen_enum(o: &mut String, db: &Db) {
         );
     }
     o.push_str("            _ => Err(DecodeError::UnknownId),\n        }\n    }\n\n");
+    o.push_str("    /// `(DLC, E2E protected)` of the message with `id`, `None` for an id the database does\n    /// not have: what a receiver checks before decoding, without reaching for the messages'\n    /// descriptions (`MESSAGES`), which then need not be in an ECU's flash.\n    pub const fn frame_format(id: u16) -> Option<(usize, bool)> {\n        match id {\n");
+    for m in &db.messages {
+        let _ = writeln!(
+            o,
+            "            {}::ID => Some(({}::DLC, {})),",
+            m.name,
+            m.name,
+            e2e(m)
+        );
+    }
+    o.push_str("            _ => None,\n        }\n    }\n\n");
     o.push_str("    /// The message's description.\n    pub fn meta(&self) -> &'static MessageMeta {\n        match self {\n");
     for m in &db.messages {
         let _ = writeln!(o, "            Message::{}(_) => {}::META,", m.name, m.name);
@@ -1532,6 +1758,71 @@ BA_ "GenSigInvalidValue" SG_ 256 Level 1023;
         assert_eq!(
             table_error(&exempt),
             "Ping.ObjIndex: needs a signal with GenSigInvalidValue"
+        );
+    }
+
+    #[test]
+    fn tables_of_special_values_become_enums_of_those_codes() {
+        // The CAM's confidence coding: a scaled range, then `OutOfRange` and `Unavailable`.
+        let dbc = format!(
+            "{}VAL_ 256 Level 1022 \"OutOfRange\" 1023 \"Unavailable\" ;\n",
+            with("[0|100]", "[0.1|100]")
+        );
+        let code = generate(&dbc).unwrap();
+        assert!(code.contains("pub enum Level {"), "{code}");
+        assert!(code.contains("Level::OutOfRange => 1022,"));
+        assert!(code.contains("1023 => Some(Level::Unavailable),"));
+        assert!(code.contains("pub fn level_special(&self) -> Option<Level>"));
+        assert!(code.contains("pub fn set_level_special(&mut self, v: Level) -> &mut Self"));
+        // The value getter reads the range only; the plain setter and the invalid stay.
+        assert!(code.contains("if sig.in_range(raw) { Some(sig.to_phys(raw)) } else { None }"));
+        assert!(code.contains("pub fn set_level(&mut self, v: f32)"));
+        assert!(code.contains("pub fn set_level_invalid(&mut self)"));
+        // A special value must fit the field; names follow the enum rules.
+        let outside = format!("{OK}VAL_ 256 Level 1024 \"Huge\" ;\n");
+        assert_eq!(
+            table_error(&outside),
+            "Ping.Level: names raw value 1024, outside the field"
+        );
+        let twice = format!("{OK}VAL_ 256 Level 1022 \"Na\" 1023 \"Na\" ;\n");
+        assert_eq!(
+            table_error(&twice),
+            "Ping.Level: names raw value 1023 or \"Na\" twice"
+        );
+        // A table naming values in range and out of it is an enum table, with its rules.
+        let mixed = format!("{OK}VAL_ 256 Level 0 \"Zero\" 1023 \"Unavailable\" ;\n");
+        assert_eq!(
+            table_error(&mixed),
+            "Ping.Level: needs an unscaled, unsigned signal of at most 8 bits"
+        );
+    }
+
+    #[test]
+    fn a_table_of_every_code_needs_no_invalid_value() {
+        let dbc = with(
+            "[0|100] \"%\" Peer\n",
+            "[0|100] \"%\" Peer\n SG_ Kind : 22|1@1+ (1,0) [0|1] \"\" Peer\n",
+        );
+        let code = generate(&format!("{dbc}VAL_ 256 Kind 0 \"Cam\" 1 \"Cpm\" ;\n")).unwrap();
+        assert!(code.contains("pub enum Kind {"));
+        assert!(code.contains("pub fn kind(&self) -> Kind {"), "{code}");
+        assert!(code.contains("pub fn set_kind(&mut self, v: Kind) -> &mut Self"));
+        assert!(!code.contains("set_kind_invalid"));
+        // Without a table, or with one that leaves a code unnamed, it still needs one.
+        assert_eq!(
+            reject(&dbc),
+            CodegenError::NoInvalidValue {
+                signal: sig("Kind")
+            }
+        );
+        let wide = dbc.replace("22|1@1+ (1,0) [0|1]", "22|2@1+ (1,0) [0|3]");
+        assert_eq!(
+            reject(&format!(
+                "{wide}VAL_ 256 Kind 0 \"Cam\" 1 \"Cpm\" 2 \"Rsu\" ;\n"
+            )),
+            CodegenError::NoInvalidValue {
+                signal: sig("Kind")
+            }
         );
     }
 

@@ -30,6 +30,7 @@ pub mod chain;
 pub mod channel;
 pub mod cpm;
 pub mod credentials;
+pub mod details;
 pub mod generation;
 pub mod geo;
 pub mod gnss;

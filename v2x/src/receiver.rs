@@ -19,7 +19,7 @@ use crate::security::cert::{PSID_CA, PSID_CP};
 use crate::security::message::{parse, Attestation, Parsed};
 use crate::security::verify::{Drop, Verifier};
 use controller::geometry::Vec2;
-use controller::io::{ObjectClass, V2xObject};
+use controller::io::{Confidence, ObjectClass, ReportedMotion, StationType, V2xObject};
 use controller::time::Instant;
 use controller::MAX_V2X_OBJECTS;
 
@@ -66,6 +66,10 @@ struct Track {
     /// Length and width (m).
     length: f32,
     width: f32,
+    /// Its heading (the CPM's `zAngle`) and the acceleration along it, where stated.
+    motion: ReportedMotion<f32>,
+    /// The heading's 95 % confidence (rad).
+    heading_confidence: Option<f32>,
     /// When its newest measurement arrived (SIL µs): the eviction order.
     refreshed_us: i64,
     /// Recognised as the ego in its newest CPM: never handed over.
@@ -835,6 +839,9 @@ impl Receiver {
             length,
             width: f32::from(f.vehicle_width) / 10.0,
             class: class_of(f.station_type),
+            motion: crate::details::cam_motion(f),
+            confidence: crate::details::cam_confidence(f),
+            origin: crate::details::cam_origin(f.station_type),
         }
     }
 }
@@ -1003,6 +1010,8 @@ fn perceived_track(
         },
         length: dim(o.length, dl),
         width: dim(o.width, dw),
+        motion: crate::details::cpm_motion(o),
+        heading_confidence: crate::details::cpm_heading_confidence(o),
         refreshed_us: now_us,
         ego: false,
     }
@@ -1021,6 +1030,14 @@ fn track_object(t: &Track, id: u16) -> V2xObject<f32> {
         length: t.length,
         width: t.width,
         class: t.report.class,
+        motion: t.motion,
+        confidence: Confidence {
+            heading: t.heading_confidence,
+            ..crate::details::cpm_confidence(t.report.position_cov, t.report.velocity_sigma)
+        },
+        // ASSUMPTION: the CPMs reaching the unit are a roadside unit's (the project's only
+        // CPM sender); the track does not keep its sender's station type.
+        origin: crate::details::cpm_origin(StationType::RoadSideUnit),
     }
 }
 
@@ -1369,6 +1386,41 @@ mod tests {
         let near = r.objects_near([0.0, -30.0], 150.0);
         assert_eq!(near.len(), 1);
         assert_eq!(near[0].id, 0x8002);
+    }
+
+    #[test]
+    fn an_object_carries_what_its_cam_or_cpm_says_beyond_the_state() {
+        use controller::io::{StationType, V2xMessage};
+        let mut r = rx();
+        r.set_position([0.0, -60.0]);
+        let cam = cam_bytes(100, 1_000, [30.0, 0.0], 270.0, 10.0, 3.7);
+        r.receive(1_100_000, &cam);
+        let behind = object(6, 0, [60.0, 0.0], [-10.0, 0.0], 0.4, CAR);
+        r.receive_cpm_fields(1_150_000, &cpm_of(900, [0.0, 0.0], 1_000, &[behind]));
+        let near = r.objects_near([0.0, -60.0], 150.0);
+        let (c, p) = (near[0], near[1]);
+        assert_eq!((c.id, p.id), (100, 0x8006));
+        // The CAM: heading west, no acceleration, the 95 % circle of 3.7 m, speed and
+        // heading confidence 0.2 m/s and 1°, a passenger car's own message.
+        let h = c.motion.heading.unwrap();
+        assert!((h.x + 1.0).abs() < 1e-6 && h.y.abs() < 1e-6, "{h:?}");
+        assert_eq!((c.motion.accel, c.motion.yaw_rate), (Some(0.0), Some(0.0)));
+        let e = c.confidence.position.unwrap();
+        assert!((e.semi_major - 3.7).abs() < 1e-5 && (e.semi_minor - 3.7).abs() < 1e-5);
+        assert!(c.confidence.speed.is_some_and(|s| (s - 0.2).abs() < 1e-6));
+        assert!((c.confidence.heading.unwrap() - 1f32.to_radians()).abs() < 1e-6);
+        assert_eq!(
+            (c.origin.message, c.origin.sender),
+            (V2xMessage::Cam, StationType::PassengerCar)
+        );
+        // The CPM object: its confidences from the track, no acceleration (none stated), a
+        // roadside unit's message.
+        assert_eq!(p.motion.accel, None);
+        assert!(p.confidence.position.is_some_and(|e| e.semi_major > 0.0));
+        assert_eq!(
+            (p.origin.message, p.origin.sender),
+            (V2xMessage::Cpm, StationType::RoadSideUnit)
+        );
     }
 
     #[test]

@@ -6,6 +6,7 @@ pub use crate::model::config::*;
 use crate::studies::families::FamiliesConfig;
 use crate::studies::faults::FaultsConfig;
 use crate::studies::sweep::SweepConfig;
+use crate::studies::trade::TradeConfig;
 use serde::Serialize;
 use std::ops::{Deref, DerefMut};
 use std::path::Path;
@@ -22,6 +23,9 @@ pub struct Config {
     pub families: Option<FamiliesConfig>,
     /// The fault sweep of `sil faults` (`[faults]`, `config/faults.toml`).
     pub faults: Option<FaultsConfig>,
+    /// The trade-off chart of `sil false-activations --trade` (`[trade]`,
+    /// `config/trade.toml`).
+    pub trade: Option<TradeConfig>,
 }
 
 /// A configuration reads as the run's: `cfg.world`, `Harness::new(&cfg, …)`.
@@ -61,6 +65,8 @@ struct Written<'a> {
     families: Option<&'a FamiliesConfig>,
     #[serde(skip_serializing_if = "Option::is_none")]
     faults: Option<&'a FaultsConfig>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    trade: Option<&'a TradeConfig>,
 }
 
 /// Takes the section `key` out of `table` and parses it as `T`.
@@ -83,6 +89,7 @@ impl Config {
         let sweep: Option<SweepConfig> = section(&mut base, "sweep")?;
         let families: Option<FamiliesConfig> = section(&mut base, "families")?;
         let faults: Option<FaultsConfig> = section(&mut base, "faults")?;
+        let trade: Option<TradeConfig> = section(&mut base, "trade")?;
         let sim = SimConfig::from_table(base)?;
         if let Some(s) = &sweep {
             s.check()?;
@@ -93,11 +100,15 @@ impl Config {
         if let Some(f) = &faults {
             f.check()?;
         }
+        if let Some(t) = &trade {
+            t.check()?;
+        }
         Ok(Config {
             sim,
             sweep,
             families,
             faults,
+            trade,
         })
     }
 
@@ -134,6 +145,7 @@ impl Config {
             controller: &s.controller,
             families: self.families.as_ref(),
             faults: self.faults.as_ref(),
+            trade: self.trade.as_ref(),
         };
         toml::to_string(&written).map_err(ConfigError::Write)
     }
@@ -153,6 +165,22 @@ impl Config {
     pub fn families_default() -> Config {
         Config::from_toml(crate::studies::families::FAMILIES_TOML)
             .expect("the shipped families are valid")
+    }
+
+    /// The shipped trade-off sweep (`config/trade.toml`) with the shipped families on the
+    /// shipped defaults.
+    ///
+    /// ```
+    /// let cfg = sil::config::Config::trade_default();
+    /// assert!(cfg.trade.is_some() && cfg.families.is_some());
+    /// ```
+    pub fn trade_default() -> Config {
+        Config::from_toml(&format!(
+            "{}\n{}",
+            crate::studies::families::FAMILIES_TOML,
+            crate::studies::trade::TRADE_TOML
+        ))
+        .expect("the shipped trade-off sweep is valid")
     }
 
     /// The shipped fault sweep (`config/faults.toml`) on the shipped defaults.

@@ -11,7 +11,8 @@ use sil::report::kpi::{aggregate, CaseKpi};
 use sil::studies::families::bound::{seen_all, split, Seen};
 use sil::studies::families::plot::false_activation_bars;
 use sil::studies::families::report::{row, table, trade, trade_table, FamilyReport, FamilyRow};
-use sil::studies::families::Family;
+use sil::studies::trade::plot::trade_chart;
+use sil::studies::trade::{case_count, run, trade_points_table, TradeConfig};
 use std::path::Path;
 use std::sync::Arc;
 use v2x::profile::Profile;
@@ -65,14 +66,7 @@ pub fn false_activations(
         "the configuration has no [families] table: start from sil/config/families.toml",
     ))?;
     let systems = base.configurations.clone();
-    let lists: Vec<_> = Family::ALL
-        .iter()
-        .map(|&f| (f, families.cases(&base, f)))
-        .filter(|(_, c)| !c.is_empty())
-        // Clutter stations exist only in a CAM chain: under the ideal V2X its cases would be
-        // gap cases counted twice.
-        .filter(|(f, _)| *f != Family::Clutter || source.chain().is_some())
-        .collect();
+    let lists = families.runs(&base, source.chain().is_some());
     let table_v = cases(&base);
     let per_mode: usize = lists.iter().map(|(_, c)| c.len()).sum::<usize>() + table_v.len();
     let bar = progress_bar((2 * per_mode * systems.len()) as u64);
@@ -167,12 +161,55 @@ pub fn false_activations(
     Ok(())
 }
 
+/// `sil false-activations --trade`: the families of `config` (default: the shipped ones) and
+/// its `[trade]` (default: the shipped `config/trade.toml`), every setting under each V2X of
+/// the sweep; prints the points and the fronts, writes them as JSON to `json`, draws the
+/// chart to `plot`.
+pub fn trade_chart_run(
+    config: Option<&Path>,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+) -> CliResult {
+    let base = match config {
+        Some(p) => Config::load(p)?,
+        None => Config::trade_default(),
+    };
+    let families = base.families.clone().ok_or(CliError::Usage(
+        "the configuration has no [families] table: start from sil/config/families.toml",
+    ))?;
+    let sweep = base.trade.clone().unwrap_or_else(TradeConfig::shipped);
+    let sources = sweep
+        .v2x
+        .iter()
+        .map(|p| v2x_source(Some(p), None))
+        .collect::<Result<Vec<_>, CliError>>()?;
+    let bar = progress_bar(case_count(&base, &families, &sweep, &sources));
+    let started = std::time::Instant::now();
+    let report = run(&base, &families, &sweep, &sources, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    print!("{}", trade_points_table(&report));
+    println!(
+        "{} settings × {} V2X in {:.1} s. Every encounter is a near miss: each activation is a false one. The front: no other point has at least as many avoided and at most as many stage-1 false activations, one of them strictly.",
+        sweep.settings().len(),
+        sources.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if let Some(path) = plot {
+        trade_chart(&report, path).map_err(|e| CliError::plot(path, e))?;
+    }
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(path, text + "\n").map_err(|e| CliError::write(path, e))?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// The shipped families on two scenarios and two speeds, the clutter family included.
-    fn small() -> std::path::PathBuf {
+    fn small(tag: &str) -> std::path::PathBuf {
         let text = sil::studies::families::FAMILIES_TOML
             .replace("# scenarios = [1, 2, 21]", "scenarios = [2, 21]")
             .lines()
@@ -190,14 +227,81 @@ mod tests {
             // Table V, which the command runs beside the families, on a few variations only.
             + "\n[variations.car]\nopp_kph = [30.0]\nego_kph = [50.0]\nimpact_pct = [50.0]\n\
                [variations.bicycle]\nopp_kph = [15.0]\nego_kph = [40.0]\nimpact_pct = [50.0]\n";
-        let p = std::env::temp_dir().join(format!("sil-fa-{}.toml", std::process::id()));
+        let p = std::env::temp_dir().join(format!("sil-fa-{tag}-{}.toml", std::process::id()));
         std::fs::write(&p, text).unwrap();
         p
     }
 
     #[test]
+    fn the_trade_points_are_the_false_activation_trade_rows_of_their_settings() {
+        let families = small("trade");
+        let text = std::fs::read_to_string(&families).unwrap()
+            + "\n[trade]\nsensor_set = \"mid\"\nv2x = [\"ideal\", \"urban\"]\n[trade.axes]\n\
+               partial_ttc_s = [1.5, 2.0]\nstop_aware.min_decel = [1.0, 2.5]\n";
+        let cfg = families.with_extension("trade.toml");
+        std::fs::write(&cfg, text).unwrap();
+        let json = cfg.with_extension("trade.json");
+        let svg = cfg.with_extension("trade.svg");
+        trade_chart_run(Some(&cfg), Some(&json), Some(&svg)).unwrap();
+        let report: sil::studies::trade::TradeReport =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let drawn = std::fs::read_to_string(&svg).unwrap();
+        assert!(drawn.contains("V2X urban") && drawn.contains("shipped"));
+        // Paper at 1.5 and 2 s, the shipped defaults, improved at 2 s and at 2.5 m/s².
+        assert_eq!(report.points.len(), 2 * 5);
+        assert_eq!(report.fronts.len(), 2);
+        for (f, v2x) in report.fronts.iter().zip(["ideal", "urban"]) {
+            assert_eq!(f.v2x, v2x);
+            false_activations(Some(&families), Some(&json), Some(v2x), None, None).unwrap();
+            let fa: FamilyReport =
+                serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+            let row = |mode: &str, label: &str| {
+                fa.trade
+                    .iter()
+                    .find(|t| t.mode == mode && t.configuration == label)
+                    .unwrap()
+                    .clone()
+            };
+            let mine: Vec<&sil::studies::trade::TradePoint> =
+                report.points.iter().filter(|p| p.v2x == v2x).collect();
+            assert_eq!(mine.len(), 5);
+            // The paper's mode at the default threshold is its trade row, to the bit; so are
+            // the others that change only the threshold.
+            assert_eq!(mine[0].trade, row("paper", "mid - 1.5 s"), "{v2x}");
+            assert_eq!(mine[1].trade, row("paper", "mid - 2 s"), "{v2x}");
+            assert_eq!(mine[2].trade, row("improved", "mid - 1.5 s"), "{v2x}");
+            assert_eq!(mine[3].trade, row("improved", "mid - 2 s"), "{v2x}");
+            assert!(mine[2].shipped && mine.iter().filter(|p| p.shipped).count() == 1);
+            assert_eq!(mine[4].overrides["stop_aware.min_decel"], 2.5);
+            assert_eq!(mine[4].values["stop_aware.corridor_margin"], 0.0);
+            assert!(!mine[0].values.contains_key("stop_aware.min_decel"));
+            // The front as the points say, and the shipped point's place on it.
+            let xy: Vec<(f64, f64)> = mine
+                .iter()
+                .map(|p| (p.trade.partial_per_1000, p.trade.avoided_pct))
+                .collect();
+            let on = sil::studies::trade::front(&xy);
+            assert_eq!(mine.iter().map(|p| p.on_front).collect::<Vec<_>>(), on);
+            assert_eq!(f.shipped_on_front, on[2]);
+            assert_eq!(f.points.len(), on.iter().filter(|o| **o).count());
+            // The AEB's false activations are the families' over every encounter.
+            let aeb: u64 = fa
+                .rows
+                .iter()
+                .filter(|r| r.mode == "paper" && r.config().label() == "mid - 1.5 s")
+                .map(|r| r.aeb_activations)
+                .sum();
+            let n = mine[0].trade.encounters as f64;
+            assert!((mine[0].trade.aeb_per_1000 - 1000.0 * aeb as f64 / n).abs() < 1e-9);
+        }
+        for f in [&families, &cfg, &json, &svg] {
+            let _ = std::fs::remove_file(f);
+        }
+    }
+
+    #[test]
     fn v2x_clutter_fires_only_stage_1_and_only_with_a_gnss_error() {
-        let cfg = small();
+        let cfg = small("clutter");
         let json = cfg.with_extension("json");
         let rows = |v2x: Option<&str>, sigma: Option<f64>| {
             false_activations(Some(&cfg), Some(&json), v2x, sigma, None).unwrap();

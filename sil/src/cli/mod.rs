@@ -119,9 +119,16 @@ pub enum Command {
         #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = number)]
         gnss_sigma_m: Option<f64>,
         /// Draw stage 1's and the AEB's activations per 1,000 encounters, per family and
-        /// configuration, paper mode beside improved mode (SVG).
+        /// configuration, paper mode beside improved mode (SVG); with `--trade`, the
+        /// trade-off chart.
         #[arg(long, value_name = "F.svg")]
         plot: Option<PathBuf>,
+        /// The trade-off chart instead: per setting of `[trade]` (the `--config` file's, else
+        /// `sil/config/trade.toml`), Table V's avoided % against false activations per 1,000
+        /// over every family under each of its V2X profiles, and the Pareto front. A long run
+        /// (`docs/results.md`).
+        #[arg(long, conflicts_with_all = ["v2x", "gnss_sigma_m"])]
+        trade: bool,
     },
     /// The fault sweep: every fault of the CAN link's injector at its rates and durations,
     /// on Table V's cases and the encounters that must not brake, beside the fault-free run.
@@ -321,9 +328,9 @@ pub struct RunArgs {
     ///
     /// One line per frame, e.g. `(1700000000.010000) can0 1A0#0011223344556677`, in
     /// transmission order. Per 10 ms slot k: the world's frames (EgoMotion, EgoPose,
-    /// DriverInputs, SensorListHeader and V2xListHeader, each header followed by an A and a
-    /// B frame per reported object), then the controller's BrakeRequest and
-    /// ControllerStatus: 7 frames plus 2 per reported object. Every
+    /// DriverInputs, SensorListHeader and V2xListHeader, each header followed per reported
+    /// object by its A, B and C frames, and a V2X object's D), then the controller's
+    /// BrakeRequest and ControllerStatus: 7 frames plus 3 per sensor and 4 per V2X object. Every
     /// frame of slot k is stamped with the slot time, 1700000000 s + k × 10 ms. Check a log
     /// with `ci/cantools.sh F`.
     #[arg(long, value_name = "F")]
@@ -436,9 +443,19 @@ pub fn main_with(cli: Cli) -> CliResult {
         Command::FalseActivations {
             config,
             json,
+            plot,
+            trade: true,
+            ..
+        } => {
+            false_activations::trade_chart_run(config.as_deref(), json.as_deref(), plot.as_deref())
+        }
+        Command::FalseActivations {
+            config,
+            json,
             v2x,
             gnss_sigma_m,
             plot,
+            trade: false,
         } => false_activations::false_activations(
             config.as_deref(),
             json.as_deref(),

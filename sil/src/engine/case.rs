@@ -335,7 +335,19 @@ mod tests {
             let ids: Vec<u32> = slot.iter().map(|f| f.1).collect();
             assert_eq!(ids[..3], [0x110, 0x111, 0x120], "{ids:x?}");
             assert_eq!(ids[ids.len() - 2..], [0x100, 0x400], "{ids:x?}");
-            assert_eq!((ids.len() - 7) % 2, 0, "A and B per object: {ids:x?}");
+            let count = |id| ids.iter().filter(|&&i| i == id).count();
+            let (v2x, sensor) = (count(0x301), count(0x201));
+            assert_eq!(
+                [count(0x302), count(0x303), count(0x304)],
+                [v2x; 3],
+                "A, B, C and D per V2X object: {ids:x?}"
+            );
+            assert_eq!(
+                [count(0x202), count(0x203)],
+                [sensor; 2],
+                "A, B and C per sensor object: {ids:x?}"
+            );
+            assert_eq!(ids.len(), 7 + 4 * v2x + 3 * sensor, "{ids:x?}");
             assert_eq!(slot[0].0.micros(), slots * 10_000);
             slots += 1;
         }

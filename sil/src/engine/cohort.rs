@@ -33,6 +33,7 @@ use crate::link::inputs::{
     class_of, ego_state, fill, sensor_message, v2x_message, Delivered, Sightings,
 };
 use crate::link::timing::Histogram;
+use crate::link::tracker::{tracker_seed, Tracks};
 use crate::link::v2x_feed::{CaseChain, V2xList, V2xSource};
 use crate::model::actuator::Actuator;
 use crate::model::geometry::Aabb;
@@ -181,10 +182,19 @@ impl<'h> Shared<'h> {
             world,
             act: Actuator::new(h0.dead_slots(), cfg.actuator.release_jerk_mps3),
             out: Outcome::start(h0.max_slots() as f64 * cfg.world.slot_s),
-            sightings: Sightings::new(self.ring, self.sensors.len(), world.others.is_some()),
+            sightings: Sightings::new(self.ring, self.tracks_of(case), world.others.is_some()),
             members,
             next: 0,
         }
+    }
+
+    /// A new tracker for each distinct onboard sensor in `case`.
+    fn tracks_of(&self, case: &Case) -> Vec<Tracks> {
+        let seed = tracker_seed(&self.harnesses[0].cfg().tracker, case);
+        self.sensors
+            .iter()
+            .map(|s| Tracks::new(seed, &s.spec))
+            .collect()
     }
 
     /// [`Shared::run`], the first configuration watched by `observer` (its slots, frames and
@@ -584,14 +594,30 @@ impl Cohort {
         self.sightings.v2x[slot] = (wanted.ideal_v2x && h0.v2x().sees(&w.ego, &w.opp, obs))
             .then(|| v2x_message(w, stamp, class));
         let row = slot * self.sightings.sensors;
+        let (tracker, dt) = (&h0.cfg().tracker, h0.cfg().world.slot_s);
+        let truth = w.opp_accel();
+        let sightings = &mut self.sightings;
         for (s, sensor) in shared.sensors.iter().enumerate() {
-            self.sightings.onboard[row + s] = (wanted.sensors[s]
-                && sensor.sees(&w.ego, &w.opp, obs))
-            .then(|| sensor_message(w, stamp, class));
+            sightings.onboard[row + s] = (wanted.sensors[s] && sensor.sees(&w.ego, &w.opp, obs))
+                .then(|| {
+                    let m = sensor_message(w, stamp, class);
+                    sightings.tracks[s].report(tracker, k, dt, truth, m)
+                });
         }
-        if let (Some(seen), Some(others)) = (self.sightings.others.as_mut(), w.others.as_ref()) {
+        if let (Some(seen), Some(others)) = (sightings.others.as_mut(), w.others.as_ref()) {
             let v2x = wanted.ideal_v2x.then(|| h0.v2x());
-            seen.sense(k, stamp, w, others, v2x, &shared.sensors, &wanted.sensors);
+            seen.sense(
+                (k, stamp, dt),
+                w,
+                others,
+                v2x,
+                &shared.sensors,
+                &wanted.sensors,
+                (&mut sightings.tracks, tracker),
+            );
+        }
+        for t in &mut sightings.tracks {
+            t.end_slot();
         }
     }
 

@@ -9,7 +9,9 @@ pub mod cohort;
 
 pub use crate::link::ecu::BusStats;
 pub use crate::link::error::HarnessError;
-pub use crate::link::harness::{controller_params, with_ego_shape, Harness, Transport};
+pub use crate::link::harness::{
+    controller_params, mode_params, with_ego_shape, Harness, Transport,
+};
 pub use batch::{run_all, run_all_over, run_harnesses, CaseResult, ConfigRun};
 pub use case::{NoObserver, Observer, Outcome, SlotView};
 pub use cohort::run_case;

@@ -396,6 +396,9 @@ mod tests {
             length: v.shape.length_m as f32,
             width: v.shape.width_m as f32,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         }
     }
 

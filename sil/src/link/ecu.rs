@@ -7,7 +7,6 @@ use crate::model::config::Scalar;
 use brake_can_bridge::fault::FaultStats;
 use brake_can_bridge::{AdapterConfig, CanFrame, CanLink, LinkError, RejectCounters};
 use controller::io::{BrakeLevel, BrakeRequest, CheckedInputs, Health, Inputs, Outputs};
-use controller::manager::Phase;
 use controller::perception::{Perception, SharingKey};
 use controller::scalar::Fixed;
 use controller::time::Instant;
@@ -108,11 +107,11 @@ impl Ctl {
         }
     }
 
-    /// The phases of both stages.
-    pub(crate) fn phases(&self) -> (Phase, Phase) {
+    /// Whether its own state lets a cycle idle (`Controller::rests`).
+    pub(crate) fn rests(&self) -> bool {
         match self {
-            Ctl::F32(c) => c.phases(),
-            Ctl::Fixed(c) => c.phases(),
+            Ctl::F32(c) => c.rests(),
+            Ctl::Fixed(c) => c.rests(),
         }
     }
 
@@ -151,6 +150,37 @@ pub struct FaultOutcome {
     /// Cycles in which the AEB triggered without a sensor object read from the bus (must be
     /// 0: the AEB takes sensor objects only).
     pub aeb_without_sensor: u32,
+    /// Times the warning lamp changed state, and the most changes within any 1 s.
+    #[serde(skip)]
+    pub lamp_changes: u32,
+    /// See `lamp_changes`.
+    #[serde(skip)]
+    pub lamp_changes_worst_1s: u32,
+    /// A frozen ego speed: when it froze, when the world's speed first left the frozen
+    /// value by a step of `EgoMotion.Speed` (0.01 m/s) or more, and when the controller first
+    /// reported it (`Faults::ego_speed`), each if it happened.
+    #[serde(skip)]
+    pub speed: SpeedFreeze,
+}
+
+/// When a frozen ego speed froze, departed from the truth and was reported ([`FaultOutcome`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SpeedFreeze {
+    /// First cycle with the speed frozen.
+    pub frozen: Option<Instant>,
+    /// First cycle in which the true speed differed from the frozen one by 0.01 m/s or more.
+    pub departed: Option<Instant>,
+    /// First cycle in which the controller reported the ego speed implausible.
+    pub detected: Option<Instant>,
+}
+
+/// What the lamp and a frozen speed did over a case, cycle by cycle (over a faulty link).
+#[derive(Clone, Debug, Default)]
+struct Watch {
+    lamp: bool,
+    /// The lamp's changes within the last second.
+    changes: std::collections::VecDeque<Instant>,
+    frozen_value: f32,
 }
 
 /// The controller and, over CAN, the link that is then its only connection to the world.
@@ -162,6 +192,7 @@ pub(crate) struct Ecu {
     frames: u64,
     /// Over a faulty link: what the controller reported so far.
     faults: Option<FaultOutcome>,
+    watch: Watch,
 }
 
 impl Ecu {
@@ -177,6 +208,7 @@ impl Ecu {
             read: Inputs::default(),
             frames: 0,
             faults: h.fault().map(|_| FaultOutcome::default()),
+            watch: Watch::default(),
         }
     }
 
@@ -203,6 +235,8 @@ impl Ecu {
         let request = link.request(now, &out, &mut sink)?;
         if let Some(f) = self.faults.as_mut() {
             note_health(f, &out, &self.read);
+            let frozen = link.fault_stats().is_some_and(|s| s.speed_frozen > 0);
+            self.watch.note(f, now, &out, inputs.ego.speed, frozen);
         }
         Ok((out, request))
     }
@@ -261,10 +295,11 @@ impl Ecu {
         Some(f)
     }
 
-    /// Whether both stages are idle (the controller's part of `would_idle` that does not
-    /// read the inputs); never over CAN.
+    /// Whether the controller's own state lets a cycle idle (the part of `would_idle` that
+    /// does not read the inputs: both stages idle, nothing being checked or qualified);
+    /// never over CAN.
     pub(crate) fn is_idle(&self) -> bool {
-        self.link.is_none() && self.ctl.phases() == (Phase::Idle, Phase::Idle)
+        self.link.is_none() && self.ctl.rests()
     }
 
     /// The request of a slot in which the controller idles.
@@ -300,6 +335,45 @@ fn note_health(f: &mut FaultOutcome, out: &Outputs<f32>, read: &Inputs<f32>) {
     let no_sensor = read.sensor.is_empty() || read.timeouts.sensor;
     if d.emergency.triggered && no_sensor && out.request.level == BrakeLevel::Emergency {
         f.aeb_without_sensor += 1;
+    }
+}
+
+impl Watch {
+    /// Notes one cycle at `now`: its outputs, the world's ego speed `truth`, and whether the
+    /// injector froze the speed in it.
+    fn note(
+        &mut self,
+        f: &mut FaultOutcome,
+        now: Instant,
+        out: &Outputs<f32>,
+        truth: f32,
+        frozen: bool,
+    ) {
+        let lamp = out.warning_lamp();
+        if lamp != self.lamp {
+            self.lamp = lamp;
+            f.lamp_changes += 1;
+            while self
+                .changes
+                .front()
+                .is_some_and(|t| now.micros() - t.micros() >= 1_000_000)
+            {
+                self.changes.pop_front();
+            }
+            self.changes.push_back(now);
+            f.lamp_changes_worst_1s = f.lamp_changes_worst_1s.max(self.changes.len() as u32);
+        }
+        let s = &mut f.speed;
+        if frozen && s.frozen.is_none() {
+            s.frozen = Some(now);
+            self.frozen_value = truth;
+        }
+        if s.frozen.is_some() && s.departed.is_none() && (truth - self.frozen_value).abs() >= 0.01 {
+            s.departed = Some(now);
+        }
+        if out.diagnostics.faults.ego_speed && s.detected.is_none() {
+            s.detected = Some(now);
+        }
     }
 }
 

@@ -39,6 +39,31 @@ pub fn controller_params(sys: &SystemConfig) -> Params {
     p
 }
 
+/// The controller's parameters [`Harness::new`] gives `sys` under `cfg`: those of
+/// [`controller_params`] in the configuration's mode (`[controller] stop_aware`) and with its
+/// `max_object_age_s` (the ego's shape is set by the harness).
+///
+/// ```
+/// use sil::config::{Config, SensorSet, System, SystemConfig};
+/// let mut cfg = Config::default();
+/// cfg.controller.stop_aware = true;
+/// let sys = SystemConfig { sensor_set: SensorSet::Mid, system: System::TwoStage, ttc_threshold_s: Some(2.0) };
+/// let p = sil::engine::mode_params(&cfg, &sys);
+/// assert!(p.stop_aware.enabled);
+/// assert_eq!(p.partial.ttc_threshold, 2.0);
+/// ```
+pub fn mode_params(cfg: &SimConfig, sys: &SystemConfig) -> Params {
+    let mut p = controller_params(sys);
+    if let Some(rules) = cfg.controller.improved {
+        p.stop_aware = rules;
+    }
+    p.stop_aware.enabled = cfg.controller.stop_aware;
+    if let Some(age) = cfg.controller.max_object_age_s {
+        p.max_object_age = age as f32;
+    }
+    p
+}
+
 /// The ego's footprint as the controller is told it: the world's car, so the two cannot
 /// diverge.
 pub fn with_ego_shape(mut p: Params, car: &VehicleShape) -> Params {
@@ -78,12 +103,7 @@ impl Harness {
     /// Prepares a configuration with the controller parameters of [`controller_params`], in
     /// the configuration's mode (`[controller] stop_aware`).
     pub fn new(cfg: &SimConfig, sys: SystemConfig) -> Result<Harness, HarnessError> {
-        let mut p = controller_params(&sys);
-        p.stop_aware.enabled = cfg.controller.stop_aware;
-        if let Some(age) = cfg.controller.max_object_age_s {
-            p.max_object_age = age as f32;
-        }
-        Harness::with_params(cfg, sys, p)
+        Harness::with_params(cfg, sys, mode_params(cfg, &sys))
     }
 
     /// Prepares a configuration with explicit controller parameters (for experiments and
@@ -257,23 +277,26 @@ pub fn fault_seed(h: &Harness, case: &Case) -> u64 {
     let Some((_, base)) = h.fault() else {
         return 0;
     };
+    v2x::rng::case_seed(base, &case_key(case))
+}
+
+/// What tells a case apart, for its seeds: the scenario, the variation's speeds and impact,
+/// and the encounter by its printed form (every family and parameter, whatever families
+/// exist).
+pub fn case_key(case: &Case) -> [u64; 5] {
     let v = &case.variation;
-    // The encounter by its printed form: every family and parameter, whatever families exist.
     let encounter = format!("{:?}", case.encounter)
         .bytes()
         .fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
             (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3)
         });
-    v2x::rng::case_seed(
-        base,
-        &[
-            u64::from(case.scenario.id),
-            v.ego_kph.to_bits(),
-            v.opp_kph.to_bits(),
-            v.impact_pct.to_bits(),
-            encounter,
-        ],
-    )
+    [
+        u64::from(case.scenario.id),
+        v.ego_kph.to_bits(),
+        v.opp_kph.to_bits(),
+        v.impact_pct.to_bits(),
+        encounter,
+    ]
 }
 
 #[cfg(test)]

@@ -3,14 +3,20 @@
 //! what each distinct source saw, so that the configurations of a cohort read it together.
 
 use crate::link::harness::Harness;
+use crate::link::station::station_type;
+use crate::link::tracker::Tracks;
 use crate::model::config::OpponentKind;
+use crate::model::config::TrackerConfig;
 use crate::model::geometry::{direction, Vector2};
 use crate::model::others::{Others, ONCOMING_V2X_ID};
 use crate::model::sensors::Sensor;
 use crate::model::vehicle::Vehicle;
 use crate::model::World;
 use controller::geometry::Vec2;
-use controller::io::{EgoState, Inputs, ObjectClass, SensorObject, V2xObject};
+use controller::io::{
+    EgoState, Inputs, ObjectClass, ReportedMotion, SensorObject, StationType, V2xMessage,
+    V2xObject, V2xOrigin,
+};
 use controller::time::Instant;
 use controller::MAX_SENSOR_OBJECTS;
 
@@ -27,18 +33,22 @@ pub(crate) struct Sightings {
     pub(crate) sensors: usize,
     /// What they saw of the world's other road users, if it has some.
     pub(crate) others: Option<OthersSeen>,
+    /// Each onboard sensor's tracker.
+    pub(crate) tracks: Vec<Tracks>,
 }
 
 impl Sightings {
     /// Room for at least `ring` slots: a power of two, so that a slot's place is a mask
     /// rather than a division.
-    pub(crate) fn new(ring: usize, sensors: usize, others: bool) -> Sightings {
+    pub(crate) fn new(ring: usize, tracks: Vec<Tracks>, others: bool) -> Sightings {
         let ring = ring.next_power_of_two();
+        let sensors = tracks.len();
         Sightings {
             v2x: vec![None; ring],
             onboard: vec![None; ring * sensors],
             sensors,
             others: others.then(|| OthersSeen::new(ring, sensors)),
+            tracks,
         }
     }
 
@@ -169,23 +179,24 @@ impl OthersSeen {
     }
 
     /// Senses slot `k` of `w`: the oncoming car through `ideal_v2x` (when some member has the
-    /// ideal V2X), every parked and oncoming car through each sensor `wanted`.
+    /// ideal V2X), every parked and oncoming car through each sensor `wanted` and its tracker
+    /// (`tracks`, `tracker`; slots of `dt` seconds).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn sense(
         &mut self,
-        k: usize,
-        stamp: Instant,
+        (k, stamp, dt): (usize, Instant, f64),
         w: &World,
         others: &Others,
         ideal_v2x: Option<&Sensor>,
         sensors: &[Sensor],
         wanted: &[bool],
+        (tracks, tracker): (&mut [Tracks], &TrackerConfig),
     ) {
         let slot = self.at(k);
         self.v2x[slot] = match (ideal_v2x, &others.oncoming) {
             (Some(s), Some(car)) if s.sees(&w.ego, car, &[]) => Some(V2xObject {
                 id: ONCOMING_V2X_ID,
-                ..v2x_message_of(car, stamp, ObjectClass::Car)
+                ..v2x_message_of(car, 0.0, stamp, ObjectClass::Car)
             }),
             _ => None,
         };
@@ -196,7 +207,9 @@ impl OthersSeen {
                 continue;
             }
             for (id, car) in others.seen_by::<MAX_SENSOR_OBJECTS>(sensor, &w.ego) {
-                let _ = list.push(sensor_message_of(w, &car, id, stamp, ObjectClass::Car));
+                let m = sensor_message_of(w, &car, id, stamp, ObjectClass::Car);
+                // Parked and oncoming cars keep their speed.
+                let _ = list.push(tracks[s].report(tracker, k, dt, 0.0, m));
             }
         }
     }
@@ -236,8 +249,9 @@ impl OthersSeen {
     }
 }
 
-/// The V2X message of a car's true state at `stamp`.
-fn v2x_message_of(v: &Vehicle, stamp: Instant, class: ObjectClass) -> V2xObject<f32> {
+/// The ideal V2X message of a car's true state at `stamp` (`accel` its longitudinal
+/// acceleration): what a CAM says of it, exactly; no confidence is stated.
+fn v2x_message_of(v: &Vehicle, accel: f64, stamp: Instant, class: ObjectClass) -> V2xObject<f32> {
     V2xObject {
         id: V2X_ID,
         timestamp: stamp,
@@ -246,6 +260,26 @@ fn v2x_message_of(v: &Vehicle, stamp: Instant, class: ObjectClass) -> V2xObject<
         length: v.shape.length_m as f32,
         width: v.shape.width_m as f32,
         class,
+        motion: ReportedMotion {
+            heading: Some(v32(&direction(&v.heading))),
+            // The paper's paths are straight.
+            yaw_rate: Some(0.0),
+            accel: Some(accel as f32),
+        },
+        confidence: Default::default(),
+        origin: cam_of(class),
+    }
+}
+
+/// The origin of an ideal V2X object: the CAM of its own station.
+fn cam_of(class: ObjectClass) -> V2xOrigin {
+    let kind = match class {
+        ObjectClass::Bicycle => OpponentKind::Bicycle,
+        _ => OpponentKind::Car,
+    };
+    V2xOrigin {
+        message: V2xMessage::Cam,
+        sender: StationType::from_value(station_type(kind)).unwrap_or_default(),
     }
 }
 
@@ -267,6 +301,8 @@ pub fn sensor_message_of(
         length: v.shape.length_m as f32,
         width: v.shape.width_m as f32,
         class,
+        accel: None,
+        existence: None,
     }
 }
 
@@ -284,15 +320,7 @@ pub fn class_of(kind: OpponentKind) -> ObjectClass {
 
 /// The V2X message of the opponent's true state at `stamp`.
 pub fn v2x_message(w: &World, stamp: Instant, class: ObjectClass) -> V2xObject<f32> {
-    V2xObject {
-        id: V2X_ID,
-        timestamp: stamp,
-        position: v32(&w.opp.center.coords),
-        velocity: v32(&w.opp.velocity()),
-        length: w.opp.shape.length_m as f32,
-        width: w.opp.shape.width_m as f32,
-        class,
-    }
+    v2x_message_of(&w.opp, w.opp_accel(), stamp, class)
 }
 
 /// The sensor message: the opponent relative to the ego's centre, in the ego's body frame.
@@ -306,6 +334,8 @@ pub fn sensor_message(w: &World, stamp: Instant, class: ObjectClass) -> SensorOb
         length: w.opp.shape.length_m as f32,
         width: w.opp.shape.width_m as f32,
         class,
+        accel: None,
+        existence: None,
     }
 }
 

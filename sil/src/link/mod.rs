@@ -19,4 +19,5 @@ pub mod radio_path;
 pub mod rsu_feed;
 pub mod station;
 pub mod timing;
+pub mod tracker;
 pub mod v2x_feed;

@@ -30,6 +30,9 @@ pub struct SimConfig {
     pub obstruction: ObstructionConfig,
     /// Sensor sectors.
     pub sensors: Sensors,
+    /// What the sensor fusion's tracker reports beyond the state (acceleration, existence).
+    #[serde(default)]
+    pub tracker: TrackerConfig,
     /// Variations per opponent kind.
     pub variations: VariationsConfig,
     /// Scenario blocks (paper Table II).
@@ -130,6 +133,54 @@ pub struct Delays {
     pub v2x_s: f64,
     /// Onboard sensors (s).
     pub sensor_s: f64,
+}
+
+/// The sensor fusion's tracker: its estimate of an object's longitudinal acceleration (the
+/// truth through a first-order lag, with low-pass noise) and its existence probability
+/// (rising from a first value as the object stays in view). The paper's controller reads
+/// neither; the improved mode may.
+///
+/// ```
+/// use sil::model::config::TrackerConfig;
+/// let t = TrackerConfig::default();
+/// assert_eq!((t.accel_lag_s, t.accel_sigma_mps2), (0.3, 0.3));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackerConfig {
+    /// Time constant of the acceleration estimate's lag (s): 0.3 s. ASSUMPTION: a
+    /// constant-acceleration Kalman tracker on a 20 Hz radar (50 ms cycle, the update rate
+    /// of series automotive radars such as Continental's ARS 408) settles an acceleration
+    /// step in 5–8 updates; 0.3 s is the first-order equivalent of that.
+    pub accel_lag_s: f64,
+    /// σ of the estimate's noise (m/s², after the lag): 0.3 m/s². ASSUMPTION: the order of
+    /// the second derivative a tracker recovers from 0.1 m position noise over its lag.
+    pub accel_sigma_mps2: f64,
+    /// How long a new track has no acceleration (s): 0.1 s, the three measurements of a
+    /// 20 Hz radar a second derivative needs (ASSUMPTION, with the 20 Hz above).
+    pub accel_init_s: f64,
+    /// Existence probability at the first report: 0.5. ASSUMPTION: a new track, neither
+    /// confirmed nor rejected (the IPDA tracker's usual initial value, Mušicki et al.,
+    /// "Integrated probabilistic data association", IEEE TAC 39(6), 1994).
+    pub existence_first: f64,
+    /// Time constant of its rise while the object stays in view (s): 0.1 s (two radar
+    /// cycles), so 0.9 is passed 0.16 s after the first report. ASSUMPTION.
+    pub existence_rise_s: f64,
+    /// The base seed of the tracker's noise; each case derives its own.
+    pub seed: u64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig {
+            accel_lag_s: 0.3,
+            accel_sigma_mps2: 0.3,
+            accel_init_s: 0.1,
+            existence_first: 0.5,
+            existence_rise_s: 0.1,
+            seed: 7,
+        }
+    }
 }
 
 /// Obstruction geometry beyond the scenario distances.
@@ -286,6 +337,11 @@ pub struct ControllerConfig {
     /// rejected. Absent: the controller's default (1.0 s), which the paper's runs use.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_object_age_s: Option<f64>,
+    /// The improved mode's rules when set (`[controller.improved]`, the keys of
+    /// `controller::params::StopAware` but `enabled`, which is `stop_aware`'s): absent, the
+    /// controller's shipped defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub improved: Option<controller::params::StopAware>,
 }
 
 /// Which slots step the controller.
@@ -440,6 +496,18 @@ impl SimConfig {
             (
                 self.actuator.release_jerk_mps3 > 0.0,
                 "actuator.release_jerk_mps3 must be positive",
+            ),
+            (
+                (0.01..=5.0).contains(&self.tracker.accel_lag_s)
+                    && (0.0..=5.0).contains(&self.tracker.accel_sigma_mps2)
+                    && (0.0..=5.0).contains(&self.tracker.accel_init_s),
+                "tracker.accel_lag_s must be in 0.01…5 s, tracker.accel_sigma_mps2 in 0…5 m/s² \
+                 and tracker.accel_init_s in 0…5 s",
+            ),
+            (
+                (0.0..=1.0).contains(&self.tracker.existence_first)
+                    && (0.001..=10.0).contains(&self.tracker.existence_rise_s),
+                "tracker.existence_first must be in 0…1 and tracker.existence_rise_s in 0.001…10 s",
             ),
         ];
         if let Some((_, rule)) = checks.iter().find(|(ok, _)| !ok) {

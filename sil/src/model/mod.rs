@@ -237,6 +237,25 @@ impl World {
         stop.onset_s(self.opp_to_stop(&stop), self.opp.speed)
     }
 
+    /// The opponent's longitudinal acceleration now (m/s², braking negative): its stop's
+    /// deceleration while it brakes for it ([`Stop::motion`]'s rule: once no more than its
+    /// braking distance is left), otherwise 0.
+    pub fn opp_accel(&self) -> f64 {
+        match self.opp_stop {
+            Some(stop) if self.opp.speed > 0.0 => {
+                let v = self.opp.speed;
+                let coast = self.opp_to_stop(&stop) - v * v / (2.0 * stop.decel);
+                // Within rounding of the braking distance: braking.
+                if coast <= 1e-9 * v.max(1.0) {
+                    -stop.decel
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
     /// The world `t` seconds into a slot that starts in `self` with the ego's `motion`.
     pub fn at(&self, motion: &SlotMotion, t: f64) -> World {
         let (ds, v) = motion.at(t);

@@ -3,7 +3,8 @@
 //! encounters that must not brake ([`families`]), the fault sweep ([`faults`]), sweeps and
 //! their V2X axes ([`sweep`], [`curves`]) cut into shards ([`shard`]), and the fixed-point
 //! controller back to back with the `f32` one ([`b2b`]), the Euro NCAP crossing grid
-//! ([`ncap`]), the V2X attacks ([`attacks`]), collective perception by source ([`rsu`]);
+//! ([`ncap`]), the V2X attacks ([`attacks`]), collective perception by source ([`rsu`]), the
+//! trade-off chart of settings against false activations ([`trade`]);
 //! the sections of `sil report`'s page, each read from its study's JSON
 //! ([`sections`]).
 
@@ -18,3 +19,4 @@ pub mod rsu;
 pub mod sections;
 pub mod shard;
 pub mod sweep;
+pub mod trade;

@@ -224,6 +224,20 @@ impl FamiliesConfig {
 }
 
 impl FamiliesConfig {
+    /// The families `sil false-activations` runs under a V2X, in report order, each with its
+    /// cases: those with cases, the clutter family only when `chain` (its stations exist only
+    /// in a CAM chain; under the ideal V2X its cases would be gap cases counted twice).
+    pub fn runs(&self, cfg: &SimConfig, chain: bool) -> Vec<(Family, Vec<Case>)> {
+        Family::ALL
+            .iter()
+            .map(|&f| (f, self.cases(cfg, f)))
+            .filter(|(_, c)| !c.is_empty())
+            .filter(|(f, _)| *f != Family::Clutter || chain)
+            .collect()
+    }
+}
+
+impl FamiliesConfig {
     /// Every listed speed and encounter parameter within the world's limits
     /// ([`crate::model::limits`]), named by key and entry.
     pub fn check(&self) -> Result<(), ConfigError> {

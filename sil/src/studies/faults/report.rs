@@ -62,6 +62,31 @@ pub struct FaultRow {
     pub cases_with_fault_state: u64,
     /// Cycles in which the AEB triggered without a sensor object from the bus (must be 0).
     pub aeb_without_sensor: u64,
+    /// The most state changes of the driver's warning lamp within any 1 s of one case, over
+    /// every case (Table V and encounters).
+    #[serde(default)]
+    pub lamp_changes_worst_1s: u64,
+    /// Cases whose ego speed froze (the `frozen_speed` fault, from the first brake request).
+    #[serde(default)]
+    pub speed_frozen_cases: u64,
+    /// Of those, the cases in which the true speed left the frozen value (by 0.01 m/s, one
+    /// step of `EgoMotion.Speed`) before the case ended.
+    #[serde(default)]
+    pub speed_departed_cases: u64,
+    /// Of those, the cases in which the controller reported the speed implausible.
+    #[serde(default)]
+    pub speed_detected_cases: u64,
+    /// The longest and the mean time (ms) from the freeze to its report, over the cases
+    /// that reported it; `null` without one.
+    #[serde(default)]
+    pub speed_detection_max_ms: Option<f64>,
+    /// See `speed_detection_max_ms`.
+    #[serde(default)]
+    pub speed_detection_mean_ms: Option<f64>,
+    /// The longest time (ms) from the true speed's departure from the frozen value to the
+    /// report; `null` without one.
+    #[serde(default)]
+    pub speed_detection_after_departure_max_ms: Option<f64>,
 }
 
 impl FaultRow {
@@ -214,7 +239,18 @@ fn row_of(
         rejected: 0,
         cases_with_fault_state: 0,
         aeb_without_sensor: 0,
+        lamp_changes_worst_1s: 0,
+        speed_frozen_cases: 0,
+        speed_departed_cases: 0,
+        speed_detected_cases: 0,
+        speed_detection_max_ms: None,
+        speed_detection_mean_ms: None,
+        speed_detection_after_departure_max_ms: None,
     };
+    let ms = |from: controller::time::Instant, to: controller::time::Instant| {
+        (to.micros() - from.micros()) as f64 / 1000.0
+    };
+    let mut latencies = Vec::new();
     for f in paper
         .iter()
         .chain(encounters)
@@ -226,6 +262,30 @@ fn row_of(
         r.rejected += u64::from(f.rejected);
         r.cases_with_fault_state += u64::from(f.fault_cycles > 0);
         r.aeb_without_sensor += u64::from(f.aeb_without_sensor);
+        r.lamp_changes_worst_1s = r
+            .lamp_changes_worst_1s
+            .max(u64::from(f.lamp_changes_worst_1s));
+        let s = f.speed;
+        let Some(frozen) = s.frozen else {
+            continue;
+        };
+        r.speed_frozen_cases += 1;
+        r.speed_departed_cases += u64::from(s.departed.is_some());
+        if let Some(detected) = s.detected {
+            r.speed_detected_cases += 1;
+            latencies.push(ms(frozen, detected));
+            if let Some(departed) = s.departed {
+                let after = ms(departed, detected);
+                r.speed_detection_after_departure_max_ms = Some(
+                    r.speed_detection_after_departure_max_ms
+                        .map_or(after, |m| m.max(after)),
+                );
+            }
+        }
+    }
+    if !latencies.is_empty() {
+        r.speed_detection_max_ms = latencies.iter().copied().reduce(f64::max);
+        r.speed_detection_mean_ms = Some(latencies.iter().sum::<f64>() / latencies.len() as f64);
     }
     r
 }
@@ -236,7 +296,7 @@ pub fn table(rows: &[FaultRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<32} {:<6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>10} {:>10} {:>8}",
+        "{:<32} {:<6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>7} {:>9}",
         "fault",
         "config",
         "ttc",
@@ -246,7 +306,9 @@ pub fn table(rows: &[FaultRow]) -> String {
         "FA AEB",
         "corrupted",
         "rejected",
-        "Fault"
+        "Fault",
+        "lamp/s",
+        "found ms"
     );
     for r in rows {
         let clean = rows.iter().find(|c| {
@@ -261,7 +323,7 @@ pub fn table(rows: &[FaultRow]) -> String {
             .map_or("AEB".to_owned(), |t| format!("{t} s"));
         let _ = writeln!(
             s,
-            "{:<32} {:<6} {:>7} {:>8.2} {:>+8.2} {:>8.1} {:>8.1} {:>10} {:>10} {:>8}",
+            "{:<32} {:<6} {:>7} {:>8.2} {:>+8.2} {:>8.1} {:>8.1} {:>10} {:>10} {:>8} {:>7} {:>9}",
             r.fault,
             r.sensor_set.name(),
             ttc,
@@ -271,7 +333,10 @@ pub fn table(rows: &[FaultRow]) -> String {
             r.aeb_per_1000,
             r.corrupted,
             r.rejected,
-            r.cases_with_fault_state
+            r.cases_with_fault_state,
+            r.lamp_changes_worst_1s,
+            r.speed_detection_max_ms
+                .map_or("-".to_owned(), |m| format!("{m:.0}"))
         );
     }
     s
@@ -352,6 +417,13 @@ mod tests {
             rejected: 0,
             cases_with_fault_state: 0,
             aeb_without_sensor: 0,
+            lamp_changes_worst_1s: 2,
+            speed_frozen_cases: 3,
+            speed_departed_cases: 3,
+            speed_detected_cases: 2,
+            speed_detection_max_ms: Some(310.0),
+            speed_detection_mean_ms: Some(300.0),
+            speed_detection_after_departure_max_ms: Some(180.0),
         };
         let text = serde_json::to_string(&row).unwrap();
         assert_eq!(serde_json::from_str::<FaultRow>(&text).unwrap(), row);

@@ -4,11 +4,12 @@
 # that calls a function that does not exist, so a release build (fat LTO) links only when no
 # panic is reachable. Built for the M4F (thumbv7em-none-eabihf) in f32 and fixed point (Q32.32,
 # `--features fixed`), and for the cores without an FPU: the Cortex-M3 (thumbv7m-none-eabi) in
-# f32 and fixed point, the Cortex-M0 (thumbv6m-none-eabi) in fixed point.
+# f32 and fixed point, the Cortex-M0 (thumbv6m-none-eabi) in fixed point; and the M4F in f32
+# with the controller's improved mode built in (`--features stop-aware`, ecu-f32-improved.elf).
 #
 #   ci/panic_never.sh    clippy, the builds, the panic sites of a variant that does not link,
 #                        flash and static RAM of every image (target/ecu/ecu-{f32,fixed}.elf
-#                        for the M4F, ecu-{m3-f32,m3-fixed,m0-fixed}.elf)
+#                        for the M4F, ecu-{m3-f32,m3-fixed,m0-fixed,f32-improved}.elf)
 #
 # A variant that does not link fails the script, which then names the project functions that
 # keep a panic path. Installs what it lacks (the three targets; Debian's llvm for
@@ -26,9 +27,10 @@ missing=the_ecu_image_has_a_reachable_panic_path
 ci_step "tools: thumbv7em-none-eabihf, thumbv7m-none-eabi, thumbv6m-none-eabi"
 for t in thumbv7em-none-eabihf thumbv7m-none-eabi thumbv6m-none-eabi; do ci_rust_target "$t"; done
 
-ci_step "ecu: clippy (f32, fixed)"
+ci_step "ecu: clippy (f32, fixed, stop-aware)"
 (cd firmware/ecu && cargo clippy -q --release -- -D warnings)
 (cd firmware/ecu && cargo clippy -q --release --features fixed -- -D warnings)
+(cd firmware/ecu && cargo clippy -q --release --features stop-aware -- -D warnings)
 
 # panic_sites ELF: the project function that holds each call into the panic machinery.
 panic_sites() {
@@ -71,17 +73,17 @@ build() {
     return 1
 }
 
-# build_set SCALAR VARIANT:TARGET…: the strict build of every target of one scalar in one cargo
-# call, side by side (each fat-LTO link runs on one core); when it fails, each variant alone
-# through `build`, which names the panic sites.
+# build_set FEATURES VARIANT:TARGET…: the strict build of every target of one feature set (f32:
+# none, fixed, stop-aware) in one cargo call, side by side (each fat-LTO link runs on one core);
+# when it fails, each variant alone through `build`, which names the panic sites.
 build_set() {
-    local scalar="$1" pair status=0
+    local set="$1" pair status=0
     shift
     local args=(--release)
-    [ "$scalar" = fixed ] && args+=(--features fixed)
+    [ "$set" = f32 ] || args+=(--features "$set")
     for pair in "$@"; do args+=(--target "${pair#*:}"); done
     mkdir -p "$images"
-    if (cd firmware/ecu && cargo build -q "${args[@]}" 2>"$images/link-$scalar-all.log"); then
+    if (cd firmware/ecu && cargo build -q "${args[@]}" 2>"$images/link-$set-all.log"); then
         for pair in "$@"; do
             cp "$CARGO_TARGET_DIR/${pair#*:}/release/ecu" "$images/ecu-${pair%%:*}.elf"
             echo "ecu (${pair%%:*}): links with the panic-never handler: no reachable panic"
@@ -89,8 +91,8 @@ build_set() {
         return 0
     fi
     for pair in "$@"; do
-        if [ "$scalar" = fixed ]; then
-            build "${pair%%:*}" "${pair#*:}" --features fixed || status=1
+        if [ "$set" != f32 ]; then
+            build "${pair%%:*}" "${pair#*:}" --features "$set" || status=1
         else
             build "${pair%%:*}" "${pair#*:}" || status=1
         fi
@@ -104,9 +106,12 @@ build_set f32 f32:thumbv7em-none-eabihf m3-f32:thumbv7m-none-eabi
 ci_step "ecu fixed, M4F, M3 and M0: build (release, fat LTO, --features fixed), panic-never link"
 build_set fixed fixed:thumbv7em-none-eabihf m3-fixed:thumbv7m-none-eabi m0-fixed:thumbv6m-none-eabi
 
+ci_step "ecu f32 with the improved mode, M4F: build (release, fat LTO, --features stop-aware), panic-never link"
+build_set stop-aware f32-improved:thumbv7em-none-eabihf
+
 ci_step "ecu images: flash and static RAM"
 (cd firmware && cargo build -q --profile host-tool -p pil-host)
-for v in f32 fixed m3-f32 m3-fixed m0-fixed; do
+for v in f32 fixed m3-f32 m3-fixed m0-fixed f32-improved; do
     "$CARGO_TARGET_DIR/host-tool/pil-host" sizes "$images/ecu-$v.elf"
 done
 

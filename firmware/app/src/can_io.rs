@@ -17,7 +17,7 @@ use embedded_hal::digital::OutputPin;
 
 /// At most this many frames are taken from the bus per cycle, so a babbling node cannot
 /// stretch the task past its deadline; the rest wait for the next cycle. The database's full
-/// capacity is 37 input frames per cycle.
+/// capacity is 61 input frames per cycle.
 pub const MAX_FRAMES_PER_CYCLE: usize = 64;
 
 /// Frames the controller transmits per cycle: `BrakeRequest` and `ControllerStatus`.

@@ -1,9 +1,14 @@
 //! The synthetic full-load cycle the cost budget is measured on: every list at capacity and
 //! every object on a collision course, so each of the step's collision predictions runs to
-//! the end instead of leaving early.
+//! the end instead of leaving early. Every object carries its details (the V2X objects'
+//! reported motion, confidences and origin, the sensor objects' acceleration and existence),
+//! so the bus carries every detail frame and the adapter decodes all of them.
 
 use controller::geometry::Vec2;
-use controller::io::{EgoState, Inputs, ObjectClass, SensorObject, V2xObject};
+use controller::io::{
+    Confidence, EgoState, Ellipse, Inputs, ObjectClass, ReportedMotion, SensorObject, StationType,
+    V2xMessage, V2xObject, V2xOrigin,
+};
 use controller::time::Instant;
 use controller::{MAX_SENSOR_OBJECTS, MAX_V2X_OBJECTS};
 
@@ -20,6 +25,18 @@ const CROSSING_SPACING: f32 = 2.5;
 /// extrapolated.
 const V2X_AGE_S: f32 = 0.3;
 const SENSOR_AGE_S: f32 = 0.2;
+/// The CAM's 95 % confidences of a car with a good GNSS fix, the ellipse along the road and
+/// smaller across it (assumption: typical of an automotive receiver without RTK, within the
+/// ranges of ETSI TS 102 894-2 `PosConfidenceEllipse`, `SpeedConfidence`,
+/// `HeadingConfidence`).
+const SEMI_MAJOR_M: f32 = 2.5;
+const SEMI_MINOR_M: f32 = 1.0;
+const SPEED_CONF_MPS: f32 = 0.1;
+const HEADING_CONF_RAD: f32 = 2.0 * core::f32::consts::PI / 180.0;
+/// A tracker's longitudinal acceleration of a car cruising (m/s²) and its existence
+/// probability of a confirmed track (assumption).
+const SENSOR_ACCEL: f32 = -0.3;
+const EXISTENCE: f32 = 0.98;
 
 /// How the sensor objects relate to the V2X objects in a full-load cycle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -84,6 +101,33 @@ fn v2x_opponent(i: usize) -> V2xObject {
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        // Driving west at constant speed, as its CAM says; every other one reported by a
+        // roadside unit's CPM instead.
+        motion: ReportedMotion {
+            heading: Some(Vec2::new(-1.0, 0.0)),
+            yaw_rate: Some(0.0),
+            accel: Some(0.0),
+        },
+        confidence: Confidence {
+            position: Some(Ellipse {
+                semi_major: SEMI_MAJOR_M,
+                semi_minor: SEMI_MINOR_M,
+                major_axis: Vec2::new(-1.0, 0.0),
+            }),
+            speed: Some(SPEED_CONF_MPS),
+            heading: Some(HEADING_CONF_RAD),
+        },
+        origin: if i % 2 == 0 {
+            V2xOrigin {
+                message: V2xMessage::Cam,
+                sender: StationType::PassengerCar,
+            }
+        } else {
+            V2xOrigin {
+                message: V2xMessage::Cpm,
+                sender: StationType::RoadSideUnit,
+            }
+        },
     }
 }
 
@@ -103,6 +147,8 @@ fn sensor_opponent(i: usize, side: f32) -> SensorObject {
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        accel: Some(SENSOR_ACCEL),
+        existence: Some(EXISTENCE),
     }
 }
 
@@ -119,6 +165,43 @@ mod tests {
 
     fn step(inputs: &Inputs) -> controller::io::Outputs {
         Controller::new(Params::default().validate().unwrap()).step(NOW, inputs)
+    }
+
+    #[test]
+    fn the_full_load_goes_out_as_61_frames_and_every_detail_arrives() {
+        use brake_can_bridge::adapter::{Adapter, AdapterConfig};
+        use brake_can_bridge::encode::VehicleEncoder;
+        for mix in MIXES {
+            let sent = full_load(mix);
+            let frames = VehicleEncoder::new().encode_cycle(NOW, &sent).unwrap();
+            assert_eq!(frames.len(), 61);
+            assert!(frames.len() <= crate::can_io::MAX_FRAMES_PER_CYCLE);
+            let mut adapter = Adapter::new(AdapterConfig::default());
+            for f in &frames {
+                adapter.receive(NOW, f).unwrap();
+            }
+            let got = adapter.inputs(NOW);
+            assert_eq!((got.v2x.len(), got.sensor.len()), (8, 8));
+            for (a, b) in sent.v2x.iter().zip(got.v2x.iter()) {
+                assert_eq!(b.origin, a.origin);
+                let (e, f) = (
+                    a.confidence.position.unwrap(),
+                    b.confidence.position.unwrap(),
+                );
+                assert_eq!((f.semi_major, f.semi_minor), (e.semi_major, e.semi_minor));
+                assert!((f.major_axis - e.major_axis).norm() < 1e-3);
+                assert!((b.motion.heading.unwrap() - a.motion.heading.unwrap()).norm() < 1e-3);
+                assert_eq!((b.motion.yaw_rate, b.motion.accel), (Some(0.0), Some(0.0)));
+                assert!((b.confidence.heading.unwrap() - HEADING_CONF_RAD).abs() < 1e-3);
+                assert_eq!(b.confidence.speed, Some(SPEED_CONF_MPS));
+            }
+            for s in got.sensor.iter() {
+                assert_eq!(
+                    (s.accel, s.existence),
+                    (Some(SENSOR_ACCEL), Some(EXISTENCE))
+                );
+            }
+        }
     }
 
     #[test]

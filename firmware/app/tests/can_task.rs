@@ -125,6 +125,9 @@ impl Codec<TestFrame> for TestCodec {
                     length: 4.6,
                     width: 1.8,
                     class: ObjectClass::Car,
+                    motion: Default::default(),
+                    confidence: Default::default(),
+                    origin: Default::default(),
                 })
                 .is_ok(),
             _ => false,

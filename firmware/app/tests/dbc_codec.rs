@@ -83,6 +83,9 @@ fn world(k: i64) -> Inputs {
         length: 4.6,
         width: 1.8,
         class: ObjectClass::Car,
+        motion: Default::default(),
+        confidence: Default::default(),
+        origin: Default::default(),
     };
     w.v2x.push(car).unwrap();
     w
@@ -163,12 +166,13 @@ fn decoded_inputs_are_the_world_within_one_lsb() {
 
 #[test]
 fn a_corrupted_frame_is_rejected_counted_and_the_request_still_goes_out() {
-    // The corrupted frame is the cycle's only EgoMotion: no ego state, so the AEB is not
-    // available — FaultState Fault and the warning lamp on.
+    // The corrupted frame is the cycle's only EgoMotion: no ego state this cycle. The
+    // controller's Fault waits for its qualification (0.1 s), so one bad frame lights no lamp;
+    // FaultState is the adapter's Degraded (an input not fresh).
     let mut task = Task::new(
         params(),
         Pin::new(&[T::set(State::Low)]),
-        Pin::new(&[T::set(State::High)]),
+        Pin::new(&[T::set(State::Low)]),
     );
     let mut codec = DbcCodec::new(AdapterConfig::default());
     let (mut link, mut ctl) = (
@@ -198,7 +202,7 @@ fn a_corrupted_frame_is_rejected_counted_and_the_request_still_goes_out() {
         embedded_can::StandardId::new(0x110).unwrap().into()
     );
     let request = brake_can_bridge::actuator::decode(&bus.tx[0]).unwrap();
-    assert_eq!(request.fault, brake_can_bridge::FaultState::Fault);
+    assert_eq!(request.fault, brake_can_bridge::FaultState::Degraded);
     let (mut b, mut l) = task.release();
     b.done();
     l.done();

@@ -38,15 +38,16 @@ fn fixed_point_decides_as_f32_on_the_full_load_cycle() {
 fn a_nan_ego_speed_is_rejected_in_fixed_point() {
     let mut inputs = full_load(MIXES[0]);
     inputs.ego.speed = f32::NAN;
-    // No usable ego state: no brake, and the warning lamp on (the AEB is not available).
+    // No usable ego state: no brake; the fault is raw until its qualification (0.1 s), so
+    // the lamp stays off in this one cycle.
     let mut q: Task<Pin, Pin, Fixed> = Task::with_scalar(
         Params::default().validate().unwrap(),
         pin(&[State::Low]),
-        pin(&[State::High]),
+        pin(&[State::Low]),
     );
     let out = q.cycle(NOW, &inputs).unwrap();
     assert_eq!(out.diagnostics.counters.ego_invalid, 1);
-    assert!(out.diagnostics.faults.ego);
+    assert!(out.diagnostics.raw_faults.ego && !out.diagnostics.faults.ego);
     assert_eq!(out.request.level, controller::io::BrakeLevel::None);
     let (mut a, mut b) = q.release();
     a.done();

@@ -28,6 +28,9 @@ fn crossing_car() -> Inputs {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         })
         .unwrap();
     inputs
@@ -36,12 +39,14 @@ fn crossing_car() -> Inputs {
 #[test]
 fn lines_follow_the_request_and_fall_once_the_threat_is_gone_for_half_a_second() {
     // Cycle 0 brakes; 50 cycles without objects hold the brake (0.5 s), then it releases.
+    // The lamp is held on for the fault dequalification time (1 s) after its last term, the
+    // request of cycle 49: on through all 60.
     let mut brake = vec![T::set(State::High)];
     let mut lamp = vec![T::set(State::High)];
     for k in 1..=60 {
         let s = if k < 50 { State::High } else { State::Low };
         brake.push(T::set(s));
-        lamp.push(T::set(s));
+        lamp.push(T::set(State::High));
     }
     let mut task = Task::new(
         Params::default().validate().unwrap(),

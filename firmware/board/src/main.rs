@@ -1,7 +1,8 @@
 //! The brake ECU firmware on QEMU, as the processor in the loop: the MPS2 AN386 (Cortex-M4F,
 //! `thumbv7em-none-eabihf`), the MPS2 AN385 (Cortex-M3, `thumbv7m-none-eabi`) or the micro:bit
 //! (nRF51, Cortex-M0, `thumbv6m-none-eabi`), chosen by the target (`build.rs`). The controller
-//! computes in `f32`, or in Q32.32 fixed point with the `fixed` feature.
+//! computes in `f32`, or in Q32.32 fixed point with the `fixed` feature; with the `stop-aware`
+//! feature it has the improved mode built in (the `m4f-f32-improved` image).
 //!
 //! Boot paints the stack and starts a 10 ms SysTick schedule. Each period replays one cycle
 //! of the host's trace (`traces.bin`, see `pil-trace`): the cycle's recorded CAN frames are
@@ -287,9 +288,14 @@ fn print_summary(r: &Replayed, full: [u32; 2], stack_bytes: u32) {
     );
 }
 
+/// The parameters before the first case and of the full-load steps: the paper's, and in the
+/// improved image (`stop-aware` feature) the paper's with the improved mode on and its shipped
+/// rules (`StopAware::default()`), as the SIL's `[controller] stop_aware = true` sets them and
+/// as `pil-host record` writes the trace's full-load cases for a recording in that mode.
 fn default_params() -> controller::params::ValidParams<S> {
-    Params::default()
-        .validate::<S>()
+    let mut p = Params::default();
+    p.stop_aware.enabled = cfg!(feature = "stop-aware");
+    p.validate::<S>()
         .unwrap_or_else(|_| fail("default parameters invalid"))
 }
 

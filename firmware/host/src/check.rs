@@ -21,10 +21,11 @@ use std::collections::{BTreeMap, HashMap};
 /// `m3-fixed`, `m0-fixed`, …: core and scalar).
 pub type BudgetFile = BTreeMap<String, Budgets>;
 
-/// The scalar part of a target image's name (after its last `-`: `m3-fixed` computes in
-/// `fixed`), as one of the app's scalars names itself ([`fw_app::Scalar::NAME`]).
+/// The scalar part of a target image's name (its second `-`-separated part: `m3-fixed`
+/// computes in `fixed`, `m4f-f32-improved` in `f32`; a third part names a build variant), as
+/// one of the app's scalars names itself ([`fw_app::Scalar::NAME`]).
 pub fn scalar_of(target: &str) -> Option<&'static str> {
-    let part = target.rsplit('-').next()?;
+    let part = target.split('-').nth(1)?;
     [<f32 as Scalar>::NAME, <Fixed as Scalar>::NAME]
         .into_iter()
         .find(|name| *name == part)
@@ -589,7 +590,14 @@ mod tests {
         ))
         .unwrap();
         let file: BudgetFile = toml::from_str(&text).unwrap();
-        for t in ["m4f-f32", "m3-f32", "m3-fixed", "m0-fixed"] {
+        for t in [
+            "m4f-f32",
+            "m3-f32",
+            "m3-fixed",
+            "m0-fixed",
+            "m4f-fixed",
+            "m4f-f32-improved",
+        ] {
             assert!(file.contains_key(t), "{t}");
             assert!(scalar_of(t).is_some(), "{t}");
         }
@@ -717,6 +725,9 @@ mod compare_tests {
             length: 4.6,
             width: 1.8,
             class: ObjectClass::Car,
+            motion: Default::default(),
+            confidence: Default::default(),
+            origin: Default::default(),
         };
         w.v2x.push(car).unwrap();
         w
@@ -797,7 +808,9 @@ mod compare_tests {
         assert_eq!(c.first_mismatches, vec![(1, 200)]);
         assert_eq!(scalar_of("m0-fixed"), Some("fixed"));
         assert_eq!(scalar_of("m4f-f32"), Some("f32"));
+        assert_eq!(scalar_of("m4f-f32-improved"), Some("f32"));
         assert_eq!(scalar_of("m4f"), None);
+        assert_eq!(scalar_of("m4f-improved"), None);
     }
 
     #[test]

@@ -1,11 +1,13 @@
 //! Host side of the processor-in-the-loop (PIL) run.
 //!
 //! ```text
-//! pil-host record DIR --cases LIST             read the SIL's DIR/sil/case-NNN.{log,json} for
+//! pil-host record DIR --cases LIST [--min-cases N]
+//!                                              read the SIL's DIR/sil/case-NNN.{log,json} for
 //!                                              each line of LIST; write DIR/traces.bin (input
-//!                                              frames per cycle, plus the full-load cases),
-//!                                              DIR/reference.bin (the SIL's output frames) and
-//!                                              DIR/cases.json; check the case mix
+//!                                              frames per cycle, plus the full-load cases, in
+//!                                              the recording's mode), DIR/reference.bin (the
+//!                                              SIL's output frames) and DIR/cases.json; check
+//!                                              the case mix (at least N cases, default 50)
 //! pil-host check DIR --elf ELF --budgets TOML [--target NAME]
 //!                                              compare DIR/outputs.bin with the SIL's frames
 //!                                              (DIR/reference.bin, recorded by the SIL in the
@@ -40,7 +42,7 @@ use std::process::ExitCode;
 const FULL_LOAD_CYCLES: i64 = 3;
 
 /// The commands, for a usage error.
-const USAGE: &str = "pil-host record DIR --cases LIST | pil-host check DIR --elf ELF --budgets TOML [--target NAME] | pil-host sizes ELF";
+const USAGE: &str = "pil-host record DIR --cases LIST [--min-cases N] | pil-host check DIR --elf ELF --budgets TOML [--target NAME] | pil-host sizes ELF";
 /// The check's usage.
 const CHECK_USAGE: &str = "pil-host check DIR --elf ELF --budgets TOML [--target NAME]";
 /// The target image `check` assumes without `--target`: the M4F in f32.
@@ -50,7 +52,15 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.as_slice() {
         [cmd, dir, flag, list] if cmd == "record" && flag == "--cases" => {
-            record(Path::new(dir), Path::new(list))
+            record(Path::new(dir), Path::new(list), sil::MIN_CASES)
+        }
+        [cmd, dir, flag, list, min_flag, min]
+            if cmd == "record" && flag == "--cases" && min_flag == "--min-cases" =>
+        {
+            match min.parse() {
+                Ok(min) => record(Path::new(dir), Path::new(list), min),
+                Err(_) => Err(Error::Usage(USAGE)),
+            }
         }
         [cmd, rest @ ..] if cmd == "check" => parse_check(rest).and_then(|a| check(&a)),
         [cmd, elf] if cmd == "sizes" => sizes(Path::new(elf)),
@@ -79,8 +89,9 @@ fn sizes(elf: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-/// The SIL's cases of `list`, as recorded under `dir/sil`, into the trace and the reference.
-fn record(dir: &Path, list: &Path) -> Result<(), Error> {
+/// The SIL's cases of `list`, as recorded under `dir/sil`, into the trace and the reference;
+/// the mix wants at least `min_cases` cases.
+fn record(dir: &Path, list: &Path, min_cases: usize) -> Result<(), Error> {
     let text = fs::read_to_string(list).map_err(Error::io(list))?;
     let cases = sil::case_lines(&text)
         .iter()
@@ -88,7 +99,7 @@ fn record(dir: &Path, list: &Path) -> Result<(), Error> {
         .map(|(i, args)| sil::load(&dir.join("sil"), i as u32 + 1, args))
         .collect::<Result<Vec<_>, _>>()?;
     let mix = sil::mix(&cases);
-    let full = full_load_cases()?;
+    let full = full_load_cases(sil::full_load_params(&cases).map_err(Error::CaseMix)?)?;
     write_file(&dir.join("traces.bin"), |w| write_trace(w, &cases, &full))?;
     write_file(&dir.join("reference.bin"), |w| write_reference(w, &cases))?;
     let manifest: Vec<_> = cases
@@ -108,7 +119,7 @@ fn record(dir: &Path, list: &Path) -> Result<(), Error> {
         mix.cases, mix.crashes, mix.cases - mix.crashes, mix.partial_cases, mix.emergency_cases,
         cycles, mix.use_cases, mix.opponents, mix.sensor_sets, mix.systems, full.len()
     );
-    let failures = sil::mix_failures(&mix);
+    let failures = sil::mix_failures(&mix, min_cases);
     if failures.is_empty() {
         Ok(())
     } else {
@@ -126,8 +137,8 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), Error> {
 }
 
 /// The full-capacity cycles of `fw_app::load` (both mixes) as frames, as the vehicle's
-/// encoders would send them: the frame path's cost at full load.
-fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, Error> {
+/// encoders would send them: the frame path's cost at full load, under `params`.
+fn full_load_cases(params: Params) -> Result<Vec<(CaseHeader, Vec<Cycle>)>, Error> {
     let mut out = Vec::new();
     for (i, mix) in MIXES.iter().enumerate() {
         let inputs = full_load(*mix);
@@ -141,7 +152,7 @@ fn full_load_cases() -> Result<Vec<(CaseHeader, Vec<Cycle>)>, Error> {
         }
         let header = CaseHeader {
             id: FULL_LOAD_CASES + i as u32,
-            params: Params::default(),
+            params,
             cycles: cycles.len() as u32,
         };
         out.push((header, cycles));

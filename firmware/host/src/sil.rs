@@ -5,6 +5,7 @@
 use crate::error::{Error, LogError};
 use brake_can_bridge::candump;
 use brake_can_bridge::codec::messages::{BrakeRequest, ControllerStatus};
+use controller::params::{Params, StopAware};
 use controller::time::Instant;
 use embedded_can::{Frame, Id};
 use pil_trace::{Cycle, RawFrame};
@@ -190,12 +191,45 @@ pub fn mix(cases: &[SilCase]) -> Mix {
     m
 }
 
-/// What the issue asks the case set to cover, as failures.
-pub fn mix_failures(m: &Mix) -> Vec<String> {
+/// The cases the issue asks the PIL's case set for (`pil-host record --min-cases` lowers it
+/// for a smaller list beside it, such as the improved image's).
+pub const MIN_CASES: usize = 50;
+
+/// The parameters of the trace's full-load cases: the paper's defaults with the recording's
+/// improved-mode table (`stop_aware`), which every case must share: `Params::default()` for
+/// the paper's list, the improved mode on for the improved image's (the board's full-load
+/// steps use the same, `board::default_params`). Fails, naming the cases, when they differ.
+pub fn full_load_params(cases: &[SilCase]) -> Result<Params, Vec<String>> {
+    with_common_stop_aware(cases.iter().map(|c| (c.id, c.record.params.stop_aware)))
+}
+
+/// `Params::default()` with the `stop_aware` table every `(case, table)` shares (the
+/// default's when there is none); each case whose table differs from the first's, as failures.
+fn with_common_stop_aware(
+    tables: impl IntoIterator<Item = (u32, StopAware)>,
+) -> Result<Params, Vec<String>> {
+    let mut p = Params::default();
+    let mut tables = tables.into_iter();
+    let Some((first, table)) = tables.next() else {
+        return Ok(p);
+    };
+    let odd: Vec<String> = tables
+        .filter(|(_, t)| *t != table)
+        .map(|(id, _)| format!("case {id}: its stop_aware table differs from case {first}'s"))
+        .collect();
+    if !odd.is_empty() {
+        return Err(odd);
+    }
+    p.stop_aware = table;
+    Ok(p)
+}
+
+/// What the issue asks the case set to cover, as failures; at least `min_cases` cases.
+pub fn mix_failures(m: &Mix, min_cases: usize) -> Vec<String> {
     let want = |names: &[&str]| names.iter().map(|s| s.to_string()).collect::<BTreeSet<_>>();
     let mut f = Vec::new();
-    if m.cases < 50 {
-        f.push(format!("{} cases, at least 50 wanted", m.cases));
+    if m.cases < min_cases {
+        f.push(format!("{} cases, at least {min_cases} wanted", m.cases));
     }
     if m.crashes == 0 || m.crashes == m.cases {
         f.push(format!(
@@ -266,14 +300,48 @@ mod tests {
     }
 
     #[test]
+    fn the_full_load_cases_take_the_recordings_mode() {
+        let paper = StopAware::default();
+        let improved = StopAware {
+            enabled: true,
+            ..paper
+        };
+        assert_eq!(with_common_stop_aware([]), Ok(Params::default()));
+        assert_eq!(
+            with_common_stop_aware([(1, paper), (2, paper)]),
+            Ok(Params::default())
+        );
+        let p = with_common_stop_aware([(1, improved), (2, improved)]).unwrap();
+        assert_eq!(
+            p,
+            Params {
+                stop_aware: improved,
+                ..Params::default()
+            }
+        );
+        assert_eq!(
+            with_common_stop_aware([(1, improved), (2, paper), (3, improved)]),
+            Err(vec![
+                "case 2: its stop_aware table differs from case 1's".to_string()
+            ])
+        );
+    }
+
+    #[test]
     fn an_incomplete_mix_is_reported() {
         let m = Mix {
             cases: 60,
             crashes: 0,
             ..Mix::default()
         };
-        let f = mix_failures(&m);
+        let f = mix_failures(&m, MIN_CASES);
         assert_eq!(f.len(), 6, "{f:?}");
+        // A smaller list (the improved image's) wants fewer cases, the rest of the mix alike.
+        let small = Mix { cases: 24, ..m };
+        assert_eq!(mix_failures(&small, 20).len(), 6);
+        let too_few = mix_failures(&small, MIN_CASES);
+        assert_eq!(too_few.len(), 7, "{too_few:?}");
+        assert_eq!(too_few[0], "24 cases, at least 50 wanted");
         assert_eq!(case_lines("# x\n\n--scenario 1 # y\n"), ["--scenario 1"]);
     }
 }

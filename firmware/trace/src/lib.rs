@@ -47,7 +47,7 @@ pub const MAGIC: [u8; 8] = *b"V2XPIL02";
 pub const MAX_FRAME: usize = 1024;
 
 /// CAN frames one cycle may carry: the firmware's per-cycle drain limit (the database's full
-/// capacity is 37 input frames).
+/// capacity is 61 input frames).
 pub const MAX_RX_FRAMES: usize = 64;
 
 /// Frames the target may report as transmitted in one cycle (it sends 2).

@@ -1,5 +1,5 @@
 //! The security of one case's stations and on-board unit, from a chain's
-//! [`SecurityConfig`]: the campaign's PKI (one per profile seed, built once and shared), each
+//! [`SecurityConfig`] (`[chain.security]`, with its [`Defence`]): the campaign's PKI (one per profile seed, built once and shared), each
 //! station's authorization ticket and sign-header policy, the unit's trust store and
 //! verifier, and the credentials an attacker uses.
 //!
@@ -12,7 +12,6 @@
 //! verified.
 
 use crate::cam::{self, CamFields};
-use crate::profile::SecurityConfig;
 use crate::security::cert::{Time64, PSID_CA};
 use crate::security::message::{
     self, attested_unsigned, sign_attested, Attestation, GenuineSigner, Secured, SignHeaderPolicy,
@@ -20,8 +19,103 @@ use crate::security::message::{
 };
 use crate::security::pki::{Credential as Ticket, Pki, PkiConfig};
 use crate::security::verify::{Mode, TrustStore, Verifier, VerifierConfig};
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
+
+/// What guards the on-board unit against forged and lying stations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Defence {
+    /// Nothing: every CAM that decodes is placed (the stations send bare CAMs).
+    #[default]
+    None,
+    /// ETSI TS 103 097 signatures: stations sign, the unit verifies (signer, chain,
+    /// signature, freshness, replay) and drops what fails.
+    Signatures,
+    /// Signatures, and the misbehaviour checks: the unit's plausibility and consistency
+    /// checks (`misbehaviour`) and each configuration's sensor cross-check.
+    #[serde(rename = "signatures+checks")]
+    SignaturesAndChecks,
+}
+
+impl Defence {
+    /// Every defence, weakest first.
+    pub const ALL: [Defence; 3] = [
+        Defence::None,
+        Defence::Signatures,
+        Defence::SignaturesAndChecks,
+    ];
+
+    /// Its name in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Defence::None => "none",
+            Defence::Signatures => "signatures",
+            Defence::SignaturesAndChecks => "signatures+checks",
+        }
+    }
+
+    /// The defence of a name.
+    ///
+    /// ```
+    /// use v2x::credentials::Defence;
+    /// let d = Defence::from_name("signatures+checks");
+    /// assert_eq!(d, Some(Defence::SignaturesAndChecks));
+    /// assert!(d.is_some_and(|d| d.signs() && d.checks()));
+    /// assert_eq!(Defence::from_name("none").map(Defence::name), Some("none"));
+    /// ```
+    pub fn from_name(name: &str) -> Option<Defence> {
+        Defence::ALL.into_iter().find(|d| d.name() == name)
+    }
+
+    /// Whether stations sign and the unit verifies.
+    pub fn signs(self) -> bool {
+        self != Defence::None
+    }
+
+    /// Whether the misbehaviour checks run.
+    pub fn checks(self) -> bool {
+        self == Defence::SignaturesAndChecks
+    }
+}
+
+/// The security of a chain (`[chain.security]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SecurityConfig {
+    /// What guards the unit.
+    pub defence: Defence,
+    /// How long the unit takes to verify one message (ms), added to its age: 2 ms, an
+    /// **assumption** for an automotive HSM's "few ms" (see `security::verify`).
+    pub verification_latency_ms: f64,
+    /// Oldest `generationTime` accepted before the unit's clock (ms): 2 s, C2C-CC Basic
+    /// System Profile RS_BSP_168 (CA).
+    pub freshness_ms: f64,
+    /// Furthest `generationTime` accepted ahead of the unit's clock (ms): 40 ms, RS_BSP_168.
+    pub future_tolerance_ms: f64,
+    /// A station sends its whole certificate at least this often (ms), and after it hears
+    /// a new station; the digest otherwise: 1 s, ETSI TS 103 097 v2.1.1 §7.1.1.
+    pub certificate_interval_ms: f64,
+    /// Sign every message and verify every signature. Off, a campaign's genuine messages
+    /// carry an attestation of the case's in-process signer and skip the message ECDSA
+    /// only (every other check runs); the outcomes are the same (a test compares them on
+    /// Table V's cases). `sil run` always verifies fully.
+    pub full_crypto: bool,
+}
+
+impl Default for SecurityConfig {
+    fn default() -> SecurityConfig {
+        SecurityConfig {
+            defence: Defence::None,
+            verification_latency_ms: 2.0,
+            freshness_ms: 2000.0,
+            future_tolerance_ms: 40.0,
+            certificate_interval_ms: 1000.0,
+            full_crypto: false,
+        }
+    }
+}
 
 /// A day (s): the PKI's certificates start their validity a day before the SIL's time 0.
 const DAY_S: u32 = 86_400;
@@ -193,8 +287,7 @@ impl Security {
     /// the payload is longer than the security layer takes.
     ///
     /// ```
-    /// use v2x::credentials::Security;
-    /// use v2x::profile::{Defence, SecurityConfig};
+    /// use v2x::credentials::{Defence, Security, SecurityConfig};
     /// use v2x::security::cert::PSID_CP;
     /// let cfg = SecurityConfig { defence: Defence::Signatures, ..SecurityConfig::default() };
     /// let sec = Security::new(&cfg, 1, 725_846_400_000, 7);

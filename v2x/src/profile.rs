@@ -5,8 +5,11 @@
 //! [`ChainConfig`]: the CAM chain of this crate with its models' parameters.
 
 use crate::channel::ChannelConfig;
+use crate::credentials::SecurityConfig;
 use crate::generation::GenerationConfig;
+use crate::geo::LocalFrame;
 use crate::gnss::GnssConfig;
+use crate::roadside::{RsuConfig, RsuConfigError, Setting};
 use serde::{Deserialize, Serialize};
 
 /// A profile as its file holds it.
@@ -112,93 +115,7 @@ pub struct ChainConfig {
     /// Signatures and misbehaviour checks (none unless the profile or the command asks).
     pub security: SecurityConfig,
     /// The roadside unit and its collective perception (off unless the profile says so).
-    pub rsu: crate::roadside::RsuConfig,
-}
-
-/// What guards the on-board unit against forged and lying stations.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Defence {
-    /// Nothing: every CAM that decodes is placed (the stations send bare CAMs).
-    #[default]
-    None,
-    /// ETSI TS 103 097 signatures: stations sign, the unit verifies (signer, chain,
-    /// signature, freshness, replay) and drops what fails.
-    Signatures,
-    /// Signatures, and the misbehaviour checks: the unit's plausibility and consistency
-    /// checks (`misbehaviour`) and each configuration's sensor cross-check.
-    #[serde(rename = "signatures+checks")]
-    SignaturesAndChecks,
-}
-
-impl Defence {
-    /// Every defence, weakest first.
-    pub const ALL: [Defence; 3] = [
-        Defence::None,
-        Defence::Signatures,
-        Defence::SignaturesAndChecks,
-    ];
-
-    /// Its name in reports and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Defence::None => "none",
-            Defence::Signatures => "signatures",
-            Defence::SignaturesAndChecks => "signatures+checks",
-        }
-    }
-
-    /// The defence of a name.
-    pub fn from_name(name: &str) -> Option<Defence> {
-        Defence::ALL.into_iter().find(|d| d.name() == name)
-    }
-
-    /// Whether stations sign and the unit verifies.
-    pub fn signs(self) -> bool {
-        self != Defence::None
-    }
-
-    /// Whether the misbehaviour checks run.
-    pub fn checks(self) -> bool {
-        self == Defence::SignaturesAndChecks
-    }
-}
-
-/// The security of a chain (`[chain.security]`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SecurityConfig {
-    /// What guards the unit.
-    pub defence: Defence,
-    /// How long the unit takes to verify one message (ms), added to its age: 2 ms, an
-    /// **assumption** for an automotive HSM's "few ms" (see `security::verify`).
-    pub verification_latency_ms: f64,
-    /// Oldest `generationTime` accepted before the unit's clock (ms): 2 s, C2C-CC Basic
-    /// System Profile RS_BSP_168 (CA).
-    pub freshness_ms: f64,
-    /// Furthest `generationTime` accepted ahead of the unit's clock (ms): 40 ms, RS_BSP_168.
-    pub future_tolerance_ms: f64,
-    /// A station sends its whole certificate at least this often (ms), and after it hears
-    /// a new station; the digest otherwise: 1 s, ETSI TS 103 097 v2.1.1 §7.1.1.
-    pub certificate_interval_ms: f64,
-    /// Sign every message and verify every signature. Off, a campaign's genuine messages
-    /// carry an attestation of the case's in-process signer and skip the message ECDSA
-    /// only (every other check runs); the outcomes are the same (a test compares them on
-    /// Table V's cases). `sil run` always verifies fully.
-    pub full_crypto: bool,
-}
-
-impl Default for SecurityConfig {
-    fn default() -> SecurityConfig {
-        SecurityConfig {
-            defence: Defence::None,
-            verification_latency_ms: 2.0,
-            freshness_ms: 2000.0,
-            future_tolerance_ms: 40.0,
-            certificate_interval_ms: 1000.0,
-            full_crypto: false,
-        }
-    }
+    pub rsu: RsuConfig,
 }
 
 impl Default for ChainConfig {
@@ -218,7 +135,7 @@ impl Default for ChainConfig {
             gnss: GnssConfig::default(),
             channel: ChannelConfig::default(),
             security: SecurityConfig::default(),
-            rsu: crate::roadside::RsuConfig::default(),
+            rsu: RsuConfig::default(),
         }
     }
 }
@@ -257,6 +174,23 @@ impl ChainConfig {
         }
         Ok(())
     }
+
+    /// What its roadside unit shares with the rest of its chain: the channel, the
+    /// scenario's frame on the earth (its anchor) and the epoch.
+    ///
+    /// ```
+    /// use v2x::profile::ChainConfig;
+    /// let cfg = ChainConfig::default();
+    /// let s = cfg.rsu_setting();
+    /// assert_eq!((s.channel, s.epoch_its_ms), (cfg.channel, cfg.epoch_its_ms));
+    /// ```
+    pub fn rsu_setting(&self) -> Setting {
+        Setting {
+            channel: self.channel,
+            frame: LocalFrame::new(self.anchor.lat_deg, self.anchor.lon_deg),
+            epoch_its_ms: self.epoch_its_ms,
+        }
+    }
 }
 
 /// Why a profile was refused.
@@ -266,6 +200,14 @@ pub enum ProfileError {
     Parse(String),
     /// A value outside its range.
     Value(&'static str),
+    /// A value of the roadside unit's (`[chain.rsu]`) outside its range.
+    Rsu(RsuConfigError),
+}
+
+impl From<RsuConfigError> for ProfileError {
+    fn from(e: RsuConfigError) -> ProfileError {
+        ProfileError::Rsu(e)
+    }
 }
 
 impl std::fmt::Display for ProfileError {
@@ -273,6 +215,7 @@ impl std::fmt::Display for ProfileError {
         match self {
             ProfileError::Parse(e) => write!(f, "not a V2X profile: {e}"),
             ProfileError::Value(e) => f.write_str(e),
+            ProfileError::Rsu(e) => e.fmt(f),
         }
     }
 }

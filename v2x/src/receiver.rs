@@ -1072,10 +1072,11 @@ pub fn class_of(station_type: u8) -> ObjectClass {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::{fill, Event, EventKind, Filled, Station};
+    use crate::chain::{fill, Filled, Station};
     use crate::cpm::{CartesianPair, Classification, ValueConfidence};
     use crate::generation::Kinematics;
     use crate::gnss::Confidence;
+    use crate::radio::{Event, EventKind};
     use crate::security::message::{sign, SignerChoice};
     use crate::security::pki::{time64, Pki, PkiConfig, EPOCH_2025};
     use crate::security::verify::VerifierConfig;

@@ -7,7 +7,7 @@ use sil::link::v2x_feed::load_profile;
 use sil::schema::AttackKind;
 use sil::studies::attacks::plot::attack_bars;
 use sil::studies::attacks::{case_runs, run};
-use v2x::profile::Defence;
+use v2x::credentials::Defence;
 
 /// The arguments of `sil attacks`.
 #[derive(Debug, clap::Args)]

@@ -259,7 +259,7 @@ pub struct ReproduceArgs {
     /// profile's own: `none`, `signatures` (ETSI TS 103 097) or `signatures+checks` (and the
     /// misbehaviour checks).
     #[arg(long, value_name = "D", value_parser = sil::link::v2x_feed::parse_defence)]
-    pub defence: Option<v2x::profile::Defence>,
+    pub defence: Option<v2x::credentials::Defence>,
     /// Attribution under the ideal profile too (chain profiles have it by default).
     #[arg(long, conflicts_with = "no_attribution")]
     pub attribution: bool,
@@ -366,7 +366,7 @@ pub struct RunArgs {
     /// What guards the on-board unit of a CAM-chain `--v2x` profile, instead of the
     /// profile's own: `none`, `signatures` or `signatures+checks` (as for `reproduce`).
     #[arg(long, value_name = "D", value_parser = sil::link::v2x_feed::parse_defence)]
-    pub defence: Option<v2x::profile::Defence>,
+    pub defence: Option<v2x::credentials::Defence>,
     /// A V2X attack: the genuine opponent crosses 2 s ahead and an attacker of this kind
     /// sends (`sil attacks` lists the kinds); the same as `--encounter attack:KIND`. What it
     /// sent, what the unit dropped and why is on the timeline. Needs a CAM-chain `--v2x`.

@@ -65,11 +65,11 @@ impl Observer for Recorder<'_> {
         }
     }
 
-    fn cam(&mut self, event: &v2x::chain::Event) {
+    fn cam(&mut self, event: &v2x::radio::Event) {
         self.timeline.cam(event);
     }
 
-    fn cpm(&mut self, event: &v2x::chain::Event) {
+    fn cpm(&mut self, event: &v2x::radio::Event) {
         self.timeline.cpm(event);
     }
 

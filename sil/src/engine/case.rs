@@ -146,10 +146,10 @@ pub trait Observer {
     fn frame(&mut self, _now: Instant, _frame: &CanFrame) {}
 
     /// One CAM event of the V2X chain (chain profiles only), as it happens.
-    fn cam(&mut self, _event: &v2x::chain::Event) {}
+    fn cam(&mut self, _event: &v2x::radio::Event) {}
 
     /// One CPM event of the roadside unit (profiles with one only), as it happens.
-    fn cpm(&mut self, _event: &v2x::chain::Event) {}
+    fn cpm(&mut self, _event: &v2x::radio::Event) {}
 
     /// Whether it wants the CAM events (they are kept only then).
     fn wants_cams(&self) -> bool {

@@ -852,11 +852,11 @@ fn same(a: (f64, f64), b: (f64, f64)) -> bool {
 
 /// The timeline's event of a station the watched configuration's sensor cross-check
 /// distrusted.
-fn sensor_mismatch(at: Instant, id: u16) -> v2x::chain::Event {
-    v2x::chain::Event {
+fn sensor_mismatch(at: Instant, id: u16) -> v2x::radio::Event {
+    v2x::radio::Event {
         t_us: at.micros(),
         station_id: u32::from(id),
-        kind: v2x::chain::EventKind::Refused,
+        kind: v2x::radio::EventKind::Refused,
         age_us: None,
         bytes: Vec::new(),
         why: Some(v2x::misbehaviour::Check::SensorMismatch.name()),

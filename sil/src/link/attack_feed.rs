@@ -15,10 +15,11 @@ use std::collections::HashMap;
 use v2x::attack::{
     AttackParams, Attacker, Behaviour as _, Credential, Crossing, Ego, Outgoing, Scene,
 };
-use v2x::chain::{Event, EventKind, Radio, Truth};
+use v2x::chain::Truth;
 use v2x::channel::{Channel, Path};
 use v2x::credentials::{OnAir, Security, StationSigner};
 use v2x::profile::ChainConfig;
+use v2x::radio::{Event, EventKind, Radio};
 use v2x::receiver::Receiver;
 use v2x::rng::{case_seed, stream, Stream};
 

@@ -582,8 +582,8 @@ mod tests {
         use crate::link::v2x_feed::{load_profile, CaseChain};
         use crate::model::actuator::{Piece, SlotMotion};
         use crate::model::scenarios::cases;
-        use v2x::chain::EventKind;
         use v2x::misbehaviour::{Check, ChecksConfig, Detector, Observation};
+        use v2x::radio::EventKind;
         let cfg = SimConfig::default();
         let chain = load_profile("urban").unwrap().chain;
         let frame = v2x::geo::LocalFrame::new(chain.anchor.lat_deg, chain.anchor.lon_deg);

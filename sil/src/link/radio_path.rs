@@ -4,8 +4,8 @@
 
 use crate::model::geometry::{Aabb, Point2};
 use crate::model::World;
-use v2x::chain::Link;
 use v2x::channel::Path;
+use v2x::radio::Link;
 
 /// The radio path between the two antennas: line of sight unless an obstruction is in the
 /// way (a building, or a parked row: the scenario says which).

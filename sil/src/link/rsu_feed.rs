@@ -8,8 +8,8 @@ use crate::model::geometry::{direction, Aabb, Point2};
 use crate::model::scenarios::{Case, ScenarioGeometry as _};
 use crate::model::vehicle::Vehicle;
 use crate::model::World;
-use v2x::chain::Link;
 use v2x::channel::Path;
+use v2x::radio::Link;
 use v2x::roadside::{Placement, RsuConfig, Target};
 
 /// How far the default RSU stands from the crossing's centre lines, along each road (m):

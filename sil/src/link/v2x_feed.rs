@@ -15,12 +15,13 @@ use crate::model::World;
 use controller::io::V2xObject;
 use controller::MAX_V2X_OBJECTS;
 use std::sync::Arc;
-use v2x::chain::{Chain, Event, EventKind, Station, Truth};
+use v2x::chain::{Chain, Station, Truth};
 use v2x::channel::Path;
-use v2x::credentials::Security;
+use v2x::credentials::{Defence, Security};
 use v2x::inject::Injection;
 use v2x::misbehaviour::{ChecksConfig, Detector};
-use v2x::profile::{ChainConfig, Defence, Profile};
+use v2x::profile::{ChainConfig, Profile};
+use v2x::radio::{Event, EventKind};
 use v2x::receiver::Receiver;
 use v2x::roadside::Roadside;
 
@@ -304,7 +305,7 @@ impl CaseChain {
             let site = Site::of(case, &cfg.rsu, obstructions);
             Rsu {
                 roadside: Roadside::new(
-                    cfg,
+                    &cfg.rsu_setting(),
                     &cfg.rsu,
                     [site.at.x, site.at.y],
                     site.facing_deg,

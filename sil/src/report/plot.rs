@@ -26,7 +26,7 @@ fn draw_cams<DB: DrawingBackend>(
     xr: &Range<f64>,
     yr: &Range<f64>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    use v2x::chain::EventKind;
+    use v2x::radio::EventKind;
     let inside = |m: &&CamMark| xr.contains(&m.at.x) && yr.contains(&m.at.y);
     let of = |k: EventKind| cams.iter().filter(move |m| m.kind == k).filter(inside);
     chart.draw_series(

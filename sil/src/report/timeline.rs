@@ -47,7 +47,7 @@ pub struct Timeline {
     pub cpms: Vec<sil_schema::CpmEvent>,
     /// Where each CAM event happened (for the drawing), once its slot is shown.
     pub cam_marks: Vec<CamMark>,
-    pending_marks: Vec<v2x::chain::EventKind>,
+    pending_marks: Vec<v2x::radio::EventKind>,
 }
 
 /// A CAM event on the drawing: `sent` and `lost` at the opponent's antenna, `received` at
@@ -55,7 +55,7 @@ pub struct Timeline {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CamMark {
     /// What happened.
-    pub kind: v2x::chain::EventKind,
+    pub kind: v2x::radio::EventKind,
     /// Where (m).
     pub at: Point2<f64>,
 }
@@ -176,7 +176,7 @@ impl Timeline {
 }
 
 impl Observer for Timeline {
-    fn cam(&mut self, e: &v2x::chain::Event) {
+    fn cam(&mut self, e: &v2x::radio::Event) {
         let t_s = e.t_us as f64 * 1e-6;
         let age_s = e.age_us.map(|a| a as f64 * 1e-6);
         let what = match age_s {
@@ -212,7 +212,7 @@ impl Observer for Timeline {
         });
     }
 
-    fn cpm(&mut self, e: &v2x::chain::Event) {
+    fn cpm(&mut self, e: &v2x::radio::Event) {
         let t_s = e.t_us as f64 * 1e-6;
         let age_s = e.age_us.map(|a| a as f64 * 1e-6);
         let what = match (&e.cpm, age_s) {
@@ -254,10 +254,10 @@ impl Observer for Timeline {
     fn slot(&mut self, v: &SlotView<'_>) {
         for kind in std::mem::take(&mut self.pending_marks) {
             let vehicle = match kind {
-                v2x::chain::EventKind::Received
-                | v2x::chain::EventKind::Injected
-                | v2x::chain::EventKind::Stale
-                | v2x::chain::EventKind::Full => &v.world.ego,
+                v2x::radio::EventKind::Received
+                | v2x::radio::EventKind::Injected
+                | v2x::radio::EventKind::Stale
+                | v2x::radio::EventKind::Full => &v.world.ego,
                 _ => &v.world.opp,
             };
             self.cam_marks.push(CamMark {

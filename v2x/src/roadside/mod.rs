@@ -24,15 +24,14 @@
 pub mod sensor;
 pub mod service;
 
-use crate::chain::{Event, EventKind, Link, Radio};
-use crate::channel::Channel;
+use crate::channel::{Channel, ChannelConfig};
 use crate::cpm::{
     self, CartesianPair, Classification, CpmFields, ObjectClass, PerceivedObject,
     SensorInformation, ValueConfidence,
 };
 use crate::credentials::{OnAir, Security, StationSigner};
 use crate::geo::LocalFrame;
-use crate::profile::{ChainConfig, ProfileError};
+use crate::radio::{Event, EventKind, Link, Radio};
 use crate::receiver::{Arrival, Receiver};
 use crate::rng::{stream, Stream};
 use crate::security::cert::PSID_CP;
@@ -155,6 +154,33 @@ pub struct ServiceConfig {
     pub omit_cam_senders: bool,
 }
 
+/// What a case's RSU shares with the rest of its case's chain (a profile's
+/// `ChainConfig::rsu_setting`): the channel model its CPMs go over, the scenario's frame on
+/// the earth and the ITS time of the SIL's time 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setting {
+    /// Delivery and latency of its CPMs: the chain's channel (its own draws).
+    pub channel: ChannelConfig,
+    /// The scenario's local frame (the chain's anchor).
+    pub frame: LocalFrame,
+    /// TimestampIts (ms since 2004-01-01 UTC) of the SIL's time 0: its CPMs' reference time
+    /// is this plus the slot time.
+    pub epoch_its_ms: u64,
+}
+
+/// Why an RSU's configuration was refused: the value outside its range, as the profile
+/// names it (`chain.rsu.…`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RsuConfigError(pub &'static str);
+
+impl std::fmt::Display for RsuConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.0)
+    }
+}
+
+impl std::error::Error for RsuConfigError {}
+
 /// One road user as the world has it, given to the RSU each slot by the SIL.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
@@ -238,18 +264,24 @@ pub struct Roadside {
 
 impl Roadside {
     /// The RSU of a case at `at` (scenario frame, m) with its sensor facing `facing_deg`;
-    /// its draws from `seed`; its channel, epoch and anchor those of `chain`.
+    /// its draws from `seed`; its channel, frame and epoch those of `setting` (its chain's).
     ///
     /// ```
-    /// use v2x::profile::ChainConfig;
-    /// use v2x::roadside::{Roadside, RsuConfig};
+    /// use v2x::channel::ChannelConfig;
+    /// use v2x::geo::LocalFrame;
+    /// use v2x::roadside::{Roadside, RsuConfig, Setting};
+    /// let setting = Setting {
+    ///     channel: ChannelConfig::default(),
+    ///     frame: LocalFrame::new(48.7758, 9.1829),
+    ///     epoch_its_ms: 725_846_400_000,
+    /// };
     /// let rsu = RsuConfig { enabled: true, ..RsuConfig::default() };
-    /// let r = Roadside::new(&ChainConfig::default(), &rsu, [-8.0, -8.0], 45.0, 3);
+    /// let r = Roadside::new(&setting, &rsu, [-8.0, -8.0], 45.0, 3);
     /// assert_eq!(r.station_id(), 900);
     /// assert_eq!(r.counters().sent, 0);
     /// ```
     pub fn new(
-        chain: &ChainConfig,
+        setting: &Setting,
         rsu: &RsuConfig,
         at: [f64; 2],
         facing_deg: f64,
@@ -263,12 +295,12 @@ impl Roadside {
             station_id: rsu.station_id,
             at,
             facing_deg,
-            epoch_its_ms: chain.epoch_its_ms,
-            frame: LocalFrame::new(chain.anchor.lat_deg, chain.anchor.lon_deg),
+            epoch_its_ms: setting.epoch_its_ms,
+            frame: setting.frame,
             sensor: Sensor::new(&rsu.sensor, at, facing_deg, seed, first_update_ms),
             service: Service::new(&rsu.service, first_check_ms, stream(seed, Stream::RsuIds)),
             radio: Radio::new(Channel::new(
-                &chain.channel,
+                &setting.channel,
                 stream(seed, Stream::RsuChannel),
             )),
             security: None,
@@ -553,7 +585,7 @@ impl SensorKind {
 
 impl RsuConfig {
     /// Refuses values no model can run with (ranges, probabilities in 0 … 1, positive
-    /// periods); [`ChainConfig::check`] calls it when the RSU is enabled.
+    /// periods); the profile's `ChainConfig::check` calls it when the RSU is enabled.
     ///
     /// ```
     /// use v2x::roadside::RsuConfig;
@@ -562,8 +594,8 @@ impl RsuConfig {
     /// rsu.sensor.detection_p = 1.5;
     /// assert!(rsu.check().is_err());
     /// ```
-    pub fn check(&self) -> Result<(), ProfileError> {
-        let bad = |what: &'static str| Err(ProfileError::Value(what));
+    pub fn check(&self) -> Result<(), RsuConfigError> {
+        let bad = |what: &'static str| Err(RsuConfigError(what));
         let within = |x: f64, lo: f64, hi: f64| (lo..=hi).contains(&x);
         if let Placement::At {
             x_m,
@@ -743,7 +775,8 @@ impl Default for ServiceConfig {
 mod tests {
     use super::*;
     use crate::channel::{ChannelConfig, Jitter, Latency, Mode, Path};
-    use crate::profile::{Defence, SecurityConfig};
+    use crate::credentials::{Defence, SecurityConfig};
+    use crate::profile::ChainConfig;
     use crate::security::message::{parse, Parsed};
 
     /// An RSU at (−10, −10) facing north-east, no false objects; `sensor` tweaks its sensor.
@@ -809,7 +842,7 @@ mod tests {
             (s.sigma_m, s.sigma_per_m) = (0.0, 0.0);
             (s.velocity_sigma_mps, s.heading_sigma_deg) = (0.3, 3.0);
         });
-        let mut r = Roadside::new(&chain, &cfg, AT, 45.0, 5);
+        let mut r = Roadside::new(&chain.rsu_setting(), &cfg, AT, 45.0, 5);
         let out = cpms(&mut r, 3);
         assert!(out.len() >= 3, "{}", out.len());
         let frame = LocalFrame::new(chain.anchor.lat_deg, chain.anchor.lon_deg);
@@ -896,7 +929,7 @@ mod tests {
         let cfg = rsu(|s| {
             (s.sigma_m, s.sigma_per_m) = (0.5, 0.01);
         });
-        let mut r = Roadside::new(&ChainConfig::default(), &cfg, AT, 45.0, 8);
+        let mut r = Roadside::new(&ChainConfig::default().rsu_setting(), &cfg, AT, 45.0, 8);
         let out = cpms(&mut r, 2);
         let mut seen = 0;
         for (_, f) in &out {
@@ -914,7 +947,13 @@ mod tests {
 
     #[test]
     fn the_sensor_information_container_goes_at_least_once_per_second() {
-        let mut r = Roadside::new(&ChainConfig::default(), &rsu(|_| {}), AT, 45.0, 13);
+        let mut r = Roadside::new(
+            &ChainConfig::default().rsu_setting(),
+            &rsu(|_| {}),
+            AT,
+            45.0,
+            13,
+        );
         let out = cpms(&mut r, 30);
         let with: Vec<i64> = out
             .iter()
@@ -938,7 +977,7 @@ mod tests {
         });
         let run = |seed| {
             cpms(
-                &mut Roadside::new(&ChainConfig::default(), &cfg, AT, 45.0, seed),
+                &mut Roadside::new(&ChainConfig::default().rsu_setting(), &cfg, AT, 45.0, seed),
                 10,
             )
         };
@@ -950,7 +989,7 @@ mod tests {
     fn redundancy_mitigation_drops_the_cam_sending_car() {
         let mut cfg = rsu(|_| {});
         cfg.service.omit_cam_senders = true;
-        let mut r = Roadside::new(&ChainConfig::default(), &cfg, AT, 45.0, 6);
+        let mut r = Roadside::new(&ChainConfig::default().rsu_setting(), &cfg, AT, 45.0, 6);
         let classes: Vec<ObjectClass> = cpms(&mut r, 5)
             .iter()
             .flat_map(|(_, f)| f.objects.iter().filter_map(|o| o.classification))
@@ -989,7 +1028,7 @@ mod tests {
         for (i, edit) in bad.iter().enumerate() {
             let mut r = RsuConfig::default();
             edit(&mut r);
-            assert!(matches!(r.check(), Err(ProfileError::Value(_))), "{i}");
+            assert!(matches!(r.check(), Err(RsuConfigError(_))), "{i}");
             // The chain checks the RSU only when it is enabled.
             let mut chain = ChainConfig {
                 rsu: r,
@@ -997,7 +1036,11 @@ mod tests {
             };
             assert_eq!(chain.check(), Ok(()), "{i}");
             chain.rsu.enabled = true;
-            assert!(chain.check().is_err(), "{i}");
+            // The profile's error says what the RSU's says.
+            let (Err(e), Err(want)) = (chain.check(), r.check()) else {
+                unreachable!("{i}: refused")
+            };
+            assert_eq!((e.to_string(), e), (want.to_string(), want.into()), "{i}");
         }
     }
 
@@ -1042,7 +1085,7 @@ mod tests {
         let frame = LocalFrame::new(chain.anchor.lat_deg, chain.anchor.lon_deg);
         let mut rx = Receiver::new(frame, chain.epoch_its_ms)
             .verifying(sec.verifier(), chain.epoch_its_ms * 1000);
-        let mut r = Roadside::new(&chain, &rsu(|_| {}), AT, 45.0, 3)
+        let mut r = Roadside::new(&chain.rsu_setting(), &rsu(|_| {}), AT, 45.0, 3)
             .securing(&sec)
             .logging();
         run_slots(&mut r, &mut rx, 10);
@@ -1085,7 +1128,7 @@ mod tests {
         chain.channel.mode = Mode::Loss { p: 0.5 };
         let frame = LocalFrame::new(chain.anchor.lat_deg, chain.anchor.lon_deg);
         let mut rx = Receiver::new(frame, chain.epoch_its_ms);
-        let mut r = Roadside::new(&chain, &rsu(|_| {}), AT, 45.0, 3).logging();
+        let mut r = Roadside::new(&chain.rsu_setting(), &rsu(|_| {}), AT, 45.0, 3).logging();
         run_slots(&mut r, &mut rx, 30);
         let c = r.counters();
         assert!(c.sent >= 30, "{c:?}");
@@ -1097,7 +1140,8 @@ mod tests {
             .count();
         assert_eq!(lost as u32, c.lost);
         // The same CPMs as without loss: the loss draws do not move the sensor's.
-        let mut clean = Roadside::new(&perfect(20.0), &rsu(|_| {}), AT, 45.0, 3).logging();
+        let mut clean =
+            Roadside::new(&perfect(20.0).rsu_setting(), &rsu(|_| {}), AT, 45.0, 3).logging();
         let mut rx2 = Receiver::new(frame, chain.epoch_its_ms);
         run_slots(&mut clean, &mut rx2, 30);
         let bytes = |r: &Roadside| -> Vec<Vec<u8>> {

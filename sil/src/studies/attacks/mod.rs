@@ -29,7 +29,8 @@ use serde::{Deserialize, Serialize};
 use sil_schema::{AttackKind, SensorSet};
 use std::fmt::Write as _;
 use std::sync::Arc;
-use v2x::profile::{ChainConfig, Defence};
+use v2x::credentials::Defence;
+use v2x::profile::ChainConfig;
 
 /// One attack × defence × configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -24,7 +24,7 @@
 //! [`roadside::RsuConfig`], [`channel::ChannelConfig`], …); [`profile`] composes them into a
 //! chain's and sits above them. The modules import each other without a cycle (bottom up:
 //! the codecs, models and security, [`credentials`], [`receiver`], [`radio`], [`roadside`],
-//! [`profile`], [`chain`], [`attack`]).
+//! [`profile`], [`chain`], [`attack`]; `tests/layers.rs` fails on a cycle).
 //!
 //! Every random draw comes from [`rng`]: a seed derived from the case, one stream per
 //! stage, so a run is reproducible and independent of the thread count.

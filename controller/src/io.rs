@@ -114,10 +114,10 @@ pub struct V2xObject<S = f32> {
     /// As the wire states it, in `f32` whatever the step's scalar (the improved mode converts
     /// what it reads): the paper's mode reads none of it, and a fixed-point list of details
     /// would double their memory on the targets.
-    #[serde(default = "ReportedMotion::unknown")]
+    #[serde(default)]
     pub motion: ReportedMotion,
     /// How sure the sender is of the position, speed and heading (95 % level), in `f32`.
-    #[serde(default = "Confidence::unknown")]
+    #[serde(default)]
     pub confidence: Confidence,
     /// Which message reported it and what kind of station sent that.
     #[serde(default)]
@@ -155,12 +155,6 @@ impl<S> ReportedMotion<S> {
         yaw_rate: None,
         accel: None,
     };
-}
-
-impl<S> ReportedMotion<S> {
-    fn unknown() -> Self {
-        Self::UNKNOWN
-    }
 }
 
 impl<S> Default for ReportedMotion<S> {
@@ -201,12 +195,6 @@ impl<S> Confidence<S> {
         speed: None,
         heading: None,
     };
-}
-
-impl<S> Confidence<S> {
-    fn unknown() -> Self {
-        Self::UNKNOWN
-    }
 }
 
 impl<S> Default for Confidence<S> {

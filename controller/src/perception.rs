@@ -263,10 +263,15 @@ pub(crate) fn find<S: Real>(
     };
     // In the stop-aware mode an object stopping clear of the ego's corridor has no
     // prediction, nor one whose deceleration is not known yet (its first report).
-    let mut sensor_now: Vec<stopping::Seen<S>, MAX_SENSOR_OBJECTS> = Vec::new();
     let mode = &p.raw.stop_aware;
+    // Each object's input, looked for after the previous one's (the scene keeps the lists'
+    // order where it can).
+    let mut next = 0;
     for c in scene.confirmed.iter() {
-        let obj = sensor_in.iter().find(|o| o.id == c.id());
+        let obj = stopping::find_hinted(sensor_in, next, |o| o.id == c.id()).map(|(i, o)| {
+            next = i + 1;
+            o
+        });
         let stated = stated_accel(obj.and_then(|o| o.accel), mode.tracker_accel);
         let seen = report(
             c.id(),
@@ -275,8 +280,7 @@ pub(crate) fn find<S: Real>(
             stated,
             h.sensor,
         );
-        // Capacity equals the confirmed list's: this cannot fail; stay total.
-        let _ = sensor_now.push(seen);
+        h.sensor.record(seen);
         let unconfirmed = obj
             .and_then(|o| o.existence)
             .is_some_and(|e| e < mode.min_existence);
@@ -288,11 +292,14 @@ pub(crate) fn find<S: Real>(
         let _ = found.sensor.push(prediction);
         let _ = found.sensor_class.push(c.class());
     }
-    let mut v2x_now: Vec<stopping::Seen<S>, MAX_V2X_OBJECTS> = Vec::new();
+    let mut next = 0;
     for t in scene.tracks.iter() {
         // A V2X-only track's verdict is asked once, in list order.
         let clear = !t.sources.sensor && {
-            let obj = v2x_in.iter().find(|o| o.id == t.id);
+            let obj = stopping::find_hinted(v2x_in, next, |o| o.id == t.id).map(|(i, o)| {
+                next = i + 1;
+                o
+            });
             let stated = stated_accel(obj.and_then(|o| o.motion.accel), mode.reported_accel);
             let seen = report(
                 t.id,
@@ -301,7 +308,7 @@ pub(crate) fn find<S: Real>(
                 stated,
                 h.v2x,
             );
-            let _ = v2x_now.push(seen);
+            h.v2x.record(seen);
             stopping::no_threat(&ego_rect, &t.rect, seen.decel, p)
         };
         let ttc = if clear {
@@ -311,8 +318,8 @@ pub(crate) fn find<S: Real>(
         };
         let _ = found.tracks.push(track(t, ttc));
     }
-    h.sensor.update(now, sensor_now.into_iter());
-    h.v2x.update(now, v2x_now.into_iter());
+    h.sensor.commit(now);
+    h.v2x.commit(now);
 }
 
 /// A stated acceleration (wire `f32`) in the step's scalar, when its rule is on and it is

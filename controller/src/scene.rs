@@ -247,7 +247,7 @@ fn v2x_rect_checked<S: Real>(
 ///
 /// [`StopAware::MIN_HALF_EXTENT`]: crate::params::StopAware::MIN_HALF_EXTENT
 fn with_confidence<S: Real>(r: MovingRect<S>, obj: &V2xObject<S>, scale: f32) -> MovingRect<S> {
-    let Some(e) = obj.confidence.position else {
+    let Some(e) = obj.confidence.position.filter(|_| scale != 0.0) else {
         return r;
     };
     let valid = e.semi_major.is_finite()
@@ -255,7 +255,7 @@ fn with_confidence<S: Real>(r: MovingRect<S>, obj: &V2xObject<S>, scale: f32) ->
         && e.semi_major >= 0.0
         && e.semi_minor >= 0.0
         && e.major_axis.is_finite();
-    if scale == 0.0 || !valid {
+    if !valid {
         return r;
     }
     let e = Ellipse {

@@ -46,23 +46,72 @@ pub(crate) struct Seen<S> {
     pub(crate) decel: Option<S>,
 }
 
-/// The last reports of one source, at most `N` (its list's capacity).
-#[derive(Clone, Debug, PartialEq)]
+/// The last reports of one source, at most `N` (its list's capacity), and this cycle's as
+/// they are recorded: two lists that swap roles at [`History::commit`], so that no list of
+/// reports is copied in a step (on the M4F a copy of one costs hundreds of instructions).
+#[derive(Clone, Debug)]
 pub(crate) struct History<S, const N: usize> {
-    seen: Vec<Seen<S>, N>,
+    lists: [Vec<Seen<S>, N>; 2],
+    /// Which of `lists` holds the last reports; the other takes this cycle's.
+    last: usize,
+}
+
+/// Equal when the last reports and this cycle's recorded ones are, whichever list holds them.
+impl<S: PartialEq, const N: usize> PartialEq for History<S, N> {
+    fn eq(&self, other: &Self) -> bool {
+        self.last() == other.last() && self.recording() == other.recording()
+    }
+}
+
+/// The element of `list` that `is` picks, with its index, looked for at `hint` first: the
+/// lists of consecutive cycles mostly keep their order, so a lookup is one comparison rather
+/// than a scan. Only for lists whose ids are unique (the scene rejects a repeated id, the
+/// histories hold one report per id), where the first match is the only one.
+pub(crate) fn find_hinted<T>(
+    list: &[T],
+    hint: usize,
+    is: impl Fn(&T) -> bool,
+) -> Option<(usize, &T)> {
+    match list.get(hint) {
+        Some(x) if is(x) => Some((hint, x)),
+        _ => list.iter().enumerate().find(|(_, x)| is(x)),
+    }
+}
+
+/// Whether a report stamped `earlier` may still be compared with one stamped `later`: at most
+/// [`MAX_GAP_S`] apart (in whole microseconds, as the stamps are, without a float).
+fn within_gap(later: Instant, earlier: Instant) -> bool {
+    const MAX_GAP_US: i64 = (MAX_GAP_S as f64 * 1.0e6) as i64;
+    later.micros().saturating_sub(earlier.micros()) <= MAX_GAP_US
+}
+
+impl<S, const N: usize> History<S, N> {
+    /// The last cycle's reports.
+    fn last(&self) -> &Vec<Seen<S>, N> {
+        &self.lists[self.last & 1]
+    }
+
+    /// This cycle's reports, recorded so far.
+    fn recording(&self) -> &Vec<Seen<S>, N> {
+        &self.lists[(self.last + 1) & 1]
+    }
 }
 
 impl<S: Real, const N: usize> History<S, N> {
     pub(crate) fn new() -> Self {
-        History { seen: Vec::new() }
+        History {
+            lists: [Vec::new(), Vec::new()],
+            last: 0,
+        }
     }
 
     pub(crate) fn is_empty(&self) -> bool {
-        self.seen.is_empty()
+        self.last().is_empty() && self.recording().is_empty()
     }
 
     pub(crate) fn clear(&mut self) {
-        self.seen.clear();
+        self.lists[0].clear();
+        self.lists[1].clear();
     }
 
     /// The deceleration (m/s², > 0 when slowing) of object `id` reported at `stamp` moving at
@@ -70,44 +119,52 @@ impl<S: Real, const N: usize> History<S, N> {
     /// estimate for a repeated report; `None` for a new object or one not seen for
     /// [`MAX_GAP_S`], whose deceleration is not known yet.
     pub(crate) fn decel_of(&self, id: u16, stamp: Instant, velocity: Vec2<S>) -> Option<S> {
-        let prev = self.seen.iter().find(|s| s.id == id)?;
+        // Asked in the order this cycle's reports are recorded: at the same place last time.
+        let (_, prev) = find_hinted(self.last(), self.recording().len(), |s| s.id == id)?;
         if stamp == prev.stamp {
             return prev.decel;
         }
-        let gap = stamp.seconds_since(prev.stamp);
-        if !(gap > 0.0 && gap <= MAX_GAP_S) {
+        if !(stamp > prev.stamp && within_gap(stamp, prev.stamp)) {
             return None;
         }
+        let gap = stamp.seconds_since(prev.stamp);
         Some(match unit_or_none(prev.velocity, S::from_f32(MIN_SPEED)) {
             Some(heading) => (prev.velocity - velocity).dot(heading) / S::from_f32(gap),
             None => S::zero(),
         })
     }
 
-    /// Replaces the reports with this cycle's; those beyond the capacity are dropped.
-    pub(crate) fn replace(&mut self, now: impl Iterator<Item = Seen<S>>) {
-        self.seen.clear();
-        for s in now {
-            if self.seen.push(s).is_err() {
-                break;
-            }
-        }
+    /// Records this cycle's report of one object; those beyond the capacity are dropped.
+    pub(crate) fn record(&mut self, seen: Seen<S>) {
+        let _ = self.lists[(self.last + 1) & 1].push(seen);
     }
 
-    /// This cycle's reports at `now`, and then, as room allows, the earlier ones of objects
-    /// missing from this cycle whose report is at most [`MAX_GAP_S`] old: an object rejected
-    /// for a few cycles (a CAM past `max_object_age` until the next arrives) keeps its history,
-    /// so that its next report is compared rather than taken for a first one.
-    pub(crate) fn update(&mut self, now: Instant, current: impl Iterator<Item = Seen<S>>) {
-        let before = core::mem::take(&mut self.seen);
-        self.replace(current);
-        for old in before.iter() {
-            let missing = !self.seen.iter().any(|s| s.id == old.id);
-            let gap = now.seconds_since(old.stamp);
-            if missing && gap <= MAX_GAP_S && self.seen.push(*old).is_err() {
+    /// Ends the cycle at `now`: this cycle's reports become the last ones, followed, as room
+    /// allows, by the earlier ones of objects missing from this cycle whose report is at
+    /// most [`MAX_GAP_S`] old: an object rejected for a few cycles (a CAM past
+    /// `max_object_age` until the next arrives) keeps its history, so that its next report
+    /// is compared rather than taken for a first one.
+    ///
+    /// Not inlined: both sources' histories are of one type, so the step carries one copy.
+    #[inline(never)]
+    pub(crate) fn commit(&mut self, now: Instant) {
+        let [first, second] = &mut self.lists;
+        let (before, current) = if self.last & 1 == 0 {
+            (first, second)
+        } else {
+            (second, first)
+        };
+        for (j, old) in before.iter().enumerate() {
+            if current.is_full() {
                 break;
             }
+            let missing = find_hinted(current, j, |s| s.id == old.id).is_none();
+            if missing && within_gap(now, old.stamp) {
+                let _ = current.push(*old);
+            }
         }
+        before.clear();
+        self.last = (self.last + 1) & 1;
     }
 }
 
@@ -159,6 +216,57 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_hinted_lookup_finds_what_a_scan_finds() {
+        let ids = [7u16, 3, 9, 4];
+        for hint in 0..6 {
+            for id in [7u16, 3, 9, 4, 5] {
+                let scan = ids.iter().enumerate().find(|(_, &x)| x == id);
+                assert_eq!(find_hinted(&ids, hint, |&x| x == id), scan, "{hint} {id}");
+            }
+        }
+    }
+
+    #[test]
+    fn recording_reads_the_last_cycle_and_commit_swaps() {
+        let seen = |id, ms| Seen {
+            id,
+            stamp: Instant::from_millis(ms),
+            velocity: Vec2::new(-8.0_f32, 0.0),
+            decel: Some(0.0),
+        };
+        let mut h: History<f32, 2> = History::new();
+        h.record(seen(1, 0));
+        // Recorded, not yet the last cycle's: nothing to compare with.
+        assert_eq!(
+            h.decel_of(1, Instant::from_millis(10), Vec2::new(-8.0, 0.0)),
+            None
+        );
+        h.commit(Instant::from_millis(0));
+        h.record(seen(2, 10));
+        h.record(seen(3, 10));
+        // Beyond the capacity: dropped.
+        h.record(seen(4, 10));
+        assert!(h
+            .decel_of(1, Instant::from_millis(10), Vec2::new(-8.0, 0.0))
+            .is_some());
+        h.commit(Instant::from_millis(10));
+        // Full with this cycle's two: object 1's older report is not kept.
+        assert_eq!(
+            h.decel_of(1, Instant::from_millis(20), Vec2::new(-8.0, 0.0)),
+            None
+        );
+        assert!(h
+            .decel_of(3, Instant::from_millis(20), Vec2::new(-8.0, 0.0))
+            .is_some());
+        let mut g: History<f32, 2> = History::new();
+        g.record(seen(2, 10));
+        g.record(seen(3, 10));
+        g.commit(Instant::from_millis(10));
+        // Equal whichever of the two lists holds the reports.
+        assert_eq!(h, g);
+    }
+
+    #[test]
     fn an_object_missing_for_a_while_keeps_its_history_for_its_next_report() {
         let seen = |id, ms, vx: f32| Seen {
             id,
@@ -167,22 +275,17 @@ mod tests {
             decel: Some(0.0),
         };
         let mut h: History<f32, 4> = History::new();
-        h.update(
-            Instant::from_millis(0),
-            [seen(1, 0, -8.0), seen(2, 0, -5.0)].into_iter(),
-        );
+        h.record(seen(1, 0, -8.0));
+        h.record(seen(2, 0, -5.0));
+        h.commit(Instant::from_millis(0));
         // Object 1 rejected (too old) from 1.0 s to 1.3 s: its report of 0 s is kept.
-        h.update(
-            Instant::from_millis(1100),
-            [seen(2, 1000, -5.0)].into_iter(),
-        );
+        h.record(seen(2, 1000, -5.0));
+        h.commit(Instant::from_millis(1100));
         let d = h.decel_of(1, Instant::from_millis(1000), Vec2::new(-7.0, 0.0));
         assert!(d.is_some_and(|d| (d - 1.0).abs() < 1e-4), "{d:?}");
         // Past the longest gap compared, it is forgotten.
-        h.update(
-            Instant::from_millis(2600),
-            [seen(2, 2600, -5.0)].into_iter(),
-        );
+        h.record(seen(2, 2600, -5.0));
+        h.commit(Instant::from_millis(2600));
         assert_eq!(
             h.decel_of(1, Instant::from_millis(2600), Vec2::new(-7.0, 0.0)),
             None
@@ -236,15 +339,13 @@ mod tests {
         let mut h: History<f32, 4> = History::new();
         let t0 = Instant::from_millis(0);
         assert_eq!(h.decel_of(1, t0, Vec2::new(-8.0, 0.0)), None);
-        h.replace(
-            [Seen {
-                id: 1,
-                stamp: t0,
-                velocity: Vec2::new(-8.0, 0.0),
-                decel: None,
-            }]
-            .into_iter(),
-        );
+        h.record(Seen {
+            id: 1,
+            stamp: t0,
+            velocity: Vec2::new(-8.0, 0.0),
+            decel: None,
+        });
+        h.commit(t0);
         let t1 = Instant::from_millis(100);
         // 0.3 m/s slower along its heading in 0.1 s, plus an error across it: 3 m/s².
         let d = h.decel_of(1, t1, Vec2::new(-7.7, 0.9)).unwrap();
@@ -258,15 +359,13 @@ mod tests {
             h.decel_of(1, Instant::from_millis(2600), Vec2::new(-1.0, 0.0)),
             None
         );
-        h.replace(
-            [Seen {
-                id: 1,
-                stamp: t1,
-                velocity: Vec2::new(-7.7, 0.0),
-                decel: Some(3.0),
-            }]
-            .into_iter(),
-        );
+        h.record(Seen {
+            id: 1,
+            stamp: t1,
+            velocity: Vec2::new(-7.7, 0.0),
+            decel: Some(3.0),
+        });
+        h.commit(t1);
         assert_eq!(h.decel_of(1, t1, Vec2::new(-7.7, 0.0)), Some(3.0));
         // With the mode on, an object of unknown deceleration waits for its second report.
         let ego = rect(0.0, -20.0, 0.0, 15.0);

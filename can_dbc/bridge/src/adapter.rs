@@ -15,6 +15,7 @@ use crate::messages::{
     V2xObjB, V2xObjC, V2xObjCMessage, V2xObjD,
 };
 use crate::signal::DecodeError;
+use crate::trig::sin_cos;
 use controller::geometry::Vec2;
 use controller::io::{
     DriverInputs as Driver, EgoState, Health, Inputs, ObjectClass, SensorObject, Timeouts,
@@ -384,13 +385,6 @@ list_kind!(
 
 /// Radians per degree.
 const RAD_PER_DEG: f32 = core::f32::consts::PI / 180.0;
-
-/// `libm::sincosf`, in one place: the ego's heading and the objects' angles share one copy
-/// of it in the ECU's flash (about 6.8 KB on the Cortex-M4F) instead of one inlined per use.
-#[inline(never)]
-fn sin_cos(rad: f32) -> (f32, f32) {
-    libm::sincosf(rad)
-}
 
 /// The unit vector of an angle in degrees, counter-clockwise from +x.
 fn unit_vector_deg(deg: f32) -> Vec2<f32> {

@@ -51,6 +51,7 @@ pub mod encode;
 pub mod fault;
 pub mod fuzzing;
 pub mod link;
+pub mod trig;
 
 pub use brake_can_codec as codec;
 pub use brake_can_codec::{e2e, frame, messages, signal};

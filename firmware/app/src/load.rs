@@ -52,7 +52,7 @@ pub enum Mix {
 pub const MIXES: [Mix; 2] = [Mix::Associated, Mix::Distinct];
 
 /// A cycle with [`MAX_V2X_OBJECTS`] V2X and [`MAX_SENSOR_OBJECTS`] sensor objects, every one
-/// of them on a collision course with the ego within the prediction horizon.
+/// of them on a collision course with the ego within the prediction horizon, at [`NOW`].
 ///
 /// ```
 /// use fw_app::load::{full_load, Mix, NOW};
@@ -80,6 +80,43 @@ pub fn full_load(mix: Mix) -> Inputs {
         let _ = inputs.sensor.push(sensor_opponent(i, side));
     }
     inputs
+}
+
+/// The period of consecutive full-load cycles (µs): the task's 10 ms.
+const PERIOD_US: i64 = 10_000;
+
+/// Turns a full-load cycle (its `now` and inputs) into the next one: `now` and every report's
+/// stamp one period later, so every report keeps its age. So each cycle brings a new report
+/// of every object: from the second cycle on, the improved mode knows every object's
+/// deceleration (0: they keep their speed) and predicts every one of them, as the paper mode
+/// does from the first. (With the stamps held it never learns one: its sensor objects wait
+/// for a second report and are never predicted, less than the mode's real worst case.)
+///
+/// ```
+/// use fw_app::load::{full_load, next_cycle, Mix, NOW};
+/// let (mut now, mut inputs) = (NOW, full_load(Mix::Associated));
+/// let age = now.micros() - inputs.v2x[0].timestamp.micros();
+/// next_cycle(&mut now, &mut inputs);
+/// next_cycle(&mut now, &mut inputs);
+/// assert_eq!(now.micros(), NOW.micros() + 20_000);
+/// assert_eq!(now.micros() - inputs.v2x[0].timestamp.micros(), age);
+/// assert_eq!(inputs.v2x[0].position, full_load(Mix::Associated).v2x[0].position);
+/// ```
+pub fn next_cycle(now: &mut Instant, inputs: &mut Inputs) {
+    for o in inputs.v2x.iter_mut() {
+        later(&mut o.timestamp);
+    }
+    for o in inputs.sensor.iter_mut() {
+        later(&mut o.timestamp);
+    }
+    later(now);
+}
+
+/// `t` one period later. Not inlined: [`next_cycle`]'s loops stay loops in the PIL image's
+/// flash (inlined and unrolled, they took 0.5 KB).
+#[inline(never)]
+fn later(t: &mut Instant) {
+    *t = Instant::from_micros(t.micros() + PERIOD_US);
 }
 
 /// Where opponent `i` crosses the ego's path (m north of the ego) and how far east of the

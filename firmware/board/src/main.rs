@@ -25,7 +25,7 @@ use controller::params::Params;
 use cortex_m_rt::entry;
 use defmt_semihosting as _;
 use fw_app::can_io::{can_cycle_metered, DbcCodec, Meter, Phase};
-use fw_app::load::{full_load, MIXES, NOW};
+use fw_app::load::{full_load, next_cycle, MIXES, NOW};
 use fw_app::schedule::Deadlines;
 use fw_app::summary::Summary;
 use fw_app::Task;
@@ -198,11 +198,13 @@ impl Meter for Counting {
 
 /// The worst step of a few consecutive full-capacity cycles of `mix`.
 fn full_load_cost(task: &mut BoardTask, mix: fw_app::load::Mix, overhead: u64) -> u32 {
-    let inputs = full_load(mix);
+    let (mut now, mut inputs) = (NOW, full_load(mix));
     task.restart(default_params());
     let mut worst = 0;
     for k in 0..FULL_LOAD_STEPS {
-        let now = controller::time::Instant::from_micros(NOW.micros() + k * 10_000);
+        if k > 0 {
+            next_cycle(&mut now, &mut inputs);
+        }
         let (outputs, n) = clock::count(overhead, || task.step(now, &inputs));
         defmt::debug!(
             "full load {}: {=u32} instructions, {}",

@@ -29,9 +29,8 @@ mod sil;
 use brake_can_bridge::encode::VehicleEncoder;
 use check::{Reference, FULL_LOAD_CASES};
 use controller::params::Params;
-use controller::time::Instant;
 use error::Error;
-use fw_app::load::{full_load, MIXES, NOW};
+use fw_app::load::{full_load, next_cycle, MIXES, NOW};
 use pil_trace::{CaseHeader, Cycle, Record, TargetReport, MAGIC};
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -141,11 +140,13 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), Error> {
 fn full_load_cases(params: Params) -> Result<Vec<(CaseHeader, Vec<Cycle>)>, Error> {
     let mut out = Vec::new();
     for (i, mix) in MIXES.iter().enumerate() {
-        let inputs = full_load(*mix);
+        let (mut now, mut inputs) = (NOW, full_load(*mix));
         let mut enc = VehicleEncoder::new();
         let mut cycles = Vec::new();
         for k in 0..FULL_LOAD_CYCLES {
-            let now = Instant::from_micros(NOW.micros() + k * 10_000);
+            if k > 0 {
+                next_cycle(&mut now, &mut inputs);
+            }
             let frames = enc.encode_cycle(now, &inputs).map_err(Error::FullLoad)?;
             let frames = frames.iter().filter_map(check::raw_of).collect();
             cycles.push(Cycle { now, frames });

@@ -10,8 +10,7 @@
 #   m0-fixed   QEMU microbit (nRF51, 16 KiB RAM), Cortex-M0 (thumbv6m-none-eabi), Q32.32: only
 #              with PIL_M0=1 (its replay does not fit the RAM since the objects' details)
 #   m4f-fixed  the M4F in Q32.32, for comparison
-#   m4f-f32-improved  the M4F in f32 with the controller's improved mode built in (`stop-aware`):
-#              only with PIL_IMPROVED=1 (its full-load step is over the M4F's target)
+#   m4f-f32-improved  the M4F in f32 with the controller's improved mode built in (`stop-aware`)
 #
 # Every case is recorded twice by the SIL: in f32 (target/pil/sil) and in fixed point
 # (`sil run --scalar fixed`, target/pil/fixed/sil). The f32 images replay the f32 recording,
@@ -67,10 +66,8 @@ variants=(
   # Back in with PIL_M0=1 once it fits again.
   "m4f-fixed thumbv7em-none-eabihf an386    fixed   golden_summary_fixed.txt"
 )
-# m4f-f32-improved (the improved controller, M4F f32): only with PIL_IMPROVED=1 while its
-# full-load step (20,128 instructions) is over the M4F's 20,000 target (ci/budgets.toml). Its
-# cases are still recorded and converted below; its ECU image is built and proven panic-free.
-[ "${PIL_IMPROVED:-0}" = 1 ] && variants+=("m4f-f32-improved thumbv7em-none-eabihf an386 stop-aware golden_summary_improved.txt")
+# m4f-f32-improved: the improved controller, the ECU candidate, on the ECU's core.
+variants+=("m4f-f32-improved thumbv7em-none-eabihf an386 stop-aware golden_summary_improved.txt")
 [ "${PIL_M0:-0}" = 1 ] && variants+=("m0-fixed  thumbv6m-none-eabi    microbit fixed   golden_summary_fixed.txt")
 
 ci_step "tools: qemu-system-arm, thumbv7em/thumbv7m/thumbv6m targets, defmt-print"

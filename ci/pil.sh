@@ -7,8 +7,7 @@
 #   m4f-f32    QEMU mps2-an386, Cortex-M4F (thumbv7em-none-eabihf), f32 on the FPU: the ECU
 #   m3-f32     QEMU mps2-an385, Cortex-M3  (thumbv7m-none-eabi), f32 in software
 #   m3-fixed   the same core, Q32.32 fixed point (controller::scalar::Fixed)
-#   m0-fixed   QEMU microbit (nRF51, 16 KiB RAM), Cortex-M0 (thumbv6m-none-eabi), Q32.32: only
-#              with PIL_M0=1 (its replay does not fit the RAM since the objects' details)
+#   m0-fixed   QEMU microbit (nRF51, 16 KiB RAM), Cortex-M0 (thumbv6m-none-eabi), Q32.32
 #   m4f-fixed  the M4F in Q32.32, for comparison
 #   m4f-f32-improved  the M4F in f32 with the controller's improved mode built in (`stop-aware`)
 #
@@ -60,15 +59,11 @@ variants=(
   "m4f-f32   thumbv7em-none-eabihf an386    -       golden_summary.txt"
   "m3-f32    thumbv7m-none-eabi    an385    -       golden_summary.txt"
   "m3-fixed  thumbv7m-none-eabi    an385    fixed   golden_summary_fixed.txt"
-  # m0-fixed (thumbv6m-none-eabi, microbit, fixed): OUT of the PIL since the objects' details
-  # (issue 21): its replay overflows the nRF51's 16 KiB RAM (QEMU "Lockup", the stack below
-  # RAM by ~0.4 KB). Its ECU image is still built and proven panic-free (ci/panic_never.sh).
-  # Back in with PIL_M0=1 once it fits again.
+  "m0-fixed  thumbv6m-none-eabi    microbit fixed   golden_summary_fixed.txt"
   "m4f-fixed thumbv7em-none-eabihf an386    fixed   golden_summary_fixed.txt"
+  # The improved controller, the ECU candidate, on the ECU's core.
+  "m4f-f32-improved thumbv7em-none-eabihf an386 stop-aware golden_summary_improved.txt"
 )
-# m4f-f32-improved: the improved controller, the ECU candidate, on the ECU's core.
-variants+=("m4f-f32-improved thumbv7em-none-eabihf an386 stop-aware golden_summary_improved.txt")
-[ "${PIL_M0:-0}" = 1 ] && variants+=("m0-fixed  thumbv6m-none-eabi    microbit fixed   golden_summary_fixed.txt")
 
 ci_step "tools: qemu-system-arm, thumbv7em/thumbv7m/thumbv6m targets, defmt-print"
 ci_apt qemu-system-arm qemu-system-arm

@@ -52,8 +52,9 @@ pub(crate) struct Seen<S> {
 #[derive(Clone, Debug)]
 pub(crate) struct History<S, const N: usize> {
     lists: [Vec<Seen<S>, N>; 2],
-    /// Which of `lists` holds the last reports; the other takes this cycle's.
-    last: usize,
+    /// Whether the second of `lists` holds the last reports (else the first); the other
+    /// takes this cycle's.
+    last_is_second: bool,
 }
 
 /// Equal when the last reports and this cycle's recorded ones are, whichever list holds them.
@@ -88,12 +89,22 @@ fn within_gap(later: Instant, earlier: Instant) -> bool {
 impl<S, const N: usize> History<S, N> {
     /// The last cycle's reports.
     fn last(&self) -> &Vec<Seen<S>, N> {
-        &self.lists[self.last & 1]
+        let [first, second] = &self.lists;
+        if self.last_is_second {
+            second
+        } else {
+            first
+        }
     }
 
     /// This cycle's reports, recorded so far.
     fn recording(&self) -> &Vec<Seen<S>, N> {
-        &self.lists[(self.last + 1) & 1]
+        let [first, second] = &self.lists;
+        if self.last_is_second {
+            first
+        } else {
+            second
+        }
     }
 }
 
@@ -101,7 +112,7 @@ impl<S: Real, const N: usize> History<S, N> {
     pub(crate) fn new() -> Self {
         History {
             lists: [Vec::new(), Vec::new()],
-            last: 0,
+            last_is_second: false,
         }
     }
 
@@ -136,7 +147,9 @@ impl<S: Real, const N: usize> History<S, N> {
 
     /// Records this cycle's report of one object; those beyond the capacity are dropped.
     pub(crate) fn record(&mut self, seen: Seen<S>) {
-        let _ = self.lists[(self.last + 1) & 1].push(seen);
+        let [first, second] = &mut self.lists;
+        let recording = if self.last_is_second { first } else { second };
+        let _ = recording.push(seen);
     }
 
     /// Ends the cycle at `now`: this cycle's reports become the last ones, followed, as room
@@ -149,10 +162,10 @@ impl<S: Real, const N: usize> History<S, N> {
     #[inline(never)]
     pub(crate) fn commit(&mut self, now: Instant) {
         let [first, second] = &mut self.lists;
-        let (before, current) = if self.last & 1 == 0 {
-            (first, second)
-        } else {
+        let (before, current) = if self.last_is_second {
             (second, first)
+        } else {
+            (first, second)
         };
         for (j, old) in before.iter().enumerate() {
             if current.is_full() {
@@ -164,7 +177,7 @@ impl<S: Real, const N: usize> History<S, N> {
             }
         }
         before.clear();
-        self.last = (self.last + 1) & 1;
+        self.last_is_second = !self.last_is_second;
     }
 }
 

@@ -817,6 +817,25 @@ impl Adapter {
     /// and flagged in [`Inputs::timeouts`] (the controller then knows it is lost, not empty).
     /// Object timestamps are the list cycle (header reception) minus each object's age.
     pub fn inputs(&mut self, now: Instant) -> Inputs {
+        let mut inputs = Inputs::default();
+        self.inputs_into(now, &mut inputs);
+        inputs
+    }
+
+    /// [`Adapter::inputs`] written into `out`, every field of it: for a caller that keeps the
+    /// cycle's one `Inputs` (1.3 KB) rather than take a copy by value (the ECU's task).
+    ///
+    /// ```
+    /// use brake_can_bridge::adapter::{Adapter, AdapterConfig};
+    /// use controller::io::Inputs;
+    /// use controller::time::Instant;
+    /// let mut adapter = Adapter::new(AdapterConfig::default());
+    /// let mut out = Inputs::default();
+    /// adapter.inputs_into(Instant::from_millis(0), &mut out);
+    /// // Nothing received: the lists are timed out, the ego unavailable.
+    /// assert!(out.timeouts.v2x && out.timeouts.sensor && out.ego.speed.is_nan());
+    /// ```
+    pub fn inputs_into(&mut self, now: Instant, out: &mut Inputs) {
         let cfg = self.cfg;
         let c = &mut self.counters;
         let motion = poll_single(
@@ -833,18 +852,13 @@ impl Adapter {
         );
         let t = cfg.timeout_us(DriverInputs::CYCLE_TIME_MS);
         let driver = poll_single(&mut self.driver, now, t, c);
-        let mut inputs = Inputs {
-            ego: ego_state(motion.as_ref(), pose.as_ref()),
-            driver: driver_inputs(driver.as_ref()),
-            v2x: Vec::new(),
-            sensor: Vec::new(),
-            timeouts: Timeouts::default(),
-        };
+        out.ego = ego_state(motion.as_ref(), pose.as_ref());
+        out.driver = driver_inputs(driver.as_ref());
         let t = self.cfg.timeout_us(V2xListHeader::CYCLE_TIME_MS);
-        inputs.timeouts.v2x = !self.v2x.poll_into(now, t, c, &mut inputs.v2x);
+        let v2x = !self.v2x.poll_into(now, t, c, &mut out.v2x);
         let t = self.cfg.timeout_us(SensorListHeader::CYCLE_TIME_MS);
-        inputs.timeouts.sensor = !self.sensor.poll_into(now, t, c, &mut inputs.sensor);
-        inputs
+        let sensor = !self.sensor.poll_into(now, t, c, &mut out.sensor);
+        out.timeouts = Timeouts { v2x, sensor };
     }
 
     /// `Degraded` unless every input message is fresh at `now`.

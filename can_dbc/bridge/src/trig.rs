@@ -76,6 +76,8 @@ pub fn sin_cos(x: f32) -> (f32, f32) {
 }
 
 /// sin on ±π/4 (FreeBSD `__kernel_sindf`).
+// The coefficients as published (and as `libm` has them), digits beyond f64's included.
+#[allow(clippy::excessive_precision)]
 fn k_sin(x: f64) -> f32 {
     const S1: f64 = -0.166666666416265235595;
     const S2: f64 = 0.0083333293858894631756;
@@ -89,6 +91,8 @@ fn k_sin(x: f64) -> f32 {
 }
 
 /// cos on ±π/4 (FreeBSD `__kernel_cosdf`).
+// The coefficients as published (and as `libm` has them), digits beyond f64's included.
+#[allow(clippy::excessive_precision)]
 fn k_cos(x: f64) -> f32 {
     const C0: f64 = -0.499999997251031003120;
     const C1: f64 = 0.0416666233237390631894;
@@ -114,11 +118,23 @@ mod tests {
 
     #[test]
     fn every_ego_heading_on_the_bus_as_libm() {
-        // EgoPose.Heading: 16 bits, signed, 2π/65536 per step (the DBC's factor in f32).
-        let factor = 9.587379924285257e-05_f32;
-        for raw in i16::MIN..=i16::MAX {
-            same(f32::from(raw) * factor);
+        // EgoPose.Heading (bits 48–63, little-endian, signed): every raw value the codec
+        // accepts, decoded by the codec as the adapter reads it.
+        use crate::codec::messages::EgoPose;
+        let (mut lo, mut hi) = (0.0f32, 0.0f32);
+        for raw in -32767i16..=32767 {
+            let mut data = *EgoPose::new().data();
+            data[6..8].copy_from_slice(&raw.to_le_bytes());
+            let heading = EgoPose::from_bytes(&data).unwrap().heading().unwrap();
+            same(heading);
+            (lo, hi) = (lo.min(heading), hi.max(heading));
         }
+        // The whole signal, one turn.
+        let pi = core::f32::consts::PI;
+        assert!(
+            (lo + pi).abs() < 1e-3 && (hi - pi).abs() < 1e-3,
+            "{lo} {hi}"
+        );
     }
 
     #[test]

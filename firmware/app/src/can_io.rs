@@ -30,8 +30,11 @@ pub trait Codec<F: Frame> {
     /// Takes one received frame at `now`; `false` when rejected (unknown id, bad length,
     /// E2E failure…), which the codec counts by reason.
     fn receive(&mut self, now: Instant, frame: &F) -> bool;
-    /// The step's inputs at `now` from what has been received (timeouts are the codec's).
-    fn inputs(&mut self, now: Instant) -> Inputs;
+    /// The step's inputs at `now` from what has been received (timeouts are the codec's),
+    /// into `out`: the cycle keeps one `Inputs` for the step (1.3 KB), and a copy of one
+    /// handed back by value through the meter's closure would sit beside it in the cycle's
+    /// stack frame, under the step's.
+    fn inputs(&mut self, now: Instant, out: &mut Inputs);
     /// The frames that carry this cycle's outputs.
     fn encode(&mut self, now: Instant, outputs: &Outputs) -> Self::Tx;
 }
@@ -80,8 +83,8 @@ impl<F: Frame> Codec<F> for DbcCodec {
         self.adapter.receive(now, frame).is_ok()
     }
 
-    fn inputs(&mut self, now: Instant) -> Inputs {
-        self.adapter.inputs(now)
+    fn inputs(&mut self, now: Instant, out: &mut Inputs) {
+        self.adapter.inputs_into(now, out);
     }
 
     /// Both frames, or none: a request the database cannot carry (NaN, out of range) must not
@@ -179,9 +182,11 @@ where
     S: Scalar,
     M: Meter,
 {
-    let (mut stats, inputs) = meter.measure(Phase::Receive, || {
+    let mut inputs = Inputs::default();
+    let mut stats = meter.measure(Phase::Receive, || {
         let stats = receive(can, codec, now);
-        (stats, codec.inputs(now))
+        codec.inputs(now, &mut inputs);
+        stats
     });
     let outputs = meter.measure(Phase::Step, || task.step(now, &inputs));
     stats.tx_failed = meter.measure(Phase::Transmit, || send(can, codec, now, &outputs));

@@ -133,11 +133,10 @@ impl Codec<TestFrame> for TestCodec {
             _ => false,
         }
     }
-    fn inputs(&mut self, _now: Instant) -> Inputs {
-        let inputs = self.inputs.clone();
+    fn inputs(&mut self, _now: Instant, out: &mut Inputs) {
+        *out = self.inputs.clone();
         self.inputs.v2x.clear();
         self.inputs.sensor.clear();
-        inputs
     }
     fn encode(&mut self, _now: Instant, out: &Outputs) -> Option<TestFrame> {
         let r = &out.request;

@@ -151,7 +151,8 @@ fn decoded_inputs_are_the_world_within_one_lsb() {
     assert!(input
         .iter()
         .all(|f| Codec::<CanFrame>::receive(&mut codec, now, f)));
-    let got = Codec::<CanFrame>::inputs(&mut codec, now);
+    let mut got = Inputs::default();
+    Codec::<CanFrame>::inputs(&mut codec, now, &mut got);
     let w = world(0);
     assert!((got.ego.speed - 10.0).abs() <= 0.005);
     assert!((got.ego.position.y - w.ego.position.y).abs() <= 0.005);

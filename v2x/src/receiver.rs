@@ -267,7 +267,7 @@ impl Receiver {
     /// The ego at `now_us`: its centre `at` (m, as [`Receiver::set_position`]) and its
     /// velocity (m/s, east and north), remembered for the ego test of the CPMs that arrive
     /// later (their objects were measured earlier; the unit interpolates its states, the
-    /// last [`EGO_HISTORY`] of them). A time before the last one starts the memory afresh.
+    /// last `EGO_HISTORY` of them). A time before the last one starts the memory afresh.
     ///
     /// ```
     /// use v2x::geo::LocalFrame;

@@ -23,7 +23,7 @@
 //!   minded implementation (TS 103 324 v2.1.1 leaves the assignment to the implementation).
 //! - Redundancy mitigation (`omit_cam_senders`): objects that send their own CAMs are left
 //!   out, the "self-announcement" rule of ETSI TR 103 562 v2.1.1 §4.5 (optional in the
-//!   standard; off by default, see [`ServiceConfig`](super::ServiceConfig)).
+//!   standard; off by default, see [`super::ServiceConfig`]).
 
 use super::sensor::{angle_diff_deg, Frame, Perceived};
 use super::ServiceConfig;

@@ -106,6 +106,15 @@ impl<S, const N: usize> History<S, N> {
             second
         }
     }
+
+    fn recording_mut(&mut self) -> &mut Vec<Seen<S>, N> {
+        let [first, second] = &mut self.lists;
+        if self.last_is_second {
+            first
+        } else {
+            second
+        }
+    }
 }
 
 impl<S: Real, const N: usize> History<S, N> {
@@ -147,9 +156,7 @@ impl<S: Real, const N: usize> History<S, N> {
 
     /// Records this cycle's report of one object; those beyond the capacity are dropped.
     pub(crate) fn record(&mut self, seen: Seen<S>) {
-        let [first, second] = &mut self.lists;
-        let recording = if self.last_is_second { first } else { second };
-        let _ = recording.push(seen);
+        let _ = self.recording_mut().push(seen);
     }
 
     /// Ends the cycle at `now`: this cycle's reports become the last ones, followed, as room

@@ -4,6 +4,8 @@
 //! details are optional parts of an object: lost, or of another list, they stay unknown while
 //! A and B still make the object.
 
+mod common;
+
 use brake_can_bridge::adapter::{confidence_range as range, Adapter, AdapterConfig, RejectReason};
 use brake_can_bridge::encode::{encode_inputs, encode_sensor_list, encode_v2x_list};
 use brake_can_bridge::messages::{
@@ -39,18 +41,7 @@ fn v2x_object(id: u16) -> V2xObject {
 }
 
 fn sensor_object(id: u16) -> SensorObject {
-    let o = v2x_object(id);
-    SensorObject {
-        id,
-        timestamp: o.timestamp,
-        position: o.position,
-        velocity: o.velocity,
-        length: o.length,
-        width: o.width,
-        class: o.class,
-        accel: None,
-        existence: None,
-    }
+    common::seen_by_sensors(&v2x_object(id))
 }
 
 fn unit(deg: f32) -> Vec2<f32> {

@@ -2,6 +2,8 @@
 //! the generated seeds current (`CAN_DBC_BLESS=1 cargo test -p brake-can-bridge --test fuzz_corpus`
 //! rewrites them after a database change).
 
+mod common;
+
 use brake_can_bridge::encode::VehicleEncoder;
 use brake_can_bridge::fuzzing::{record, run};
 use controller::geometry::Vec2;
@@ -31,20 +33,7 @@ fn valid_cycles() -> Vec<u8> {
     };
     world.v2x.push(object(1)).unwrap();
     let o = object(2);
-    world
-        .sensor
-        .push(SensorObject {
-            id: o.id,
-            timestamp: o.timestamp,
-            position: o.position,
-            velocity: o.velocity,
-            length: o.length,
-            width: o.width,
-            class: o.class,
-            accel: None,
-            existence: None,
-        })
-        .unwrap();
+    world.sensor.push(common::seen_by_sensors(&o)).unwrap();
     let mut enc = VehicleEncoder::new();
     let mut out = Vec::new();
     for k in 0..3 {

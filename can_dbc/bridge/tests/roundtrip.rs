@@ -3,6 +3,8 @@
 //! arithmetic), for all in-range values — per signal through the database's codec, and end
 //! to end from the controller's `Inputs`/`Outputs` through frames and back.
 
+mod common;
+
 use brake_can_bridge::actuator;
 use brake_can_bridge::adapter::{Adapter, AdapterConfig, FaultState};
 use brake_can_bridge::encode::{encode_inputs, encode_outputs};
@@ -116,18 +118,7 @@ fn v2x(f: Fields) -> V2xObject {
 }
 
 fn sensor(f: Fields) -> SensorObject {
-    let o = v2x(f);
-    SensorObject {
-        id: o.id,
-        timestamp: o.timestamp,
-        position: o.position,
-        velocity: o.velocity,
-        length: o.length,
-        width: o.width,
-        class: o.class,
-        accel: None,
-        existence: None,
-    }
+    common::seen_by_sensors(&v2x(f))
 }
 
 macro_rules! assert_objects {

@@ -10,8 +10,8 @@
 //! changes nothing else ([`crate::studies::families::report::trade`] of the same rows).
 //!
 //! The axes are data: [`AXES`] names each parameter and how to read and set it; `[trade.axes]`
-//! lists the values to sweep. A new parameter of the controller is one line in [`AXES`] and
-//! one in `config/trade.toml`.
+//! lists the values to sweep. A new parameter of the stop-aware mode is one line in [`AXES`]
+//! (`stop_aware_axis!`) and one in `config/trade.toml`.
 
 pub mod plot;
 
@@ -55,6 +55,29 @@ pub struct Axis {
 /// The stage-1 threshold's axis: it also names the setting's configuration (`mid - 1.25 s`).
 pub const TTC_AXIS: &str = "partial_ttc_s";
 
+/// An improved-mode axis over `stop_aware.$field`: an `f32` (`real`) or a rule on (1) or
+/// off (0) (`flag`); its key is the field's name, as `[trade.axes]` and the JSON have it.
+macro_rules! stop_aware_axis {
+    (real $field:ident) => {
+        Axis {
+            key: concat!("stop_aware.", stringify!($field)),
+            field: concat!("stop_aware.", stringify!($field)),
+            improved_only: true,
+            get: |p| p.stop_aware.$field,
+            set: |p, v| p.stop_aware.$field = v as f32,
+        }
+    };
+    (flag $field:ident) => {
+        Axis {
+            key: concat!("stop_aware.", stringify!($field)),
+            field: concat!("stop_aware.", stringify!($field)),
+            improved_only: true,
+            get: |p| f32::from(u8::from(p.stop_aware.$field)),
+            set: |p, v| p.stop_aware.$field = v != 0.0,
+        }
+    };
+}
+
 /// Every parameter a sweep can change, in the order of the table and the JSON.
 pub const AXES: &[Axis] = &[
     Axis {
@@ -64,55 +87,13 @@ pub const AXES: &[Axis] = &[
         get: |p| p.partial.ttc_threshold,
         set: |p, v| p.partial.ttc_threshold = v as f32,
     },
-    Axis {
-        key: "stop_aware.min_decel",
-        field: "stop_aware.min_decel",
-        improved_only: true,
-        get: |p| p.stop_aware.min_decel,
-        set: |p, v| p.stop_aware.min_decel = v as f32,
-    },
-    Axis {
-        key: "stop_aware.corridor_margin",
-        field: "stop_aware.corridor_margin",
-        improved_only: true,
-        get: |p| p.stop_aware.corridor_margin,
-        set: |p, v| p.stop_aware.corridor_margin = v as f32,
-    },
-    Axis {
-        key: "stop_aware.confidence_scale",
-        field: "stop_aware.confidence_scale",
-        improved_only: true,
-        get: |p| p.stop_aware.confidence_scale,
-        set: |p, v| p.stop_aware.confidence_scale = v as f32,
-    },
-    Axis {
-        key: "stop_aware.min_existence",
-        field: "stop_aware.min_existence",
-        improved_only: true,
-        get: |p| p.stop_aware.min_existence,
-        set: |p, v| p.stop_aware.min_existence = v as f32,
-    },
-    Axis {
-        key: "stop_aware.reported_accel",
-        field: "stop_aware.reported_accel",
-        improved_only: true,
-        get: |p| f32::from(u8::from(p.stop_aware.reported_accel)),
-        set: |p, v| p.stop_aware.reported_accel = v != 0.0,
-    },
-    Axis {
-        key: "stop_aware.reported_heading",
-        field: "stop_aware.reported_heading",
-        improved_only: true,
-        get: |p| f32::from(u8::from(p.stop_aware.reported_heading)),
-        set: |p, v| p.stop_aware.reported_heading = v != 0.0,
-    },
-    Axis {
-        key: "stop_aware.tracker_accel",
-        field: "stop_aware.tracker_accel",
-        improved_only: true,
-        get: |p| f32::from(u8::from(p.stop_aware.tracker_accel)),
-        set: |p, v| p.stop_aware.tracker_accel = v != 0.0,
-    },
+    stop_aware_axis!(real min_decel),
+    stop_aware_axis!(real corridor_margin),
+    stop_aware_axis!(real confidence_scale),
+    stop_aware_axis!(real min_existence),
+    stop_aware_axis!(flag reported_accel),
+    stop_aware_axis!(flag reported_heading),
+    stop_aware_axis!(flag tracker_accel),
 ];
 
 /// The axis of `key`.
